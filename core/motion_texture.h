@@ -1,0 +1,75 @@
+// A built motion texture, read-only: what playback and the daemon use. It is a view over
+// one contiguous .mtex image (a mmap of the file, or bytes in memory); every accessor is a
+// pointer into it, so opening a texture costs one read or mmap plus validation.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <span>
+#include <string>
+
+#include "core/transition.h"
+
+namespace motex {
+
+class MotionTexture {
+public:
+    // Maps a .mtex file and validates it (magic, version, sizes, content hash, record ranges).
+    // Throws InputError naming the file and the offending offset.
+    static std::shared_ptr<const MotionTexture> open(const std::string& path);
+    // Same, over bytes already in memory (`source` names them in errors).
+    static std::shared_ptr<const MotionTexture> from_bytes(std::vector<uint8_t> bytes, const std::string& source);
+
+    // Content hash of the whole image, 32 lowercase hex chars: the texture's version.
+    const std::string& version() const { return version_; }
+    // First 64 bits of the content hash (what cursors carry).
+    uint64_t version_id() const { return version_id_; }
+
+    uint32_t frame_count() const { return frame_count_; }
+    uint32_t vertex_count() const { return vertex_count_; }
+    float fps() const { return fps_; }
+    const std::string& name() const { return name_; }
+
+    std::span<const uint32_t> triangles() const { return triangles_; }
+    const float* frame(uint32_t f) const { return positions_.data() + size_t(f) * vertex_count_ * 3; }
+    std::span<const float> positions() const { return positions_; }   // all frames, frame-major xyz
+
+    // Draco buffers: each source frame's positions (a point cloud in topology vertex order),
+    // and the topology mesh (faces + frame 0 positions) whose index buffer clients keep.
+    std::span<const uint8_t> encoded_frame(uint32_t f) const;
+    std::span<const uint8_t> encoded_topology() const { return encoded_topology_; }
+
+    std::span<const float> cost_matrix() const { return cost_; }      // n x n row-major
+    std::span<const Transition> transitions() const { return transitions_; }  // sorted by from
+    std::span<const Transition> transitions_from(uint32_t f) const;
+    bool playable(uint32_t f) const { return playable_[f] != 0; }     // in the strongly connected set
+
+    // Build parameters, statistics, source description, Draco settings (JSON object).
+    const nlohmann::json& metadata() const { return metadata_; }
+
+    std::span<const uint8_t> bytes() const { return bytes_; }          // the whole .mtex image
+    size_t size_bytes() const { return bytes_.size(); }
+
+    struct Storage;   // owner of the bytes (mmap or vector)
+    MotionTexture(std::shared_ptr<Storage> storage, const std::string& source);
+
+private:
+    std::shared_ptr<Storage> storage_;
+    std::span<const uint8_t> bytes_;
+    std::string version_, name_;
+    uint64_t version_id_ = 0;
+    uint32_t frame_count_ = 0, vertex_count_ = 0;
+    float fps_ = 0;
+    std::span<const uint32_t> triangles_;
+    std::span<const float> positions_;
+    std::span<const uint64_t> frame_offsets_;   // frame_count + 1 offsets into encoded_frames_
+    std::span<const uint8_t> encoded_frames_;
+    std::span<const uint8_t> encoded_topology_;
+    std::span<const float> cost_;
+    std::span<const Transition> transitions_;
+    std::span<const uint32_t> transition_index_;  // frame_count + 1 offsets into transitions_
+    std::span<const uint8_t> playable_;
+    nlohmann::json metadata_;
+};
+
+}  // namespace motex

@@ -1,0 +1,12 @@
+# motexd: the daemon. server_lib holds everything but main() so tests can link it.
+file(GLOB MOTEXD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(FILTER MOTEXD_SOURCES EXCLUDE REGEX ".*/main\\.cpp$")
+if(MOTEXD_SOURCES)
+  add_library(motexd_lib STATIC ${MOTEXD_SOURCES})
+  target_include_directories(motexd_lib PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(motexd_lib PUBLIC motex_core motex_proto PkgConfig::HTTPLIB CLI11::CLI11)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+  add_executable(motexd main.cpp)
+  target_link_libraries(motexd PRIVATE motexd_lib)
+endif()

@@ -1,0 +1,68 @@
+#include "tests/test_support.h"
+
+#include <catch2/catch.hpp>
+#include <array>
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace motex::test {
+
+std::optional<fs::path> shared_data(const std::string& sub) {
+    const char* env = std::getenv("MOTEX_SHARED_DATA");
+    fs::path root = env ? fs::path(env) : fs::path(MOTEX_SHARED_DATA);
+    fs::path p = root / sub;
+    if (!fs::exists(p)) {
+        WARN("skipped: " << p.string() << " is absent");
+        return std::nullopt;
+    }
+    return p;
+}
+
+TempDir::TempDir(const std::string& tag) {
+    static std::atomic<int> counter{0};
+    path = fs::path(MOTEX_BINARY_DIR) / "test-tmp" /
+           (tag + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+    fs::remove_all(path);
+    fs::create_directories(path);
+}
+
+TempDir::~TempDir() {
+    std::error_code ec;
+    if (!std::getenv("MOTEX_KEEP_TEST_FILES")) fs::remove_all(path, ec);
+}
+
+fs::path binary(const std::string& name) {
+    for (const char* sub : {"cli", "server", "."}) {
+        fs::path p = fs::path(MOTEX_BINARY_DIR) / sub / name;
+        if (fs::exists(p)) return p;
+    }
+    return fs::path(MOTEX_BINARY_DIR) / name;
+}
+
+RunResult run(const std::string& command) {
+    std::string full = command + " 2>&1";
+    FILE* f = ::popen(full.c_str(), "r");
+    if (!f) return {-1, "popen failed"};
+    std::string out;
+    std::array<char, 4096> buf;
+    size_t n;
+    while ((n = fread(buf.data(), 1, buf.size(), f)) > 0) out.append(buf.data(), n);
+    int st = ::pclose(f);
+    return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+std::string read_text(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+}  // namespace motex::test
