@@ -1,16 +1,28 @@
 // glTF 2.0 morph-target animation (.gltf / .glb): the first mesh with morph targets and an
 // animation of its node's weights, sampled at `fps`, with the node's world transform applied.
 #pragma once
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "core/mesh_sequence.h"
 
 namespace motex {
 
+// Samples at t = k / fps for every k with t <= the animation's last key time.
+// Handles LINEAR / STEP / CUBICSPLINE weights, sparse and normalized or integer accessors,
+// matrix or TRS node transforms with parents. Animations of node translation / rotation / scale
+// are not applied (the static transform is). Rejects with InputError: non-triangle primitives,
+// skinned meshes, required extensions other than KHR_mesh_quantization (e.g. Draco), malformed
+// accessors, samplers or node hierarchies. The sequence is named after the file's stem.
 MeshSequence read_gltf_morph(const std::string& path, float fps = 30.0f);
+// Same, sampled at the given times (seconds); `fps` is stored in the result.
+MeshSequence read_gltf_morph(const std::string& path, const std::vector<double>& times, float fps);
 
 // Writes a GLB that plays the sequence: one mesh, one morph target per frame, and an
 // animation that steps the weights (STEP interpolation) at seq.fps. Passes glTF-Validator.
+// The weights output holds frames x (frames - 1) floats (4 MB at 1000 frames): glTF has no
+// sparser way to say "target k only". Throws UsageError for a sequence without faces.
 void write_glb(const MeshSequence& seq, const std::string& path);
 std::vector<uint8_t> glb_bytes(const MeshSequence& seq);
 

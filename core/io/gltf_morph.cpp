@@ -1,0 +1,481 @@
+#include "core/io/gltf_morph.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
+#include <glm/gtc/type_ptr.hpp>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+
+// libdraco.so exports its own, older tinygltf under the same symbol names and precedes
+// libtinygltf.so in the link, so calls into the shared library land in draco's copy, which
+// has another class layout (loading fails or crashes). Compile the header's implementation
+// here, in a namespace of our own, so the classes and code always match.
+#define tinygltf motex_tinygltf
+#define TINYGLTF_IMPLEMENTATION
+#define TINYGLTF_NO_STB_IMAGE         // positions only: images are never decoded
+#define TINYGLTF_NO_STB_IMAGE_WRITE
+#define TINYGLTF_NO_EXTERNAL_IMAGE
+#include <tiny_gltf.h>
+
+namespace motex {
+
+namespace {
+
+// ---------------------------------------------------------------- reading
+
+using tinygltf::Model;
+
+std::string lower_extension(const std::string& path) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    return ext;
+}
+
+std::string indexed(const char* array, size_t i) { return std::string(array) + "[" + std::to_string(i) + "]"; }
+
+// Textures are irrelevant to positions: skip decoding them.
+bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) {
+    return true;
+}
+
+Model load_model(const std::string& path) {
+    tinygltf::TinyGLTF loader;
+    loader.SetImageLoader(skip_image, nullptr);
+    Model model;
+    std::string err, warn;
+    const bool ok = lower_extension(path) == ".glb" ? loader.LoadBinaryFromFile(&model, &err, &warn, path)
+                                                    : loader.LoadASCIIFromFile(&model, &err, &warn, path);
+    while (!err.empty() && std::isspace((unsigned char)err.back())) err.pop_back();
+    if (!ok) throw InputError(path, "", "cannot load glTF: " + (err.empty() ? std::string("unknown error") : err));
+    for (const std::string& ext : model.extensionsRequired)
+        if (ext != "KHR_mesh_quantization")   // integer positions: read_accessor handles them
+            throw InputError(path, "extensionsRequired", "unsupported required extension " + ext);
+    return model;
+}
+
+// One component at `p`, converted to a real number as glTF says (normalized integers map to
+// [0,1] or [-1,1]; other integers keep their value, as KHR_mesh_quantization allows).
+double component(const unsigned char* p, int type, bool normalized) {
+    auto load = [p](auto v) { std::memcpy(&v, p, sizeof v); return v; };
+    switch (type) {
+        case TINYGLTF_COMPONENT_TYPE_FLOAT: return load(float{});
+        case TINYGLTF_COMPONENT_TYPE_BYTE: { double v = load(int8_t{}); return normalized ? std::max(v / 127.0, -1.0) : v; }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: { double v = load(uint8_t{}); return normalized ? v / 255.0 : v; }
+        case TINYGLTF_COMPONENT_TYPE_SHORT: { double v = load(int16_t{}); return normalized ? std::max(v / 32767.0, -1.0) : v; }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { double v = load(uint16_t{}); return normalized ? v / 65535.0 : v; }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return load(uint32_t{});
+        default: return std::numeric_limits<double>::quiet_NaN();   // read_accessor rejects other types first
+    }
+}
+
+// Bytes [offset, offset + size) of buffer view `view`, bounds-checked against the view and its buffer.
+const unsigned char* view_bytes(const Model& m, int view, size_t offset, size_t size, const std::string& file,
+                                const std::string& where) {
+    if (view < 0 || size_t(view) >= m.bufferViews.size())
+        throw InputError(file, where, "buffer view " + std::to_string(view) + " does not exist");
+    const tinygltf::BufferView& bv = m.bufferViews[size_t(view)];
+    if (bv.buffer < 0 || size_t(bv.buffer) >= m.buffers.size())
+        throw InputError(file, indexed("bufferViews", size_t(view)), "buffer " + std::to_string(bv.buffer) + " does not exist");
+    const std::vector<unsigned char>& data = m.buffers[size_t(bv.buffer)].data;
+    if (bv.byteOffset + bv.byteLength > data.size())
+        throw InputError(file, indexed("bufferViews", size_t(view)), "extends past the end of its buffer");
+    if (offset + size > bv.byteLength)
+        throw InputError(file, where, "reads past the end of buffer view " + std::to_string(view));
+    return data.data() + bv.byteOffset + offset;
+}
+
+// Accessor `index` as count x `components` numbers, sparse substitutions applied.
+template <class T>
+std::vector<T> read_accessor(const Model& m, int index, int components, const std::string& file) {
+    if (index < 0 || size_t(index) >= m.accessors.size())
+        throw InputError(file, "", "accessor " + std::to_string(index) + " does not exist");
+    const tinygltf::Accessor& a = m.accessors[size_t(index)];
+    const std::string where = indexed("accessors", size_t(index));
+    if (tinygltf::GetNumComponentsInType(uint32_t(a.type)) != components)
+        throw InputError(file, where, "expected " + std::to_string(components) + " components per element");
+    const int ct = a.componentType;
+    if (ct != TINYGLTF_COMPONENT_TYPE_FLOAT && ct != TINYGLTF_COMPONENT_TYPE_BYTE && ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+        ct != TINYGLTF_COMPONENT_TYPE_SHORT && ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+        ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+        throw InputError(file, where, "component type " + std::to_string(ct) + " is not allowed in glTF 2.0");
+    const int csize = tinygltf::GetComponentSizeInBytes(uint32_t(ct));
+
+    const size_t element = size_t(csize) * size_t(components);
+    std::vector<T> out(a.count * size_t(components), T(0));   // no buffer view: all zeros
+    if (a.bufferView >= 0 && a.count > 0) {
+        if (size_t(a.bufferView) >= m.bufferViews.size())
+            throw InputError(file, where, "buffer view " + std::to_string(a.bufferView) + " does not exist");
+        const size_t view_stride = m.bufferViews[size_t(a.bufferView)].byteStride;
+        const size_t stride = view_stride ? view_stride : element;
+        const unsigned char* p = view_bytes(m, a.bufferView, a.byteOffset, stride * (a.count - 1) + element, file, where);
+        for (size_t e = 0; e < a.count; ++e)
+            for (int c = 0; c < components; ++c)
+                out[e * size_t(components) + size_t(c)] = T(component(p + e * stride + size_t(c) * size_t(csize), ct, a.normalized));
+    }
+    if (a.sparse.isSparse) {
+        const auto& s = a.sparse;
+        const int it = s.indices.componentType;
+        const int isize = tinygltf::GetComponentSizeInBytes(uint32_t(it));
+        if (s.count <= 0 || (it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+                             it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT))
+            throw InputError(file, where + ".sparse", "bad sparse count or index type");
+        const unsigned char* idx = view_bytes(m, s.indices.bufferView, size_t(s.indices.byteOffset),
+                                              size_t(s.count) * size_t(isize), file, where + ".sparse.indices");
+        const unsigned char* val = view_bytes(m, s.values.bufferView, size_t(s.values.byteOffset),
+                                              size_t(s.count) * element, file, where + ".sparse.values");
+        for (size_t i = 0; i < size_t(s.count); ++i) {
+            const double target = component(idx + i * size_t(isize), it, false);
+            if (!(target >= 0 && target < double(a.count)))
+                throw InputError(file, where + ".sparse.indices", "index " + std::to_string(target) + " out of range");
+            for (int c = 0; c < components; ++c)
+                out[size_t(target) * size_t(components) + size_t(c)] =
+                    T(component(val + i * element + size_t(c) * size_t(csize), ct, a.normalized));
+        }
+    }
+    return out;
+}
+
+glm::dmat4 local_transform(const tinygltf::Node& n) {
+    if (n.matrix.size() == 16) return glm::make_mat4(n.matrix.data());   // both column-major
+    glm::dmat4 m(1.0);
+    if (n.translation.size() == 3) m = glm::translate(m, glm::make_vec3(n.translation.data()));
+    if (n.rotation.size() == 4) m *= glm::mat4_cast(glm::dquat(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]));
+    if (n.scale.size() == 3) m = glm::scale(m, glm::make_vec3(n.scale.data()));
+    return m;
+}
+
+// The node's transform composed with all its ancestors'.
+glm::dmat4 world_transform(const Model& m, int node, const std::string& file) {
+    std::vector<int> parent(m.nodes.size(), -1);
+    for (size_t i = 0; i < m.nodes.size(); ++i)
+        for (int c : m.nodes[i].children) {
+            if (c < 0 || size_t(c) >= m.nodes.size() || parent[size_t(c)] >= 0)
+                throw InputError(file, indexed("nodes", i), "bad child " + std::to_string(c));
+            parent[size_t(c)] = int(i);
+        }
+    glm::dmat4 world(1.0);
+    size_t depth = 0;
+    for (int n = node; n >= 0; n = parent[size_t(n)]) {
+        if (++depth > m.nodes.size()) throw InputError(file, indexed("nodes", size_t(node)), "node hierarchy has a cycle");
+        world = local_transform(m.nodes[size_t(n)]) * world;
+    }
+    return world;
+}
+
+// A keyframed sampler of morph weights.
+struct WeightTrack {
+    std::vector<float> times;
+    std::vector<float> values;   // keys x targets, or keys x 3 x targets for CUBICSPLINE
+    enum class Kind { Linear, Step, Cubic } kind = Kind::Linear;
+    size_t targets = 0;
+
+    float value(size_t key, size_t target) const {
+        return kind == Kind::Cubic ? values[(key * 3 + 1) * targets + target] : values[key * targets + target];
+    }
+
+    // Weights at time t; clamped to the first and last keys outside them.
+    std::vector<double> at(double t) const {
+        std::vector<double> w(targets);
+        // Sample times computed as k / fps may land a rounding error before a key: snap them to it.
+        const double tolerance = 1e-6 * std::max(1.0, std::abs(t));
+        const size_t upper = size_t(std::upper_bound(times.begin(), times.end(), t + tolerance) - times.begin());
+        if (upper == 0 || upper == times.size()) {
+            const size_t key = upper == 0 ? 0 : times.size() - 1;
+            for (size_t j = 0; j < targets; ++j) w[j] = value(key, j);
+            return w;
+        }
+        const size_t k = upper - 1;
+        const double dt = double(times[k + 1]) - times[k];
+        const double s = std::clamp((t - times[k]) / dt, 0.0, 1.0);
+        for (size_t j = 0; j < targets; ++j) {
+            const double a = value(k, j), b = value(k + 1, j);
+            switch (kind) {
+                case Kind::Step: w[j] = a; break;
+                case Kind::Linear: w[j] = a + (b - a) * s; break;
+                case Kind::Cubic: {   // glTF Hermite: out-tangent of key k, in-tangent of key k + 1
+                    const double out_tangent = values[(k * 3 + 2) * targets + j];
+                    const double in_tangent = values[((k + 1) * 3) * targets + j];
+                    const double s2 = s * s, s3 = s2 * s;
+                    w[j] = (2 * s3 - 3 * s2 + 1) * a + (s3 - 2 * s2 + s) * dt * out_tangent +
+                           (-2 * s3 + 3 * s2) * b + (s3 - s2) * dt * in_tangent;
+                    break;
+                }
+            }
+        }
+        return w;
+    }
+};
+
+// What a sampled frame needs: the morph basis, the faces and the node's transform.
+struct MorphSource {
+    std::vector<float> base;                  // vertices x 3
+    std::vector<std::vector<float>> targets;  // per target: vertices x 3 displacements
+    std::vector<uint32_t> triangles;
+    glm::dmat4 world{1.0};
+    WeightTrack track;
+    std::string name;   // the file's stem, like the other readers
+};
+
+MorphSource load_morph_source(const std::string& file) {
+    const Model m = load_model(file);
+    MorphSource src;
+    src.name = std::filesystem::path(file).stem().string();
+
+    // The first primitive with POSITION morph targets.
+    int mesh = -1;
+    const tinygltf::Primitive* prim = nullptr;
+    std::string prim_where;
+    for (size_t i = 0; i < m.meshes.size() && !prim; ++i)
+        for (size_t p = 0; p < m.meshes[i].primitives.size() && !prim; ++p)
+            for (const auto& target : m.meshes[i].primitives[p].targets)
+                if (target.count("POSITION")) {
+                    mesh = int(i), prim = &m.meshes[i].primitives[p];
+                    prim_where = indexed("meshes", i) + "." + indexed("primitives", p);
+                    break;
+                }
+    if (!prim) throw InputError(file, "", "no mesh primitive with POSITION morph targets");
+    if (prim->mode != TINYGLTF_MODE_TRIANGLES)
+        throw InputError(file, prim_where, "primitive mode " + std::to_string(prim->mode) + " is not supported (triangles only)");
+
+    auto position = prim->attributes.find("POSITION");
+    if (position == prim->attributes.end()) throw InputError(file, prim_where, "primitive has no POSITION");
+    src.base = read_accessor<float>(m, position->second, 3, file);
+    const size_t vertices = src.base.size() / 3;
+    if (vertices == 0) throw InputError(file, prim_where, "primitive has no vertices");
+    for (const auto& target : prim->targets) {
+        auto p = target.find("POSITION");
+        src.targets.push_back(p == target.end() ? std::vector<float>(src.base.size(), 0.0f)
+                                                : read_accessor<float>(m, p->second, 3, file));
+        if (src.targets.back().size() != src.base.size())
+            throw InputError(file, prim_where, "morph target " + std::to_string(src.targets.size() - 1) +
+                                                   " has a different vertex count than POSITION");
+    }
+
+    if (prim->indices >= 0) {
+        std::vector<double> idx = read_accessor<double>(m, prim->indices, 1, file);
+        if (m.accessors[size_t(prim->indices)].componentType == TINYGLTF_COMPONENT_TYPE_FLOAT ||
+            m.accessors[size_t(prim->indices)].normalized)
+            throw InputError(file, indexed("accessors", size_t(prim->indices)), "indices must be unsigned integers");
+        for (double i : idx) {
+            if (!(i >= 0 && i < double(vertices)))
+                throw InputError(file, indexed("accessors", size_t(prim->indices)), "vertex index " + std::to_string(i) + " out of range");
+            src.triangles.push_back(uint32_t(i));
+        }
+    } else {
+        for (uint32_t i = 0; i < vertices; ++i) src.triangles.push_back(i);
+    }
+    if (src.triangles.size() % 3 != 0) throw InputError(file, prim_where, "index count is not a multiple of 3");
+
+    // The node showing the mesh, and the animation of that node's weights.
+    int node = -1;
+    for (size_t i = 0; i < m.nodes.size() && node < 0; ++i)
+        if (m.nodes[i].mesh == mesh) node = int(i);
+    if (node < 0) throw InputError(file, indexed("meshes", size_t(mesh)), "no node uses this mesh");
+    if (m.nodes[size_t(node)].skin >= 0)
+        throw InputError(file, indexed("nodes", size_t(node)), "skinned meshes are not supported");
+    src.world = world_transform(m, node, file);
+
+    const tinygltf::AnimationSampler* sampler = nullptr;
+    std::string sampler_where;
+    for (size_t a = 0; a < m.animations.size() && !sampler; ++a)
+        for (const tinygltf::AnimationChannel& c : m.animations[a].channels)
+            if (c.target_node == node && c.target_path == "weights") {
+                if (c.sampler < 0 || size_t(c.sampler) >= m.animations[a].samplers.size())
+                    throw InputError(file, indexed("animations", a), "channel refers to a missing sampler");
+                sampler = &m.animations[a].samplers[size_t(c.sampler)];
+                sampler_where = indexed("animations", a) + "." + indexed("samplers", size_t(c.sampler));
+                break;
+            }
+    if (!sampler) throw InputError(file, indexed("nodes", size_t(node)), "no animation of this node's morph weights");
+
+    WeightTrack& track = src.track;
+    track.targets = src.targets.size();
+    if (sampler->interpolation == "LINEAR") track.kind = WeightTrack::Kind::Linear;
+    else if (sampler->interpolation == "STEP") track.kind = WeightTrack::Kind::Step;
+    else if (sampler->interpolation == "CUBICSPLINE") track.kind = WeightTrack::Kind::Cubic;
+    else throw InputError(file, sampler_where, "unknown interpolation " + sampler->interpolation);
+    track.times = read_accessor<float>(m, sampler->input, 1, file);
+    track.values = read_accessor<float>(m, sampler->output, 1, file);
+    if (track.times.empty()) throw InputError(file, sampler_where, "animation has no keys");
+    for (size_t k = 0; k < track.times.size(); ++k)
+        if (!std::isfinite(track.times[k]) || (k > 0 && track.times[k] < track.times[k - 1]))
+            throw InputError(file, indexed("accessors", size_t(sampler->input)), "key times must be finite and increasing");
+    const size_t per_key = track.targets * (track.kind == WeightTrack::Kind::Cubic ? 3 : 1);
+    if (track.values.size() != track.times.size() * per_key)
+        throw InputError(file, sampler_where,
+                         "output has " + std::to_string(track.values.size()) + " values, expected " +
+                             std::to_string(track.times.size()) + " keys x " + std::to_string(per_key));
+    return src;
+}
+
+MeshSequence sample(const MorphSource& src, const std::vector<double>& times, float fps) {
+    MeshSequence seq;
+    seq.name = src.name;
+    seq.fps = fps;
+    seq.vertex_count = uint32_t(src.base.size() / 3);
+    seq.frame_count = uint32_t(times.size());
+    seq.triangles = src.triangles;
+    seq.positions.resize(times.size() * src.base.size());
+    std::vector<double> p(src.base.size());
+    for (size_t f = 0; f < times.size(); ++f) {
+        const std::vector<double> w = src.track.at(times[f]);
+        std::copy(src.base.begin(), src.base.end(), p.begin());
+        for (size_t t = 0; t < w.size(); ++t)
+            if (w[t] != 0)   // most weights are zero in per-frame morph animations
+                for (size_t i = 0; i < p.size(); ++i) p[i] += w[t] * src.targets[t][i];
+        float* out = seq.frame(uint32_t(f));
+        for (size_t v = 0; v < p.size(); v += 3) {
+            const glm::dvec4 q = src.world * glm::dvec4(p[v], p[v + 1], p[v + 2], 1.0);
+            out[v] = float(q.x), out[v + 1] = float(q.y), out[v + 2] = float(q.z);
+        }
+    }
+    return seq;
+}
+
+// ---------------------------------------------------------------- writing
+
+constexpr int kFloat = TINYGLTF_COMPONENT_TYPE_FLOAT;
+constexpr int kUnsignedInt = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+
+// The BIN chunk and the JSON describing its views and accessors, built together.
+struct GlbBuilder {
+    std::vector<uint8_t> bin;
+    nlohmann::json views = nlohmann::json::array();
+    nlohmann::json accessors = nlohmann::json::array();
+
+    // Appends a buffer view of `bytes` (4-aligned, as every element here is 4 bytes). Returns its index.
+    int add_view(const void* data, size_t bytes, int target = 0, int stride = 0) {
+        nlohmann::json v = {{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", bytes}};
+        if (target) v["target"] = target;
+        if (stride) v["byteStride"] = stride;
+        bin.insert(bin.end(), static_cast<const uint8_t*>(data), static_cast<const uint8_t*>(data) + bytes);
+        views.push_back(v);
+        return int(views.size()) - 1;
+    }
+
+    int add_accessor(int view, size_t byte_offset, int component_type, size_t count, const char* type,
+                     nlohmann::json min = nullptr, nlohmann::json max = nullptr) {
+        nlohmann::json a = {{"bufferView", view}, {"byteOffset", byte_offset}, {"componentType", component_type},
+                            {"count", count}, {"type", type}};
+        if (!min.is_null()) a["min"] = std::move(min), a["max"] = std::move(max);
+        accessors.push_back(a);
+        return int(accessors.size()) - 1;
+    }
+};
+
+// Per-axis bounds of xyz triples, as JSON arrays (glTF requires them on POSITION accessors).
+std::pair<nlohmann::json, nlohmann::json> vec3_bounds(const float* xyz, size_t vertices) {
+    float lo[3], hi[3];
+    for (int k = 0; k < 3; ++k) lo[k] = hi[k] = xyz[k];
+    for (size_t v = 0; v < vertices; ++v)
+        for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], xyz[3 * v + k]), hi[k] = std::max(hi[k], xyz[3 * v + k]);
+    return {{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}};
+}
+
+void append_u32(std::vector<uint8_t>& out, uint32_t v) {
+    for (int i = 0; i < 4; ++i) out.push_back(uint8_t(v >> (8 * i)));
+}
+
+}  // namespace
+
+MeshSequence read_gltf_morph(const std::string& path, float fps) {
+    if (!(fps > 0) || !std::isfinite(fps)) throw UsageError("fps must be a positive number");
+    const MorphSource src = load_morph_source(path);
+    // Every k / fps up to the last key; the small margin keeps a last key stored as a rounded float.
+    const size_t frames = size_t(std::floor(double(src.track.times.back()) * fps + 1e-3)) + 1;
+    std::vector<double> times(frames);
+    for (size_t k = 0; k < frames; ++k) times[k] = double(float(k) / fps);   // as write_glb stores them
+    return sample(src, times, fps);
+}
+
+MeshSequence read_gltf_morph(const std::string& path, const std::vector<double>& times, float fps) {
+    if (!(fps > 0) || !std::isfinite(fps)) throw UsageError("fps must be a positive number");
+    return sample(load_morph_source(path), times, fps);
+}
+
+std::vector<uint8_t> glb_bytes(const MeshSequence& seq) {
+    if (seq.triangles.empty()) throw UsageError("a GLB needs faces: " + seq.name + " has none");
+    const size_t vertices = seq.vertex_count, targets = seq.frame_count - 1;
+    GlbBuilder b;
+
+    const int indices_view = b.add_view(seq.triangles.data(), seq.triangles.size() * 4, 34963);   // ELEMENT_ARRAY_BUFFER
+    const int indices = b.add_accessor(indices_view, 0, kUnsignedInt, seq.triangles.size(), "SCALAR");
+    auto [lo, hi] = vec3_bounds(seq.frame(0), vertices);
+    const int base_view = b.add_view(seq.frame(0), vertices * 12, 34962);   // ARRAY_BUFFER
+    const int position = b.add_accessor(base_view, 0, kFloat, vertices, "VEC3", lo, hi);
+
+    nlohmann::json primitive = {{"attributes", {{"POSITION", position}}}, {"indices", indices}, {"mode", 4}};
+    nlohmann::json mesh = {{"name", seq.name}};
+    nlohmann::json gltf = {{"asset", {{"version", "2.0"}, {"generator", "motex"}}},
+                           {"scene", 0},
+                           {"scenes", {{{"nodes", {0}}}}},
+                           {"nodes", {{{"mesh", 0}, {"name", seq.name}}}}};
+    if (targets > 0) {
+        // Target k - 1 moves frame 0 onto frame k. One view holds them all, hence the explicit stride.
+        std::vector<float> deltas(targets * vertices * 3);
+        for (size_t t = 0; t < targets; ++t)
+            for (size_t i = 0; i < vertices * 3; ++i)
+                deltas[t * vertices * 3 + i] = seq.frame(uint32_t(t + 1))[i] - seq.frame(0)[i];
+        const int deltas_view = b.add_view(deltas.data(), deltas.size() * 4, 34962, 12);
+        nlohmann::json target_list = nlohmann::json::array();
+        for (size_t t = 0; t < targets; ++t) {
+            auto [tlo, thi] = vec3_bounds(deltas.data() + t * vertices * 3, vertices);
+            target_list.push_back({{"POSITION", b.add_accessor(deltas_view, t * vertices * 12, kFloat, vertices, "VEC3", tlo, thi)}});
+        }
+        primitive["targets"] = target_list;
+        mesh["weights"] = std::vector<float>(targets, 0.0f);
+
+        // Key k at k / fps sets target k - 1 to 1 and every other to 0 (frame 0: all zero).
+        std::vector<float> times(seq.frame_count), weights(seq.frame_count * targets, 0.0f);
+        for (uint32_t k = 0; k < seq.frame_count; ++k) times[k] = float(k) / seq.fps;
+        for (size_t k = 1; k < seq.frame_count; ++k) weights[k * targets + (k - 1)] = 1.0f;
+        const int input = b.add_accessor(b.add_view(times.data(), times.size() * 4), 0, kFloat, times.size(), "SCALAR",
+                                         {times.front()}, {times.back()});
+        const int output = b.add_accessor(b.add_view(weights.data(), weights.size() * 4), 0, kFloat, weights.size(), "SCALAR");
+        gltf["animations"] = {{{"name", "frames"},
+                               {"channels", {{{"sampler", 0}, {"target", {{"node", 0}, {"path", "weights"}}}}}},
+                               {"samplers", {{{"input", input}, {"interpolation", "STEP"}, {"output", output}}}}}};
+    }
+    mesh["primitives"] = {primitive};
+    gltf["meshes"] = {mesh};
+    gltf["accessors"] = b.accessors;
+    gltf["bufferViews"] = b.views;
+    gltf["buffers"] = {{{"byteLength", b.bin.size()}}};
+
+    std::string json = gltf.dump();
+    json.resize((json.size() + 3) / 4 * 4, ' ');   // chunks are 4-aligned; JSON pads with spaces
+    const uint64_t total = 12 + 8 + json.size() + 8 + b.bin.size();
+    if (total > 0xFFFFFFFFu) throw UsageError("sequence too large for a GLB (over 4 GiB)");
+    std::vector<uint8_t> out;
+    out.reserve(total);
+    append_u32(out, 0x46546C67);   // "glTF"
+    append_u32(out, 2);
+    append_u32(out, uint32_t(total));
+    append_u32(out, uint32_t(json.size()));
+    append_u32(out, 0x4E4F534A);   // "JSON"
+    out.insert(out.end(), json.begin(), json.end());
+    append_u32(out, uint32_t(b.bin.size()));
+    append_u32(out, 0x004E4942);   // "BIN\0"
+    out.insert(out.end(), b.bin.begin(), b.bin.end());
+    return out;
+}
+
+void write_glb(const MeshSequence& seq, const std::string& path) {
+    const std::vector<uint8_t> bytes = glb_bytes(seq);
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    out.close();
+    if (!out) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+}
+
+}  // namespace motex

@@ -1,0 +1,60 @@
+#include "core/io/load_animation.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+
+#include "core/error.h"
+#include "core/io/gltf_morph.h"
+#include "core/io/obj_sequence.h"
+#include "core/io/pc2.h"
+
+namespace fs = std::filesystem;
+
+namespace motex {
+
+namespace {
+
+std::string lower_extension(const std::string& path) {
+    std::string ext = fs::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    return ext;
+}
+
+MeshSequence read_any(const std::string& input, const LoadOptions& options) {
+    std::error_code ec;
+    if (fs::is_directory(input, ec)) return read_obj_sequence(input, options.fps);
+    if (!fs::exists(input, ec)) throw InputError(input, "", "no such file or folder");
+    const std::string ext = lower_extension(input);
+    if (ext == ".pc2") {
+        if (options.topology.empty())
+            throw InputError(input, "", "a PC2 file holds positions only: --topology OBJ is needed for its faces");
+        return read_pc2(input, options.topology, options.fps);
+    }
+    if (ext == ".gltf" || ext == ".glb") return read_gltf_morph(input, options.fps);
+    if (ext == ".obj")
+        throw InputError(input, "", "a single OBJ is one frame: pass the folder holding one .obj per frame");
+    throw InputError(input, "", "unknown input type: expected a folder of .obj frames, a .pc2 or a .gltf/.glb");
+}
+
+}  // namespace
+
+MeshSequence load_animation(const std::string& input, const LoadOptions& options) {
+    if (!(options.fps > 0) || !std::isfinite(options.fps)) throw UsageError("fps must be a positive number");
+    MeshSequence seq = read_any(input, options);
+    validate(seq, input);
+    return seq;
+}
+
+void save_animation(const MeshSequence& seq, const std::string& output) {
+    const std::string ext = lower_extension(output);
+    if (ext == ".pc2") return write_pc2(seq, output);
+    if (ext == ".glb") return write_glb(seq, output);
+    // A folder named like a file would surprise: say what can be written instead.
+    if (ext == ".gltf" || ext == ".obj")
+        throw UsageError("cannot write " + output + ": write a .glb, a .pc2 or a folder of OBJ frames");
+    write_obj_sequence(seq, output);
+}
+
+}  // namespace motex
