@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "core/transition.h"
 
@@ -15,7 +16,9 @@ namespace motex {
 class MotionTexture {
 public:
     // Maps a .mtex file and validates it (magic, version, sizes, content hash, record ranges).
-    // Throws InputError naming the file and the offending offset.
+    // Throws InputError naming the file and the offending offset. The whole file is read
+    // once to check the hash. (The mapping is MAP_PRIVATE: replace .mtex files by rename,
+    // as write_file_atomic does, never by rewriting them in place.)
     static std::shared_ptr<const MotionTexture> open(const std::string& path);
     // Same, over bytes already in memory (`source` names them in errors).
     static std::shared_ptr<const MotionTexture> from_bytes(std::vector<uint8_t> bytes, const std::string& source);
@@ -36,12 +39,12 @@ public:
 
     // Draco buffers: each source frame's positions (a point cloud in topology vertex order),
     // and the topology mesh (faces + frame 0 positions) whose index buffer clients keep.
-    std::span<const uint8_t> encoded_frame(uint32_t f) const;
+    std::span<const uint8_t> encoded_frame(uint32_t f) const;   // throws std::out_of_range
     std::span<const uint8_t> encoded_topology() const { return encoded_topology_; }
 
     std::span<const float> cost_matrix() const { return cost_; }      // n x n row-major
     std::span<const Transition> transitions() const { return transitions_; }  // sorted by from
-    std::span<const Transition> transitions_from(uint32_t f) const;
+    std::span<const Transition> transitions_from(uint32_t f) const;   // throws std::out_of_range
     bool playable(uint32_t f) const { return playable_[f] != 0; }     // in the strongly connected set
 
     // Build parameters, statistics, source description, Draco settings (JSON object).
@@ -50,7 +53,8 @@ public:
     std::span<const uint8_t> bytes() const { return bytes_; }          // the whole .mtex image
     size_t size_bytes() const { return bytes_.size(); }
 
-    struct Storage;   // owner of the bytes (mmap or vector)
+    struct Storage;   // owner of the bytes (mmap or vector); defined in motion_texture.cpp
+    // Parses and validates the image `storage` holds (what open and from_bytes call).
     MotionTexture(std::shared_ptr<Storage> storage, const std::string& source);
 
 private:

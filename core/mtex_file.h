@@ -1,16 +1,31 @@
 // The .mtex container: writing it. Reading is MotionTexture::open.
 //
 // Layout (all little-endian, sections 64-byte aligned):
-//   header   magic "MOTEXTEX", u32 format version, u32 section count, u64 file size,
-//            16-byte content hash (XXH3-128 of every byte after the header)
-//   table    per section: u32 id, u32 reserved, u64 offset, u64 size
-//   sections META (JSON), TRIS (u32 x 3F), POS (f32 x 3VN), COST (f32 x N^2),
-//            TRNS (Transition records), TIDX (u32 x N+1), PLAY (u8 x N),
-//            FOFS (u64 x N+1), FDRC (Draco frame buffers), TDRC (Draco topology mesh)
+//   header   (40 bytes)
+//            0  magic "MOTEXTEX"
+//            8  u32 format version (kMtexFormatVersion)
+//            12 u32 section count
+//            16 u64 file size
+//            24 16-byte content hash: XXH3-128 (canonical big-endian bytes) of every byte
+//               after the header, i.e. table + sections + padding. Its hex is the texture's
+//               version; `tail -c +41 F.mtex | xxh128sum` prints it.
+//   table    at 40, per section 24 bytes: u32 id (fourcc, reads as text), u32 reserved (0),
+//            u64 offset (from file start), u64 size (unpadded). Padding between sections is 0.
+//   sections META (JSON object: "name", "fps", "params", "stats", "frame_count" F,
+//                  "vertex_count" V, plus whatever the builder adds)
+//            TRIS (u32 x 3T), POS (f32 x 3VF, frame-major), COST (f32 x F^2, row-major),
+//            TRNS (20-byte Transition records, sorted by (from, landing)),
+//            TIDX (u32 x F+1: transitions of frame f are TRNS[TIDX[f], TIDX[f+1]) ),
+//            PLAY (u8 x F, 0 or 1),
+//            FOFS (u64 x F+1: frame f's Draco buffer is FDRC[FOFS[f], FOFS[f+1]) ),
+//            FDRC (Draco frame buffers, concatenated), TDRC (Draco topology mesh)
+//   Readers ignore sections with unknown ids (room for additions within a version);
+//   any change to a known section's meaning bumps the format version.
 // See ARCHITECTURE.md for the versioning rules.
 #pragma once
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -19,6 +34,24 @@
 namespace motex {
 
 inline constexpr uint32_t kMtexFormatVersion = 1;
+
+// Layout constants shared by the writer (mtex_file.cpp) and the reader (motion_texture.cpp).
+namespace mtex_layout {
+inline constexpr char kMagic[8] = {'M', 'O', 'T', 'E', 'X', 'T', 'E', 'X'};
+inline constexpr size_t kHeaderSize = 40;
+inline constexpr size_t kHashOffset = 24;
+inline constexpr size_t kTableEntrySize = 24;
+inline constexpr size_t kAlign = 64;
+constexpr uint32_t fourcc(const char (&s)[5]) {
+    return uint32_t(uint8_t(s[0])) | uint32_t(uint8_t(s[1])) << 8 | uint32_t(uint8_t(s[2])) << 16 |
+           uint32_t(uint8_t(s[3])) << 24;
+}
+inline constexpr uint32_t kMeta = fourcc("META"), kTris = fourcc("TRIS"), kPos = fourcc("POS "),
+                          kCost = fourcc("COST"), kTrns = fourcc("TRNS"), kTidx = fourcc("TIDX"),
+                          kPlay = fourcc("PLAY"), kFofs = fourcc("FOFS"), kFdrc = fourcc("FDRC"),
+                          kTdrc = fourcc("TDRC");
+std::string fourcc_name(uint32_t id);   // "POS ", or hex when not printable
+}  // namespace mtex_layout
 
 // Everything a .mtex holds, owned, before serialization.
 struct MtexContents {
@@ -35,8 +68,12 @@ struct MtexContents {
     std::vector<uint8_t> encoded_topology;
 };
 
+// Throws UsageError when the contents are inconsistent (sizes, ranges, missing metadata).
+// META's "fps", "frame_count" and "vertex_count" are taken from the struct fields.
 std::vector<uint8_t> serialize_mtex(const MtexContents& contents);
-// Writes atomically: to PATH.tmp-XXXX in the same directory, fsync, rename. Throws std::runtime_error.
+// Writes atomically: to PATH.tmp-XXXXXX (mkstemp) in the same directory, fsync, rename over
+// PATH, fsync the directory. Readers that mapped the old file keep a valid mapping.
+// Throws std::runtime_error; the temp file is removed on failure.
 void write_file_atomic(const std::string& path, std::span<const uint8_t> bytes);
 
 }  // namespace motex

@@ -1,0 +1,233 @@
+// bench_compression: what each frame encoding costs and how much error it adds.
+//
+//   bench_compression [DATA_DIR]      (default: $MOTEX_SHARED_DATA, else ../shared/data
+//                                      next to the source tree; real data is skipped if absent)
+//
+// For a synthetic 5000-vertex mesh and, when present, the real OBJ sequences, prints a markdown
+// table: bytes per frame, bits per vertex per frame, max coordinate error relative to the
+// sequence's bbox diagonal, encode / decode time per frame, for
+//   raw float32, zlib float32 (libz loaded at run time: not linked into motex_core),
+//   Draco sequential point cloud (what .mtex stores and the daemon streams; speed 5 unless
+//   noted),
+//   Draco edgebreaker mesh (positions + connectivity every frame; reorders vertices).
+// Edgebreaker's error: its vertex order depends on the connectivity only, so a probe mesh with
+// the same faces and positions (i, 0, 0) decodes to the permutation (x of decoded vertex j is
+// its source index); each frame's decoded vertices are compared to their source vertices
+// through it. "connectivity only" is the same mesh with constant positions: the part of every
+// edgebreaker frame spent on faces again.
+#include <dlfcn.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/draco_codec.h"
+#include "core/io/load_animation.h"
+#include "core/mesh_sequence.h"
+
+namespace fs = std::filesystem;
+using namespace motex;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+MeshSequence synthetic_mesh() {
+    // A 100 x 50 wavy tube: smooth like a real surface, 5000 vertices.
+    MeshSequence s;
+    s.name = "synthetic tube (5000 v)";
+    const uint32_t w = 100, h = 50;
+    s.vertex_count = w * h;
+    s.frame_count = 8;
+    for (uint32_t f = 0; f < s.frame_count; ++f)
+        for (uint32_t y = 0; y < h; ++y)
+            for (uint32_t x = 0; x < w; ++x) {
+                const float a = 6.2831853f * float(x) / float(w), t = 0.2f * float(f);
+                const float r = 0.5f + 0.05f * std::sin(3 * a + t) * std::cos(0.3f * float(y) + t);
+                s.positions.insert(s.positions.end(), {r * std::cos(a), 0.04f * float(y), r * std::sin(a)});
+            }
+    for (uint32_t y = 0; y + 1 < h; ++y)
+        for (uint32_t x = 0; x < w; ++x) {
+            const uint32_t a = y * w + x, b = y * w + (x + 1) % w, c = a + w, d = b + w;
+            s.triangles.insert(s.triangles.end(), {a, b, d, a, d, c});
+        }
+    return s;
+}
+
+struct Row {
+    std::string method;
+    int bits = 0;
+    double bytes = 0, enc_us = 0, dec_us = 0, max_err = 0;   // bytes, times: per frame
+    bool has_error = true;
+};
+
+// Best of 3 runs: the machine is shared, and the minimum is the least noisy estimate.
+template <class F>
+double time_us(F&& f) {
+    double best = 1e300;
+    for (int rep = 0; rep < 3; ++rep) {
+        const auto t0 = Clock::now();
+        f();
+        best = std::min(best, std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+    }
+    return best;
+}
+
+// zlib through dlopen: motex_core does not link it, and the bench only needs two calls.
+struct Zlib {
+    using Compress2 = int (*)(unsigned char*, unsigned long*, const unsigned char*, unsigned long, int);
+    using Uncompress = int (*)(unsigned char*, unsigned long*, const unsigned char*, unsigned long);
+    using Bound = unsigned long (*)(unsigned long);
+    Compress2 compress2 = nullptr;
+    Uncompress uncompress = nullptr;
+    Bound bound = nullptr;
+    Zlib() {
+        void* h = dlopen("libz.so.1", RTLD_NOW | RTLD_LOCAL);
+        if (!h) return;
+        compress2 = reinterpret_cast<Compress2>(dlsym(h, "compress2"));
+        uncompress = reinterpret_cast<Uncompress>(dlsym(h, "uncompress"));
+        bound = reinterpret_cast<Bound>(dlsym(h, "compressBound"));
+    }
+    bool ok() const { return compress2 && uncompress && bound; }
+};
+
+std::vector<Row> measure(const MeshSequence& seq, const Zlib& zlib) {
+    const uint32_t n = seq.vertex_count, frames = seq.frame_count;
+    const double diag = bounds(seq).diagonal();
+    const size_t floats = size_t(n) * 3;
+    std::vector<Row> rows;
+
+    rows.push_back({"raw float32", 0, double(floats * 4), 0, 0, 0, true});
+
+    if (zlib.ok()) {
+        Row r{"zlib -6 float32", 0};
+        std::vector<unsigned char> out(zlib.bound(floats * 4));
+        std::vector<float> back(floats);
+        for (uint32_t f = 0; f < frames; ++f) {
+            unsigned long len = out.size();
+            r.enc_us += time_us([&] {
+                zlib.compress2(out.data(), &len, reinterpret_cast<const unsigned char*>(seq.frame(f)), floats * 4, 6);
+            });
+            r.bytes += double(len);
+            unsigned long back_len = floats * 4;
+            r.dec_us += time_us([&] { zlib.uncompress(reinterpret_cast<unsigned char*>(back.data()), &back_len, out.data(), len); });
+        }
+        r.bytes /= frames, r.enc_us /= frames, r.dec_us /= frames;
+        rows.push_back(r);
+    }
+
+    const int bit_levels[] = {10, 11, 12, 14, 16};
+    struct Variant { int bits, speed; };
+    std::vector<Variant> variants;
+    for (int bits : bit_levels) variants.push_back({bits, 5});
+    variants.push_back({14, 0});
+    variants.push_back({14, 10});
+    for (const Variant v : variants) {
+        Row r{"Draco sequential point cloud" + std::string(v.speed != 5 ? ", speed " + std::to_string(v.speed) : ""), v.bits};
+        DracoSettings s;
+        s.quantization_bits = v.bits;
+        s.speed = v.speed;
+        for (uint32_t f = 0; f < frames; ++f) {
+            std::vector<uint8_t> enc;
+            r.enc_us += time_us([&] { enc = encode_frame(seq.frame(f), n, s); });
+            std::vector<float> dec;
+            r.dec_us += time_us([&] { dec = decode_positions(enc); });
+            r.bytes += double(enc.size());
+            for (size_t i = 0; i < floats; ++i) r.max_err = std::max(r.max_err, double(std::fabs(dec[i] - seq.frame(f)[i])));
+        }
+        r.bytes /= frames, r.enc_us /= frames, r.dec_us /= frames, r.max_err /= diag;
+        rows.push_back(r);
+    }
+
+    if (seq.triangles.empty()) return rows;
+    // The probe: decoded vertex j came from source vertex round(x_j).
+    std::vector<float> probe(floats, 0.f);
+    for (uint32_t i = 0; i < n; ++i) probe[3 * size_t(i)] = float(i);
+    DracoSettings ps;
+    ps.quantization_bits = 24;
+    const DecodedMesh pm = decode_mesh(encode_mesh_edgebreaker(probe.data(), n, seq.triangles, ps));
+    std::vector<uint32_t> source_of(pm.positions.size() / 3);
+    for (size_t j = 0; j < source_of.size(); ++j) source_of[j] = uint32_t(std::lround(pm.positions[3 * j]));
+    if (source_of.size() != n)
+        std::fprintf(stderr, "%s: edgebreaker decodes %zu vertices for %u\n", seq.name.c_str(), source_of.size(), n);
+
+    for (int bits : bit_levels) {
+        Row r{"Draco edgebreaker mesh", bits};
+        DracoSettings s;
+        s.quantization_bits = bits;
+        for (uint32_t f = 0; f < frames; ++f) {
+            std::vector<uint8_t> enc;
+            r.enc_us += time_us([&] { enc = encode_mesh_edgebreaker(seq.frame(f), n, seq.triangles, s); });
+            DecodedMesh dec;
+            r.dec_us += time_us([&] { dec = decode_mesh(enc); });
+            r.bytes += double(enc.size());
+            if (dec.positions.size() != pm.positions.size()) {
+                std::fprintf(stderr, "%s: edgebreaker vertex count differs between frames\n", seq.name.c_str());
+                std::exit(1);
+            }
+            for (size_t j = 0; j < source_of.size(); ++j)
+                for (int c = 0; c < 3; ++c)
+                    r.max_err = std::max(r.max_err, double(std::fabs(dec.positions[3 * j + c] -
+                                                                     seq.frame(f)[3 * size_t(source_of[j]) + c])));
+        }
+        r.bytes /= frames, r.enc_us /= frames, r.dec_us /= frames, r.max_err /= diag;
+        rows.push_back(r);
+    }
+    {
+        std::vector<float> flat(floats, 0.f);
+        Row r{"Draco edgebreaker, connectivity only", 14};
+        r.has_error = false;
+        DracoSettings s;
+        r.bytes = double(encode_mesh_edgebreaker(flat.data(), n, seq.triangles, s).size());
+        rows.push_back(r);
+    }
+    return rows;
+}
+
+void print(const MeshSequence& seq, const std::vector<Row>& rows) {
+    std::printf("\n### %s: %u vertices, %zu faces, %u frames measured\n\n", seq.name.c_str(), seq.vertex_count,
+                seq.triangles.size() / 3, seq.frame_count);
+    std::printf("| encoding | bits | bytes/frame | bits/vertex | max error / bbox diag | encode us | decode us |\n");
+    std::printf("|---|---:|---:|---:|---:|---:|---:|\n");
+    for (const Row& r : rows) {
+        char bits[8] = "-", err[32] = "-", enc[32] = "-", dec[32] = "-";
+        if (r.bits) std::snprintf(bits, sizeof bits, "%d", r.bits);
+        if (r.has_error) std::snprintf(err, sizeof err, r.max_err == 0 ? "0" : "%.2e", r.max_err);
+        if (r.enc_us > 0) std::snprintf(enc, sizeof enc, "%.0f", r.enc_us);
+        if (r.dec_us > 0) std::snprintf(dec, sizeof dec, "%.0f", r.dec_us);
+        std::printf("| %s | %s | %.0f | %.2f | %s | %s | %s |\n", r.method.c_str(), bits, r.bytes,
+                    r.bytes * 8 / seq.vertex_count, err, enc, dec);
+    }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    fs::path data;
+    if (argc > 1) data = argv[1];
+    else if (const char* env = std::getenv("MOTEX_SHARED_DATA")) data = env;
+    else data = fs::path(__FILE__).parent_path().parent_path() / ".." / "shared" / "data";
+
+    const Zlib zlib;
+    if (!zlib.ok()) std::printf("(zlib: libz.so.1 not loadable, rows skipped)\n");
+
+    const MeshSequence synth = synthetic_mesh();
+    print(synth, measure(synth, zlib));
+
+    for (const char* name : {"horse-gallop", "pdance"}) {
+        const fs::path dir = data / name;
+        if (!fs::exists(dir)) {
+            std::printf("\n(%s: %s absent, skipped)\n", name, dir.string().c_str());
+            continue;
+        }
+        MeshSequence seq = load_animation(dir.string(), LoadOptions{});
+        seq.name = name;
+        print(seq, measure(seq, zlib));
+    }
+    return 0;
+}

@@ -1,0 +1,194 @@
+#include "core/mtex_file.h"
+
+#include <algorithm>
+#include <bit>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fcntl.h>
+#include <filesystem>
+#include <stdexcept>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "core/content_hash.h"
+#include "core/error.h"
+
+namespace motex {
+
+static_assert(std::endian::native == std::endian::little, ".mtex records are written as in memory");
+
+namespace mtex_layout {
+std::string fourcc_name(uint32_t id) {
+    std::string s(4, ' ');
+    for (int i = 0; i < 4; ++i) {
+        const char c = char((id >> (8 * i)) & 0xff);
+        if (c < 0x20 || c > 0x7e) {
+            char hex[16];
+            std::snprintf(hex, sizeof hex, "0x%08x", id);
+            return hex;
+        }
+        s[size_t(i)] = c;
+    }
+    return s;
+}
+}  // namespace mtex_layout
+
+namespace {
+
+using namespace mtex_layout;
+
+size_t align_up(size_t v) { return (v + kAlign - 1) / kAlign * kAlign; }
+
+template <class T>
+void put(std::vector<uint8_t>& out, size_t at, const T& v) {
+    std::memcpy(out.data() + at, &v, sizeof v);
+}
+
+void check_contents(const MtexContents& c) {
+    const auto need = [](bool ok, const std::string& what) {
+        if (!ok) throw UsageError("serialize_mtex: " + what);
+    };
+    const size_t F = c.frame_count, V = c.vertex_count;
+    need(F > 0, "no frames");
+    need(V > 0, "no vertices");
+    need(std::isfinite(c.fps) && c.fps > 0, "fps must be positive");
+    need(c.metadata.is_object(), "metadata must be a JSON object");
+    need(c.metadata.contains("name") && c.metadata["name"].is_string(), "metadata lacks a \"name\" string");
+    for (const char* k : {"params", "stats"})
+        need(c.metadata.contains(k), std::string("metadata lacks \"") + k + "\"");
+    need(c.triangles.size() % 3 == 0, "triangle index count is not a multiple of 3");
+    need(std::all_of(c.triangles.begin(), c.triangles.end(), [&](uint32_t v) { return v < V; }),
+         "triangle index out of range");
+    need(c.positions.size() == F * V * 3, "positions size != frame_count * vertex_count * 3");
+    need(c.cost.size() == F * F, "cost size != frame_count^2");
+    need(c.playable.size() == F, "playable size != frame_count");
+    need(c.encoded_frames.size() == F, "encoded_frames size != frame_count");
+    for (const Transition& t : c.transitions)
+        need(t.from < F && t.landing < F && t.steps >= 1 && uint8_t(t.kind) <= uint8_t(TransitionKind::Blend),
+             "transition " + std::to_string(t.from) + "->" + std::to_string(t.landing) + " is invalid");
+}
+
+struct Section {
+    uint32_t id;
+    std::vector<std::span<const uint8_t>> parts;   // concatenated
+    size_t size() const {
+        size_t n = 0;
+        for (auto p : parts) n += p.size();
+        return n;
+    }
+};
+
+template <class T>
+std::span<const uint8_t> raw(const std::vector<T>& v) {
+    return {reinterpret_cast<const uint8_t*>(v.data()), v.size() * sizeof(T)};
+}
+
+}  // namespace
+
+std::vector<uint8_t> serialize_mtex(const MtexContents& c) {
+    check_contents(c);
+    const uint32_t F = c.frame_count;
+
+    nlohmann::json meta = c.metadata;
+    meta["fps"] = c.fps;
+    meta["frame_count"] = c.frame_count;
+    meta["vertex_count"] = c.vertex_count;
+    const std::string meta_text = meta.dump();
+
+    std::vector<Transition> trns = c.transitions;
+    std::stable_sort(trns.begin(), trns.end(), [](const Transition& a, const Transition& b) {
+        return a.from != b.from ? a.from < b.from : a.landing < b.landing;
+    });
+    std::vector<uint32_t> tidx(size_t(F) + 1, 0);
+    for (const Transition& t : trns) ++tidx[size_t(t.from) + 1];
+    for (size_t f = 0; f < F; ++f) tidx[f + 1] += tidx[f];
+
+    std::vector<uint64_t> fofs(size_t(F) + 1, 0);
+    for (size_t f = 0; f < F; ++f) fofs[f + 1] = fofs[f] + c.encoded_frames[f].size();
+    Section fdrc{kFdrc, {}};
+    for (const auto& b : c.encoded_frames) fdrc.parts.push_back(raw(b));
+
+    const std::vector<Section> sections = {
+        {kMeta, {{reinterpret_cast<const uint8_t*>(meta_text.data()), meta_text.size()}}},
+        {kTris, {raw(c.triangles)}},
+        {kPos, {raw(c.positions)}},
+        {kCost, {raw(c.cost)}},
+        {kTrns, {raw(trns)}},
+        {kTidx, {raw(tidx)}},
+        {kPlay, {raw(c.playable)}},
+        {kFofs, {raw(fofs)}},
+        fdrc,
+        {kTdrc, {raw(c.encoded_topology)}},
+    };
+
+    // Lay out: header, table, then each section at the next 64-byte boundary.
+    std::vector<size_t> offsets;
+    size_t end = kHeaderSize + sections.size() * kTableEntrySize;
+    for (const Section& s : sections) {
+        offsets.push_back(align_up(end));
+        end = offsets.back() + s.size();
+    }
+    std::vector<uint8_t> out(end, 0);
+
+    std::memcpy(out.data(), kMagic, sizeof kMagic);
+    put(out, 8, kMtexFormatVersion);
+    put(out, 12, uint32_t(sections.size()));
+    put(out, 16, uint64_t(end));
+    for (size_t i = 0; i < sections.size(); ++i) {
+        const size_t e = kHeaderSize + i * kTableEntrySize;
+        put(out, e, sections[i].id);
+        put(out, e + 4, uint32_t(0));
+        put(out, e + 8, uint64_t(offsets[i]));
+        put(out, e + 16, uint64_t(sections[i].size()));
+        size_t at = offsets[i];
+        for (auto part : sections[i].parts) {
+            if (!part.empty()) std::memcpy(out.data() + at, part.data(), part.size());
+            at += part.size();
+        }
+    }
+    const ContentHash h = content_hash(std::span<const uint8_t>(out).subspan(kHeaderSize));
+    std::memcpy(out.data() + kHashOffset, h.bytes.data(), h.bytes.size());
+    return out;
+}
+
+void write_file_atomic(const std::string& path, std::span<const uint8_t> bytes) {
+    namespace fs = std::filesystem;
+    const auto sys_error = [](const std::string& what) {
+        return std::runtime_error(what + ": " + std::strerror(errno));
+    };
+    std::string tmp = path + ".tmp-XXXXXX";
+    int fd = ::mkstemp(tmp.data());
+    if (fd < 0) throw sys_error("cannot create a temporary file next to " + path);
+    // Captures errno first: close and unlink may change it.
+    const auto fail = [&](const std::string& what) {
+        const std::runtime_error e = sys_error(what);
+        if (fd >= 0) ::close(fd);
+        ::unlink(tmp.c_str());
+        throw e;
+    };
+    ::fchmod(fd, 0644);   // mkstemp makes 0600; a texture is not a secret
+    size_t done = 0;
+    while (done < bytes.size()) {
+        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) fail("cannot write " + tmp);
+        done += size_t(n);
+    }
+    if (::fsync(fd) != 0) fail("cannot fsync " + tmp);
+    const int rc = ::close(fd);
+    fd = -1;
+    if (rc != 0) fail("cannot close " + tmp);
+    if (::rename(tmp.c_str(), path.c_str()) != 0) fail("cannot rename " + tmp + " to " + path);
+    // The rename is durable only once the directory entry is on disk.
+    fs::path dir = fs::path(path).parent_path();
+    if (dir.empty()) dir = ".";
+    const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (dfd >= 0) {
+        ::fsync(dfd);
+        ::close(dfd);
+    }
+}
+
+}  // namespace motex
