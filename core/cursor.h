@@ -2,6 +2,7 @@
 // holding the same texture version. ~60 characters of base64url, checksummed.
 #pragma once
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 
@@ -11,6 +12,10 @@ namespace motex {
 
 inline constexpr uint32_t kNoFrame = 0xFFFFFFFFu;
 
+inline constexpr uint8_t kCursorCutLanding = 1;   // next frame is a cut's landing (starts a transition)
+inline constexpr uint8_t kCursorLanding = 2;      // next frame is the landing of `transition`
+inline constexpr uint8_t kCursorOnDemand = 4;     // `transition` was asked for on demand
+
 // The next item playback will emit at stream index `index`.
 struct Cursor {
     uint64_t texture = 0;        // MotionTexture::version_id()
@@ -19,9 +24,15 @@ struct Cursor {
     uint32_t frame = 0;          // next source frame (when step == 0)
     Transition transition;       // active transition (when step > 0)
     uint16_t step = 0;           // 0: next is source `frame`; k: next is synthesized frame k of `transition`
-    uint8_t flags = 0;           // bit 0: next frame starts a transition (a cut's landing)
+    uint8_t flags = 0;           // kCursor* bits below
+    uint16_t run = 0;            // normal (frame to frame + 1) steps that led to `frame`, capped
     uint32_t pending = kNoFrame; // on-demand transition target not yet started
-    bool operator==(const Cursor&) const = default;
+    // Equal when they resume at the same state (a transition's cost and weight are not state).
+    bool operator==(const Cursor& o) const {
+        return texture == o.texture && seed == o.seed && index == o.index && frame == o.frame &&
+               step == o.step && flags == o.flags && run == o.run && pending == o.pending &&
+               transition.same_path(o.transition);
+    }
 };
 
 std::string encode_cursor(const Cursor& c);

@@ -1,37 +1,55 @@
 // Synthesized transition frames: cubic Hermite splines and cross-blends, and the choice of
-// their length by measurement (the smallest number of steps whose frames keep acceleration and
-// motion reversals within the source's own range).
+// their length by measurement: the fewest steps whose frames, joined to the source frames on
+// both sides, keep acceleration and motion reversals within the source's own range
+// (core/motion_stats.h defines both measures).
 #pragma once
 #include <cstdint>
 #include <vector>
 
 #include "core/frame_view.h"
+#include "core/motion_stats.h"
 #include "core/transition.h"
 
 namespace motex {
 
-// Limits a synthesized transition must respect, measured on the frames it produces including
-// the joins with the source frames on both sides. Derived from the source (see motion_stats.h).
+enum class TransitionMode : uint8_t {
+    Auto = 0,    // per transition, whichever of spline and blend measures better
+    Spline = 1,
+    Blend = 2,
+};
+const char* to_string(TransitionMode m);
+
 struct MorphLimits {
     float max_accel = 0;        // largest vertex second difference allowed
     float max_flip_share = 0;   // largest share of moving vertices allowed to reverse in one step
-    float moving_speed = 0;     // speed above which a vertex counts as moving
+    float moving_speed = 0;
     uint16_t max_steps = 64;    // longest transition considered
 };
+MorphLimits morph_limits(const MotionStats& stats, float accel_budget, float flip_margin, int max_steps);
 
-// Frames `1 .. t.steps-1` of a transition, frame-major xyz (t.steps - 1 frames).
+// Whether frames of `t` can be formed from `src` (ranges; blends need both windows).
+bool feasible(const FrameView& src, const Transition& t);
+// Frames 1 .. t.steps-1, frame-major xyz, written to out (size (steps-1) * vertices * 3).
+void synthesize(const FrameView& src, const Transition& t, float* out);
 std::vector<float> synthesize(const FrameView& src, const Transition& t);
 
-// Picks steps (and, for TransitionKind::Cut requests, whether a cut suffices) for leaving `from`
-// and landing on `landing`, trying `kinds` in order of preference. Returns false if no length
-// up to limits.max_steps meets the limits; `out` then holds the best found.
 struct MorphPlan {
     Transition transition;
-    float max_accel = 0;
+    float max_accel = 0;       // over the joined chain from-1 .. landing+1
     float flip_share = 0;
     bool within_limits = false;
 };
-MorphPlan plan_transition(const FrameView& src, uint32_t from, uint32_t landing, TransitionKind kind,
-                          const MorphLimits& limits);
+
+// Measures `t` over the chain x[from-1], x[from], synthesized..., x[landing], x[landing+1].
+MorphPlan measure(const FrameView& src, const Transition& t, const MorphLimits& limits);
+
+// Leaves `from` and lands exactly on `landing` (on-demand transitions).
+MorphPlan plan_to(const FrameView& src, uint32_t from, uint32_t landing, TransitionMode mode,
+                  const MorphLimits& limits);
+// Leaves `from`, matched with frame `match` (cost(from, match) is low): lands on match + steps,
+// so the animation keeps its timing through the transition (graph transitions). The landing is
+// never the last frame, so playback always continues normally after it.
+MorphPlan plan_matched(const FrameView& src, uint32_t from, uint32_t match, TransitionMode mode,
+                       const MorphLimits& limits);
 
 }  // namespace motex

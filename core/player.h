@@ -8,6 +8,7 @@
 #include "core/cursor.h"
 #include "core/morph_cache.h"
 #include "core/motion_texture.h"
+#include "core/playback_params.h"
 
 namespace motex {
 
@@ -43,6 +44,7 @@ private:
     std::shared_ptr<const MotionTexture> texture_;
     std::shared_ptr<MorphCache> cache_;
     std::shared_ptr<const MorphFrames> morph_;   // frames of the active transition
+    PlaybackParams params_;
     Cursor state_;
     PlayedFrame out_;
 };

@@ -24,6 +24,10 @@ struct Transition {
     float cost = 0;         // cost-matrix value that selected it (lower is smoother)
     float weight = 1;       // relative probability among the choices at `from`
     uint32_t synthesized() const { return steps - 1u; }
+    // Same frames played (cost and weight aside).
+    bool same_path(const Transition& o) const {
+        return from == o.from && landing == o.landing && steps == o.steps && kind == o.kind;
+    }
 };
 static_assert(sizeof(Transition) == 20, "Transition is a file record");
 

@@ -2,6 +2,7 @@ find_package(Catch2 REQUIRED)
 include(Catch)
 # One test binary per component file: tests/test_<component>.cpp.
 file(GLOB MOTEX_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+list(FILTER MOTEX_TEST_SOURCES EXCLUDE REGEX "/test_(main|support)\\.cpp$")
 add_library(motex_test_main STATIC test_main.cpp test_support.cpp)
 target_link_libraries(motex_test_main PUBLIC Catch2::Catch2 motex_core motex_proto)
 target_compile_definitions(motex_test_main PUBLIC

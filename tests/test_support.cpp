@@ -66,3 +66,26 @@ std::string read_text(const fs::path& p) {
 }
 
 }  // namespace motex::test
+
+#include <map>
+#include <mutex>
+
+#include "core/demo.h"
+
+namespace motex::test {
+
+std::shared_ptr<const MotionTexture> build_in_memory(const MeshSequence& seq, const BuildParams& params) {
+    return MotionTexture::from_bytes(serialize_mtex(build_texture(seq, params)), seq.name + ".mtex");
+}
+
+std::shared_ptr<const MotionTexture> demo_texture(const std::string& name, int frames, const BuildParams& params) {
+    static std::mutex m;
+    static std::map<std::string, std::shared_ptr<const MotionTexture>> cache;
+    const std::string key = name + "/" + std::to_string(frames) + "/" + to_json(params).dump();
+    std::lock_guard lock(m);
+    auto& slot = cache[key];
+    if (!slot) slot = build_in_memory(make_demo(name, frames), params);
+    return slot;
+}
+
+}  // namespace motex::test

@@ -29,3 +29,18 @@ RunResult run(const std::string& command);
 std::string read_text(const std::filesystem::path& p);
 
 }  // namespace motex::test
+
+#include <memory>
+
+#include "core/build.h"
+#include "core/motion_texture.h"
+
+namespace motex::test {
+
+// A demo animation built into an in-memory texture (cached per name/frames within a test binary).
+std::shared_ptr<const MotionTexture> demo_texture(const std::string& name, int frames = 0,
+                                                  const BuildParams& params = {});
+// Any sequence built into an in-memory texture.
+std::shared_ptr<const MotionTexture> build_in_memory(const MeshSequence& seq, const BuildParams& params = {});
+
+}  // namespace motex::test

@@ -1,0 +1,53 @@
+// motex info FILE.mtex [--json]
+#include <cstdio>
+
+#include "cli/commands.h"
+#include "core/motion_texture.h"
+
+namespace motex::cli {
+
+nlohmann::json describe(const MotionTexture& t) {
+    nlohmann::json transitions = nlohmann::json::array();
+    for (const Transition& x : t.transitions())
+        transitions.push_back({{"from", x.from}, {"landing", x.landing}, {"steps", x.steps},
+                               {"kind", to_string(x.kind)}, {"cost", x.cost}, {"weight", x.weight}});
+    uint32_t playable = 0;
+    for (uint32_t f = 0; f < t.frame_count(); ++f) playable += t.playable(f);
+    return {{"name", t.name()},       {"version", t.version()},   {"frames", t.frame_count()},
+            {"vertices", t.vertex_count()}, {"faces", t.triangles().size() / 3}, {"fps", t.fps()},
+            {"bytes", t.size_bytes()}, {"playable_frames", playable}, {"transitions", transitions},
+            {"metadata", t.metadata()}};
+}
+
+void add_info(CLI::App& app) {
+    auto file = std::make_shared<std::string>();
+    auto json = std::make_shared<bool>(false);
+    auto* cmd = app.add_subcommand("info", "Describe a .mtex file");
+    cmd->add_option("FILE", *file, ".mtex file")->required();
+    cmd->add_flag("--json", *json, "machine-readable output");
+    cmd->callback([file, json] {
+        auto t = MotionTexture::open(*file);
+        nlohmann::json d = describe(*t);
+        if (*json) {
+            std::printf("%s\n", d.dump(2).c_str());
+            return;
+        }
+        const auto& st = t->metadata().value("stats", nlohmann::json::object());
+        std::printf("%s  version %s\n", t->name().c_str(), t->version().c_str());
+        std::printf("  %u frames x %u vertices, %zu faces, %.3g fps, %.1f KiB\n", t->frame_count(), t->vertex_count(),
+                    t->triangles().size() / 3, t->fps(), t->size_bytes() / 1024.0);
+        std::printf("  playable frames: %u of %u\n", d["playable_frames"].get<uint32_t>(), t->frame_count());
+        std::printf("  transitions: %zu at %d locations (%d cuts, %d splines, %d blends, %d synthesized frames)\n",
+                    t->transitions().size(), st.value("locations", 0), st.value("cuts", 0), st.value("splines", 0),
+                    st.value("blends", 0), st.value("synthesized_frames", 0));
+        for (const Transition& x : t->transitions())
+            std::printf("    %5u -> %-5u %-6s %3u steps  cost %.3g\n", x.from, x.landing, to_string(x.kind), x.steps,
+                        x.cost);
+        std::printf("  draco: %.2f bits/vertex/frame (%d-bit quantization)\n", st.value("bits_per_vertex", 0.0),
+                    t->metadata().value("draco", nlohmann::json::object()).value("quantization_bits", 0));
+        std::printf("  build: %.2f s (cost matrix %.2f s)\n", st.value("build_seconds", 0.0),
+                    st.value("cost_matrix_seconds", 0.0));
+    });
+}
+
+}  // namespace motex::cli

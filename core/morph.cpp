@@ -1,0 +1,184 @@
+#include "core/morph.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace motex {
+
+const char* to_string(TransitionMode m) {
+    switch (m) {
+        case TransitionMode::Auto: return "auto";
+        case TransitionMode::Spline: return "spline";
+        case TransitionMode::Blend: return "blend";
+    }
+    return "?";
+}
+
+MorphLimits morph_limits(const MotionStats& stats, float accel_budget, float flip_margin, int max_steps) {
+    MorphLimits l;
+    l.max_accel = accel_budget * stats.max_accel;
+    l.max_flip_share = stats.max_flip_share + flip_margin;
+    l.moving_speed = stats.moving_speed;
+    l.max_steps = uint16_t(std::clamp(max_steps, 1, 1000));
+    return l;
+}
+
+bool feasible(const FrameView& src, const Transition& t) {
+    const uint32_t n = src.frame_count;
+    if (t.from >= n || t.landing >= n || t.steps == 0) return false;
+    switch (t.kind) {
+        case TransitionKind::Cut: return t.steps == 1;
+        case TransitionKind::Spline: return t.steps >= 2;
+        case TransitionKind::Blend:
+            // frames from+1 .. from+steps-1 and landing-steps+1 .. landing-1 must exist
+            return t.steps >= 2 && t.from + t.steps - 1 < n && t.landing + 1 >= t.steps;
+    }
+    return false;
+}
+
+namespace {
+
+// Per-step velocity leaving `f` as the viewer saw it arrive (backward difference).
+inline float velocity_in(const FrameView& src, uint32_t f, uint32_t i) {
+    if (f == 0) return src.frame(1)[i] - src.frame(0)[i];
+    return src.frame(f)[i] - src.frame(f - 1)[i];
+}
+// Per-step velocity the animation continues with after `f` (forward difference).
+inline float velocity_out(const FrameView& src, uint32_t f, uint32_t i) {
+    if (f + 1 >= src.frame_count) return src.frame(f)[i] - src.frame(f - 1)[i];
+    return src.frame(f + 1)[i] - src.frame(f)[i];
+}
+
+}  // namespace
+
+void synthesize(const FrameView& src, const Transition& t, float* out) {
+    const size_t m = src.floats_per_frame();
+    const uint32_t T = t.steps;
+    if (t.kind == TransitionKind::Spline) {
+        const float* p0 = src.frame(t.from);
+        const float* p1 = src.frame(t.landing);
+        for (uint32_t k = 1; k < T; ++k) {
+            const float u = float(k) / float(T), u2 = u * u, u3 = u2 * u;
+            const float h00 = 2 * u3 - 3 * u2 + 1, h10 = (u3 - 2 * u2 + u) * float(T);
+            const float h01 = -2 * u3 + 3 * u2, h11 = (u3 - u2) * float(T);
+            float* o = out + (k - 1) * m;
+            for (size_t i = 0; i < m; ++i)
+                o[i] = h00 * p0[i] + h10 * velocity_in(src, t.from, uint32_t(i)) + h01 * p1[i] +
+                       h11 * velocity_out(src, t.landing, uint32_t(i));
+        }
+    } else if (t.kind == TransitionKind::Blend) {
+        for (uint32_t k = 1; k < T; ++k) {
+            const float s = float(k) / float(T), w = s * s * (3 - 2 * s);   // smoothstep
+            const float* a = src.frame(t.from + k);
+            const float* b = src.frame(t.landing - T + k);
+            float* o = out + (k - 1) * m;
+            for (size_t i = 0; i < m; ++i) o[i] = (1 - w) * a[i] + w * b[i];
+        }
+    }
+}
+
+std::vector<float> synthesize(const FrameView& src, const Transition& t) {
+    std::vector<float> out(size_t(t.steps > 0 ? t.steps - 1 : 0) * src.floats_per_frame());
+    synthesize(src, t, out.data());
+    return out;
+}
+
+MorphPlan measure(const FrameView& src, const Transition& t, const MorphLimits& limits) {
+    MorphPlan plan;
+    plan.transition = t;
+    std::vector<float> mid = synthesize(src, t);
+    const size_t m = src.floats_per_frame();
+    // The chain the viewer sees around the transition.
+    std::vector<const float*> chain;
+    if (t.from > 0) chain.push_back(src.frame(t.from - 1));
+    chain.push_back(src.frame(t.from));
+    for (uint32_t k = 1; k < t.steps; ++k) chain.push_back(mid.data() + (k - 1) * m);
+    chain.push_back(src.frame(t.landing));
+    if (t.landing + 1 < src.frame_count) chain.push_back(src.frame(t.landing + 1));
+    plan.within_limits = true;
+    for (size_t i = 1; i + 1 < chain.size(); ++i) {
+        float acc = max_second_difference(chain[i - 1], chain[i], chain[i + 1], src.vertex_count);
+        float flips = flip_share(chain[i - 1], chain[i], chain[i + 1], src.vertex_count, limits.moving_speed);
+        plan.max_accel = std::max(plan.max_accel, acc);
+        plan.flip_share = std::max(plan.flip_share, flips);
+        if (acc > limits.max_accel || flips > limits.max_flip_share) plan.within_limits = false;
+    }
+    return plan;
+}
+
+namespace {
+
+// How far a plan is over its limits (0 when within): to pick the least bad when none fits.
+float excess(const MorphPlan& p, const MorphLimits& l) {
+    float a = l.max_accel > 0 ? p.max_accel / l.max_accel : p.max_accel;
+    float f = p.flip_share - l.max_flip_share;
+    return std::max(0.0f, a - 1.0f) + std::max(0.0f, f) * 10.0f;
+}
+
+// Tries cut, then for each length the kinds `mode` allows; the shortest length that fits wins,
+// and between kinds at that length the one with the lower acceleration.
+template <class LandingFor>
+MorphPlan search(const FrameView& src, uint32_t from, TransitionMode mode, const MorphLimits& limits,
+                 LandingFor landing_for) {
+    MorphPlan best;
+    float best_excess = std::numeric_limits<float>::max();
+    bool have = false;
+    auto consider = [&](const Transition& t) -> bool {
+        if (!feasible(src, t)) return false;
+        MorphPlan p = measure(src, t, limits);
+        float e = excess(p, limits);
+        if (!have || e < best_excess || (e == best_excess && p.max_accel < best.max_accel)) {
+            best = p;
+            best_excess = e;
+            have = true;
+        }
+        return p.within_limits;
+    };
+    for (uint32_t steps = 1; steps <= limits.max_steps; ++steps) {
+        int64_t landing = landing_for(steps);
+        if (landing < 0 || landing >= int64_t(src.frame_count)) continue;
+        Transition t;
+        t.from = from;
+        t.landing = uint32_t(landing);
+        t.steps = uint16_t(steps);
+        bool fit = false;
+        if (steps == 1) {
+            t.kind = TransitionKind::Cut;
+            fit = consider(t);
+        } else {
+            if (mode != TransitionMode::Blend) {
+                t.kind = TransitionKind::Spline;
+                fit |= consider(t);
+            }
+            if (mode != TransitionMode::Spline) {
+                t.kind = TransitionKind::Blend;
+                fit |= consider(t);
+            }
+        }
+        if (fit) break;   // `best` holds the better-measuring kind at this length
+    }
+    if (!have) {
+        best.transition.from = from;
+        best.within_limits = false;
+    }
+    return best;
+}
+
+}  // namespace
+
+MorphPlan plan_to(const FrameView& src, uint32_t from, uint32_t landing, TransitionMode mode,
+                  const MorphLimits& limits) {
+    return search(src, from, mode, limits, [&](uint32_t) { return int64_t(landing); });
+}
+
+MorphPlan plan_matched(const FrameView& src, uint32_t from, uint32_t match, TransitionMode mode,
+                       const MorphLimits& limits) {
+    // Landing needs a successor: the join after it is part of what was measured.
+    return search(src, from, mode, limits, [&](uint32_t steps) {
+        int64_t landing = int64_t(match) + steps;
+        return landing + 1 < int64_t(src.frame_count) ? landing : -1;
+    });
+}
+
+}  // namespace motex

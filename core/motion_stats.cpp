@@ -1,0 +1,75 @@
+#include "core/motion_stats.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace motex {
+
+float max_second_difference(const float* a, const float* b, const float* c, uint32_t vertex_count) {
+    float best = 0;
+    for (uint32_t v = 0; v < vertex_count; ++v) {
+        float s = 0;
+        for (int k = 0; k < 3; ++k) {
+            float d = c[3 * v + k] - 2.0f * b[3 * v + k] + a[3 * v + k];
+            s += d * d;
+        }
+        best = std::max(best, s);
+    }
+    return std::sqrt(best);
+}
+
+float flip_share(const float* a, const float* b, const float* c, uint32_t vertex_count, float moving_speed) {
+    const float m2 = moving_speed * moving_speed;
+    uint32_t moving = 0, flips = 0;
+    for (uint32_t v = 0; v < vertex_count; ++v) {
+        float d1[3], d2[3];
+        for (int k = 0; k < 3; ++k) {
+            d1[k] = b[3 * v + k] - a[3 * v + k];
+            d2[k] = c[3 * v + k] - b[3 * v + k];
+        }
+        float n1 = d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2];
+        float n2 = d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2];
+        if (n1 <= m2 || n2 <= m2) continue;
+        ++moving;
+        float dot = d1[0] * d2[0] + d1[1] * d2[1] + d1[2] * d2[2];
+        // cos < -0.5  <=>  dot < -0.5 |d1||d2|  <=>  dot < 0 && dot^2 > 0.25 n1 n2
+        if (dot < 0 && dot * dot > 0.25f * n1 * n2) ++flips;
+    }
+    if (moving == 0 || float(moving) < kMinMovingShare * float(vertex_count)) return 0;
+    return float(flips) / float(moving);
+}
+
+MotionStats source_stats(const FrameView& src) {
+    MotionStats s;
+    const uint32_t n = src.frame_count, nv = src.vertex_count;
+    double sum = 0;
+    float lo[3], hi[3];
+    std::fill(lo, lo + 3, std::numeric_limits<float>::max());
+    std::fill(hi, hi + 3, std::numeric_limits<float>::lowest());
+    for (uint32_t f = 0; f < n; ++f) {
+        const float* x = src.frame(f);
+        for (uint32_t i = 0; i < nv * 3; ++i) {
+            lo[i % 3] = std::min(lo[i % 3], x[i]);
+            hi[i % 3] = std::max(hi[i % 3], x[i]);
+        }
+        if (f + 1 < n) {
+            const float* y = src.frame(f + 1);
+            for (uint32_t i = 0; i < nv * 3; ++i) sum += double(y[i] - x[i]) * double(y[i] - x[i]);
+        }
+    }
+    s.diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                           (hi[2] - lo[2]) * (hi[2] - lo[2]));
+    s.rms_step = n > 1 ? float(std::sqrt(sum / (double(n - 1) * nv))) : 0.0f;
+    if (!(s.rms_step > 0)) s.rms_step = s.diagonal > 0 ? 1e-6f * s.diagonal : 1.0f;
+    s.moving_speed = kMovingSpeedFactor * s.rms_step;
+    for (uint32_t f = 1; f + 1 < n; ++f) {
+        s.max_accel = std::max(s.max_accel, max_second_difference(src.frame(f - 1), src.frame(f), src.frame(f + 1), nv));
+        s.max_flip_share = std::max(s.max_flip_share,
+                                    flip_share(src.frame(f - 1), src.frame(f), src.frame(f + 1), nv, s.moving_speed));
+    }
+    if (!(s.max_accel > 0)) s.max_accel = s.rms_step;
+    return s;
+}
+
+}  // namespace motex

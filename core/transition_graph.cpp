@@ -1,0 +1,234 @@
+#include "core/transition_graph.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <map>
+
+namespace motex {
+
+namespace {
+
+struct Candidate {
+    float cost;
+    uint32_t from, match;
+};
+
+// Iterative Tarjan over frames with edges f -> f + 1 and the transitions.
+std::vector<int> strongly_connected_components(uint32_t n, const std::vector<std::vector<uint32_t>>& out) {
+    std::vector<int> index(n, -1), low(n, 0), comp(n, -1);
+    std::vector<uint8_t> on_stack(n, 0);
+    std::vector<uint32_t> stack;
+    int next_index = 0, next_comp = 0;
+    struct Frame { uint32_t v; size_t edge; };
+    std::vector<Frame> call;
+    for (uint32_t root = 0; root < n; ++root) {
+        if (index[root] >= 0) continue;
+        call.push_back({root, 0});
+        index[root] = low[root] = next_index++;
+        stack.push_back(root);
+        on_stack[root] = 1;
+        while (!call.empty()) {
+            Frame& fr = call.back();
+            if (fr.edge < out[fr.v].size()) {
+                uint32_t w = out[fr.v][fr.edge++];
+                if (index[w] < 0) {
+                    index[w] = low[w] = next_index++;
+                    stack.push_back(w);
+                    on_stack[w] = 1;
+                    call.push_back({w, 0});
+                } else if (on_stack[w]) {
+                    low[fr.v] = std::min(low[fr.v], index[w]);
+                }
+                continue;
+            }
+            uint32_t v = fr.v;
+            call.pop_back();
+            if (!call.empty()) low[call.back().v] = std::min(low[call.back().v], low[v]);
+            if (low[v] == index[v]) {
+                uint32_t w;
+                do {
+                    w = stack.back();
+                    stack.pop_back();
+                    on_stack[w] = 0;
+                    comp[w] = next_comp;
+                } while (w != v);
+                ++next_comp;
+            }
+        }
+    }
+    return comp;
+}
+
+}  // namespace
+
+void restrict_to_strongly_connected(uint32_t n, std::vector<Transition>& transitions, std::vector<uint8_t>& playable) {
+    std::vector<std::vector<uint32_t>> out(n);
+    for (uint32_t f = 0; f + 1 < n; ++f) out[f].push_back(f + 1);
+    for (const Transition& t : transitions) out[t.from].push_back(t.landing);
+    std::vector<int> comp = strongly_connected_components(n, out);
+    std::map<int, uint32_t> sizes;
+    for (int c : comp) ++sizes[c];
+    int best = comp.empty() ? 0 : comp[0];
+    for (auto [c, size] : sizes)
+        if (size > sizes[best]) best = c;
+    playable.assign(n, 0);
+    for (uint32_t f = 0; f < n; ++f) playable[f] = comp[f] == best && sizes[best] > 1;
+    std::erase_if(transitions, [&](const Transition& t) { return !playable[t.from] || !playable[t.landing]; });
+}
+
+TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost, const TransitionParams& params,
+                                   const MorphLimits& limits, const ProgressFn& progress) {
+    const uint32_t n = src.frame_count;
+    TransitionGraph g;
+    const float spacing = params.spacing > 0 ? params.spacing : std::max(2.0f, float(n) / 12.0f);
+    const float min_jump = params.min_jump > 0 ? params.min_jump : std::max(2.0f, float(n) / 15.0f);
+    const size_t max_choices = size_t(std::max(1, params.max_choices));
+    // A jump back closes a loop of (from - match) frames; short loops make monotonous playback
+    // (and, at a forced exit, playback stuck in them), so backward jumps must span min_cycle.
+    const float min_cycle = std::max(2.0f * min_jump, float(n) / 4.0f);
+    auto allowed = [&](uint32_t from, uint32_t match) {
+        return float(match) >= float(from) + min_jump || float(match) <= float(from) - min_cycle;
+    };
+
+    // 1. Candidates: the cheapest matches of each row, kept apart so one row offers distinct jumps
+    //    (clips without repeating poses have no local minima away from the diagonal).
+    const size_t per_row = 6;
+    std::vector<Candidate> cands, row;
+    for (uint32_t a = 1; a < n; ++a) {
+        row.clear();
+        for (uint32_t b = 0; b + 2 < n; ++b)
+            if (allowed(a, b)) row.push_back({cost(a, b), a, b});
+        std::sort(row.begin(), row.end(), [](const Candidate& x, const Candidate& y) {
+            return x.cost != y.cost ? x.cost < y.cost : x.match < y.match;
+        });
+        size_t taken = 0;
+        const size_t first = cands.size();
+        for (const Candidate& c : row) {
+            if (taken == per_row) break;
+            bool apart = true;
+            for (size_t k = first; k < cands.size() && apart; ++k)
+                apart = std::fabs(float(cands[k].match) - float(c.match)) >= spacing / 2;
+            if (!apart) continue;
+            cands.push_back(c);
+            ++taken;
+        }
+    }
+    std::sort(cands.begin(), cands.end(), [](const Candidate& x, const Candidate& y) {
+        return x.cost != y.cost ? x.cost < y.cost : x.from != y.from ? x.from < y.from : x.match < y.match;
+    });
+
+    std::map<uint32_t, std::vector<Transition>> at;   // location -> choices
+    auto near_location = [&](uint32_t a) {
+        auto it = at.lower_bound(uint32_t(std::max(0.0f, float(a) - spacing + 1)));
+        return it != at.end() && float(it->first) < float(a) + spacing;
+    };
+    auto distinct_landing = [&](const std::vector<Transition>& choices, uint32_t landing) {
+        for (const Transition& t : choices)
+            if (std::fabs(float(t.landing) - float(landing)) < spacing / 2) return false;
+        return true;
+    };
+    auto accept = [&](const MorphPlan& p) {
+        Transition t = p.transition;
+        t.weight = 1.0f / (1.0f + t.cost);
+        at[t.from].push_back(t);
+    };
+
+    // 2 + 3. Greedy cheapest first, with spacing; plan the ones that fit.
+    const size_t budget = size_t(8.0f * float(n) / spacing) + 64;
+    size_t planned = 0;
+    for (size_t i = 0; i < cands.size() && planned < budget; ++i) {
+        const Candidate& c = cands[i];
+        auto it = at.find(c.from);
+        if (it != at.end()) {
+            if (it->second.size() >= max_choices) continue;
+        } else {
+            if (params.max_locations > 0 && at.size() >= size_t(params.max_locations)) continue;
+            if (near_location(c.from)) continue;
+        }
+        MorphPlan p = plan_matched(src, c.from, c.match, params.mode, limits);
+        ++planned;
+        if (!p.within_limits) {
+            ++g.rejected;
+            continue;
+        }
+        p.transition.cost = c.cost;
+        if (it != at.end() && !distinct_landing(it->second, p.transition.landing)) continue;
+        accept(p);
+        if (progress && !progress("transitions", double(planned), double(budget))) throw Cancelled();
+    }
+
+    // 4a. A way out of the last frame: a direct wrap for loops, else the best plan from there.
+    auto best_of = [&](auto&& tries) {
+        MorphPlan best;
+        bool have = false;
+        for (auto& p : tries) {
+            ++planned;
+            if (p.within_limits) return std::make_pair(p, true);
+            if (!have || p.max_accel < best.max_accel) best = p, have = true;
+        }
+        return std::make_pair(best, false);
+    };
+    const uint32_t last = n - 1;
+    if (!at.count(last)) {
+        std::vector<MorphPlan> tries;
+        tries.push_back(plan_to(src, last, 0, params.mode, limits));
+        tries.back().transition.cost = cost(last, 0);
+        if (!tries.back().within_limits || tries.back().transition.steps > 1) {
+            row.clear();
+            for (uint32_t b = 0; b + 2 < n; ++b)
+                if (allowed(last, b)) row.push_back({cost(last, b), last, b});
+            std::sort(row.begin(), row.end(), [](auto& x, auto& y) { return x.cost < y.cost; });
+            for (size_t i = 0; i < row.size() && i < 12; ++i) {
+                tries.push_back(plan_matched(src, last, row[i].match, params.mode, limits));
+                tries.back().transition.cost = row[i].cost;
+            }
+            // Prefer the shortest smooth one among those that fit.
+            std::stable_sort(tries.begin(), tries.end(), [](const MorphPlan& x, const MorphPlan& y) {
+                return x.within_limits != y.within_limits ? x.within_limits
+                                                          : x.transition.steps < y.transition.steps;
+            });
+        }
+        auto [p, fit] = best_of(tries);
+        if (!fit) ++g.forced_over_limits;
+        accept(p);
+    }
+
+    // 4b. A way into frame 0 (one-shot clips would otherwise lose their opening frames).
+    // Leave from a frame playback already reaches, so the new way in joins the playable set.
+    std::vector<Transition> so_far;
+    bool lands_at_start = false;
+    for (auto& [a, choices] : at)
+        for (const Transition& t : choices) {
+            so_far.push_back(t);
+            lands_at_start |= t.landing <= 1;
+        }
+    std::vector<uint8_t> reached;
+    restrict_to_strongly_connected(n, so_far, reached);
+    if (!lands_at_start && n > 3) {
+        std::vector<Candidate> froms;
+        for (uint32_t a = 1; a < n; ++a)
+            if (reached[a] && float(a) >= min_cycle && (!at.count(a) || at[a].size() < max_choices))
+                froms.push_back({cost(std::min(a + 1, last), 0), a, 0});
+        std::sort(froms.begin(), froms.end(), [](auto& x, auto& y) { return x.cost < y.cost; });
+        std::vector<MorphPlan> tries;
+        for (size_t i = 0; i < froms.size() && i < 12; ++i) {
+            tries.push_back(plan_to(src, froms[i].from, 0, params.mode, limits));
+            tries.back().transition.cost = froms[i].cost;
+        }
+        auto [p, fit] = best_of(tries);
+        if (fit) accept(p);
+    }
+    g.candidates_planned = uint32_t(planned);
+
+    for (auto& [a, choices] : at)
+        for (const Transition& t : choices) g.transitions.push_back(t);
+    restrict_to_strongly_connected(n, g.transitions, g.playable);
+    std::vector<uint32_t> locations;
+    for (const Transition& t : g.transitions) locations.push_back(t.from);
+    locations.erase(std::unique(locations.begin(), locations.end()), locations.end());
+    g.locations = uint32_t(locations.size());
+    return g;
+}
+
+}  // namespace motex

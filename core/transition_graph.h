@@ -1,0 +1,41 @@
+// Choosing a motion texture's transitions from its cost matrix, and the playable set.
+//
+//  1. Candidates: for every frame `from`, the local minima of cost(from, match) over `match`
+//     (at least `min_jump` frames away), cheapest first across the whole matrix.
+//  2. Spacing: a candidate opens a new location only if no location lies within `spacing` frames;
+//     a location takes up to `max_choices` transitions with distinct landings.
+//  3. Each accepted candidate is planned (core/morph.h): cut, or the shortest spline/blend whose
+//     frames stay within the source's acceleration and reversal range. Candidates that cannot be
+//     made smooth are dropped.
+//  4. No dead ends: the last frame always gets a way out (a direct wrap to frame 0 for loops, else
+//     the best planned transition), frame 0 gets a way in, and playback is restricted to the
+//     largest strongly connected set of frames (frame -> frame + 1 and frame -> landing edges).
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "core/build.h"
+#include "core/cost_matrix.h"
+#include "core/frame_view.h"
+#include "core/morph.h"
+
+namespace motex {
+
+struct TransitionGraph {
+    std::vector<Transition> transitions;
+    std::vector<uint8_t> playable;
+    // Statistics for the metadata.
+    uint32_t locations = 0;
+    uint32_t candidates_planned = 0;
+    uint32_t rejected = 0;            // planned but not smooth enough
+    uint32_t forced_over_limits = 0;  // kept although over the limits (only to avoid a dead end)
+};
+
+TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost, const TransitionParams& params,
+                                   const MorphLimits& limits, const ProgressFn& progress = {});
+
+// Marks the largest strongly connected set of frames; drops transitions leaving it.
+void restrict_to_strongly_connected(uint32_t frame_count, std::vector<Transition>& transitions,
+                                    std::vector<uint8_t>& playable);
+
+}  // namespace motex

@@ -1,0 +1,96 @@
+// End-to-end: the `motex` binary on demo data and on bad input.
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/io/gltf_morph.h"
+#include "core/io/pc2.h"
+#include "core/motion_texture.h"
+#include "tests/test_support.h"
+
+using namespace motex;
+namespace fs = std::filesystem;
+
+namespace {
+std::string motex_cmd() { return test::binary("motex").string(); }
+}  // namespace
+
+TEST_CASE("motex demo -> build -> info -> synth -> analyze -> plot") {
+    test::TempDir tmp("cli");
+    const std::string m = motex_cmd();
+    auto r = test::run(m + " demo flag -o " + (tmp / "flag").string() + " --frames 80");
+    REQUIRE(r.status == 0);
+    REQUIRE(fs::exists(tmp / "flag"));
+    const std::string topo = (tmp / "flag" / "frame_00001.obj").string();
+    REQUIRE(fs::exists(topo));
+
+    r = test::run(m + " build " + (tmp / "flag").string() + " -o " + (tmp / "flag.mtex").string() + " --threads 2");
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    auto tex = MotionTexture::open((tmp / "flag.mtex").string());
+    CHECK(tex->frame_count() == 80);
+
+    r = test::run(m + " info " + (tmp / "flag.mtex").string() + " --json");
+    REQUIRE(r.status == 0);
+    auto info = nlohmann::json::parse(r.output);
+    CHECK(info["frames"] == 80);
+    CHECK(info["version"] == tex->version());
+    r = test::run(m + " info " + (tmp / "flag.mtex").string());
+    CHECK(r.status == 0);
+    CHECK(r.output.find("transitions") != std::string::npos);
+
+    // The same seed gives the same file; PC2 and GLB hold N frames.
+    for (const char* ext : {"a.pc2", "b.pc2"})
+        REQUIRE(test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 300 --seed 9 -o " + (tmp / ext).string()).status == 0);
+    CHECK(test::read_text(tmp / "a.pc2") == test::read_text(tmp / "b.pc2"));
+    CHECK(read_pc2((tmp / "a.pc2").string(), topo, 30).frame_count == 300);
+    REQUIRE(test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 50 --seed 9 -o " + (tmp / "c.glb").string()).status == 0);
+    CHECK(read_gltf_morph((tmp / "c.glb").string(), 30).frame_count >= 50);
+    REQUIRE(test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 5 --seed 9 -o " + (tmp / "objs").string()).status == 0);
+    CHECK(std::distance(fs::directory_iterator(tmp / "objs"), fs::directory_iterator()) == 5);
+
+    // A cursor continues exactly: 100 + 200 frames == 300 frames.
+    r = test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 100 --seed 9 --print-cursor -o " + (tmp / "p1.pc2").string());
+    REQUIRE(r.status == 0);
+    std::string cursor = r.output.substr(0, r.output.find_first_of("\r\n"));
+    REQUIRE(test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 200 --cursor " + cursor + " -o " + (tmp / "p2.pc2").string()).status == 0);
+    auto whole = read_pc2((tmp / "a.pc2").string(), topo, 30);
+    auto p1 = read_pc2((tmp / "p1.pc2").string(), topo, 30), p2 = read_pc2((tmp / "p2.pc2").string(), topo, 30);
+    std::vector<float> joined = p1.positions;
+    joined.insert(joined.end(), p2.positions.begin(), p2.positions.end());
+    CHECK(joined == whole.positions);
+
+    r = test::run(m + " analyze " + (tmp / "flag.mtex").string() + " --frames 500 --seed 1,2 --json");
+    REQUIRE(r.status == 0);
+    auto a = nlohmann::json::parse(r.output);
+    CHECK(a["runs"].size() == 2);
+    CHECK(a["runs"][0]["accel"]["ratio"].get<double>() <= 1.5);
+
+    REQUIRE(test::run(m + " plot " + (tmp / "flag.mtex").string() + " -o " + (tmp / "cost.png").string()).status == 0);
+    CHECK(test::read_text(tmp / "cost.png").substr(1, 3) == "PNG");
+}
+
+TEST_CASE("motex reports bad input with the file and line, and never crashes") {
+    test::TempDir tmp("cli-bad");
+    const std::string m = motex_cmd();
+    fs::create_directories(tmp / "frames");
+    std::ofstream(tmp / "frames" / "1.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    std::ofstream(tmp / "frames" / "2.obj") << "v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n";
+    auto r = test::run(m + " build " + (tmp / "frames").string() + " -o " + (tmp / "x.mtex").string());
+    CHECK(r.status == 1);
+    CHECK(r.output.find("2.obj") != std::string::npos);
+    CHECK(r.output.find("line 3") != std::string::npos);
+    CHECK_FALSE(fs::exists(tmp / "x.mtex"));
+
+    std::ofstream(tmp / "junk.mtex") << "MOTEXTEX but not really";
+    r = test::run(m + " info " + (tmp / "junk.mtex").string());
+    CHECK(r.status == 1);
+    CHECK(r.output.find("junk.mtex") != std::string::npos);
+
+    r = test::run(m + " synth " + (tmp / "junk.mtex").string() + " --frames 0 -o x.pc2");
+    CHECK(r.status != 0);
+    r = test::run(m + " build " + (tmp / "missing").string() + " -o " + (tmp / "x.mtex").string());
+    CHECK(r.status == 1);
+    CHECK(r.output.find("missing") != std::string::npos);
+}

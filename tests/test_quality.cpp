@@ -1,0 +1,50 @@
+// The engine's quality targets, measured the way `motex analyze` reports them, on the demos and
+// (when ../shared/data is present) on real animations made by others.
+#include <catch2/catch.hpp>
+
+#include "core/analysis.h"
+#include "core/io/load_animation.h"
+#include "tests/test_support.h"
+
+using namespace motex;
+
+namespace {
+
+void check_quality(std::shared_ptr<const MotionTexture> tex, const std::string& name) {
+    for (uint64_t seed : {1ull, 2ull, 3ull, 12345678901234ull}) {
+        QualityReport r = analyze_playback(tex, seed, 2000);
+        INFO(name << " seed " << seed << ": " << to_json(r).dump());
+        CHECK(r.finite);
+        CHECK(r.accel_ratio <= 1.5);
+        CHECK(r.output_flips <= r.source_flips + 0.02);
+        CHECK(r.coverage >= 0.9);
+        CHECK(r.period == 0);
+        CHECK(r.transitions > 0);
+    }
+}
+
+}  // namespace
+
+TEST_CASE("quality: demo flag") { check_quality(test::demo_texture("flag"), "flag"); }
+TEST_CASE("quality: demo tree") { check_quality(test::demo_texture("tree"), "tree"); }
+
+TEST_CASE("quality: horse-gallop") {
+    auto dir = test::shared_data("horse-gallop");
+    if (!dir) return;
+    check_quality(test::build_in_memory(load_animation(dir->string(), {})), "horse-gallop");
+}
+
+TEST_CASE("quality: pdance") {
+    auto dir = test::shared_data("pdance");
+    if (!dir) return;
+    auto tex = test::build_in_memory(load_animation(dir->string(), {}));
+    check_quality(tex, "pdance");
+    // The naive loop is what motex must beat: its jump from the last frame to the first.
+    CHECK(analyze_loop(*tex, 2000).accel_ratio > 3.0);
+}
+
+TEST_CASE("quality: morph-sphere glTF") {
+    auto file = test::shared_data("morph-sphere/gltf/AnimatedMorphSphere.gltf");
+    if (!file) return;
+    check_quality(test::build_in_memory(load_animation(file->string(), {})), "morph-sphere");
+}
