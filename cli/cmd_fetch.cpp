@@ -1,0 +1,226 @@
+// motex fetch URL --frames N -o out.pc2|out.glb|DIR [--seed S] [--cursor C]
+//
+// Fetches N frames from motexd, decodes every FRAME's Draco buffer, takes the faces from the
+// texture's topology endpoint and writes the animation by extension (core/io/load_animation.h).
+// Prints the cursor that continues after the last frame on stdout. A connection cut mid-way
+// is resumed from the last CURSOR (through the texture's frames endpoint, on the same host),
+// frames already received are dropped by stream index: none is lost or repeated.
+#include <cstdio>
+#include <cstring>
+#include <memory>
+
+#include "cli/commands.h"
+#include "cli/stream_client.h"
+#include "core/draco_codec.h"
+#include "core/error.h"
+#include "core/io/load_animation.h"
+
+namespace motex::cli {
+
+namespace {
+
+using namespace motex::client;
+
+struct FetchOpts {
+    std::string url, output, seed, cursor;
+    uint64_t frames = 0;
+    bool quiet = false;
+};
+
+// The frames request for URL: a texture URL gets /frames appended; a stream URL is read
+// through the matching frames endpoint (same seed and cursor, unpaced).
+Url frames_url(const FetchOpts& o, Target& target) {
+    Url u = parse_url(o.url);
+    target = classify(u);
+    auto strip = [](std::string p) {
+        while (p.size() > 1 && p.back() == '/') p.pop_back();
+        return p;
+    };
+    switch (target.kind) {
+        case Endpoint::Texture: u.path = strip(u.path) + "/frames"; break;
+        case Endpoint::TextureFrames: break;
+        case Endpoint::TextureStream:
+            u.path = strip(u.path);
+            u.path.replace(u.path.size() - 6, 6, "frames");
+            u.erase("fps");
+            break;
+        case Endpoint::SessionStream:
+            u.path = strip(u.path);
+            u.path.replace(u.path.size() - 6, 6, "frames");
+            u.erase("fps");
+            break;
+        case Endpoint::SessionFrames: break;
+        case Endpoint::Other:
+            throw UrlError("'" + o.url +
+                           "' is not a motexd texture URL: expected http://HOST:PORT/v1/textures/ID, "
+                           ".../v1/textures/ID/frames, .../v1/textures/ID/stream or .../v1/sessions/SID/stream");
+    }
+    if (o.frames > 0) u.set("n", std::to_string(o.frames));
+    if (!u.get("n")) throw CLI::ValidationError("--frames", "how many frames? pass --frames N (or n= in the URL)");
+    if (!o.seed.empty()) {
+        if (target.kind == Endpoint::SessionStream || target.kind == Endpoint::SessionFrames)
+            throw CLI::ValidationError("--seed", "a session has its own seed; --seed only applies to texture URLs");
+        u.set("seed", std::to_string(parse_seed(o.seed, "--seed")));
+    }
+    if (!o.cursor.empty()) {
+        if (target.kind == Endpoint::SessionStream || target.kind == Endpoint::SessionFrames)
+            throw CLI::ValidationError("--cursor", "a session continues from its own state; --cursor only applies "
+                                                   "to texture URLs");
+        u.set("cursor", o.cursor);
+    }
+    return u;
+}
+
+uint64_t parse_count(const std::string& s) {
+    uint64_t n = 0;
+    for (char c : s) {
+        if (c < '0' || c > '9') throw UrlError("n=" + s + " in the URL is not a number");
+        n = n * 10 + uint64_t(c - '0');
+        if (n > 100000000) throw UrlError("n=" + s + " in the URL is too large");
+    }
+    if (n == 0) throw UrlError("n= in the URL must be at least 1");
+    return n;
+}
+
+void run_fetch(const FetchOpts& o) {
+    Target target;
+    Url first = frames_url(o, target);
+    const uint64_t n = parse_count(*first.get("n"));
+
+    MeshSequence seq;
+    std::optional<uint64_t> start_index;
+    uint64_t received = 0, bytes = 0;
+    std::string texture_id = target.texture;
+    std::string final_cursor;
+    uint64_t final_next = 0;
+
+    ResumeOptions ro;
+    ro.on_reconnect = [&](int attempt, const std::string& why) {
+        std::fprintf(stderr, "motex fetch: connection lost after %llu frames (%s); resuming (attempt %d)\n",
+                     (unsigned long long)received, why.c_str(), attempt);
+    };
+    ResumingStream* rs_ptr = nullptr;
+    auto resume = [&](const std::string& cursor, uint64_t next_index) -> Url {
+        if (cursor.empty() || !start_index || texture_id.empty()) return first;   // nothing to resume from yet
+        Url u = first;
+        u.query.clear();
+        u.path = "/v1/textures/" + percent_encode(texture_id) + "/frames";
+        u.set("n", std::to_string(*start_index + n - next_index));
+        u.set("cursor", cursor);
+        return u;
+    };
+    ResumingStream rs(first, resume, ro);
+    rs_ptr = &rs;
+
+    StreamCallbacks cb;
+    cb.on_hello = [&](const nlohmann::json& h) {
+        if (seq.vertex_count == 0) {
+            texture_id = h.value("texture", texture_id);
+            seq.name = texture_id;
+            seq.vertex_count = h.value("vertices", 0u);
+            seq.fps = h.value("texture_fps", 30.0f);
+            if (!start_index) start_index = h.value("start_index", uint64_t(0));
+            if (seq.vertex_count == 0) throw proto::StreamError("motex stream: HELLO has no vertex count");
+            seq.positions.resize(size_t(n) * seq.floats_per_frame());
+        } else if (h.value("vertices", 0u) != seq.vertex_count) {
+            throw proto::StreamError("motex stream: vertex count changed on reconnect");
+        }
+    };
+    cb.on_frame = [&](const proto::FrameHeader& h, std::span<const uint8_t> draco, size_t msg_bytes) {
+        if (!start_index) throw proto::StreamError("motex stream: FRAME before HELLO");
+        if (h.index < *start_index || h.index - *start_index >= n)
+            throw proto::StreamError("motex stream: frame index " + std::to_string(h.index) + " outside the request [" +
+                                     std::to_string(*start_index) + ", " + std::to_string(*start_index + n) + ")");
+        if (h.index != *start_index + received)
+            throw proto::StreamError("motex stream: frames missing before index " + std::to_string(h.index) +
+                                     " (expected " + std::to_string(*start_index + received) + ")");
+        std::vector<float> pos;
+        try {
+            pos = decode_positions(draco);
+        } catch (const std::exception& e) {
+            throw proto::StreamError("motex stream: frame " + std::to_string(h.index) + ": bad Draco buffer: " + e.what());
+        }
+        if (pos.size() != seq.floats_per_frame())
+            throw proto::StreamError("motex stream: frame " + std::to_string(h.index) + " has " +
+                                     std::to_string(pos.size() / 3) + " vertices, HELLO said " +
+                                     std::to_string(seq.vertex_count));
+        std::memcpy(seq.frame(uint32_t(received)), pos.data(), pos.size() * sizeof(float));
+        ++received;
+        bytes += msg_bytes;
+        if (!o.quiet && (received % 100 == 0 || received == n))
+            std::fprintf(stderr, "\rmotex fetch: %llu / %llu frames", (unsigned long long)received, (unsigned long long)n);
+    };
+    cb.on_cursor = [&](uint64_t next, std::string_view c) {
+        final_cursor.assign(c);
+        final_next = next;
+    };
+    // Done once all frames and the cursor after them are in (END normally follows).
+    cb.keep_going = [&] { return !(start_index && received == n && final_next == *start_index + n); };
+
+    StreamOutcome out = rs.run(cb);
+    if (!o.quiet && received > 0) std::fprintf(stderr, "\n");
+    if (out.how == StreamEnd::Error)
+        throw std::runtime_error("the server ended the stream with an error" +
+                                 (out.error_code.empty() ? std::string() : " (" + out.error_code + ")") + ": " +
+                                 out.error_message);
+    if (out.how == StreamEnd::End && out.end_reason != proto::kEndComplete)
+        throw std::runtime_error("the server ended the stream early (END " + out.end_reason + ") after " +
+                                 std::to_string(received) + " of " + std::to_string(n) + " frames");
+    if (received != n)
+        throw std::runtime_error("got " + std::to_string(received) + " of " + std::to_string(n) + " frames");
+    if (out.how == StreamEnd::End && out.end.contains("cursor") && out.end["cursor"].is_string()) {
+        final_cursor = out.end["cursor"].get<std::string>();
+        final_next = out.end.value("next_index", final_next);
+    }
+    if (final_cursor.empty() || final_next != *start_index + n)
+        throw std::runtime_error("the stream did not end with a cursor after its last frame");
+
+    Topology topo = fetch_topology(first, texture_id);
+    if (topo.vertex_count != seq.vertex_count)
+        throw proto::StreamError("the topology of " + texture_id + " has " + std::to_string(topo.vertex_count) +
+                                 " vertices, the frames have " + std::to_string(seq.vertex_count));
+    std::string version = rs_ptr->hello().value("version", std::string{});
+    if (!topo.version.empty() && !version.empty() && topo.version != version)
+        throw std::runtime_error("the texture changed while fetching (topology version " + topo.version +
+                                 ", frames version " + version + "); try again");
+    seq.triangles = std::move(topo.triangles);
+    seq.frame_count = uint32_t(n);
+    save_animation(seq, o.output);
+    if (!o.quiet)
+        std::fprintf(stderr, "motex fetch: %llu frames of %s (%u vertices, %.1f KiB of stream) from %s%s -> %s\n",
+                     (unsigned long long)n, texture_id.c_str(), seq.vertex_count, double(bytes) / 1024.0,
+                     first.origin().c_str(),
+                     rs.reconnects() ? (", " + std::to_string(rs.reconnects()) + " reconnect(s)").c_str() : "",
+                     o.output.c_str());
+    std::printf("%s\n", final_cursor.c_str());
+    std::fflush(stdout);
+}
+
+}  // namespace
+
+void add_fetch(CLI::App& app) {
+    auto o = std::make_shared<FetchOpts>();
+    auto* cmd = app.add_subcommand("fetch", "Fetch N frames from a motexd server and write them as an animation");
+    cmd->footer(
+        "URL: http://HOST:PORT/v1/textures/ID (fetches ID/frames?n=N&seed=S), a full .../frames?... URL, a\n"
+        ".../v1/textures/ID/stream?... URL (read through the frames endpoint with the same seed and cursor,\n"
+        "without pacing) or a session's .../v1/sessions/SID/stream URL.\n"
+        "Prints the cursor after the last frame on stdout (pass it to --cursor to continue).\n"
+        "A dropped connection is resumed from the last cursor; no frame is lost or repeated.");
+    cmd->add_option("URL", o->url, "motexd texture, frames or stream URL")->required();
+    cmd->add_option("-n,--frames", o->frames, "number of frames (default: n= of the URL)")
+        ->check(CLI::Range(uint64_t(1), uint64_t(100000000)));
+    cmd->add_option("-o,--output", o->output, "x.pc2, x.glb, or a folder for OBJ frames")->required();
+    cmd->add_option("--seed", o->seed, "random seed (decimal u64; default: the server's, 0)");
+    cmd->add_option("--cursor", o->cursor, "continue from a cursor instead of starting fresh");
+    cmd->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
+    cmd->callback([o] {
+        try {
+            run_fetch(*o);
+        } catch (const HttpError& e) {
+            throw std::runtime_error(e.what());
+        }
+    });
+}
+
+}  // namespace motex::cli

@@ -1,0 +1,375 @@
+openapi: 3.0.3
+info:
+  title: motexd
+  version: "1.0"
+  description: |
+    motexd holds a library of motion textures and streams endless, seamless random animation
+    from them. Animation responses are motex streams (`application/vnd.motex.stream`, see
+    STREAM.md). Every response carries an `X-Request-Id` header. Every error body is an `Error`.
+
+    Write endpoints (PUT/DELETE textures, library reload) need `Authorization: Bearer <token>`
+    (the content of motexd's `--token-file`); without a token file they answer 403.
+
+    Texture removal: live streams on a removed texture end with END reason `texture_removed` at
+    their next frame; `frames?n=N` responses already being written finish their copy. Replacing
+    a texture never interrupts streams: they keep the version they started with.
+servers:
+  - url: http://127.0.0.1:8080
+components:
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+  parameters:
+    TextureId:
+      name: id
+      in: path
+      required: true
+      description: "[A-Za-z0-9._-]{1,128}, not starting with '.'"
+      schema: {type: string, pattern: "^[A-Za-z0-9_-][A-Za-z0-9._-]{0,127}$"}
+    SessionId:
+      name: sid
+      in: path
+      required: true
+      schema: {type: string}
+    N:
+      name: n
+      in: query
+      required: true
+      description: Frames to send, 1 .. max frames (default limit 10000).
+      schema: {type: integer, minimum: 1, maximum: 10000}
+    Seed:
+      name: seed
+      in: query
+      description: Unsigned 64-bit decimal. Ignored when `cursor` is given.
+      schema: {type: string, pattern: "^[0-9]{1,20}$", default: "0"}
+    Cursor:
+      name: cursor
+      in: query
+      description: A cursor from a CURSOR/END message or `X-Motex-Cursor`; continues exactly at its next_index. Must be for the texture's current version.
+      schema: {type: string}
+    Fps:
+      name: fps
+      in: query
+      description: Live stream rate, min fps .. max fps (defaults 1 .. 120). Default the texture's fps.
+      schema: {type: number, minimum: 1, maximum: 120}
+  headers:
+    Cursor:
+      description: Final cursor of a frames response (the start cursor for live streams).
+      schema: {type: string}
+    Version:
+      description: Texture version (32 hex).
+      schema: {type: string}
+    NextIndex:
+      description: Stream index after the last frame of the response.
+      schema: {type: integer}
+    RetryAfter:
+      schema: {type: integer}
+  schemas:
+    Error:
+      type: object
+      required: [error]
+      properties:
+        error:
+          type: object
+          required: [code, message]
+          properties:
+            code:
+              type: string
+              description: bad_parameter, bad_request, bad_texture, bad_archive, bad_input, not_found, unauthorized, forbidden, conflict, too_large, unsupported_media_type, unavailable, internal
+            parameter: {type: string, description: "The parameter at fault (n, seed, fps, cursor, id, texture, to, body, format, session)"}
+            message: {type: string}
+    TextureSummary:
+      type: object
+      properties:
+        id: {type: string}
+        frames: {type: integer}
+        vertices: {type: integer}
+        fps: {type: number}
+        transitions: {type: integer, description: number of transitions}
+        version: {type: string}
+        bytes: {type: integer}
+    TransitionRecord:
+      type: object
+      properties:
+        from: {type: integer}
+        landing: {type: integer}
+        steps: {type: integer}
+        kind: {type: string, enum: [cut, spline, blend]}
+        cost: {type: number}
+    TextureDetail:
+      allOf:
+        - $ref: "#/components/schemas/TextureSummary"
+        - type: object
+          properties:
+            transitions:
+              type: array
+              description: In the detail, the transition records (the count is transition_count).
+              items: {$ref: "#/components/schemas/TransitionRecord"}
+            transition_count: {type: integer}
+            name: {type: string}
+            metadata: {type: object}
+            playable_frames: {type: integer}
+            topology: {type: string, example: /v1/textures/flag/topology}
+            heatmap: {type: string, example: /v1/textures/flag/heatmap.png}
+    Job:
+      type: object
+      properties:
+        id: {type: string}
+        texture: {type: string}
+        state: {type: string, enum: [queued, running, done, failed]}
+        stage: {type: string}
+        progress: {type: number, minimum: 0, maximum: 1}
+        error: {type: string, nullable: true}
+    Session:
+      type: object
+      properties:
+        session: {type: string}
+        texture: {type: string}
+        version: {type: string}
+        seed: {type: string}
+        index: {type: integer, description: stream index of the session's next frame}
+        cursor: {type: string}
+        streaming: {type: boolean}
+  responses:
+    BadRequest:
+      description: Bad parameter
+      content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+    NotFound:
+      description: Unknown texture / session / job
+      content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+    Unauthorized:
+      description: Missing or invalid bearer token (header WWW-Authenticate)
+      content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+    Forbidden:
+      description: Writes are disabled (no --token-file)
+      content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+    Unavailable:
+      description: Too many streams / sessions, or shutting down
+      headers: {Retry-After: {$ref: "#/components/headers/RetryAfter"}}
+      content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+    Stream:
+      description: A motex stream (STREAM.md)
+      headers:
+        X-Motex-Cursor: {$ref: "#/components/headers/Cursor"}
+        X-Motex-Version: {$ref: "#/components/headers/Version"}
+        X-Motex-Next-Index: {$ref: "#/components/headers/NextIndex"}
+      content:
+        application/vnd.motex.stream:
+          schema: {type: string, format: binary}
+paths:
+  /healthz:
+    get:
+      summary: Liveness
+      responses: {"200": {description: alive}}
+  /readyz:
+    get:
+      summary: Readiness (200 once the library is loaded, 503 while stopping)
+      responses:
+        "200": {description: ready}
+        "503": {$ref: "#/components/responses/Unavailable"}
+  /metrics:
+    get:
+      summary: Prometheus metrics
+      description: motexd_sessions, motexd_streams_active, motexd_streams_total, motexd_frames_sent_total, motexd_bytes_sent_total, motexd_morph_cache_hits_total, motexd_morph_cache_misses_total, motexd_morph_cache_bytes, motexd_morph_cache_entries, motexd_jobs{state}, motexd_textures, motexd_requests_total{code}
+      responses:
+        "200": {description: metrics, content: {text/plain: {schema: {type: string}}}}
+  /:
+    get:
+      summary: The web viewer (static files from --web-root), or a page saying it is not built
+      responses: {"200": {description: HTML}}
+  /v1/textures:
+    get:
+      summary: List textures
+      responses:
+        "200":
+          description: textures
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  textures: {type: array, items: {$ref: "#/components/schemas/TextureSummary"}}
+  /v1/textures/{id}:
+    parameters: [{$ref: "#/components/parameters/TextureId"}]
+    get:
+      summary: One texture, with metadata and transitions
+      responses:
+        "200": {description: texture, content: {application/json: {schema: {$ref: "#/components/schemas/TextureDetail"}}}}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "404": {$ref: "#/components/responses/NotFound"}
+    put:
+      summary: Upload a texture (.mtex), or a source animation to build (.glb, tar of .obj frames)
+      description: |
+        The body is recognised by its magic: `MOTEXTEX` (.mtex: validated, written atomically to
+        DIR/id.mtex and swapped in; 201 new, 200 replaced), `glTF` (.glb) or a ustar archive
+        of .obj frames (202 with a build job). Archives are extracted safely: absolute paths,
+        `..`, links and devices are rejected; only regular *.obj members are used.
+      security: [{bearer: []}]
+      parameters:
+        - name: fps
+          in: query
+          description: Frame rate of OBJ input / sampling rate of glTF (default 30)
+          schema: {type: number}
+      requestBody:
+        required: true
+        content:
+          application/octet-stream: {schema: {type: string, format: binary}}
+      responses:
+        "200": {description: replaced, content: {application/json: {schema: {$ref: "#/components/schemas/TextureSummary"}}}}
+        "201": {description: created, content: {application/json: {schema: {$ref: "#/components/schemas/TextureSummary"}}}}
+        "202":
+          description: build job queued (header Location /v1/jobs/{id})
+          content: {application/json: {schema: {$ref: "#/components/schemas/Job"}}}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "413": {description: over --max-upload-bytes, content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}}
+        "415": {description: not a .mtex, .glb or tar, content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}}
+    delete:
+      summary: Remove a texture (file and entry)
+      security: [{bearer: []}]
+      responses:
+        "200": {description: removed}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "404": {$ref: "#/components/responses/NotFound"}
+  /v1/textures/{id}/topology:
+    parameters: [{$ref: "#/components/parameters/TextureId"}]
+    get:
+      summary: The topology Draco mesh (index buffer clients keep)
+      responses:
+        "200":
+          description: Draco mesh
+          headers: {X-Motex-Version: {$ref: "#/components/headers/Version"}}
+          content: {application/octet-stream: {schema: {type: string, format: binary}}}
+        "404": {$ref: "#/components/responses/NotFound"}
+  /v1/textures/{id}/heatmap.png:
+    parameters: [{$ref: "#/components/parameters/TextureId"}]
+    get:
+      summary: Cost matrix heatmap with transitions marked (cached per version)
+      responses:
+        "200": {description: PNG, content: {image/png: {schema: {type: string, format: binary}}}}
+        "404": {$ref: "#/components/responses/NotFound"}
+  /v1/textures/{id}/frames:
+    parameters: [{$ref: "#/components/parameters/TextureId"}]
+    get:
+      summary: N frames (stream format, or a .pc2 / .glb of the played positions)
+      description: Stream format - preamble, HELLO, FRAMEs, a CURSOR every texture-fps frames, CURSOR + END with the final cursor.
+      parameters:
+        - {$ref: "#/components/parameters/N"}
+        - {$ref: "#/components/parameters/Seed"}
+        - {$ref: "#/components/parameters/Cursor"}
+        - name: format
+          in: query
+          schema: {type: string, enum: [stream, pc2, glb], default: stream}
+      responses:
+        "200": {$ref: "#/components/responses/Stream"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "503": {$ref: "#/components/responses/Unavailable"}
+  /v1/textures/{id}/stream:
+    parameters: [{$ref: "#/components/parameters/TextureId"}]
+    get:
+      summary: Endless live stream, paced at fps (chunked)
+      description: A CURSOR every fps frames. Ends with END `shutdown` (server stopping) or `texture_removed`.
+      parameters:
+        - {$ref: "#/components/parameters/Seed"}
+        - {$ref: "#/components/parameters/Fps"}
+        - {$ref: "#/components/parameters/Cursor"}
+      responses:
+        "200": {$ref: "#/components/responses/Stream"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "503": {$ref: "#/components/responses/Unavailable"}
+  /v1/library/reload:
+    post:
+      summary: Rescan the library directory (also on SIGHUP)
+      security: [{bearer: []}]
+      responses:
+        "200":
+          description: result
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  loaded: {type: integer}
+                  unchanged: {type: integer}
+                  removed: {type: integer}
+                  failed: {type: integer}
+                  textures: {type: integer}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+  /v1/jobs/{id}:
+    parameters: [{name: id, in: path, required: true, schema: {type: string}}]
+    get:
+      summary: A build job
+      responses:
+        "200": {description: job, content: {application/json: {schema: {$ref: "#/components/schemas/Job"}}}}
+        "404": {$ref: "#/components/responses/NotFound"}
+  /v1/sessions:
+    post:
+      summary: Create a session (a server-side player)
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              required: [texture]
+              properties:
+                texture: {type: string}
+                seed: {description: "u64 as a number or a decimal string", oneOf: [{type: integer}, {type: string}]}
+                cursor: {type: string, description: start from a cursor instead of a seed}
+      responses:
+        "201": {description: created, content: {application/json: {schema: {$ref: "#/components/schemas/Session"}}}}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "503": {$ref: "#/components/responses/Unavailable"}
+  /v1/sessions/{sid}:
+    parameters: [{$ref: "#/components/parameters/SessionId"}]
+    get:
+      summary: Session state
+      responses:
+        "200": {description: session, content: {application/json: {schema: {$ref: "#/components/schemas/Session"}}}}
+        "404": {$ref: "#/components/responses/NotFound"}
+    delete:
+      summary: Close a session (its live stream ends with END session_closed)
+      responses:
+        "200": {description: closed}
+        "404": {$ref: "#/components/responses/NotFound"}
+  /v1/sessions/{sid}/frames:
+    parameters: [{$ref: "#/components/parameters/SessionId"}]
+    get:
+      summary: The session's next N frames (advances it)
+      parameters: [{$ref: "#/components/parameters/N"}]
+      responses:
+        "200": {$ref: "#/components/responses/Stream"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {description: a live stream is using the session, content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}}
+  /v1/sessions/{sid}/stream:
+    parameters: [{$ref: "#/components/parameters/SessionId"}]
+    get:
+      summary: Live stream of the session (advances it); one at a time
+      parameters: [{$ref: "#/components/parameters/Fps"}]
+      responses:
+        "200": {$ref: "#/components/responses/Stream"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {description: already streamed, content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}}
+        "503": {$ref: "#/components/responses/Unavailable"}
+  /v1/sessions/{sid}/transition:
+    parameters: [{$ref: "#/components/parameters/SessionId"}]
+    post:
+      summary: Morph to a source frame as soon as possible
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {type: object, required: [to], properties: {to: {type: integer}}}
+      responses:
+        "202": {description: requested, content: {application/json: {schema: {$ref: "#/components/schemas/Session"}}}}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "404": {$ref: "#/components/responses/NotFound"}
