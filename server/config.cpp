@@ -1,0 +1,53 @@
+#include "server/config.h"
+
+#include <CLI/CLI.hpp>
+
+namespace motex::server {
+
+void add_options(CLI::App& app, Config& c) {
+    app.add_option("--library", c.library_dir, "Directory of .mtex textures (id = file stem)")
+        ->required()->envname("MOTEXD_LIBRARY");
+    app.add_option("--host", c.host, "Address to listen on")->envname("MOTEXD_HOST")->capture_default_str();
+    app.add_option("--port", c.port, "Port (0: ephemeral)")->envname("MOTEXD_PORT")->capture_default_str();
+    app.add_option("--token-file", c.token_file, "File holding the bearer token for write endpoints")
+        ->envname("MOTEXD_TOKEN_FILE");
+    app.add_flag("--demo", c.demo, "Build the demo textures (flag, tree) into the library if missing")
+        ->envname("MOTEXD_DEMO");
+    app.add_option("--web-root", c.web_root, "Static viewer directory served at /")->envname("MOTEXD_WEB_ROOT");
+    app.add_option("--port-file", c.port_file, "Write the bound port to this file")->envname("MOTEXD_PORT_FILE");
+
+    app.add_option("--max-frames", c.max_frames, "Max n of a frames request")
+        ->envname("MOTEXD_MAX_FRAMES")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--max-fps", c.max_fps, "Max live stream fps")->envname("MOTEXD_MAX_FPS")
+        ->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--min-fps", c.min_fps, "Min live stream fps")->envname("MOTEXD_MIN_FPS")
+        ->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--max-sessions", c.max_sessions, "Max live sessions")->envname("MOTEXD_MAX_SESSIONS")
+        ->capture_default_str();
+    app.add_option("--max-streams", c.max_streams, "Max concurrent stream responses")
+        ->envname("MOTEXD_MAX_STREAMS")->capture_default_str();
+    app.add_option("--max-upload-bytes", c.max_upload_bytes, "Max upload body size")
+        ->envname("MOTEXD_MAX_UPLOAD_BYTES")->capture_default_str();
+    app.add_option("--session-idle-timeout", c.session_idle_timeout, "Seconds before an idle session expires")
+        ->envname("MOTEXD_SESSION_IDLE_TIMEOUT")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--threads", c.threads, "HTTP worker threads (each stream holds one)")
+        ->envname("MOTEXD_THREADS")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--morph-cache-bytes", c.morph_cache_bytes, "Shared morph cache size")
+        ->envname("MOTEXD_MORPH_CACHE_BYTES")->capture_default_str();
+    app.add_option("--read-timeout", c.read_timeout, "Socket read timeout, seconds")
+        ->envname("MOTEXD_READ_TIMEOUT")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--write-timeout", c.write_timeout, "Socket write timeout, seconds")
+        ->envname("MOTEXD_WRITE_TIMEOUT")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--keep-alive-timeout", c.keep_alive_timeout, "Idle keep-alive timeout, seconds")
+        ->envname("MOTEXD_KEEP_ALIVE_TIMEOUT")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--job-threads", c.job_threads, "Concurrent texture builds")
+        ->envname("MOTEXD_JOB_THREADS")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--build-threads", c.build_threads, "Threads per build (0: all cores)")
+        ->envname("MOTEXD_BUILD_THREADS")->capture_default_str();
+    app.add_option("--shutdown-grace", c.shutdown_grace, "Seconds streams get to end on shutdown")
+        ->envname("MOTEXD_SHUTDOWN_GRACE")->capture_default_str();
+    app.add_option("--retry-after", c.retry_after, "Retry-After seconds sent with 503")
+        ->envname("MOTEXD_RETRY_AFTER")->capture_default_str();
+}
+
+}  // namespace motex::server

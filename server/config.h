@@ -1,0 +1,45 @@
+// motexd configuration: every limit, settable by flag and by environment (MOTEXD_<NAME>).
+// Flags win over the environment; both win over the defaults here.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace CLI { class App; }
+
+namespace motex::server {
+
+struct Config {
+    // Where and what to serve.
+    std::string library_dir;
+    std::string host = "127.0.0.1";
+    int port = 8080;
+    std::string token_file;        // empty: write endpoints disabled (403)
+    bool demo = false;             // build flag.mtex / tree.mtex into the library if missing
+    std::string web_root;          // static viewer; empty: MOTEX_WEB_ROOT / <exe>/../web/dist / source tree
+    std::string port_file;         // write the bound port here (for --port 0)
+
+    // Limits.
+    int64_t max_frames = 10000;             // n of frames?n=N
+    double max_fps = 120;
+    double min_fps = 1;
+    size_t max_sessions = 10000;
+    size_t max_streams = 2000;              // concurrent stream responses (live + frames)
+    size_t max_upload_bytes = size_t(512) << 20;
+    double session_idle_timeout = 300;      // seconds
+    size_t threads = 1100;                  // HTTP worker pool: every stream holds one thread
+                                            // (streams are capped below this so plain requests keep threads)
+    size_t morph_cache_bytes = size_t(256) << 20;
+    double read_timeout = 10;               // seconds
+    double write_timeout = 10;              // seconds; a reader stalled this long is dropped
+    double keep_alive_timeout = 5;          // seconds
+    size_t job_threads = 1;                 // concurrent texture builds
+    int build_threads = 0;                  // threads per build (0: all cores)
+    double shutdown_grace = 5;              // seconds streams get to send END on shutdown
+    int retry_after = 5;                    // Retry-After seconds on 503
+};
+
+// Registers every option on `app` (with its MOTEXD_* environment variable).
+void add_options(CLI::App& app, Config& config);
+
+}  // namespace motex::server

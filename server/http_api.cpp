@@ -1,0 +1,775 @@
+#include "server/http_api.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <unistd.h>
+
+#include "core/build.h"
+#include "core/cursor.h"
+#include "core/error.h"
+#include "core/io/gltf_morph.h"
+#include "core/io/load_animation.h"
+#include "core/io/pc2.h"
+#include "core/player.h"
+#include "proto/stream.h"
+#include "server/params.h"
+#include "server/tar_reader.h"
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using httplib::Request;
+using httplib::Response;
+
+namespace motex::server {
+
+namespace {
+
+using clock_type = std::chrono::steady_clock;
+
+struct RequestInfo {
+    clock_type::time_point start;
+    std::string id;
+};
+RequestInfo& request_info() {
+    static thread_local RequestInfo info;
+    return info;
+}
+
+std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+
+json texture_summary(const Entry& e) {
+    const MotionTexture& t = *e.texture;
+    return {{"id", e.id},
+            {"frames", t.frame_count()},
+            {"vertices", t.vertex_count()},
+            {"fps", t.fps()},
+            {"transitions", t.transitions().size()},
+            {"version", t.version()},
+            {"bytes", t.size_bytes()}};
+}
+
+bool constant_time_equal(const std::string& a, const std::string& b) {
+    if (a.size() != b.size()) return false;
+    unsigned char diff = 0;
+    for (size_t i = 0; i < a.size(); ++i) diff |= uint8_t(a[i]) ^ uint8_t(b[i]);
+    return diff == 0;
+}
+
+// cursor= parameter → Cursor checked against the texture version.
+std::optional<Cursor> cursor_param(const Request& req, const MotionTexture& tex) {
+    auto text = query(req, "cursor");
+    if (!text) return std::nullopt;
+    Cursor c;
+    try {
+        c = decode_cursor(*text);
+    } catch (const CursorError& e) {
+        throw bad_parameter("cursor", std::string("not a valid cursor: ") + e.what());
+    }
+    if (c.texture != tex.version_id())
+        throw bad_parameter("cursor", "the cursor is for another version of this texture (now " + tex.version() + ")");
+    return c;
+}
+
+std::unique_ptr<Player> make_player(std::shared_ptr<const MotionTexture> tex, std::shared_ptr<MorphCache> cache,
+                                    const std::optional<Cursor>& cursor, uint64_t seed) {
+    try {
+        if (cursor) return std::make_unique<Player>(std::move(tex), std::move(cache), *cursor);
+        return std::make_unique<Player>(std::move(tex), std::move(cache), seed);
+    } catch (const CursorError& e) {
+        throw bad_parameter("cursor", std::string("the cursor does not fit this texture: ") + e.what());
+    }
+}
+
+uint32_t frames_per_second(double fps) { return uint32_t(std::max(1.0, std::floor(fps))); }
+
+json parse_body(const Request& req) {
+    if (req.body.empty()) return json::object();
+    try {
+        json j = json::parse(req.body);
+        if (!j.is_object()) throw bad_parameter("body", "the body must be a JSON object");
+        return j;
+    } catch (const json::exception& e) {
+        throw bad_parameter("body", std::string("the body is not valid JSON: ") + e.what());
+    }
+}
+
+uint64_t json_u64(const json& j, const std::string& name, uint64_t fallback) {
+    if (!j.contains(name) || j[name].is_null()) return fallback;
+    const json& v = j[name];
+    if (v.is_number_unsigned()) return v.get<uint64_t>();
+    if (v.is_string()) {
+        if (auto n = parse_u64(v.get<std::string>())) return *n;
+    }
+    throw bad_parameter(name, name + " must be an unsigned 64-bit integer (a number or a decimal string)");
+}
+
+std::string read_file_bytes(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+const char* kNoViewerPage =
+    "<!doctype html><html><head><meta charset=\"utf-8\"><title>motexd</title></head><body>"
+    "<h1>motexd</h1><p>The web viewer is not built. Build <code>web/dist</code> (or pass "
+    "<code>--web-root</code>) to get it here.</p><p>API: <a href=\"/v1/textures\">/v1/textures</a>, "
+    "<a href=\"/metrics\">/metrics</a>, <a href=\"/healthz\">/healthz</a>.</p></body></html>\n";
+
+}  // namespace
+
+fs::path find_web_root(const std::string& flag) {
+    auto ok = [](const fs::path& p) {
+        std::error_code ec;
+        return !p.empty() && fs::exists(p / "index.html", ec);
+    };
+    if (!flag.empty()) return ok(flag) ? fs::path(flag) : fs::path();
+#ifdef MOTEX_WEB_ROOT
+    if (ok(MOTEX_WEB_ROOT)) return MOTEX_WEB_ROOT;
+#endif
+    std::error_code ec;
+    fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+    if (!ec) {
+        fs::path p = exe.parent_path() / ".." / "web" / "dist";
+        if (ok(p)) return fs::weakly_canonical(p, ec);
+        p = exe.parent_path() / ".." / ".." / "web" / "dist";   // build-dir/server/motexd
+        if (ok(p)) return fs::weakly_canonical(p, ec);
+    }
+    fs::path src = fs::path(__FILE__).parent_path().parent_path() / "web" / "dist";
+    if (ok(src)) return src;
+    return {};
+}
+
+HttpApi::HttpApi(Deps deps) : d_(std::move(deps)) {
+    size_t t = d_.config.threads;
+    size_t cap = t > 128 ? t - 64 : std::max<size_t>(1, t / 2);
+    stream_limit_ = std::min(d_.config.max_streams, cap);
+}
+
+HttpApi::Handler HttpApi::wrap(Handler h) {
+    return [this, h = std::move(h)](const Request& req, Response& res) {
+        try {
+            h(req, res);
+        } catch (const ApiError& e) {
+            send_error(res, e);
+        } catch (const CursorError& e) {
+            send_error(res, 400, "bad_parameter", std::string("bad cursor: ") + e.what(), "cursor");
+        } catch (const UsageError& e) {
+            send_error(res, 400, "bad_request", e.what());
+        } catch (const InputError& e) {
+            send_error(res, 400, "bad_input", e.what());
+        } catch (const std::exception& e) {
+            d_.log("req=" + request_info().id + " internal error: " + e.what());
+            send_error(res, 500, "internal", std::string("internal error: ") + e.what());
+        } catch (...) {
+            d_.log("req=" + request_info().id + " internal error: unknown exception");
+            send_error(res, 500, "internal", "internal error");
+        }
+    };
+}
+
+void HttpApi::require_auth(const Request& req) const {
+    if (!d_.token) throw ApiError(403, "forbidden", "writes are disabled (motexd was started without --token-file)");
+    std::string h = req.get_header_value("Authorization");
+    const std::string prefix = "Bearer ";
+    if (h.empty()) throw ApiError(401, "unauthorized", "missing Authorization: Bearer <token>");
+    if (h.compare(0, prefix.size(), prefix) != 0 || !constant_time_equal(h.substr(prefix.size()), *d_.token))
+        throw ApiError(401, "unauthorized", "invalid token");
+}
+
+std::shared_ptr<Entry> HttpApi::texture(const std::string& id) const {
+    check_id(id, "id");
+    auto e = d_.library.get(id);
+    if (!e) throw not_found("texture", id);
+    return e;
+}
+
+std::shared_ptr<Session> HttpApi::session(const std::string& id) const {
+    check_id(id, "session");
+    auto s = d_.sessions.get(id);
+    if (!s) throw not_found("session", id);
+    return s;
+}
+
+std::shared_ptr<StreamSlot> HttpApi::acquire_stream_slot() {
+    if (d_.shutdown.stopping()) throw unavailable("motexd is shutting down", d_.config.retry_after);
+    if (size_t(++d_.metrics.streams_active) > stream_limit_) {
+        --d_.metrics.streams_active;
+        throw unavailable("too many concurrent streams (" + std::to_string(stream_limit_) + ")", d_.config.retry_after);
+    }
+    return std::make_shared<StreamSlot>(d_.metrics);
+}
+
+// ---- textures -----------------------------------------------------------------------------
+
+void HttpApi::list_textures(const Request&, Response& res) {
+    json list = json::array();
+    for (auto& e : d_.library.list()) list.push_back(texture_summary(*e));
+    send_json(res, 200, dump({{"textures", list}}));
+}
+
+void HttpApi::get_texture(const Request& req, Response& res) {
+    auto e = texture(req.matches[1]);
+    const MotionTexture& t = *e->texture;
+    json j = texture_summary(*e);
+    j["name"] = t.name();
+    j["metadata"] = t.metadata();
+    json tr = json::array();
+    for (const Transition& x : t.transitions())
+        tr.push_back({{"from", x.from}, {"landing", x.landing}, {"steps", x.steps}, {"kind", to_string(x.kind)},
+                      {"cost", x.cost}});
+    j["transition_count"] = t.transitions().size();
+    j["transitions"] = tr;
+    uint32_t playable = 0;
+    for (uint32_t f = 0; f < t.frame_count(); ++f) playable += t.playable(f) ? 1 : 0;
+    j["playable_frames"] = playable;
+    j["topology"] = "/v1/textures/" + e->id + "/topology";
+    j["heatmap"] = "/v1/textures/" + e->id + "/heatmap.png";
+    send_json(res, 200, dump(j));
+}
+
+void HttpApi::get_topology(const Request& req, Response& res) {
+    auto e = texture(req.matches[1]);
+    auto bytes = e->texture->encoded_topology();
+    res.set_header("X-Motex-Version", e->texture->version());
+    res.set_header("ETag", "\"" + e->texture->version() + "\"");
+    res.set_content(reinterpret_cast<const char*>(bytes.data()), bytes.size(), "application/octet-stream");
+}
+
+void HttpApi::get_heatmap(const Request& req, Response& res) {
+    auto e = texture(req.matches[1]);
+    auto png = e->heatmap_png();
+    res.set_header("X-Motex-Version", e->texture->version());
+    res.set_header("ETag", "\"" + e->texture->version() + "\"");
+    res.set_header("Cache-Control", "max-age=3600");
+    res.set_content(reinterpret_cast<const char*>(png->data()), png->size(), "image/png");
+}
+
+void HttpApi::texture_frames(const Request& req, Response& res) {
+    auto e = texture(req.matches[1]);
+    auto tex = e->texture;
+    if (!req.has_param("n")) throw bad_parameter("n", "n (number of frames) is required");
+    int64_t n = query_int_range(req, "n", 0, 1, d_.config.max_frames);
+    uint64_t seed = query_u64(req, "seed", 0);
+    std::string format = query(req, "format").value_or("stream");
+    if (format != "stream" && format != "pc2" && format != "glb")
+        throw bad_parameter("format", "format must be stream, pc2 or glb");
+    auto cursor = cursor_param(req, *tex);
+    auto player = make_player(tex, d_.morph_cache, cursor, seed);
+    const Cursor start = player->cursor();
+
+    if (format != "stream") {
+        auto slot = acquire_stream_slot();
+        MeshSequence seq;
+        seq.vertex_count = tex->vertex_count();
+        seq.frame_count = uint32_t(n);
+        seq.fps = tex->fps();
+        seq.name = e->id;
+        seq.triangles.assign(tex->triangles().begin(), tex->triangles().end());
+        const size_t per = size_t(tex->vertex_count()) * 3;
+        seq.positions.resize(per * size_t(n));
+        for (int64_t i = 0; i < n; ++i) {
+            const PlayedFrame& f = player->next();
+            std::memcpy(seq.positions.data() + per * size_t(i), f.positions, per * sizeof(float));
+        }
+        const Cursor end = player->cursor();
+        res.set_header("X-Motex-Cursor", encode_cursor(end));
+        res.set_header("X-Motex-Next-Index", std::to_string(end.index));
+        res.set_header("X-Motex-Start-Index", std::to_string(start.index));
+        res.set_header("X-Motex-Version", tex->version());
+        if (format == "glb") {
+            auto bytes = glb_bytes(seq);
+            res.set_content(reinterpret_cast<const char*>(bytes.data()), bytes.size(), "model/gltf-binary");
+        } else {
+            fs::path tmp = fs::temp_directory_path() / ("motexd-" + random_hex(8) + ".pc2");
+            try {
+                write_pc2(seq, tmp.string());
+                res.set_content(read_file_bytes(tmp), "application/octet-stream");
+            } catch (...) {
+                std::error_code ec;
+                fs::remove(tmp, ec);
+                throw;
+            }
+            std::error_code ec;
+            fs::remove(tmp, ec);
+        }
+        res.set_header("Content-Disposition", "attachment; filename=\"" + e->id + "." + format + "\"");
+        return;
+    }
+
+    // Play once to learn the final cursor (for the header), then stream from the start state.
+    for (int64_t i = 0; i < n; ++i) player->next();
+    const Cursor end = player->cursor();
+    auto slot = acquire_stream_slot();
+    auto replay = std::shared_ptr<Player>(make_player(tex, d_.morph_cache, start, 0).release());
+
+    json hello = {{"proto", proto::kVersion}, {"texture", e->id}, {"version", tex->version()},
+                  {"frames", tex->frame_count()}, {"vertices", tex->vertex_count()}, {"texture_fps", tex->fps()},
+                  {"fps", tex->fps()}, {"seed", std::to_string(start.seed)}, {"start_index", start.index},
+                  {"count", n}};
+    res.set_header("X-Motex-Cursor", encode_cursor(end));
+    res.set_header("X-Motex-Next-Index", std::to_string(end.index));
+    res.set_header("X-Motex-Start-Index", std::to_string(start.index));
+    res.set_header("X-Motex-Version", tex->version());
+    auto plan = std::make_shared<StreamPlan>();
+    plan->next = [replay]() -> const PlayedFrame& { return replay->next(); };
+    plan->cursor = [replay] { return replay->cursor(); };
+    plan->hello_json = dump(hello);
+    plan->count = uint64_t(n);
+    plan->fps = 0;
+    plan->cursor_every = frames_per_second(tex->fps());
+    res.set_chunked_content_provider(proto::kContentType, [this, plan, slot, replay](size_t, httplib::DataSink& sink) {
+        try {
+            return run_stream(sink, *plan, d_.metrics, d_.shutdown);
+        } catch (const std::exception& ex) {
+            d_.log("stream error: " + std::string(ex.what()));
+            return false;
+        }
+    });
+}
+
+void HttpApi::texture_stream(const Request& req, Response& res) {
+    auto e = texture(req.matches[1]);
+    auto tex = e->texture;
+    double fps = query_number_range(req, "fps", std::clamp<double>(tex->fps(), d_.config.min_fps, d_.config.max_fps),
+                                    d_.config.min_fps, d_.config.max_fps);
+    uint64_t seed = query_u64(req, "seed", 0);
+    auto cursor = cursor_param(req, *tex);
+    auto player = std::shared_ptr<Player>(make_player(tex, d_.morph_cache, cursor, seed).release());
+    const Cursor start = player->cursor();
+    auto slot = acquire_stream_slot();
+
+    json hello = {{"proto", proto::kVersion}, {"texture", e->id}, {"version", tex->version()},
+                  {"frames", tex->frame_count()}, {"vertices", tex->vertex_count()}, {"texture_fps", tex->fps()},
+                  {"fps", fps}, {"seed", std::to_string(start.seed)}, {"start_index", start.index}};
+    res.set_header("X-Motex-Cursor", encode_cursor(start));   // the start; CURSOR messages follow
+    res.set_header("X-Motex-Start-Index", std::to_string(start.index));
+    res.set_header("X-Motex-Version", tex->version());
+    res.set_header("Cache-Control", "no-store");
+    auto plan = std::make_shared<StreamPlan>();
+    plan->next = [player]() -> const PlayedFrame& { return player->next(); };
+    plan->cursor = [player] { return player->cursor(); };
+    plan->stop_reason = [e]() -> const char* { return e->removed ? proto::kEndTextureRemoved : nullptr; };
+    plan->hello_json = dump(hello);
+    plan->fps = fps;
+    plan->cursor_every = frames_per_second(fps);
+    res.set_chunked_content_provider(proto::kContentType, [this, plan, slot, player](size_t, httplib::DataSink& sink) {
+        try {
+            return run_stream(sink, *plan, d_.metrics, d_.shutdown);
+        } catch (const std::exception& ex) {
+            d_.log("stream error: " + std::string(ex.what()));
+            return false;
+        }
+    });
+}
+
+void HttpApi::delete_texture(const Request& req, Response& res) {
+    require_auth(req);
+    std::string id = req.matches[1];
+    check_id(id, "id");
+    if (!d_.library.remove(id)) throw not_found("texture", id);
+    d_.log("library: removed " + id);
+    send_json(res, 200, dump({{"deleted", id}}));
+}
+
+void HttpApi::reload(const Request& req, Response& res) {
+    require_auth(req);
+    auto r = d_.library.reload();
+    d_.log("library: reload: " + std::to_string(r.loaded) + " loaded, " + std::to_string(r.removed) + " removed, " +
+           std::to_string(r.failed) + " failed");
+    send_json(res, 200, dump({{"loaded", r.loaded}, {"unchanged", r.unchanged}, {"removed", r.removed},
+                              {"failed", r.failed}, {"textures", d_.library.size()}}));
+}
+
+void HttpApi::get_job(const Request& req, Response& res) {
+    std::string id = req.matches[1];
+    check_id(id, "id");
+    auto job = d_.jobs.get(id);
+    if (!job) throw not_found("job", id);
+    send_json(res, 200, dump(job->to_json()));
+}
+
+// ---- sessions -----------------------------------------------------------------------------
+
+static json session_json(Session& s) {
+    Cursor c;
+    {
+        std::lock_guard lock(s.mutex);
+        c = s.player->cursor();
+    }
+    return {{"session", s.id}, {"texture", s.entry->id}, {"version", s.entry->texture->version()},
+            {"seed", std::to_string(s.seed)}, {"index", c.index}, {"cursor", encode_cursor(c)},
+            {"streaming", s.streaming.load()}};
+}
+
+void HttpApi::create_session(const Request& req, Response& res) {
+    json body = parse_body(req);
+    if (!body.contains("texture") || !body["texture"].is_string())
+        throw bad_parameter("texture", "texture (a texture id) is required");
+    std::string id = body["texture"].get<std::string>();
+    check_id(id, "texture");
+    auto e = d_.library.get(id);
+    if (!e) throw not_found("texture", id);
+    uint64_t seed = json_u64(body, "seed", 0);
+    std::optional<Cursor> cursor;
+    if (body.contains("cursor") && !body["cursor"].is_null()) {
+        if (!body["cursor"].is_string()) throw bad_parameter("cursor", "cursor must be a string");
+        try {
+            cursor = decode_cursor(body["cursor"].get<std::string>());
+        } catch (const CursorError& ex) {
+            throw bad_parameter("cursor", std::string("not a valid cursor: ") + ex.what());
+        }
+        if (cursor->texture != e->texture->version_id())
+            throw bad_parameter("cursor", "the cursor is for another version of this texture");
+    }
+    std::shared_ptr<Session> s;
+    try {
+        s = d_.sessions.create(e, d_.morph_cache, seed, cursor ? &*cursor : nullptr);
+    } catch (const CursorError& ex) {
+        throw bad_parameter("cursor", std::string("the cursor does not fit this texture: ") + ex.what());
+    }
+    res.set_header("Location", "/v1/sessions/" + s->id);
+    send_json(res, 201, dump(session_json(*s)));
+}
+
+void HttpApi::get_session(const Request& req, Response& res) {
+    auto s = session(req.matches[1]);
+    send_json(res, 200, dump(session_json(*s)));
+}
+
+void HttpApi::session_frames(const Request& req, Response& res) {
+    auto s = session(req.matches[1]);
+    if (!req.has_param("n")) throw bad_parameter("n", "n (number of frames) is required");
+    int64_t n = query_int_range(req, "n", 0, 1, d_.config.max_frames);
+    auto slot = acquire_stream_slot();
+    Cursor start, end;
+    {
+        SessionClaim claim(s);   // 409 while a live stream has it
+        std::lock_guard lock(s->mutex);
+        start = s->player->cursor();
+        for (int64_t i = 0; i < n; ++i) s->player->next();
+        end = s->player->cursor();
+    }
+    auto tex = s->entry->texture;
+    auto replay = std::shared_ptr<Player>(make_player(tex, d_.morph_cache, start, 0).release());
+    json hello = {{"proto", proto::kVersion}, {"texture", s->entry->id}, {"version", tex->version()},
+                  {"frames", tex->frame_count()}, {"vertices", tex->vertex_count()}, {"texture_fps", tex->fps()},
+                  {"fps", tex->fps()}, {"seed", std::to_string(start.seed)}, {"start_index", start.index},
+                  {"session", s->id}, {"count", n}};
+    res.set_header("X-Motex-Cursor", encode_cursor(end));
+    res.set_header("X-Motex-Next-Index", std::to_string(end.index));
+    res.set_header("X-Motex-Start-Index", std::to_string(start.index));
+    res.set_header("X-Motex-Version", tex->version());
+    auto plan = std::make_shared<StreamPlan>();
+    plan->next = [replay]() -> const PlayedFrame& { return replay->next(); };
+    plan->cursor = [replay] { return replay->cursor(); };
+    plan->hello_json = dump(hello);
+    plan->count = uint64_t(n);
+    plan->cursor_every = frames_per_second(tex->fps());
+    res.set_chunked_content_provider(proto::kContentType, [this, plan, slot, replay](size_t, httplib::DataSink& sink) {
+        try {
+            return run_stream(sink, *plan, d_.metrics, d_.shutdown);
+        } catch (const std::exception& ex) {
+            d_.log("stream error: " + std::string(ex.what()));
+            return false;
+        }
+    });
+}
+
+void HttpApi::session_stream(const Request& req, Response& res) {
+    auto s = session(req.matches[1]);
+    auto tex = s->entry->texture;
+    double fps = query_number_range(req, "fps", std::clamp<double>(tex->fps(), d_.config.min_fps, d_.config.max_fps),
+                                    d_.config.min_fps, d_.config.max_fps);
+    auto claim = std::make_shared<SessionClaim>(s);   // 409 if already streamed
+    auto slot = acquire_stream_slot();
+    Cursor start;
+    {
+        std::lock_guard lock(s->mutex);
+        start = s->player->cursor();
+    }
+    json hello = {{"proto", proto::kVersion}, {"texture", s->entry->id}, {"version", tex->version()},
+                  {"frames", tex->frame_count()}, {"vertices", tex->vertex_count()}, {"texture_fps", tex->fps()},
+                  {"fps", fps}, {"seed", std::to_string(s->seed)}, {"start_index", start.index}, {"session", s->id}};
+    res.set_header("X-Motex-Cursor", encode_cursor(start));
+    res.set_header("X-Motex-Start-Index", std::to_string(start.index));
+    res.set_header("X-Motex-Version", tex->version());
+    res.set_header("Cache-Control", "no-store");
+    auto plan = std::make_shared<StreamPlan>();
+    Session* sp = s.get();
+    plan->next = [sp]() -> const PlayedFrame& {
+        // Only this stream calls next() while it holds the claim; the mutex orders it with
+        // request_transition and state reads. The returned frame stays valid until our next call.
+        std::lock_guard lock(sp->mutex);
+        return sp->player->next();
+    };
+    plan->cursor = [sp] {
+        std::lock_guard lock(sp->mutex);
+        return sp->player->cursor();
+    };
+    auto entry = s->entry;
+    plan->stop_reason = [sp, entry]() -> const char* {
+        if (sp->closed) return proto::kEndSessionClosed;
+        if (entry->removed) return proto::kEndTextureRemoved;
+        return nullptr;
+    };
+    plan->hello_json = dump(hello);
+    plan->fps = fps;
+    plan->cursor_every = frames_per_second(fps);
+    res.set_chunked_content_provider(proto::kContentType, [this, plan, slot, claim, s](size_t, httplib::DataSink& sink) {
+        try {
+            return run_stream(sink, *plan, d_.metrics, d_.shutdown);
+        } catch (const std::exception& ex) {
+            d_.log("stream error: " + std::string(ex.what()));
+            return false;
+        }
+    });
+}
+
+void HttpApi::session_transition(const Request& req, Response& res) {
+    auto s = session(req.matches[1]);
+    json body = parse_body(req);
+    if (!body.contains("to") || !body["to"].is_number_integer())
+        throw bad_parameter("to", "to (a source frame number) is required");
+    int64_t to = body["to"].get<int64_t>();
+    uint32_t frames = s->entry->texture->frame_count();
+    if (to < 0 || to >= int64_t(frames))
+        throw bad_parameter("to", "to must be a source frame in [0, " + std::to_string(frames) + ")");
+    {
+        std::lock_guard lock(s->mutex);
+        try {
+            s->player->request_transition(uint32_t(to));
+        } catch (const UsageError& e) {
+            throw bad_parameter("to", e.what());
+        }
+    }
+    json j = session_json(*s);
+    j["to"] = to;
+    send_json(res, 202, dump(j));
+}
+
+void HttpApi::delete_session(const Request& req, Response& res) {
+    std::string id = req.matches[1];
+    check_id(id, "session");
+    if (!d_.sessions.remove(id)) throw not_found("session", id);
+    send_json(res, 200, dump({{"deleted", id}}));
+}
+
+void HttpApi::metrics(const Request&, Response& res) {
+    MetricsSnapshot s;
+    s.sessions = d_.sessions.size();
+    s.textures = d_.library.size();
+    s.morph_hits = d_.morph_cache->hits();
+    s.morph_misses = d_.morph_cache->misses();
+    s.morph_bytes = d_.morph_cache->bytes();
+    s.morph_entries = d_.morph_cache->entries();
+    s.jobs = d_.jobs.counts();
+    res.set_content(render_prometheus(d_.metrics, s), "text/plain; version=0.0.4");
+}
+
+// ---- install --------------------------------------------------------------------------------
+
+void HttpApi::install(httplib::Server& svr) {
+    const Config& cfg = d_.config;
+    static const std::string process_tag = random_hex(3);
+    static std::atomic<uint64_t> counter{0};
+
+    svr.set_pre_routing_handler([](const Request&, Response& res) {
+        auto& info = request_info();
+        info.start = clock_type::now();
+        info.id = process_tag + "-" + std::to_string(++counter);
+        thread_stream_bytes() = 0;
+        res.set_header("X-Request-Id", info.id);
+        return httplib::Server::HandlerResponse::Unhandled;
+    });
+    svr.set_logger([this](const Request& req, const Response& res) {
+        auto& info = request_info();
+        double ms = std::chrono::duration<double, std::milli>(clock_type::now() - info.start).count();
+        uint64_t bytes = res.body.size() + thread_stream_bytes();
+        d_.metrics.count_request(res.status);
+        char line[96];
+        std::snprintf(line, sizeof line, " %d %llub %.1fms", res.status, (unsigned long long)bytes, ms);
+        d_.log("req=" + info.id + " " + req.method + " " + req.path + line);
+    });
+    svr.set_error_handler([](const Request&, Response& res) {
+        if (!res.body.empty()) return;
+        std::string msg = res.status == 413 ? "the request body is over the upload limit"
+                          : res.status == 404 ? "no such endpoint"
+                                              : "request failed";
+        send_error(res, res.status, default_code(res.status), msg);
+    });
+    svr.set_exception_handler([this](const Request&, Response& res, std::exception_ptr ep) {
+        std::string what = "unknown exception";
+        try {
+            if (ep) std::rethrow_exception(ep);
+        } catch (const std::exception& e) {
+            what = e.what();
+        } catch (...) {
+        }
+        d_.log("req=" + request_info().id + " internal error: " + what);
+        send_error(res, 500, "internal", "internal error: " + what);
+    });
+
+    auto bind = [this](void (HttpApi::*fn)(const Request&, Response&)) {
+        return wrap([this, fn](const Request& req, Response& res) { (this->*fn)(req, res); });
+    };
+
+    svr.Get("/healthz", wrap([](const Request&, Response& res) { send_json(res, 200, R"({"status":"ok"})"); }));
+    svr.Get("/readyz", wrap([this](const Request&, Response& res) {
+        if (d_.shutdown.stopping()) return send_error(res, 503, "unavailable", "motexd is shutting down");
+        if (!ready_) return send_error(res, 503, "unavailable", "motexd is loading its library");
+        send_json(res, 200, dump({{"status", "ready"}, {"textures", d_.library.size()}}));
+    }));
+    svr.Get("/metrics", bind(&HttpApi::metrics));
+
+    const std::string id = "([^/]*)";
+    svr.Get("/v1/textures", bind(&HttpApi::list_textures));
+    svr.Get("/v1/textures/" + id + "/topology", bind(&HttpApi::get_topology));
+    svr.Get("/v1/textures/" + id + "/heatmap\\.png", bind(&HttpApi::get_heatmap));
+    svr.Get("/v1/textures/" + id + "/frames", bind(&HttpApi::texture_frames));
+    svr.Get("/v1/textures/" + id + "/stream", bind(&HttpApi::texture_stream));
+    svr.Get("/v1/textures/(.*)", bind(&HttpApi::get_texture));   // also catches ids with '/': 400
+    svr.Delete("/v1/textures/(.*)", bind(&HttpApi::delete_texture));
+
+    // Uploads: auth and size are checked before the body is read.
+    const size_t max_upload = cfg.max_upload_bytes;
+    svr.Put("/v1/textures/(.*)", [this, max_upload](const Request& req, Response& res,
+                                                   const httplib::ContentReader& reader) {
+        wrap([&](const Request& rq, Response& rs) {
+            std::string tid = rq.matches[1];
+            try {
+                require_auth(rq);
+                check_id(tid, "id");
+                if (rq.has_header("Content-Length")) {
+                    auto len = parse_u64(rq.get_header_value("Content-Length"));
+                    if (len && *len > max_upload)
+                        throw ApiError(413, "too_large",
+                                       "the upload is over the limit of " + std::to_string(max_upload) + " bytes");
+                }
+            } catch (const ApiError&) {
+                // Rejected before reading: discard a moderate body so the client gets to read the
+                // answer (closing on unread data resets the connection). Nothing is kept.
+                auto len = parse_u64(rq.get_header_value("Content-Length"));
+                if (len && *len <= (uint64_t(64) << 20) && *len <= max_upload + (uint64_t(64) << 20)) {
+                    uint64_t seen = 0;
+                    reader([&](const char*, size_t n) { return (seen += n) <= *len; });
+                }
+                rs.set_header("Connection", "close");
+                throw;
+            }
+            std::vector<uint8_t> body;
+            bool too_large = false;
+            bool complete = reader([&](const char* data, size_t n) {
+                if (body.size() + n > max_upload) {
+                    too_large = true;
+                    return false;
+                }
+                body.insert(body.end(), data, data + n);
+                return true;
+            });
+            if (too_large)
+                throw ApiError(413, "too_large", "the upload is over the limit of " + std::to_string(max_upload) + " bytes");
+            if (!complete) throw ApiError(400, "bad_request", "the upload was cut off");
+            if (body.empty()) throw bad_parameter("body", "empty upload");
+
+            if (body.size() >= 8 && std::memcmp(body.data(), "MOTEXTEX", 8) == 0) {
+                bool existed = d_.library.get(tid) != nullptr;
+                std::shared_ptr<Entry> e;
+                try {
+                    e = d_.library.put(tid, std::move(body));
+                } catch (const InputError& ex) {
+                    throw ApiError(400, "bad_texture", std::string("not a valid .mtex: ") + ex.what(), "body");
+                }
+                d_.log("library: " + std::string(existed ? "replaced " : "added ") + tid + " version " + e->texture->version());
+                json j = texture_summary(*e);
+                j["replaced"] = existed;
+                return send_json(rs, existed ? 200 : 201, dump(j));
+            }
+
+            // A source animation: build it in a job.
+            const bool glb = body.size() >= 4 && std::memcmp(body.data(), "glTF", 4) == 0;
+            const bool tar = !glb && is_tar(body);
+            if (!glb && !tar)
+                throw ApiError(415, "unsupported_media_type",
+                               "the body must be a .mtex (MOTEXTEX), a .glb (glTF) or a tar of .obj frames");
+            double fps = query_number_range(rq, "fps", 30, 0.1, 1000);
+            fs::path work = fs::temp_directory_path() / ("motexd-upload-" + random_hex(8));
+            fs::create_directories(work);
+            fs::path input;
+            try {
+                if (glb) {
+                    input = work / (tid + ".glb");
+                    std::ofstream f(input, std::ios::binary);
+                    f.write(reinterpret_cast<const char*>(body.data()), std::streamsize(body.size()));
+                    if (!f) throw std::runtime_error("cannot write " + input.string());
+                } else {
+                    input = work / tid;
+                    fs::create_directories(input);
+                    try {
+                        extract_obj_tar(body, input);
+                    } catch (const TarError& ex) {
+                        throw ApiError(400, "bad_archive", ex.what(), "body");
+                    }
+                }
+            } catch (...) {
+                std::error_code ec;
+                fs::remove_all(work, ec);
+                throw;
+            }
+            body.clear();
+            body.shrink_to_fit();
+            int build_threads = d_.config.build_threads;
+            auto job = d_.jobs.submit(tid, [this, tid, work, input, fps, build_threads](Job& jb) {
+                struct Cleanup {
+                    fs::path p;
+                    ~Cleanup() {
+                        std::error_code ec;
+                        fs::remove_all(p, ec);
+                    }
+                } cleanup{work};
+                jb.set_stage("load", 0);
+                LoadOptions opts;
+                opts.fps = float(fps);
+                MeshSequence seq = load_animation(input.string(), opts);
+                if (seq.name.empty()) seq.name = tid;
+                jb.set_stage("build", 0.05);
+                BuildParams params;
+                params.threads = build_threads;
+                MtexContents contents = build_texture(seq, params, [this, &jb](std::string_view stage, double done, double total) {
+                    double frac = total > 0 ? std::clamp(done / total, 0.0, 1.0) : 0.0;
+                    jb.set_stage(stage, 0.05 + 0.85 * frac);
+                    return !d_.shutdown.stopping();
+                });
+                jb.set_stage("write", 0.92);
+                auto e = d_.library.put(tid, serialize_mtex(contents));
+                d_.log("library: built " + tid + " version " + e->texture->version());
+            });
+            d_.log("job " + job->id() + ": building " + tid + " from " + (glb ? "glb" : "tar of obj"));
+            res.set_header("Location", "/v1/jobs/" + job->id());
+            send_json(rs, 202, dump(job->to_json()));
+        })(req, res);
+    });
+    svr.Post("/v1/library/reload", bind(&HttpApi::reload));
+    svr.Get("/v1/jobs/(.*)", bind(&HttpApi::get_job));
+
+    svr.Post("/v1/sessions", bind(&HttpApi::create_session));
+    svr.Get("/v1/sessions/" + id + "/frames", bind(&HttpApi::session_frames));
+    svr.Get("/v1/sessions/" + id + "/stream", bind(&HttpApi::session_stream));
+    svr.Post("/v1/sessions/" + id + "/transition", bind(&HttpApi::session_transition));
+    svr.Get("/v1/sessions/(.*)", bind(&HttpApi::get_session));
+    svr.Delete("/v1/sessions/(.*)", bind(&HttpApi::delete_session));
+
+    if (!d_.web_root.empty()) {
+        svr.set_mount_point("/", d_.web_root.string());
+        d_.log("serving the viewer from " + d_.web_root.string());
+    } else {
+        svr.Get("/", [](const Request&, Response& res) { res.set_content(kNoViewerPage, "text/html; charset=utf-8"); });
+    }
+}
+
+}  // namespace motex::server

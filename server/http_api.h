@@ -1,0 +1,78 @@
+// The HTTP API of motexd (proto/openapi.yaml): routes, auth, request logging, error mapping.
+#pragma once
+#include <atomic>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "core/morph_cache.h"
+#include "server/config.h"
+#include "server/jobs.h"
+#include "server/library.h"
+#include "server/metrics.h"
+#include "server/sessions.h"
+#include "server/streaming.h"
+
+namespace httplib { class Server; struct Request; struct Response; }
+
+namespace motex::server {
+
+class HttpApi {
+public:
+    struct Deps {
+        const Config& config;
+        Library& library;
+        Sessions& sessions;
+        JobQueue& jobs;
+        Metrics& metrics;
+        std::shared_ptr<MorphCache> morph_cache;
+        Shutdown& shutdown;
+        std::optional<std::string> token;      // nullopt: writes disabled (403)
+        std::filesystem::path web_root;        // empty or missing index.html: placeholder page
+        std::function<void(const std::string&)> log;
+    };
+    explicit HttpApi(Deps deps);
+
+    // Routes, pre-routing (request id), logger, error and exception handlers, static files.
+    void install(httplib::Server& server);
+
+    void set_ready(bool r) { ready_ = r; }
+    size_t stream_limit() const { return stream_limit_; }
+
+private:
+    using Handler = std::function<void(const httplib::Request&, httplib::Response&)>;
+    Handler wrap(Handler h);
+    void require_auth(const httplib::Request& req) const;
+    std::shared_ptr<Entry> texture(const std::string& id) const;
+    std::shared_ptr<Session> session(const std::string& id) const;
+    std::shared_ptr<StreamSlot> acquire_stream_slot();
+
+    void list_textures(const httplib::Request&, httplib::Response&);
+    void get_texture(const httplib::Request&, httplib::Response&);
+    void get_topology(const httplib::Request&, httplib::Response&);
+    void get_heatmap(const httplib::Request&, httplib::Response&);
+    void texture_frames(const httplib::Request&, httplib::Response&);
+    void texture_stream(const httplib::Request&, httplib::Response&);
+    void delete_texture(const httplib::Request&, httplib::Response&);
+    void reload(const httplib::Request&, httplib::Response&);
+    void get_job(const httplib::Request&, httplib::Response&);
+    void create_session(const httplib::Request&, httplib::Response&);
+    void get_session(const httplib::Request&, httplib::Response&);
+    void session_frames(const httplib::Request&, httplib::Response&);
+    void session_stream(const httplib::Request&, httplib::Response&);
+    void session_transition(const httplib::Request&, httplib::Response&);
+    void delete_session(const httplib::Request&, httplib::Response&);
+    void metrics(const httplib::Request&, httplib::Response&);
+
+    Deps d_;
+    std::atomic<bool> ready_{false};
+    size_t stream_limit_;
+};
+
+// The static viewer directory: `flag` if given, else MOTEX_WEB_ROOT (compile time), else
+// <exe dir>/../web/dist, else the source tree's web/dist. Empty if none has index.html.
+std::filesystem::path find_web_root(const std::string& flag);
+
+}  // namespace motex::server

@@ -1,0 +1,71 @@
+// The texture library: a thread-safe map id -> texture, backed by DIR/<id>.mtex files.
+//
+// Each id maps to an Entry holding one texture version. Replacing an id installs a new Entry;
+// streams that hold the old Entry keep streaming the old version until they end. Removing an id
+// marks its Entry `removed`: live streams on it end with END reason "texture_removed" at their
+// next frame; frames?n=N responses finish their copy.
+#pragma once
+#include <atomic>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "core/motion_texture.h"
+#include "core/mtex_file.h"
+
+namespace motex::server {
+
+struct Entry {
+    std::string id;
+    std::shared_ptr<const MotionTexture> texture;
+    std::atomic<bool> removed{false};
+
+    // heatmap.png of this version, computed on first request.
+    std::shared_ptr<const std::vector<uint8_t>> heatmap_png() const;
+
+private:
+    mutable std::mutex heatmap_mutex_;
+    mutable std::shared_ptr<const std::vector<uint8_t>> heatmap_;
+};
+
+using Logger = std::function<void(const std::string&)>;
+
+class Library {
+public:
+    Library(std::filesystem::path dir, Logger log);
+
+    struct ReloadResult { size_t loaded = 0, unchanged = 0, removed = 0, failed = 0; };
+    // Rescans DIR: new and changed files are (re)loaded, ids whose file is gone are removed,
+    // unreadable files are logged and skipped (an id whose file turned bad keeps its old entry).
+    ReloadResult reload();
+
+    std::shared_ptr<Entry> get(const std::string& id) const;
+    std::vector<std::shared_ptr<Entry>> list() const;   // sorted by id
+    size_t size() const;
+
+    // Validates `bytes` as a .mtex (throws InputError before touching disk), writes DIR/<id>.mtex
+    // atomically and swaps the entry. Returns the new entry.
+    std::shared_ptr<Entry> put(const std::string& id, std::vector<uint8_t> bytes);
+    // Removes DIR/<id>.mtex and the entry. False if there was no such id.
+    bool remove(const std::string& id);
+
+    const std::filesystem::path& dir() const { return dir_; }
+    std::filesystem::path path_of(const std::string& id) const { return dir_ / (id + ".mtex"); }
+
+private:
+    std::filesystem::path dir_;
+    Logger log_;
+    mutable std::mutex mutex_;        // guards map_
+    std::mutex write_mutex_;          // serializes writers (put, remove, reload)
+    std::map<std::string, std::shared_ptr<Entry>> map_;
+    std::map<std::string, std::filesystem::file_time_type> mtimes_;
+};
+
+// Builds flag.mtex and tree.mtex into `dir` if missing (the quick-start library).
+void ensure_demo_textures(const std::filesystem::path& dir, const Logger& log);
+
+}  // namespace motex::server

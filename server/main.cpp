@@ -1,0 +1,209 @@
+// motexd: holds a library of motion textures in memory and streams endless random animation
+// from them over HTTP. See proto/openapi.yaml (endpoints) and proto/STREAM.md (wire format).
+//
+// Signals: SIGTERM / SIGINT shut down gracefully (readyz turns 503, new streams get 503, every
+// live stream sends END "shutdown" with its cursor, then the listener closes and motexd exits 0);
+// SIGHUP rescans the library directory.
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <httplib.h>
+#include <iostream>
+#include <mutex>
+#include <pthread.h>
+#include <sys/socket.h>
+#include <thread>
+
+#include "core/morph_cache.h"
+#include "server/config.h"
+#include "server/http_api.h"
+#include "server/jobs.h"
+#include "server/library.h"
+#include "server/metrics.h"
+#include "server/sessions.h"
+#include "server/streaming.h"
+
+namespace fs = std::filesystem;
+using namespace motex::server;
+
+namespace {
+
+std::mutex log_mutex;
+
+void log_line(const std::string& msg) {
+    auto now = std::chrono::system_clock::now();
+    std::time_t t = std::chrono::system_clock::to_time_t(now);
+    auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
+    std::tm tm{};
+    gmtime_r(&t, &tm);
+    char ts[32];
+    std::strftime(ts, sizeof ts, "%Y-%m-%dT%H:%M:%S", &tm);
+    std::lock_guard lock(log_mutex);
+    std::fprintf(stderr, "%s.%03dZ motexd: %s\n", ts, int(ms), msg.c_str());
+    std::fflush(stderr);
+}
+
+// httplib keeps the listening socket protected; motexd needs it to raise the backlog.
+class Server : public httplib::Server {
+public:
+    int listen_socket() const { return svr_sock_; }
+};
+
+std::string trim(std::string s) {
+    const char* ws = " \t\r\n";
+    s.erase(0, s.find_first_not_of(ws));
+    s.erase(s.find_last_not_of(ws) + 1);
+    return s;
+}
+
+void write_port_file(const std::string& path, int port) {
+    std::string tmp = path + ".tmp";
+    {
+        std::ofstream f(tmp, std::ios::trunc);
+        f << port << "\n";
+    }
+    fs::rename(tmp, path);
+}
+
+template <class F>
+void set_timeout(double seconds, F f) {
+    auto sec = time_t(seconds);
+    f(sec, time_t((seconds - double(sec)) * 1e6));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    Config cfg;
+    CLI::App app{"motexd: streams endless random animation from motion textures"};
+    add_options(app, cfg);
+    CLI11_PARSE(app, argc, argv);
+
+    if (cfg.min_fps > cfg.max_fps) {
+        std::cerr << "motexd: --min-fps is above --max-fps\n";
+        return 2;
+    }
+
+    // Signals go to one thread (sigwait); every thread created from here inherits the mask.
+    std::signal(SIGPIPE, SIG_IGN);
+    // A shell's background job inherits SIGINT ignored, and an ignored signal never reaches
+    // sigwait: install a handler (never run: the signals stay blocked) for each of them.
+    for (int s : {SIGTERM, SIGINT, SIGHUP, SIGUSR1}) std::signal(s, [](int) {});
+    sigset_t sigs;
+    sigemptyset(&sigs);
+    for (int s : {SIGTERM, SIGINT, SIGHUP, SIGUSR1}) sigaddset(&sigs, s);
+    pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
+
+    try {
+        fs::path dir = cfg.library_dir;
+        if (!fs::exists(dir)) {
+            log_line("creating library directory " + dir.string());
+            fs::create_directories(dir);
+        }
+        if (cfg.demo) ensure_demo_textures(dir, log_line);
+
+        std::optional<std::string> token;
+        if (!cfg.token_file.empty()) {
+            std::ifstream f(cfg.token_file, std::ios::binary);
+            if (!f) {
+                std::cerr << "motexd: cannot read --token-file " << cfg.token_file << "\n";
+                return 2;
+            }
+            std::string t((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+            t = trim(t);
+            if (t.empty()) {
+                std::cerr << "motexd: --token-file " << cfg.token_file << " is empty\n";
+                return 2;
+            }
+            token = t;
+        } else {
+            log_line("no --token-file: write endpoints are disabled");
+        }
+
+        Library library(dir, log_line);
+        auto r = library.reload();
+        log_line("library " + dir.string() + ": " + std::to_string(r.loaded) + " textures loaded, " +
+                 std::to_string(r.failed) + " skipped");
+
+        auto cache = std::make_shared<motex::MorphCache>(cfg.morph_cache_bytes);
+        Metrics metrics;
+        Shutdown shutdown;
+        Sessions sessions(cfg.max_sessions, cfg.session_idle_timeout, cfg.retry_after);
+        JobQueue jobs(cfg.job_threads, log_line);
+
+        HttpApi api({cfg, library, sessions, jobs, metrics, cache, shutdown, token, find_web_root(cfg.web_root),
+                     log_line});
+
+        Server svr;
+        const size_t pool = cfg.threads;
+        svr.new_task_queue = [pool] { return new httplib::ThreadPool(pool); };
+        set_timeout(cfg.read_timeout, [&](time_t s, time_t us) { svr.set_read_timeout(s, us); });
+        set_timeout(cfg.write_timeout, [&](time_t s, time_t us) { svr.set_write_timeout(s, us); });
+        svr.set_keep_alive_timeout(std::max<time_t>(1, time_t(cfg.keep_alive_timeout)));
+        svr.set_payload_max_length(cfg.max_upload_bytes);
+        svr.set_tcp_nodelay(true);
+        api.install(svr);
+
+        int port = cfg.port;
+        if (port == 0) {
+            port = svr.bind_to_any_port(cfg.host);
+            if (port <= 0) {
+                std::cerr << "motexd: cannot bind " << cfg.host << ":0\n";
+                return 1;
+            }
+        } else if (!svr.bind_to_port(cfg.host, port)) {
+            std::cerr << "motexd: cannot bind " << cfg.host << ":" << port << "\n";
+            return 1;
+        }
+        ::listen(svr.listen_socket(), 1024);   // httplib listens with a backlog of 5
+
+        std::atomic<bool> exiting{false};
+        std::thread signals([&] {
+            for (;;) {
+                int sig = 0;
+                if (sigwait(&sigs, &sig) != 0) continue;
+                if (exiting) return;
+                if (sig == SIGHUP) {
+                    auto rr = library.reload();
+                    log_line("SIGHUP: library reload: " + std::to_string(rr.loaded) + " loaded, " +
+                             std::to_string(rr.removed) + " removed, " + std::to_string(rr.failed) + " failed");
+                    continue;
+                }
+                if (sig == SIGUSR1) continue;
+                log_line(std::string("received ") + (sig == SIGINT ? "SIGINT" : "SIGTERM") + ", shutting down");
+                api.set_ready(false);
+                shutdown.trigger();   // live streams send END "shutdown" at once
+                auto deadline = std::chrono::steady_clock::now() +
+                                std::chrono::milliseconds(int64_t(cfg.shutdown_grace * 1000));
+                while (metrics.streams_active > 0 && std::chrono::steady_clock::now() < deadline)
+                    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+                if (metrics.streams_active > 0)
+                    log_line(std::to_string(metrics.streams_active.load()) + " streams still open after the grace period");
+                svr.stop();
+                return;
+            }
+        });
+
+        if (!cfg.port_file.empty()) write_port_file(cfg.port_file, port);
+        api.set_ready(true);
+        std::fprintf(stderr, "motexd listening on %s:%d\n", cfg.host.c_str(), port);
+        std::fflush(stderr);
+        log_line("limits: " + std::to_string(api.stream_limit()) + " streams, " + std::to_string(cfg.max_sessions) +
+                 " sessions, " + std::to_string(pool) + " threads");
+
+        bool ok = svr.listen_after_bind();
+        exiting = true;
+        pthread_kill(signals.native_handle(), SIGUSR1);
+        signals.join();
+        log_line(ok || shutdown.stopping() ? "stopped" : "listener failed");
+        return (ok || shutdown.stopping()) ? 0 : 1;
+    } catch (const std::exception& e) {
+        std::cerr << "motexd: " << e.what() << "\n";
+        return 1;
+    }
+}

@@ -1,0 +1,47 @@
+// Process counters, rendered as Prometheus text at GET /metrics.
+#pragma once
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <string>
+
+namespace motex::server {
+
+struct Metrics {
+    std::atomic<int64_t> streams_active{0};
+    std::atomic<uint64_t> frames_sent{0};
+    std::atomic<uint64_t> bytes_sent{0};
+    std::atomic<uint64_t> streams_total{0};
+
+    void count_request(int status);
+    std::map<int, uint64_t> requests() const;
+
+private:
+    mutable std::mutex mutex_;
+    std::map<int, uint64_t> requests_;
+};
+
+// Values owned elsewhere, sampled at render time.
+struct MetricsSnapshot {
+    uint64_t sessions = 0;
+    uint64_t textures = 0;
+    uint64_t morph_hits = 0, morph_misses = 0, morph_bytes = 0, morph_entries = 0;
+    std::map<std::string, uint64_t> jobs;   // state -> count
+};
+
+std::string render_prometheus(const Metrics& m, const MetricsSnapshot& s);
+
+// Holds one stream slot (streams_active) for its lifetime.
+class StreamSlot {
+public:
+    explicit StreamSlot(Metrics& m) : m_(m) { ++m_.streams_total; }
+    ~StreamSlot() { --m_.streams_active; }
+    StreamSlot(const StreamSlot&) = delete;
+    StreamSlot& operator=(const StreamSlot&) = delete;
+
+private:
+    Metrics& m_;
+};
+
+}  // namespace motex::server

@@ -1,0 +1,129 @@
+#include "server/sessions.h"
+
+#include <random>
+
+#include "server/params.h"
+
+namespace motex::server {
+
+std::string random_hex(size_t bytes) {
+    static thread_local std::mt19937_64 rng([] {
+        std::random_device rd;
+        std::seed_seq seq{rd(), rd(), rd(), rd(), rd(), rd(), rd(), rd()};
+        return std::mt19937_64(seq);
+    }());
+    static const char* hex = "0123456789abcdef";
+    std::string out;
+    uint64_t v = 0;
+    for (size_t i = 0; i < bytes; ++i) {
+        if (i % 8 == 0) v = rng();
+        uint8_t b = uint8_t(v >> (8 * (i % 8)));
+        out += hex[b >> 4];
+        out += hex[b & 15];
+    }
+    return out;
+}
+
+SessionClaim::SessionClaim(std::shared_ptr<Session> s) : s_(std::move(s)) {
+    bool expected = false;
+    if (!s_->streaming.compare_exchange_strong(expected, true))
+        throw ApiError(409, "conflict", "session '" + s_->id + "' is already being streamed");
+}
+
+SessionClaim::~SessionClaim() {
+    s_->touch();
+    s_->streaming = false;
+}
+
+Sessions::Sessions(size_t max_sessions, double idle_timeout_seconds, int retry_after)
+    : max_(max_sessions),
+      idle_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+          std::chrono::duration<double>(idle_timeout_seconds))),
+      retry_after_(retry_after),
+      reaper_([this] { reaper(); }) {}
+
+Sessions::~Sessions() {
+    {
+        std::lock_guard lock(mutex_);
+        stop_ = true;
+    }
+    cv_.notify_all();
+    reaper_.join();
+}
+
+std::shared_ptr<Session> Sessions::create(std::shared_ptr<Entry> entry, std::shared_ptr<MorphCache> cache,
+                                          uint64_t seed, const Cursor* cursor) {
+    auto s = std::make_shared<Session>();
+    s->entry = entry;
+    s->seed = cursor ? cursor->seed : seed;
+    s->player = cursor ? std::make_unique<Player>(entry->texture, std::move(cache), *cursor)
+                       : std::make_unique<Player>(entry->texture, std::move(cache), seed);
+    s->touch();
+    std::lock_guard lock(mutex_);
+    if (map_.size() >= max_)
+        throw unavailable("too many sessions (" + std::to_string(max_) + ")", retry_after_);
+    do {
+        s->id = "s-" + random_hex(16);
+    } while (map_.count(s->id));
+    map_[s->id] = s;
+    return s;
+}
+
+std::shared_ptr<Session> Sessions::get(const std::string& id) {
+    std::lock_guard lock(mutex_);
+    auto it = map_.find(id);
+    if (it == map_.end()) return nullptr;
+    it->second->touch();
+    return it->second;
+}
+
+bool Sessions::remove(const std::string& id) {
+    std::shared_ptr<Session> s;
+    {
+        std::lock_guard lock(mutex_);
+        auto it = map_.find(id);
+        if (it == map_.end()) return false;
+        s = it->second;
+        map_.erase(it);
+    }
+    s->closed = true;
+    return true;
+}
+
+size_t Sessions::size() const {
+    std::lock_guard lock(mutex_);
+    return map_.size();
+}
+
+size_t Sessions::sweep() {
+    auto now = std::chrono::steady_clock::now().time_since_epoch().count();
+    std::vector<std::shared_ptr<Session>> dropped;
+    {
+        std::lock_guard lock(mutex_);
+        for (auto it = map_.begin(); it != map_.end();) {
+            auto& s = it->second;
+            if (!s->streaming && now - s->last_used.load() > idle_.count()) {
+                dropped.push_back(s);
+                it = map_.erase(it);
+            } else {
+                ++it;
+            }
+        }
+    }
+    for (auto& s : dropped) s->closed = true;
+    return dropped.size();
+}
+
+void Sessions::reaper() {
+    std::unique_lock lock(mutex_);
+    while (!stop_) {
+        auto period = std::min<std::chrono::steady_clock::duration>(std::chrono::seconds(1), idle_ / 4 + std::chrono::milliseconds(10));
+        cv_.wait_for(lock, period, [this] { return stop_; });
+        if (stop_) break;
+        lock.unlock();
+        sweep();
+        lock.lock();
+    }
+}
+
+}  // namespace motex::server

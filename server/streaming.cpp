@@ -1,0 +1,143 @@
+#include "server/streaming.h"
+
+#include <cmath>
+#include <cstring>
+#include <httplib.h>
+
+#include "server/metrics.h"
+
+namespace motex::server {
+
+void Shutdown::trigger() {
+    {
+        std::lock_guard lock(mutex_);
+        stopping_ = true;
+    }
+    cv_.notify_all();
+}
+
+bool Shutdown::sleep_until(std::chrono::steady_clock::time_point t) {
+    std::unique_lock lock(mutex_);
+    cv_.wait_until(lock, t, [this] { return stopping_.load(); });
+    return stopping_;
+}
+
+uint64_t& thread_stream_bytes() {
+    static thread_local uint64_t bytes = 0;
+    return bytes;
+}
+
+proto::FrameHeader frame_header(const PlayedFrame& f) {
+    proto::FrameHeader h;
+    h.index = f.index;
+    h.source_frame = f.source_frame;
+    const bool synthesized = f.source_frame == kNoFrame;
+    if (synthesized) h.flags |= proto::kFlagSynthesized;
+    if (f.transition_start) h.flags |= proto::kFlagTransitionStart;
+    if (f.on_demand) h.flags |= proto::kFlagOnDemand;
+    // Inside a transition: its synthesized frames, a cut's landing, and a landing the player
+    // marks with step == steps.
+    const bool in_transition = synthesized || f.transition_start || f.step > 0;
+    if (in_transition) {
+        h.transition_from = f.transition.from;
+        h.transition_landing = f.transition.landing;
+        h.steps = f.transition.steps;
+        h.step = synthesized ? f.step : (f.step > 0 ? f.step : f.transition.steps);
+    }
+    return h;
+}
+
+StreamWriter::StreamWriter(httplib::DataSink& sink, Metrics& metrics) : sink_(sink), metrics_(metrics) {
+    buf_.reserve(size_t(1) << 16);
+}
+
+void StreamWriter::preamble_and_hello(const std::string& hello_json) {
+    proto::append_preamble(buf_);
+    proto::append_hello(buf_, hello_json);
+}
+
+void StreamWriter::frame(const PlayedFrame& f) {
+    size_t old = buf_.size();
+    size_t n = proto::kFramePrefixSize + f.encoded.size();
+    buf_.resize(old + n);   // grows only while the buffer is smaller than the largest frame group
+    proto::write_frame_prefix(buf_.data() + old, frame_header(f), f.encoded.size());
+    if (!f.encoded.empty())
+        std::memcpy(buf_.data() + old + proto::kFramePrefixSize, f.encoded.data(), f.encoded.size());
+    ++metrics_.frames_sent;
+}
+
+void StreamWriter::cursor(const Cursor& c) { proto::append_cursor(buf_, c.index, encode_cursor(c)); }
+
+void StreamWriter::end(const char* reason, const Cursor& c, bool send_cursor) {
+    std::string text = encode_cursor(c);
+    if (send_cursor) proto::append_cursor(buf_, c.index, text);
+    proto::append_end(buf_, proto::end_json(reason, text, c.index));
+}
+
+void StreamWriter::error(const std::string& code, const std::string& message) {
+    proto::append_error(buf_, proto::error_json(code, message));
+}
+
+bool StreamWriter::flush() {
+    if (!ok_) return false;
+    if (buf_.empty()) return true;
+    ok_ = sink_.write(reinterpret_cast<const char*>(buf_.data()), buf_.size());
+    if (ok_) {
+        metrics_.bytes_sent += buf_.size();
+        thread_stream_bytes() += buf_.size();
+    }
+    buf_.clear();   // keeps capacity
+    return ok_;
+}
+
+bool run_stream(httplib::DataSink& sink, const StreamPlan& plan, Metrics& metrics, Shutdown& shutdown) {
+    using clock = std::chrono::steady_clock;
+    StreamWriter w(sink, metrics);
+    w.preamble_and_hello(plan.hello_json);
+    if (!w.flush()) return false;
+
+    const bool paced = plan.fps > 0;
+    const auto period = paced ? std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(1.0 / plan.fps))
+                              : clock::duration::zero();
+    const auto max_lag = period * 2;   // late by more than this: restart the schedule, no burst
+    const uint32_t cursor_every = std::max<uint32_t>(1, plan.cursor_every);
+    constexpr size_t kBatchBytes = size_t(1) << 16;   // unpaced: write ~64 KiB at a time
+
+    auto deadline = clock::now();
+    uint64_t sent = 0;
+    bool cursor_just_sent = false;
+    for (;;) {
+        const char* reason = nullptr;
+        if (shutdown.stopping()) reason = proto::kEndShutdown;
+        else if (plan.stop_reason) reason = plan.stop_reason();
+        if (!reason && plan.count && sent >= plan.count) reason = proto::kEndComplete;
+        if (reason) {
+            w.end(reason, plan.cursor(), !cursor_just_sent);
+            if (!w.flush()) return false;
+            sink.done();
+            return true;
+        }
+        if (paced) {
+            auto now = clock::now();
+            if (now < deadline) {
+                if (shutdown.sleep_until(deadline)) continue;   // ends with "shutdown"
+            } else if (now - deadline > max_lag) {
+                deadline = now;
+            }
+        }
+        const PlayedFrame& f = plan.next();
+        w.frame(f);
+        ++sent;
+        cursor_just_sent = false;
+        if (sent % cursor_every == 0) {
+            w.cursor(plan.cursor());
+            cursor_just_sent = true;
+        }
+        if (paced || w.buffered() >= kBatchBytes || (plan.count && sent >= plan.count)) {
+            if (!w.flush()) return false;
+        }
+        if (paced) deadline += period;
+    }
+}
+
+}  // namespace motex::server

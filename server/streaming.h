@@ -1,0 +1,85 @@
+// Writing motex streams (proto/STREAM.md) to an HTTP response: the frames?n=N body and the
+// endless, paced live stream.
+//
+// Serving a frame costs one memcpy of its pre-encoded Draco bytes (PlayedFrame.encoded points
+// into the texture's mmap or the shared MorphCache) behind a 36-byte prefix, into a per-stream
+// buffer that is reused (no per-frame allocation in this code), then one sink write straight to
+// the socket. Live streams write each frame as it is due, so at most one frame is buffered; a
+// write that fails (client gone) ends the stream and frees its thread at once.
+#pragma once
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "core/player.h"
+#include "proto/stream.h"
+
+namespace httplib { class DataSink; }
+
+namespace motex::server {
+
+struct Metrics;
+
+// Process-wide stop signal that paced streams can sleep on.
+class Shutdown {
+public:
+    void trigger();
+    bool stopping() const { return stopping_.load(); }
+    // Sleeps until `t` or shutdown; returns stopping().
+    bool sleep_until(std::chrono::steady_clock::time_point t);
+
+private:
+    std::atomic<bool> stopping_{false};
+    std::mutex mutex_;
+    std::condition_variable cv_;
+};
+
+// FRAME header fields for a played frame.
+proto::FrameHeader frame_header(const PlayedFrame& f);
+
+// Bytes this thread wrote to streams during the current request (for the request log).
+uint64_t& thread_stream_bytes();
+
+class StreamWriter {
+public:
+    StreamWriter(httplib::DataSink& sink, Metrics& metrics);
+
+    // Queue messages into the buffer; flush() writes it. Each returns false once a write failed.
+    void preamble_and_hello(const std::string& hello_json);
+    void frame(const PlayedFrame& f);
+    void cursor(const Cursor& c);
+    // CURSOR (unless one was just sent for the same position) then END.
+    void end(const char* reason, const Cursor& c, bool send_cursor = true);
+    void error(const std::string& code, const std::string& message);
+    bool flush();
+    size_t buffered() const { return buf_.size(); }
+    bool ok() const { return ok_; }
+
+private:
+    httplib::DataSink& sink_;
+    Metrics& metrics_;
+    std::vector<uint8_t> buf_;
+    bool ok_ = true;
+};
+
+// What a stream plays and when it must stop early.
+struct StreamPlan {
+    std::function<const PlayedFrame&()> next;   // the player's next frame
+    std::function<Cursor()> cursor;             // cursor for the frame after the last one returned
+    std::function<const char*()> stop_reason;   // non-null: end now with this END reason
+    std::string hello_json;
+    uint64_t count = 0;                         // frames to send; 0 = endless (live)
+    double fps = 0;                             // pacing; 0 = as fast as the socket takes it
+    uint32_t cursor_every = 30;                 // frames between CURSOR messages
+};
+
+// Runs a whole stream on `sink`; calls sink.done() when it ends cleanly. Returns false if the
+// client went away (a write failed).
+bool run_stream(httplib::DataSink& sink, const StreamPlan& plan, Metrics& metrics, Shutdown& shutdown);
+
+}  // namespace motex::server

@@ -1,0 +1,255 @@
+// Test harness for motexd: starts the real binary (fork/exec) on an ephemeral port over a
+// library directory, waits for /readyz, and stops it with SIGTERM (SIGKILL after 5 s).
+// Header-only so tests/CMakeLists.txt needs no change. Plus helpers: demo textures (built once
+// per test binary) and a stream reader over httplib::Client with proto/stream.h's decoder.
+#pragma once
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <csignal>
+#include <fcntl.h>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <httplib.h>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <thread>
+#include <unistd.h>
+#include <vector>
+
+#include "core/build.h"
+#include "core/demo.h"
+#include "core/mtex_file.h"
+#include "proto/stream.h"
+#include "tests/test_support.h"
+
+namespace motex::test {
+
+namespace fs = std::filesystem;
+
+// .mtex bytes of a small demo texture, built once per process.
+inline const std::vector<uint8_t>& demo_mtex(const std::string& name = "flag", int frames = 60, int variant = 0) {
+    static std::mutex mutex;
+    static std::map<std::string, std::vector<uint8_t>> cache;
+    std::lock_guard lock(mutex);
+    std::string key = name + "/" + std::to_string(frames) + "/" + std::to_string(variant);
+    auto it = cache.find(key);
+    if (it != cache.end()) return it->second;
+    MeshSequence seq = make_demo(name, frames);
+    BuildParams params;
+    // A variant changes the build (and so the version) without changing the animation.
+    if (variant) params.transitions.max_choices = 1 + variant;
+    auto bytes = serialize_mtex(build_texture(seq, params));
+    return cache.emplace(key, std::move(bytes)).first->second;
+}
+
+inline void write_bytes(const fs::path& p, const std::vector<uint8_t>& b) {
+    std::ofstream f(p, std::ios::binary | std::ios::trunc);
+    f.write(reinterpret_cast<const char*>(b.data()), std::streamsize(b.size()));
+}
+
+class Motexd {
+public:
+    // `args` are extra flags (e.g. {"--token-file", path}).
+    explicit Motexd(const fs::path& library, std::vector<std::string> args = {}, std::vector<std::string> env = {})
+        : library_(library) {
+        ::signal(SIGPIPE, SIG_IGN);   // a server closing early (413) must not kill the test
+        static int counter = 0;
+        port_file_ = library.parent_path() / ("motexd-" + std::to_string(::getpid()) + "-" + std::to_string(counter) + ".port");
+        log_file_ = library.parent_path() / ("motexd-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".log");
+        fs::remove(port_file_);
+        std::vector<std::string> argv_s = {binary("motexd").string(), "--library", library.string(), "--port", "0",
+                                           "--port-file", port_file_.string(), "--threads", "400"};
+        for (auto& a : args) argv_s.push_back(a);
+        pid_ = ::fork();
+        REQUIRE(pid_ >= 0);
+        if (pid_ == 0) {
+            ::prctl(PR_SET_PDEATHSIG, SIGTERM);   // never outlive a crashed test
+            int fd = ::open(log_file_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+            if (fd >= 0) {
+                ::dup2(fd, 1);
+                ::dup2(fd, 2);
+            }
+            for (auto& e : env) ::putenv(const_cast<char*>(e.c_str()));
+            std::vector<char*> argv;
+            for (auto& a : argv_s) argv.push_back(const_cast<char*>(a.c_str()));
+            argv.push_back(nullptr);
+            ::execv(argv[0], argv.data());
+            ::_exit(127);
+        }
+        auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+        while (std::chrono::steady_clock::now() < deadline) {
+            int st;
+            if (::waitpid(pid_, &st, WNOHANG) == pid_) {
+                pid_ = -1;
+                FAIL("motexd exited during startup:\n" << log());
+            }
+            if (fs::exists(port_file_)) {
+                std::ifstream f(port_file_);
+                f >> port_;
+                if (port_ > 0) break;
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+        REQUIRE(port_ > 0);
+        while (std::chrono::steady_clock::now() < deadline) {
+            auto c = client();
+            auto r = c.Get("/readyz");
+            if (r && r->status == 200) return;
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+        FAIL("motexd did not become ready:\n" << log());
+    }
+    ~Motexd() { stop(); }
+    Motexd(const Motexd&) = delete;
+    Motexd& operator=(const Motexd&) = delete;
+
+    int port() const { return port_; }
+    pid_t pid() const { return pid_; }
+    httplib::Client client() const {
+        httplib::Client c("127.0.0.1", port_);
+        c.set_connection_timeout(5);
+        c.set_read_timeout(20);
+        return c;
+    }
+    std::string log() const { return read_text(log_file_); }
+
+    // Sends SIGTERM; waits (SIGKILL after 5 s). Returns the exit status (-1: killed / not running).
+    int stop() {
+        if (pid_ <= 0) return exit_status_;
+        ::kill(pid_, SIGTERM);
+        auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+        int st = 0;
+        for (;;) {
+            pid_t r = ::waitpid(pid_, &st, WNOHANG);
+            if (r == pid_) break;
+            if (std::chrono::steady_clock::now() > deadline) {
+                ::kill(pid_, SIGKILL);
+                ::waitpid(pid_, &st, 0);
+                pid_ = -1;
+                return exit_status_ = -1;
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        }
+        pid_ = -1;
+        exit_status_ = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+        return exit_status_;
+    }
+    void signal(int sig) const {
+        if (pid_ > 0) ::kill(pid_, sig);
+    }
+
+    // A metric value from /metrics (first sample whose name+labels start with `name`).
+    double metric(const std::string& name) const {
+        auto c = client();
+        auto r = c.Get("/metrics");
+        if (!r || r->status != 200) return -1;
+        std::istringstream in(r->body);
+        std::string line;
+        while (std::getline(in, line)) {
+            if (line.empty() || line[0] == '#') continue;
+            auto sp = line.rfind(' ');
+            if (line.substr(0, sp) == name) return std::stod(line.substr(sp + 1));
+        }
+        return -1;
+    }
+
+private:
+    fs::path library_, port_file_, log_file_;
+    pid_t pid_ = -1;
+    int port_ = 0;
+    int exit_status_ = -1;
+};
+
+// A decoded stream response.
+struct StreamResult {
+    int status = 0;
+    httplib::Headers headers;
+    std::string raw;                        // every byte received
+    std::vector<proto::Message> messages;
+    std::string error;                      // decoder / transport error
+    std::vector<const proto::Message*> of(proto::MsgType t) const {
+        std::vector<const proto::Message*> out;
+        for (auto& m : messages)
+            if (m.is(t)) out.push_back(&m);
+        return out;
+    }
+    std::vector<const proto::Message*> frames() const { return of(proto::MsgType::Frame); }
+    nlohmann::json hello() const {
+        auto h = of(proto::MsgType::Hello);
+        return h.empty() ? nlohmann::json() : nlohmann::json::parse(h[0]->text());
+    }
+    nlohmann::json end() const {
+        auto h = of(proto::MsgType::End);
+        return h.empty() ? nlohmann::json() : nlohmann::json::parse(h.back()->text());
+    }
+};
+
+// GETs a stream; `stop(messages)` returning true disconnects (after that message).
+inline StreamResult read_stream(httplib::Client& c, const std::string& path,
+                                std::function<bool(const StreamResult&)> stop = {}) {
+    StreamResult r;
+    proto::StreamDecoder dec;
+    bool failed = false;
+    auto res = c.Get(
+        path,
+        [&](const httplib::Response& resp) {
+            r.status = resp.status;
+            r.headers = resp.headers;
+            return true;
+        },
+        [&](const char* data, size_t n) {
+            if (r.status != 200) {
+                r.raw.append(data, n);
+                return true;
+            }
+            r.raw.append(data, n);
+            dec.feed(data, n);
+            try {
+                while (auto m = dec.next()) {
+                    r.messages.push_back(std::move(*m));
+                    if (stop && stop(r)) return false;
+                }
+            } catch (const std::exception& e) {
+                r.error = e.what();
+                failed = true;
+                return false;
+            }
+            return true;
+        });
+    if (!res && r.status == 0) r.error = "transport: " + httplib::to_string(res.error());
+    (void)failed;
+    return r;
+}
+
+// Frames as (index, bytes-of-payload) for comparisons.
+inline std::vector<std::pair<uint64_t, std::vector<uint8_t>>> frame_list(const StreamResult& r) {
+    std::vector<std::pair<uint64_t, std::vector<uint8_t>>> out;
+    for (auto* m : r.frames()) out.emplace_back(m->frame_header().index, m->payload);
+    return out;
+}
+
+inline nlohmann::json json_of(const httplib::Result& r) {
+    REQUIRE(r);
+    return nlohmann::json::parse(r->body);
+}
+
+inline void check_error(const httplib::Result& r, int status, const std::string& parameter = {}) {
+    REQUIRE(r);
+    INFO(r->body);
+    CHECK(r->status == status);
+    auto j = nlohmann::json::parse(r->body, nullptr, false);
+    REQUIRE(j.is_object());
+    REQUIRE(j.contains("error"));
+    CHECK(j["error"]["code"].is_string());
+    CHECK(j["error"]["message"].is_string());
+    if (!parameter.empty()) CHECK(j["error"].value("parameter", "") == parameter);
+}
+
+}  // namespace motex::test

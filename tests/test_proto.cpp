@@ -1,0 +1,219 @@
+// proto/stream.h: the stream format encoder and incremental decoder.
+#include <catch2/catch.hpp>
+
+#include <random>
+#include <string>
+#include <vector>
+
+#include "proto/stream.h"
+
+using namespace motex::proto;
+
+namespace {
+
+std::string sample_stream() {
+    std::string s;
+    append_preamble(s);
+    append_hello(s, R"({"proto":1,"texture":"flag"})");
+    FrameHeader h;
+    h.index = 7;
+    h.source_frame = 3;
+    h.flags = kFlagTransitionStart;
+    h.transition_from = 2;
+    h.transition_landing = 9;
+    h.step = 1;
+    h.steps = 4;
+    std::vector<uint8_t> draco = {1, 2, 3, 4, 5};
+    append_frame(s, h, draco);
+    append_cursor(s, 8, "abcDEF_-");
+    append_end(s, end_json("complete", "abcDEF_-", 8));
+    return s;
+}
+
+void check_sample(const std::vector<Message>& m) {
+    REQUIRE(m.size() == 4);
+    CHECK(m[0].is(MsgType::Hello));
+    CHECK(m[0].text() == R"({"proto":1,"texture":"flag"})");
+    REQUIRE(m[1].is(MsgType::Frame));
+    FrameHeader h = m[1].frame_header();
+    CHECK(h.index == 7);
+    CHECK(h.source_frame == 3);
+    CHECK(h.flags == kFlagTransitionStart);
+    CHECK(h.transition_from == 2);
+    CHECK(h.transition_landing == 9);
+    CHECK(h.step == 1);
+    CHECK(h.steps == 4);
+    CHECK(std::vector<uint8_t>(m[1].draco().begin(), m[1].draco().end()) == std::vector<uint8_t>{1, 2, 3, 4, 5});
+    REQUIRE(m[2].is(MsgType::Cursor));
+    CHECK(m[2].cursor_next_index() == 8);
+    CHECK(m[2].cursor_text() == "abcDEF_-");
+    REQUIRE(m[3].is(MsgType::End));
+    CHECK(m[3].text() == R"({"reason":"complete","cursor":"abcDEF_-","next_index":8})");
+}
+
+}  // namespace
+
+TEST_CASE("preamble and header layout are exactly as STREAM.md says") {
+    std::string s;
+    append_preamble(s);
+    REQUIRE(s.size() == 8);
+    CHECK(s.substr(0, 4) == "MTXS");
+    CHECK(uint8_t(s[4]) == 1);
+    CHECK(uint8_t(s[5]) == 0);
+    CHECK(s[6] == 0);
+    CHECK(s[7] == 0);
+    std::vector<uint8_t> v;
+    append_header(v, MsgType::Cursor, 0x01020304);
+    REQUIRE(v.size() == 8);
+    CHECK(v == std::vector<uint8_t>{4, 3, 2, 1, 3, 0, 0, 0});
+}
+
+TEST_CASE("frame header is 28 little-endian bytes") {
+    FrameHeader h{0x0102030405060708ull, 0x11121314u, 0x7u, 0x21222324u, 0x31323334u, 0x4142, 0x5152};
+    uint8_t b[kFrameHeaderSize];
+    h.write(b);
+    CHECK(b[0] == 0x08);
+    CHECK(b[7] == 0x01);
+    CHECK(b[8] == 0x14);
+    CHECK(b[12] == 0x07);
+    CHECK(b[16] == 0x24);
+    CHECK(b[20] == 0x34);
+    CHECK(b[24] == 0x42);
+    CHECK(b[26] == 0x52);
+    CHECK(FrameHeader::read(b) == h);
+
+    uint8_t prefix[kFramePrefixSize];
+    write_frame_prefix(prefix, h, 100);
+    CHECK(le::get32(prefix) == 128);
+    CHECK(le::get16(prefix + 4) == 2);
+    CHECK(FrameHeader::read(prefix + 8) == h);
+}
+
+TEST_CASE("round trip through a whole buffer") {
+    check_sample(decode_all(sample_stream()));
+}
+
+TEST_CASE("incremental decode with 1-byte pieces") {
+    std::string s = sample_stream();
+    StreamDecoder d;
+    std::vector<Message> got;
+    for (char c : s) {
+        d.feed(&c, 1);
+        while (auto m = d.next()) got.push_back(std::move(*m));
+    }
+    CHECK(d.buffered() == 0);
+    check_sample(got);
+}
+
+TEST_CASE("incremental decode with random pieces") {
+    std::string s;
+    append_preamble(s);
+    std::vector<uint8_t> big(100000);
+    for (size_t i = 0; i < big.size(); ++i) big[i] = uint8_t(i * 7);
+    for (int i = 0; i < 20; ++i) {
+        FrameHeader h;
+        h.index = uint64_t(i);
+        append_frame(s, h, std::span<const uint8_t>(big).first(size_t(i) * 5000));
+    }
+    std::mt19937 rng(1);
+    StreamDecoder d;
+    std::vector<Message> got;
+    size_t pos = 0;
+    while (pos < s.size()) {
+        size_t n = std::min<size_t>(s.size() - pos, rng() % 4096 + 1);
+        d.feed(s.data() + pos, n);
+        pos += n;
+        while (auto m = d.next()) got.push_back(std::move(*m));
+    }
+    REQUIRE(got.size() == 20);
+    for (int i = 0; i < 20; ++i) {
+        CHECK(got[size_t(i)].frame_header().index == uint64_t(i));
+        CHECK(got[size_t(i)].draco().size() == size_t(i) * 5000);
+        CHECK(std::equal(got[size_t(i)].draco().begin(), got[size_t(i)].draco().end(), big.begin()));
+    }
+}
+
+TEST_CASE("unknown message types are skipped") {
+    std::string s;
+    append_preamble(s);
+    std::vector<uint8_t> junk = {9, 9, 9};
+    append_message(s, 77, junk);
+    append_message(s, 0, {});
+    append_cursor(s, 5, "x");
+    StreamDecoder d;
+    d.feed(s);
+    auto m = d.next();
+    REQUIRE(m);
+    CHECK(m->is(MsgType::Cursor));
+    CHECK(d.skipped() == 2);
+    CHECK(!d.next());
+
+    StreamDecoder raw;
+    raw.skip_unknown(false);
+    raw.feed(s);
+    auto u = raw.next();
+    REQUIRE(u);
+    CHECK(u->type == 77);
+}
+
+TEST_CASE("bad magic, version and oversize are rejected") {
+    SECTION("bad magic, detected from the first byte") {
+        StreamDecoder d;
+        d.feed("X", 1);
+        CHECK_THROWS_AS(d.next(), StreamError);
+        CHECK(d.failed());
+        CHECK_THROWS_AS(d.next(), StreamError);
+    }
+    SECTION("HTTP error body instead of a stream") {
+        StreamDecoder d;
+        d.feed(std::string_view(R"({"error":{}})"));
+        CHECK_THROWS_AS(d.next(), StreamError);
+    }
+    SECTION("unknown version") {
+        std::string s;
+        append_preamble(s);
+        s[4] = 2;
+        StreamDecoder d;
+        d.feed(s);
+        CHECK_THROWS_WITH(d.next(), Catch::Contains("version 2"));
+    }
+    SECTION("oversized payload, rejected from the header alone") {
+        std::string s;
+        append_preamble(s);
+        append_header(s, MsgType::Frame, kMaxPayload + 1);
+        StreamDecoder d;
+        d.feed(s);
+        CHECK_THROWS_WITH(d.next(), Catch::Contains("over the limit"));
+    }
+    SECTION("custom limit") {
+        std::string s;
+        append_preamble(s);
+        append_hello(s, std::string(2000, ' '));
+        StreamDecoder d(1000);
+        d.feed(s);
+        CHECK_THROWS_AS(d.next(), StreamError);
+    }
+    SECTION("short FRAME and CURSOR payloads") {
+        std::string s;
+        append_preamble(s);
+        append_message(s, uint16_t(MsgType::Frame), std::vector<uint8_t>(10));
+        StreamDecoder d;
+        d.feed(s);
+        CHECK_THROWS_AS(d.next(), StreamError);
+        std::string c;
+        append_preamble(c);
+        append_message(c, uint16_t(MsgType::Cursor), std::vector<uint8_t>(3));
+        StreamDecoder d2;
+        d2.feed(c);
+        CHECK_THROWS_AS(d2.next(), StreamError);
+    }
+    SECTION("truncated stream") {
+        std::string s = sample_stream();
+        s.pop_back();
+        CHECK_THROWS_AS(decode_all(s), StreamError);
+    }
+}
+
+TEST_CASE("json helpers escape") {
+    CHECK(error_json("bad", "a\"b\\c\n") == R"({"error":{"code":"bad","message":"a\"b\\c\n"}})");
+}
