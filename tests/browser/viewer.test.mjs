@@ -1,0 +1,348 @@
+#!/usr/bin/env node
+// Browser test of the web viewer against the REAL motexd.
+//
+//   node tests/browser/viewer.test.mjs [path/to/motexd]        (or MOTEXD=path/to/motexd)
+//
+// Needs: web/node_modules (cd web && npm ci), web/dist (npm run build), /usr/bin/chromium.
+// Starts motexd on a fresh temp library with --demo, opens the viewer in headless Chromium
+// (software WebGL) and checks what a person would see. Artifacts (screenshots, motexd log) go to
+// $MOTEX_ARTIFACTS or build/test-artifacts/. Prints one PASS/FAIL line per check and exits 0/1.
+
+import { spawn } from 'node:child_process';
+import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync, createWriteStream, readdirSync } from 'node:fs';
+import { createRequire } from 'node:module';
+import { tmpdir } from 'node:os';
+import { dirname, join, resolve } from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const repo = resolve(dirname(fileURLToPath(import.meta.url)), '..', '..');
+const webDir = join(repo, 'web');
+const webRoot = join(webDir, 'dist');
+const artifacts = resolve(process.env.MOTEX_ARTIFACTS || join(repo, 'build', 'test-artifacts'));
+const OVERALL_TIMEOUT_MS = Number(process.env.MOTEX_BROWSER_TIMEOUT_MS || 120_000);
+const FIELD = 16;
+
+const results = [];
+let daemon = null;
+let browser = null;
+let tmp = null;
+let finished = false;
+
+function pass(name, detail = '') {
+  results.push({ name, ok: true });
+  console.log(`PASS ${name}${detail ? `: ${detail}` : ''}`);
+}
+function fail(name, detail) {
+  results.push({ name, ok: false });
+  console.log(`FAIL ${name}: ${detail}`);
+}
+function log(msg) {
+  console.log(`     ${msg}`);
+}
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+function findMotexd() {
+  const given = process.argv[2] || process.env.MOTEXD;
+  if (given) return resolve(given);
+  const builds = readdirSync(repo).filter((d) => d.startsWith('build')).map((d) => join(repo, d, 'server', 'motexd'));
+  return builds.find((p) => existsSync(p)) || null;
+}
+
+async function cleanup() {
+  if (browser) {
+    const b = browser;
+    browser = null;
+    await Promise.race([b.close().catch(() => {}), sleep(5000)]);
+  }
+  if (daemon && daemon.exitCode === null && daemon.signalCode === null) {
+    const d = daemon;
+    d.kill('SIGTERM');
+    const exited = await Promise.race([new Promise((r) => d.once('exit', () => r(true))), sleep(7000).then(() => false)]);
+    if (!exited) d.kill('SIGKILL');
+  }
+  daemon = null;
+  if (tmp) rmSync(tmp, { recursive: true, force: true });
+  tmp = null;
+}
+
+async function finish(code) {
+  if (finished) return;
+  finished = true;
+  await cleanup();
+  const passed = results.filter((r) => r.ok).length;
+  const failed = results.length - passed + (code !== 0 && results.every((r) => r.ok) ? 1 : 0);
+  console.log(`browser viewer: ${passed} passed, ${failed} failed`);
+  process.exit(failed ? 1 : code);
+}
+
+const overall = setTimeout(() => {
+  fail('overall', `timed out after ${OVERALL_TIMEOUT_MS / 1000} s`);
+  finish(1);
+}, OVERALL_TIMEOUT_MS);
+overall.unref?.();
+for (const sig of ['SIGINT', 'SIGTERM']) process.on(sig, () => { fail('overall', `got ${sig}`); finish(1); });
+
+async function startDaemon(motexd) {
+  tmp = mkdtempSync(join(tmpdir(), 'motex-viewer-'));
+  const library = join(tmp, 'library');
+  mkdirSync(library);
+  const portFile = join(tmp, 'port');
+  const logPath = join(artifacts, 'motexd.log');
+  const out = createWriteStream(logPath);
+  const args = ['--library', library, '--port', '0', '--port-file', portFile, '--demo', '--web-root', webRoot];
+  log(`starting ${motexd} ${args.join(' ')}`);
+  daemon = spawn(motexd, args, { stdio: ['ignore', 'pipe', 'pipe'] });
+  daemon.stdout.pipe(out);
+  daemon.stderr.pipe(out);
+  let exited = null;
+  daemon.once('exit', (code, signal) => { exited = { code, signal }; });
+  daemon.once('error', (e) => { exited = { error: e.message }; });
+  const deadline = Date.now() + 60_000;   // the demo textures are built at start
+  while (Date.now() < deadline) {
+    if (exited) throw new Error(`motexd exited early (${JSON.stringify(exited)}); see ${logPath}`);
+    if (existsSync(portFile)) {
+      const port = Number.parseInt(readFileSync(portFile, 'utf8'), 10);
+      if (port > 0) {
+        const base = `http://127.0.0.1:${port}`;
+        try {
+          const r = await fetch(`${base}/v1/textures`);
+          if (r.ok) {
+            const ids = ((await r.json()).textures || []).map((t) => t.id);
+            if (ids.includes('flag')) return { base, ids };
+          }
+        } catch {
+          // not listening yet
+        }
+      }
+    }
+    await sleep(200);
+  }
+  throw new Error(`motexd did not serve the "flag" texture within 60 s; see ${logPath}`);
+}
+
+/** Pixel statistics of two screenshots, computed by the browser itself (no PNG decoder here). */
+async function comparePngs(page, a, b, masks) {
+  return page.evaluate(async ({ a, b, masks }) => {
+    const load = async (b64) => createImageBitmap(await (await fetch(`data:image/png;base64,${b64}`)).blob());
+    const [ia, ib] = await Promise.all([load(a), load(b)]);
+    const w = ia.width;
+    const h = ia.height;
+    const pixels = (img) => {
+      const c = new OffscreenCanvas(w, h);
+      const g = c.getContext('2d');
+      g.drawImage(img, 0, 0);
+      return g.getImageData(0, 0, w, h).data;
+    };
+    const pa = pixels(ia);
+    const pb = pixels(ib);
+    const masked = (x, y) => masks.some((m) => x >= m.x && x < m.x + m.width && y >= m.y && y < m.y + m.height);
+    const bg = [pa[0], pa[1], pa[2]];
+    let n = 0;
+    let differ = 0;
+    let foreground = 0;
+    const colours = new Set();
+    for (let y = 0; y < h; y += 2) {
+      for (let x = 0; x < w; x += 2) {
+        if (masked(x, y)) continue;
+        const i = (y * w + x) * 4;
+        n++;
+        const d = Math.abs(pa[i] - pb[i]) + Math.abs(pa[i + 1] - pb[i + 1]) + Math.abs(pa[i + 2] - pb[i + 2]);
+        if (d > 24) differ++;
+        const f = Math.abs(pa[i] - bg[0]) + Math.abs(pa[i + 1] - bg[1]) + Math.abs(pa[i + 2] - bg[2]);
+        if (f > 60) foreground++;
+        colours.add((pa[i] >> 3) << 10 | (pa[i + 1] >> 3) << 5 | (pa[i + 2] >> 3));
+      }
+    }
+    return { n, differ: differ / n, foreground: foreground / n, colours: colours.size };
+  }, { a: a.toString('base64'), b: b.toString('base64'), masks });
+}
+
+const snapshot = (page) => page.evaluate(() => {
+  const v = window.motexViewer;
+  return { mode: v.mode, texture: v.texture, frames: v.frames, count: v.count, instances: v.instances,
+           banner: v.banner, decoder: v.decoder, streams: v.streams };
+});
+
+async function main() {
+  mkdirSync(artifacts, { recursive: true });
+  const motexd = findMotexd();
+  if (!motexd || !existsSync(motexd)) {
+    fail('setup', `motexd not found (give its path as argument or MOTEXD=...; looked in ${repo}/build*/server/motexd)`);
+    return finish(1);
+  }
+  if (!existsSync(join(webRoot, 'index.html'))) {
+    fail('setup', `${webRoot}/index.html missing: run \`npm ci && npm run build\` in web/`);
+    return finish(1);
+  }
+  let chromium;
+  try {
+    ({ chromium } = createRequire(join(webDir, 'package.json'))('playwright-core'));
+  } catch (e) {
+    fail('setup', `playwright-core not installed in web/node_modules (run \`npm ci\` in web/): ${e.message}`);
+    return finish(1);
+  }
+  const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
+  if (!existsSync(chromiumPath)) {
+    fail('setup', `${chromiumPath} not found (apt-get install -y chromium)`);
+    return finish(1);
+  }
+
+  let base;
+  try {
+    ({ base } = await startDaemon(motexd));
+    pass('motexd starts', `${base}, demo textures ready`);
+  } catch (e) {
+    fail('motexd starts', e.message);
+    return finish(1);
+  }
+
+  browser = await chromium.launch({
+    executablePath: chromiumPath,
+    headless: true,
+    args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
+           '--disable-component-update', '--disable-sync', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
+           '--disable-renderer-backgrounding', '--disable-background-timer-throttling'],
+  });
+  const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+  const consoleErrors = [];
+  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(`console: ${m.text()} (${m.location()?.url || ''})`); });
+  page.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.message}`));
+  page.on('requestfailed', (r) => {
+    if (!/transition|frames|stream/.test(r.url()) || r.failure()?.errorText !== 'net::ERR_ABORTED') {
+      consoleErrors.push(`request failed: ${r.url()} ${r.failure()?.errorText}`);
+    }
+  });
+
+  // 1. The page loads, picks the flag and plays it on one mesh.
+  await page.goto(`${base}/?texture=flag`);
+  try {
+    await page.waitForFunction(() => window.motexViewer && window.motexViewer.ready === true, null, { timeout: 20_000 });
+    await page.waitForFunction(() => window.motexViewer.instances[0]?.framesDecoded >= 30, null, { timeout: 20_000 });
+    const s = await snapshot(page);
+    pass('single mode plays', `texture ${s.texture}, ${s.instances[0].framesDecoded} frames decoded, source frame ${s.instances[0].sourceFrame}`);
+  } catch (e) {
+    const s = await snapshot(page).catch(() => null);
+    fail('single mode plays', `${e.message.split('\n')[0]}; state ${JSON.stringify(s?.instances?.[0] ?? s)}`);
+  }
+
+  // 2. Field mode through the UI: 16 instances, each its own session and seed.
+  await page.selectOption('#mode', 'field');
+  let field = null;
+  try {
+    await page.waitForFunction((k) => window.motexViewer.count === k
+      && window.motexViewer.instances.every((i) => i.framesDecoded >= 100), FIELD, { timeout: 45_000, polling: 250 });
+    field = await snapshot(page);
+    const decoded = field.instances.map((i) => i.framesDecoded);
+    pass(`field of ${FIELD}: every instance decodes >= 100 frames`, `min ${Math.min(...decoded)}, max ${Math.max(...decoded)}`);
+  } catch (e) {
+    field = await snapshot(page).catch(() => null);
+    fail(`field of ${FIELD}: every instance decodes >= 100 frames`,
+         `${e.message.split('\n')[0]}; count ${field?.count}, decoded ${JSON.stringify(field?.instances?.map((i) => i.framesDecoded))}, `
+         + `errors ${JSON.stringify(field?.instances?.map((i) => i.lastError).filter(Boolean).slice(0, 3))}`);
+  }
+
+  // 3. Two instances show different positions at the same moment.
+  {
+    let detail = 'never';
+    let ok = false;
+    for (let attempt = 0; attempt < 20 && !ok; attempt++) {
+      const same = await page.evaluate(() => {
+        const [a, b] = window.motexViewer.instances;   // read in one go: the same moment
+        return { a: a.positionsSpread, b: b.positionsSpread, ca: a.positionsChecksum, cb: b.positionsChecksum,
+                 fa: a.sourceFrame, fb: b.sourceFrame, seeds: [a.seed, b.seed] };
+      });
+      const diff = same.a.length && same.a.length === same.b.length
+        ? Math.max(...same.a.map((v, i) => Math.abs(v - same.b[i]))) : 0;
+      detail = `seeds ${same.seeds.join('/')}, source frames ${same.fa}/${same.fb}, max |Δ| ${diff.toExponential(2)}`;
+      ok = diff > 1e-4 && same.ca !== same.cb;
+      if (!ok) await sleep(250);
+    }
+    (ok ? pass : fail)('instances 0 and 1 differ at the same moment', detail);
+  }
+
+  // 4. A click on the heatmap at column c makes instance 0 land on frame c (ON_DEMAND) within 2 s.
+  {
+    const name = 'heatmap click -> on-demand transition within 2 s';
+    try {
+      const info = await page.evaluate(() => ({ n: window.motexViewer.frames, cur: window.motexViewer.instances[0].sourceFrame,
+                                                selected: window.motexViewer.selected }));
+      const box = await page.locator('#heatmap canvas').boundingBox();
+      if (!box || !info.n) throw new Error(`no heatmap (box ${JSON.stringify(box)}, frames ${info.n})`);
+      const c = (Math.round(info.n / 2) + (info.cur === Math.round(info.n / 2) ? 7 : 0)) % info.n;
+      const row = info.cur ?? 0;
+      const x = box.x + ((c + 0.5) * box.width) / info.n;
+      const y = box.y + ((row + 0.5) * box.height) / info.n;
+      const t0 = await page.evaluate(() => performance.now());
+      const posted = page.waitForResponse((r) => r.url().includes('/transition') && r.request().method() === 'POST', { timeout: 2000 });
+      await page.mouse.click(x, y);
+      const response = await posted;
+      if (response.status() !== 202) throw new Error(`POST /transition answered ${response.status()}: ${await response.text()}`);
+      const body = JSON.parse(response.request().postData() || '{}');
+      if (body.to !== c) throw new Error(`the click at column ${c} asked for frame ${body.to}`);
+      // The landing frame (ON_DEMAND, source_frame == c) must reach the page within 2 s; when it
+      // is on screen depends on how fast this machine renders, so that is only reported.
+      const landed = await page.waitForFunction(({ c, t0 }) => {
+        const t = window.motexViewer.instances[0].lastOnDemandReceived;
+        return t && t.to === c && t.at >= t0 ? t : null;
+      }, { c, t0 }, { timeout: 2000, polling: 20 }).then((h) => h.jsonValue());
+      const shown = await page.waitForFunction(({ c, t0 }) => {
+        const t = window.motexViewer.instances[0].lastOnDemandTransition;
+        return t && t.to === c && t.at >= t0 ? t : null;
+      }, { c, t0 }, { timeout: 3000, polling: 20 }).then((h) => h.jsonValue()).catch(() => null);
+      pass(name, `clicked column ${c} (pixel ${x.toFixed(0)},${y.toFixed(0)}), landing frame ${landed.to} (stream index ${landed.index}) `
+           + `arrived after ${(landed.at - t0).toFixed(0)} ms, on screen ${shown ? `after ${(shown.at - t0).toFixed(0)} ms` : 'not within 3 s more'}`);
+    } catch (e) {
+      const s = await snapshot(page).catch(() => null);
+      fail(name, `${e.message.split('\n')[0]}; instance 0: ${JSON.stringify(s?.instances?.[0] && {
+        frame: s.instances[0].frame, last: s.instances[0].lastTransition, pending: s.instances[0].pendingRequest,
+        live: s.instances[0].live, err: s.instances[0].lastError })}`);
+    }
+  }
+
+  // 5. Two screenshots 1 s apart differ (the animation moves) and are not blank.
+  {
+    const name = 'screenshots 1 s apart differ and are not blank';
+    try {
+      const masks = await page.evaluate(() => ['#controls', '#overlay', '#heatmap', '#error-banner']
+        .map((s) => document.querySelector(s)).filter((e) => e && !e.hidden)
+        .map((e) => { const r = e.getBoundingClientRect(); return { x: r.x, y: r.y, width: r.width, height: r.height }; }));
+      const a = await page.screenshot({ path: join(artifacts, 'viewer-1.png') });
+      await sleep(1000);
+      const b = await page.screenshot({ path: join(artifacts, 'viewer-2.png') });
+      const st = await comparePngs(page, a, b, masks);
+      const detail = `${(st.differ * 100).toFixed(1)}% of the 3D view changed, ${(st.foreground * 100).toFixed(1)}% not background, ${st.colours} colours`;
+      if (st.differ > 0.002 && st.foreground > 0.05 && st.colours > 50) pass(name, detail);
+      else fail(name, detail);
+    } catch (e) {
+      fail(name, e.message.split('\n')[0]);
+    }
+  }
+
+  // 6. The overlay and the banner say what is going on.
+  {
+    const ov = await page.evaluate(() => ({
+      fps: document.getElementById('ov-fps').textContent, bytes: document.getElementById('ov-bytes').textContent,
+      frame: document.getElementById('ov-frame').textContent, tr: document.getElementById('ov-transitions').textContent,
+      banner: window.motexViewer.banner,
+    }));
+    const ok = /\d/.test(ov.fps) && /\d/.test(ov.bytes) && /\d/.test(ov.frame) && !ov.banner.visible;
+    (ok ? pass : fail)('overlay shows fps, bytes/s, frame, transitions; no error banner',
+                       `fps "${ov.fps}", bytes/s "${ov.bytes}", frame "${ov.frame}", transitions "${ov.tr}"${ov.banner.visible ? `, banner "${ov.banner.text}"` : ''}`);
+  }
+
+  // A picture for the README.
+  await page.screenshot({ path: join(artifacts, 'viewer.png') }).catch(() => {});
+  log(`screenshots in ${artifacts}`);
+
+  // 7. No console errors the whole time.
+  if (consoleErrors.length === 0) pass('no console errors');
+  else fail('no console errors', `${consoleErrors.length}: ${consoleErrors.slice(0, 5).join(' | ')}`);
+
+  writeFileSync(join(artifacts, 'viewer-state.json'), JSON.stringify(await snapshot(page).catch(() => null), null, 1));
+  return finish(0);
+}
+
+main().catch((e) => {
+  fail('unexpected error', e.stack || String(e));
+  finish(1);
+});
