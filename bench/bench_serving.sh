@@ -1,0 +1,201 @@
+#!/usr/bin/env bash
+# bench_serving.sh: motexd's frames endpoint against nginx serving the same bytes as a static file.
+#
+#   bench/bench_serving.sh [--build DIR] [--n 300] [--seed 7] [--duration 10] [--conns "1 64 1000"]
+#                          [--texture pdance|flag] [--threads 2]
+#
+# 1. starts motexd (DIR/server/motexd, default build dir: build-client, else build) on a loopback
+#    port over a temp library: pdance (the .mtex bench_load cached in DIR/bench, built from
+#    ../shared/data/pdance with `motex build` if missing) or the demo flag;
+# 2. curls GET /v1/textures/ID/frames?n=N&seed=S once to a file (and checks a second response is
+#    byte-identical: same n + seed = same bytes);
+# 3. starts Debian's nginx (daemon off, in the background, temp prefix, loopback port) serving that
+#    file;
+# 4. runs wrk (threads 2; 1 for concurrency 1) for --duration seconds per concurrency against both,
+#    and prints a markdown table: requests/s, MB/s, p99 latency, and motexd/nginx.
+# Both servers are stopped on exit (trap), whatever happens.
+set -euo pipefail
+
+HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+ROOT=$(cd "$HERE/.." && pwd)
+BUILD=""
+N=300
+SEED=7
+DURATION=10
+CONNS="1 64 1000"
+TEXTURE=""
+THREADS=2
+NGINX=${NGINX:-/usr/sbin/nginx}
+
+while (($#)); do
+    case $1 in
+        --build) BUILD=$2; shift 2 ;;
+        --n) N=$2; shift 2 ;;
+        --seed) SEED=$2; shift 2 ;;
+        --duration) DURATION=$2; shift 2 ;;
+        --conns) CONNS=$2; shift 2 ;;
+        --texture) TEXTURE=$2; shift 2 ;;
+        --threads) THREADS=$2; shift 2 ;;
+        -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
+        *) echo "bench_serving: unknown option $1" >&2; exit 2 ;;
+    esac
+done
+
+if [[ -z $BUILD ]]; then
+    for d in build-client build build-server; do
+        if [[ -x $ROOT/$d/server/motexd ]]; then BUILD=$ROOT/$d; break; fi
+    done
+fi
+MOTEXD=$BUILD/server/motexd
+MOTEX=$BUILD/cli/motex
+[[ -x $MOTEXD ]] || { echo "bench_serving: motexd not found (pass --build DIR)" >&2; exit 1; }
+[[ -x $NGINX ]] || { echo "bench_serving: nginx not found at $NGINX (apt-get install -y nginx)" >&2; exit 1; }
+if ! command -v wrk >/dev/null; then
+    echo "bench_serving: installing wrk" >&2
+    apt-get install -y wrk >/dev/null 2>&1 || { apt-get update >/dev/null && apt-get install -y wrk >/dev/null; }
+fi
+command -v curl >/dev/null || { echo "bench_serving: curl is required" >&2; exit 1; }
+
+TMP=$(mktemp -d /tmp/bench_serving.XXXXXX)
+MOTEXD_PID=""
+NGINX_PID=""
+cleanup() {
+    local rc=$?
+    [[ -n $NGINX_PID ]] && kill -TERM "$NGINX_PID" 2>/dev/null || true
+    [[ -n $MOTEXD_PID ]] && kill -TERM "$MOTEXD_PID" 2>/dev/null || true
+    for pid in $NGINX_PID $MOTEXD_PID; do
+        for _ in $(seq 1 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+        kill -KILL "$pid" 2>/dev/null || true
+        wait "$pid" 2>/dev/null || true
+    done
+    rm -rf "$TMP"
+    exit $rc
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM
+
+free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
+wait_http() {
+    for _ in $(seq 1 600); do curl -fsS -o /dev/null "$1" 2>/dev/null && return 0; sleep 0.1; done
+    return 1
+}
+
+ulimit -n "$(ulimit -Hn)" 2>/dev/null || true
+mkdir -p "$TMP/library" "$TMP/www" "$TMP/nginx/logs"
+
+# ---- texture ----
+DEMO=()
+if [[ -z $TEXTURE || $TEXTURE == pdance ]]; then
+    CACHE=$BUILD/bench/bench_load_pdance.mtex
+    SRC=${MOTEX_SHARED_DATA:-$ROOT/../shared/data}/pdance
+    if [[ ! -f $CACHE && -d $SRC && -x $MOTEX ]]; then
+        echo "bench_serving: building pdance.mtex from $SRC (cached at $CACHE)" >&2
+        "$MOTEX" build "$SRC" -o "$CACHE.tmp.mtex" -q && mv "$CACHE.tmp.mtex" "$CACHE"
+    fi
+    if [[ -f $CACHE ]]; then
+        cp "$CACHE" "$TMP/library/pdance.mtex"
+        TEXTURE=pdance
+    else
+        [[ $TEXTURE == pdance ]] && { echo "bench_serving: no pdance data" >&2; exit 1; }
+        TEXTURE=flag
+        DEMO=(--demo)
+    fi
+else
+    DEMO=(--demo)
+fi
+
+# ---- motexd ----
+MPORT=$(free_port)
+MAXC=0; for c in $CONNS; do ((c > MAXC)) && MAXC=$c; done
+# wrk keeps every connection open and motexd holds one thread per connection (and a stream slot
+# per frames response): size the pool above the highest concurrency.
+"$MOTEXD" --library "$TMP/library" --host 127.0.0.1 --port "$MPORT" "${DEMO[@]}" \
+    --threads $((MAXC + 200)) --max-streams $((MAXC + 100)) --max-frames $((N > 10000 ? N : 10000)) \
+    >"$TMP/motexd.log" 2>&1 &
+MOTEXD_PID=$!
+wait_http "http://127.0.0.1:$MPORT/readyz" || { cat "$TMP/motexd.log" >&2; exit 1; }
+PATH_Q="/v1/textures/$TEXTURE/frames?n=$N&seed=$SEED"
+curl -fsS -o "$TMP/www/frames.bin" "http://127.0.0.1:$MPORT$PATH_Q"
+curl -fsS -o "$TMP/frames2.bin" "http://127.0.0.1:$MPORT$PATH_Q"
+cmp -s "$TMP/www/frames.bin" "$TMP/frames2.bin" || { echo "bench_serving: two identical requests gave different bytes" >&2; exit 1; }
+BYTES=$(stat -c %s "$TMP/www/frames.bin")
+
+# ---- nginx ----
+NPORT=$(free_port)
+USER_LINE=""
+[[ $(id -u) == 0 ]] && USER_LINE="user root;"
+cat >"$TMP/nginx/nginx.conf" <<EOF
+$USER_LINE
+worker_processes auto;
+pid $TMP/nginx/nginx.pid;
+error_log $TMP/nginx/logs/error.log warn;
+events { worker_connections 8192; }
+http {
+    access_log off;
+    sendfile on;
+    tcp_nopush on;
+    tcp_nodelay on;
+    keepalive_requests 100000;
+    client_body_temp_path $TMP/nginx/client_body;
+    proxy_temp_path $TMP/nginx/proxy;
+    fastcgi_temp_path $TMP/nginx/fastcgi;
+    uwsgi_temp_path $TMP/nginx/uwsgi;
+    scgi_temp_path $TMP/nginx/scgi;
+    server {
+        listen 127.0.0.1:$NPORT backlog=4096;
+        location = /frames.bin {
+            root $TMP/www;
+            default_type application/vnd.motex.stream;
+        }
+    }
+}
+EOF
+"$NGINX" -p "$TMP/nginx" -c "$TMP/nginx/nginx.conf" -g 'daemon off;' >"$TMP/nginx/logs/stderr.log" 2>&1 &
+NGINX_PID=$!
+wait_http "http://127.0.0.1:$NPORT/frames.bin" || { cat "$TMP/nginx/logs/"* >&2; exit 1; }
+cmp -s "$TMP/www/frames.bin" <(curl -fsS "http://127.0.0.1:$NPORT/frames.bin") || { echo "bench_serving: nginx bytes differ" >&2; exit 1; }
+
+# ---- wrk ----
+# Prints "req_per_s MB_per_s p99_ms errors" for one run.
+run_wrk() {   # URL CONNS
+    local url=$1 c=$2 t=$THREADS out
+    ((c < t)) && t=$c
+    out=$(wrk -t"$t" -c"$c" -d"${DURATION}s" --timeout 10s --latency "$url" 2>&1) || true
+    echo "$out" >>"$TMP/wrk.log"
+    python3 - "$out" <<'PY'
+import re, sys
+out = sys.argv[1]
+def num(pattern, default="0"):
+    m = re.search(pattern, out)
+    return m.group(1) if m else default
+rps = float(num(r"Requests/sec:\s+([\d.]+)"))
+m = re.search(r"Transfer/sec:\s+([\d.]+)([KMG]?B)", out)
+mb = 0.0
+if m:
+    mb = float(m.group(1)) * {"B": 1 / 2**20, "KB": 1 / 2**10, "MB": 1, "GB": 2**10}[m.group(2)]
+    mb *= 2**20 / 1e6   # wrk's MB are MiB; report MB (10^6)
+p99 = "n/a"
+m = re.search(r"99%\s+([\d.]+)(us|ms|s)\b", out)
+if m:
+    v = float(m.group(1)) * {"us": 1e-3, "ms": 1, "s": 1e3}[m.group(2)]
+    p99 = f"{v:.2f}"
+errs = 0
+m = re.search(r"Non-2xx or 3xx responses:\s+(\d+)", out)
+if m: errs += int(m.group(1))
+m = re.search(r"Socket errors: connect (\d+), read (\d+), write (\d+), timeout (\d+)", out)
+if m: errs += sum(int(x) for x in m.groups())
+print(f"{rps:.0f} {mb:.1f} {p99} {errs}")
+PY
+}
+
+echo "bench_serving: $TEXTURE, frames?n=$N&seed=$SEED = $BYTES bytes per response; wrk ${DURATION}s per run; $(nproc) CPUs" >&2
+printf '\n`GET %s` (%s bytes) from motexd vs. the same bytes as a static file from nginx %s; wrk, %s s per run, %d threads, %s CPUs, loopback.\n\n' \
+    "$PATH_Q" "$BYTES" "$("$NGINX" -v 2>&1 | sed 's/.*nginx\///')" "$DURATION" "$THREADS" "$(nproc)"
+echo "| concurrency | motexd req/s | motexd MB/s | motexd p99 ms | nginx req/s | nginx MB/s | nginx p99 ms | motexd/nginx (req/s) | errors (motexd/nginx) |"
+echo "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+for c in $CONNS; do
+    read -r m_rps m_mb m_p99 m_err < <(run_wrk "http://127.0.0.1:$MPORT$PATH_Q" "$c")
+    read -r n_rps n_mb n_p99 n_err < <(run_wrk "http://127.0.0.1:$NPORT/frames.bin" "$c")
+    ratio=$(python3 -c "print(f'{($m_rps / $n_rps) if $n_rps else 0:.2f}')")
+    echo "| $c | $m_rps | $m_mb | $m_p99 | $n_rps | $n_mb | $n_p99 | $ratio | $m_err / $n_err |"
+done

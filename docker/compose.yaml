@@ -1,0 +1,93 @@
+# Three motexd replicas over ONE shared library volume, behind nginx.
+#
+#   docker compose -f docker/compose.yaml up --build
+#   curl http://localhost:8080/v1/textures
+#   motex play http://localhost:8080/v1/textures/flag
+#
+# The library volume is shared: a texture uploaded through nginx is written (atomically) into
+# /library by the replica that got the request; the others pick it up on their next library
+# reload. The `reloader` service POSTs /v1/library/reload to every replica every 30 s (writes
+# need the token in secrets/motex_token; create it: `openssl rand -hex 32 > docker/secrets/motex_token`).
+# Without a token, writes are disabled (403) and the library is whatever is in the volume
+# (the first replica builds the demo textures flag and tree into it).
+name: motex
+
+x-motexd: &motexd
+  build:
+    context: ..
+    dockerfile: docker/Dockerfile
+  image: motexd:latest
+  restart: unless-stopped
+  volumes:
+    - library:/library
+  secrets:
+    - motex_token
+  environment: &motexd-env
+    MOTEXD_TOKEN_FILE: /run/secrets/motex_token
+    MOTEXD_THREADS: "1100"          # every stream holds a thread: threads >= max streams + 64
+    MOTEXD_MAX_STREAMS: "1000"
+    MOTEXD_MAX_SESSIONS: "10000"
+    MOTEXD_SHUTDOWN_GRACE: "5"
+  ulimits:
+    nofile: { soft: 65536, hard: 65536 }
+  stop_grace_period: 15s            # > MOTEXD_SHUTDOWN_GRACE: streams get their END "shutdown"
+  expose:
+    - "8080"
+
+services:
+  motexd1:
+    <<: *motexd
+    command: ["--demo"]             # builds flag/tree into the shared library if missing
+  motexd2:
+    <<: *motexd
+    depends_on:
+      motexd1: { condition: service_healthy }   # the demo textures exist before it loads
+  motexd3:
+    <<: *motexd
+    depends_on:
+      motexd1: { condition: service_healthy }
+
+  nginx:
+    image: nginx:1.24-bookworm
+    command: ["sh", "-c", "mkdir -p /tmp/nginx-run && exec nginx -c /etc/nginx/motex.conf -g 'daemon off;'"]
+    volumes:
+      - ./nginx.conf:/etc/nginx/motex.conf:ro
+    ports:
+      - "8080:80"
+    ulimits:
+      nofile: { soft: 65536, hard: 65536 }
+    depends_on:
+      motexd1: { condition: service_healthy }
+      motexd2: { condition: service_healthy }
+      motexd3: { condition: service_healthy }
+    healthcheck:
+      test: ["CMD", "curl", "-fsS", "-o", "/dev/null", "http://127.0.0.1/nginx-health"]
+      interval: 10s
+      timeout: 3s
+      retries: 3
+    restart: unless-stopped
+
+  # Makes uploads reach every replica: reload each replica's view of the shared directory.
+  reloader:
+    image: curlimages/curl:8.5.0
+    secrets:
+      - motex_token
+    entrypoint: ["/bin/sh", "-c"]
+    command:
+      - |
+        while sleep 30; do
+          for h in motexd1 motexd2 motexd3; do
+            curl -fsS -o /dev/null -X POST -H "Authorization: Bearer $$(cat /run/secrets/motex_token)" \
+                 "http://$$h:8080/v1/library/reload" || echo "reload of $$h failed"
+          done
+        done
+    depends_on:
+      - nginx
+    restart: unless-stopped
+
+volumes:
+  library: {}
+
+secrets:
+  motex_token:
+    file: ./secrets/motex_token
