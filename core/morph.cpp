@@ -147,12 +147,13 @@ MorphPlan search(const FrameView& src, uint32_t from, TransitionMode mode, const
             t.kind = TransitionKind::Cut;
             fit = consider(t);
         } else {
-            if (mode != TransitionMode::Blend) {
+            Transition blend = t;
+            blend.kind = TransitionKind::Blend;
+            const bool blend_possible = mode != TransitionMode::Spline && feasible(src, blend);
+            if (blend_possible) fit |= consider(blend);
+            // Splines also stand in where a blend has no window (leaving the last frame).
+            if (mode != TransitionMode::Blend || !blend_possible) {
                 t.kind = TransitionKind::Spline;
-                fit |= consider(t);
-            }
-            if (mode != TransitionMode::Spline) {
-                t.kind = TransitionKind::Blend;
                 fit |= consider(t);
             }
         }

@@ -15,7 +15,7 @@ namespace motex {
 enum class TransitionMode : uint8_t {
     Auto = 0,    // per transition, whichever of spline and blend measures better
     Spline = 1,
-    Blend = 2,
+    Blend = 2,   // splines only where a blend has no window (e.g. leaving a one-shot's last frame)
 };
 const char* to_string(TransitionMode m);
 

@@ -133,7 +133,9 @@ std::vector<uint8_t> plot_cost_matrix_png(std::span<const float> cost, uint32_t 
     };
     for (const Transition& t : transitions) {
         if (t.from >= n || t.landing >= n) continue;
-        const int cx = int(layout.center(t.landing)), cy = int(layout.center(t.from));
+        // The matrix entry that chose it: `from` matched with the frame `steps` before the landing.
+        const uint32_t match = t.landing >= t.steps ? t.landing - t.steps : 0;
+        const int cx = int(layout.center(match)), cy = int(layout.center(t.from));
         for (int d = -arm; d <= arm; ++d)
             for (int e = -half_thick; e <= half_thick; ++e) {
                 put(cx + d, cy + e);

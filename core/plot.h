@@ -3,8 +3,8 @@
 //
 // Picture: row i (top to bottom), column j (left to right) = cost(i, j). Colour: viridis-like,
 // log scale, dark blue/purple = cheap, yellow = expensive, clamped to the 1st..99th percentile of
-// the finite off-diagonal values (the diagonal, 0, is darkest). A transition from -> landing is
-// marked at (row from, column landing) with a red cross (kPlotMark). Transitions with a frame
+// the finite off-diagonal values (the diagonal, 0, is darkest). A transition is marked where the
+// matrix chose it, at (row from, column landing - steps) with a red cross (kPlotMark). Transitions with a frame
 // outside [0, n) are ignored.
 // Size: scale > 0: scale pixels per frame. scale 0: fit about 512 px - n <= 512: an integer
 // number of pixels per frame (>= 1, size <= 512); n > 512: one pixel per block of
@@ -23,7 +23,7 @@ struct PlotOptions {
     int scale = 0;               // pixels per frame; 0 = fit about 512 px
 };
 
-// PNG bytes. Row i, column j = cost(i, j); a transition from -> landing is marked at (from, landing).
+// PNG bytes. Row i, column j = cost(i, j); a transition is marked at (from, landing - steps).
 // Throws UsageError if cost.size() < n * n, n == 0, or the image would exceed 16384 px a side.
 std::vector<uint8_t> plot_cost_matrix_png(std::span<const float> cost, uint32_t n,
                                           std::span<const Transition> transitions,

@@ -1,20 +1,45 @@
 find_package(Catch2 REQUIRED)
 include(Catch)
-# One test binary per component file: tests/test_<component>.cpp.
-file(GLOB MOTEX_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-list(FILTER MOTEX_TEST_SOURCES EXCLUDE REGEX "/test_(main|support)\\.cpp$")
+
+# Tests that run third-party checkers find them here (installed by scripts/install-deps.sh).
+set(MOTEX_TEST_ENV "MOTEX_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/node/node_modules/gltf-validator)
+  list(APPEND MOTEX_TEST_ENV "MOTEX_GLTF_VALIDATOR_DIR=${CMAKE_CURRENT_SOURCE_DIR}/node")
+endif()
+
+# Shared helpers: Catch2's main, temp dirs, shared data, the motexd harness.
 add_library(motex_test_main STATIC test_main.cpp test_support.cpp)
-target_link_libraries(motex_test_main PUBLIC Catch2::Catch2 motex_core motex_proto)
+target_link_libraries(motex_test_main PUBLIC Catch2::Catch2 motex_core motex_proto PkgConfig::HTTPLIB)
 target_compile_definitions(motex_test_main PUBLIC
   MOTEX_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
   MOTEX_BINARY_DIR="${PROJECT_BINARY_DIR}")
+
+# One Catch2 binary per component: tests/test_<component>.cpp.
+file(GLOB MOTEX_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+list(FILTER MOTEX_TEST_SOURCES EXCLUDE REGEX "/test_(main|support)\\.cpp$")
 foreach(src ${MOTEX_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE motex_test_main)
+  target_link_libraries(${name} PRIVATE motex_test_main draco::draco)
   if(TARGET motexd_lib)
     target_link_libraries(${name} PRIVATE motexd_lib)
   endif()
-  target_link_libraries(${name} PRIVATE draco::draco PkgConfig::HTTPLIB)
-  catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 600)
+  # End-to-end tests run the built binaries.
+  add_dependencies(${name} motex)
+  if(TARGET motexd)
+    add_dependencies(${name} motexd)
+  endif()
+  catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 600 ENVIRONMENT "${MOTEX_TEST_ENV}")
 endforeach()
+
+# Browser tests: the stream parser under node, and the viewer in Debian's headless Chromium
+# against a real motexd.
+find_program(NODE_EXE node)
+if(NODE_EXE)
+  add_test(NAME viewer_stream_parser COMMAND ${NODE_EXE} --test ${CMAKE_CURRENT_SOURCE_DIR}/browser/stream.test.mjs)
+  if(TARGET motexd)
+    add_test(NAME browser_viewer COMMAND ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/viewer.test.mjs $<TARGET_FILE:motexd>)
+    set_tests_properties(browser_viewer PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+      ENVIRONMENT "MOTEX_ARTIFACTS=${PROJECT_BINARY_DIR}/test-artifacts")
+  endif()
+endif()

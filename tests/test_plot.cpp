@@ -94,11 +94,12 @@ TEST_CASE("plot colours are log-scaled, cheap is dark", "[plot]") {
     CHECK(img2.brightness(int(l.center(8)), y) == mid);
 }
 
-TEST_CASE("plot marks transitions at (from, landing)", "[plot]") {
+TEST_CASE("plot marks transitions where the matrix chose them: (from, landing - steps)", "[plot]") {
     const uint32_t n = 10;
     Transition t;
     t.from = 2;
-    t.landing = 7;
+    t.landing = 9;
+    t.steps = 2;   // matched with frame 7
     const Transition ts[] = {t};
     const Image img = decode(plot_cost_matrix_png(ramp(n), n, ts));
     const PlotLayout l = plot_layout(n);
@@ -138,7 +139,7 @@ TEST_CASE("downsampled plot keeps cheap transitions visible", "[plot]") {
     c[size_t(101) * n + 901] = 0.01f;   // one cheap pair
     Transition t;
     t.from = 300;
-    t.landing = 600;
+    t.landing = 601;   // one step after its match, 600
     const Transition ts[] = {t};
     const std::vector<uint8_t> png = plot_cost_matrix_png(c, n, ts);
     const Image img = decode(png);

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Installs everything motex needs on Debian 12 (run as root): the compiler and libraries from
+# Debian's packages, Chromium and nginx for the browser and failover tests, and the npm packages
+# of the viewer and the test tools from their lock files.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+packages=(
+  build-essential cmake ninja-build pkg-config git curl ca-certificates
+  libdraco-dev libcpp-httplib-dev nlohmann-json3-dev libglm-dev catch2
+  libtinyobjloader-dev libtinygltf-dev libcli11-dev libstb-dev libxxhash-dev zlib1g-dev
+  chromium nginx-light wrk
+)
+command -v node >/dev/null && command -v npm >/dev/null || packages+=(nodejs npm)
+
+missing=()
+for p in "${packages[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
+if ((${#missing[@]})); then
+  echo "install-deps: apt-get install ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+# nginx-light's package starts a system nginx on port 80; motex never needs it.
+systemctl disable --now nginx >/dev/null 2>&1 || true
+
+(cd web && npm ci --no-audit --no-fund --loglevel=error && npm run build --silent)
+(cd tests/node && npm ci --no-audit --no-fund --loglevel=error)
