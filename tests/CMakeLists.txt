@@ -13,6 +13,10 @@ target_link_libraries(motex_test_main PUBLIC Catch2::Catch2 motex_core motex_pro
 target_compile_definitions(motex_test_main PUBLIC
   MOTEX_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
   MOTEX_BINARY_DIR="${PROJECT_BINARY_DIR}")
+# Catch2's header is most of each test's compile time: compile it once.
+# (test_main.cpp defines CATCH_CONFIG_MAIN before including it, so it cannot use the PCH.)
+target_precompile_headers(motex_test_main PUBLIC <catch2/catch.hpp>)
+set_source_files_properties(test_main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
 # One Catch2 binary per component: tests/test_<component>.cpp.
 file(GLOB MOTEX_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
@@ -21,6 +25,7 @@ foreach(src ${MOTEX_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE motex_test_main draco::draco)
+  target_precompile_headers(${name} REUSE_FROM motex_test_main)
   if(TARGET motexd_lib)
     target_link_libraries(${name} PRIVATE motexd_lib)
   endif()
