@@ -1,6 +1,7 @@
 // End-to-end: the `motex` binary on demo data and on bad input.
 #include <catch2/catch.hpp>
 #include <filesystem>
+#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -47,6 +48,14 @@ TEST_CASE("motex demo -> build -> info -> synth -> analyze -> plot") {
     CHECK(read_pc2((tmp / "a.pc2").string(), topo, 30).frame_count == 300);
     REQUIRE(test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 50 --seed 9 -o " + (tmp / "c.glb").string()).status == 0);
     CHECK(read_gltf_morph((tmp / "c.glb").string(), 30).frame_count >= 50);
+    if (std::getenv("MOTEX_GLTF_VALIDATOR_DIR")) {
+        const fs::path script = fs::path(__FILE__).parent_path() / "gltf_validate.mjs";
+        auto v = test::run("node '" + script.string() + "' '" + (tmp / "c.glb").string() + "'");
+        INFO(v.output);
+        CHECK(v.status == 0);   // 0 errors from the Khronos glTF-Validator
+    } else {
+        WARN("glTF-Validator not installed (tests/node): synthesized GLB not validated");
+    }
     REQUIRE(test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 5 --seed 9 -o " + (tmp / "objs").string()).status == 0);
     CHECK(std::distance(fs::directory_iterator(tmp / "objs"), fs::directory_iterator()) == 5);
 
