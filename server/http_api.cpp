@@ -108,13 +108,6 @@ uint64_t json_u64(const json& j, const std::string& name, uint64_t fallback) {
     throw bad_parameter(name, name + " must be an unsigned 64-bit integer (a number or a decimal string)");
 }
 
-std::string read_file_bytes(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
-
 const char* kNoViewerPage =
     "<!doctype html><html><head><meta charset=\"utf-8\"><title>motexd</title></head><body>"
     "<h1>motexd</h1><p>The web viewer is not built. Build <code>web/dist</code> (or pass "
@@ -286,51 +279,18 @@ void HttpApi::texture_frames(const Request& req, Response& res) {
             auto bytes = glb_bytes(seq);
             res.set_content(reinterpret_cast<const char*>(bytes.data()), bytes.size(), "model/gltf-binary");
         } else {
-            fs::path tmp = fs::temp_directory_path() / ("motexd-" + random_hex(8) + ".pc2");
-            try {
-                write_pc2(seq, tmp.string());
-                res.set_content(read_file_bytes(tmp), "application/octet-stream");
-            } catch (...) {
-                std::error_code ec;
-                fs::remove(tmp, ec);
-                throw;
-            }
-            std::error_code ec;
-            fs::remove(tmp, ec);
+            auto bytes = pc2_bytes(seq);
+            res.set_content(reinterpret_cast<const char*>(bytes.data()), bytes.size(), "application/octet-stream");
         }
         res.set_header("Content-Disposition", "attachment; filename=\"" + e->id + "." + format + "\"");
         return;
     }
 
-    // Play once to learn the final cursor (for the header), then stream from the start state.
-    for (int64_t i = 0; i < n; ++i) player->next();
-    const Cursor end = player->cursor();
-    auto slot = acquire_stream_slot();
-    auto replay = std::shared_ptr<Player>(make_player(tex, d_.morph_cache, start, 0).release());
-
     json hello = {{"proto", proto::kVersion}, {"texture", e->id}, {"version", tex->version()},
                   {"frames", tex->frame_count()}, {"vertices", tex->vertex_count()}, {"texture_fps", tex->fps()},
                   {"fps", tex->fps()}, {"seed", std::to_string(start.seed)}, {"start_index", start.index},
                   {"count", n}};
-    res.set_header("X-Motex-Cursor", encode_cursor(end));
-    res.set_header("X-Motex-Next-Index", std::to_string(end.index));
-    res.set_header("X-Motex-Start-Index", std::to_string(start.index));
-    res.set_header("X-Motex-Version", tex->version());
-    auto plan = std::make_shared<StreamPlan>();
-    plan->next = [replay]() -> const PlayedFrame& { return replay->next(); };
-    plan->cursor = [replay] { return replay->cursor(); };
-    plan->hello_json = dump(hello);
-    plan->count = uint64_t(n);
-    plan->fps = 0;
-    plan->cursor_every = frames_per_second(tex->fps());
-    res.set_chunked_content_provider(proto::kContentType, [this, plan, slot, replay](size_t, httplib::DataSink& sink) {
-        try {
-            return run_stream(sink, *plan, d_.metrics, d_.shutdown);
-        } catch (const std::exception& ex) {
-            d_.log("stream error: " + std::string(ex.what()));
-            return false;
-        }
-    });
+    send_frames(res, tex, start, n, dump(hello), acquire_stream_slot());
 }
 
 void HttpApi::texture_stream(const Request& req, Response& res) {
@@ -456,29 +416,53 @@ void HttpApi::session_frames(const Request& req, Response& res) {
         end = s->player->cursor();
     }
     auto tex = s->entry->texture;
-    auto replay = std::shared_ptr<Player>(make_player(tex, d_.morph_cache, start, 0).release());
     json hello = {{"proto", proto::kVersion}, {"texture", s->entry->id}, {"version", tex->version()},
                   {"frames", tex->frame_count()}, {"vertices", tex->vertex_count()}, {"texture_fps", tex->fps()},
                   {"fps", tex->fps()}, {"seed", std::to_string(start.seed)}, {"start_index", start.index},
                   {"session", s->id}, {"count", n}};
+    send_frames(res, tex, start, n, dump(hello), std::move(slot));
+}
+
+// N frames from `start` as one response with a Content-Length: a first pass into a counting sink
+// gives the exact body length and the final cursor (for the headers); the body then goes to the
+// socket as it is, with no chunk framing or per-chunk copies.
+void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> tex, const Cursor& start, int64_t n,
+                          std::string hello_json, std::shared_ptr<StreamSlot> slot) {
+    auto make_plan = [&](std::shared_ptr<Player> player) {
+        auto plan = std::make_shared<StreamPlan>();
+        plan->next = [player]() -> const PlayedFrame& { return player->next(); };
+        plan->cursor = [player] { return player->cursor(); };
+        plan->hello_json = hello_json;
+        plan->count = uint64_t(n);
+        plan->cursor_every = frames_per_second(tex->fps());
+        return plan;
+    };
+    std::shared_ptr<Player> counter(make_player(tex, d_.morph_cache, start, 0).release());
+    size_t length = 0;
+    {
+        httplib::DataSink counting;
+        counting.write = [&length](const char*, size_t l) { length += l; return true; };
+        counting.is_writable = [] { return true; };
+        counting.done = [] {};
+        Metrics uncounted;
+        Shutdown never;
+        run_stream(counting, *make_plan(counter), uncounted, never);
+    }
+    const Cursor end = counter->cursor();
     res.set_header("X-Motex-Cursor", encode_cursor(end));
     res.set_header("X-Motex-Next-Index", std::to_string(end.index));
     res.set_header("X-Motex-Start-Index", std::to_string(start.index));
     res.set_header("X-Motex-Version", tex->version());
-    auto plan = std::make_shared<StreamPlan>();
-    plan->next = [replay]() -> const PlayedFrame& { return replay->next(); };
-    plan->cursor = [replay] { return replay->cursor(); };
-    plan->hello_json = dump(hello);
-    plan->count = uint64_t(n);
-    plan->cursor_every = frames_per_second(tex->fps());
-    res.set_chunked_content_provider(proto::kContentType, [this, plan, slot, replay](size_t, httplib::DataSink& sink) {
-        try {
-            return run_stream(sink, *plan, d_.metrics, d_.shutdown);
-        } catch (const std::exception& ex) {
-            d_.log("stream error: " + std::string(ex.what()));
-            return false;
-        }
-    });
+    auto plan = make_plan(std::shared_ptr<Player>(make_player(tex, d_.morph_cache, start, 0).release()));
+    res.set_content_provider(length, proto::kContentType,
+                             [this, plan, slot](size_t, size_t, httplib::DataSink& sink) {
+                                 try {
+                                     return run_stream(sink, *plan, d_.metrics, d_.shutdown);
+                                 } catch (const std::exception& ex) {
+                                     d_.log("stream error: " + std::string(ex.what()));
+                                     return false;
+                                 }
+                             });
 }
 
 void HttpApi::session_stream(const Request& req, Response& res) {

@@ -61,6 +61,8 @@ private:
     void create_session(const httplib::Request&, httplib::Response&);
     void get_session(const httplib::Request&, httplib::Response&);
     void session_frames(const httplib::Request&, httplib::Response&);
+    void send_frames(httplib::Response& res, std::shared_ptr<const MotionTexture> tex, const Cursor& start, int64_t n,
+                     std::string hello_json, std::shared_ptr<StreamSlot> slot);
     void session_stream(const httplib::Request&, httplib::Response&);
     void session_transition(const httplib::Request&, httplib::Response&);
     void delete_session(const httplib::Request&, httplib::Response&);

@@ -1,5 +1,6 @@
 #include "server/streaming.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <httplib.h>
@@ -99,7 +100,10 @@ bool run_stream(httplib::DataSink& sink, const StreamPlan& plan, Metrics& metric
     const bool paced = plan.fps > 0;
     const auto period = paced ? std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(1.0 / plan.fps))
                               : clock::duration::zero();
-    const auto max_lag = period * 2;   // late by more than this: restart the schedule, no burst
+    // A stream that fell behind (a stalled core, a slow reader) catches up by sending the frames
+    // it owes back to back, so a client's timeline recovers; past a second behind, it restarts
+    // its schedule instead, so a burst never exceeds a second of frames.
+    const auto max_lag = std::max<clock::duration>(period * 2, std::chrono::seconds(1));
     const uint32_t cursor_every = std::max<uint32_t>(1, plan.cursor_every);
     constexpr size_t kBatchBytes = size_t(1) << 16;   // unpaced: write ~64 KiB at a time
 

@@ -90,7 +90,7 @@ MeshSequence read_pc2(const std::string& pc2_path, const std::string& topology_o
     return seq;
 }
 
-void write_pc2(const MeshSequence& seq, const std::string& path) {
+std::vector<uint8_t> pc2_bytes(const MeshSequence& seq) {
     Header h;
     std::memcpy(h.magic, kMagic, sizeof kMagic);
     h.version = 1;
@@ -98,9 +98,16 @@ void write_pc2(const MeshSequence& seq, const std::string& path) {
     h.start_frame = 0;
     h.sample_rate = 1;
     h.samples = int32_t(seq.frame_count);
+    std::vector<uint8_t> out(sizeof h + seq.positions.size() * sizeof(float));
+    std::memcpy(out.data(), &h, sizeof h);
+    std::memcpy(out.data() + sizeof h, seq.positions.data(), seq.positions.size() * sizeof(float));
+    return out;
+}
+
+void write_pc2(const MeshSequence& seq, const std::string& path) {
+    const std::vector<uint8_t> bytes = pc2_bytes(seq);
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(&h), sizeof h);
-    out.write(reinterpret_cast<const char*>(seq.positions.data()), std::streamsize(seq.positions.size() * 4));
+    out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
     out.close();
     if (!out) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
 }
