@@ -9,7 +9,6 @@
 #pragma once
 #include <atomic>
 #include <chrono>
-#include <condition_variable>
 #include <cstdint>
 #include <functional>
 #include <mutex>
@@ -30,13 +29,11 @@ class Shutdown {
 public:
     void trigger();
     bool stopping() const { return stopping_.load(); }
-    // Sleeps until `t` or shutdown; returns stopping().
+    // Sleeps until `t`, or until shortly after shutdown; returns stopping().
     bool sleep_until(std::chrono::steady_clock::time_point t);
 
 private:
     std::atomic<bool> stopping_{false};
-    std::mutex mutex_;
-    std::condition_variable cv_;
 };
 
 // FRAME header fields for a played frame.
