@@ -120,7 +120,7 @@ bool run_stream(httplib::DataSink& sink, const StreamPlan& plan, Metrics& metric
         if (reason) {
             w.end(reason, plan.cursor(), !cursor_just_sent);
             if (!w.flush()) return false;
-            sink.done();
+            if (sink.done) sink.done();   // Content-Length responses have no done()
             return true;
         }
         if (paced) {
