@@ -423,9 +423,9 @@ void HttpApi::session_frames(const Request& req, Response& res) {
     send_frames(res, tex, start, n, dump(hello), std::move(slot));
 }
 
-// N frames from `start` as one response with a Content-Length: a first pass into a counting sink
-// gives the exact body length and the final cursor (for the headers); the body then goes to the
-// socket as it is, with no chunk framing or per-chunk copies.
+// N frames from `start` as one response with a Content-Length: a first, measuring pass (no frame
+// copies) gives the exact body length and the final cursor for the headers; the body then goes to
+// the socket as it is, with no chunk framing or per-chunk copies.
 void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> tex, const Cursor& start, int64_t n,
                           std::string hello_json, std::shared_ptr<StreamSlot> slot) {
     auto make_plan = [&](std::shared_ptr<Player> player) {
@@ -438,16 +438,7 @@ void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> te
         return plan;
     };
     std::shared_ptr<Player> counter(make_player(tex, d_.morph_cache, start, 0).release());
-    size_t length = 0;
-    {
-        httplib::DataSink counting;
-        counting.write = [&length](const char*, size_t l) { length += l; return true; };
-        counting.is_writable = [] { return true; };
-        counting.done = [] {};
-        Metrics uncounted;
-        Shutdown never;
-        run_stream(counting, *make_plan(counter), uncounted, never);
-    }
+    const uint64_t length = measure_stream(*make_plan(counter));
     const Cursor end = counter->cursor();
     res.set_header("X-Motex-Cursor", encode_cursor(end));
     res.set_header("X-Motex-Next-Index", std::to_string(end.index));

@@ -50,7 +50,7 @@ proto::FrameHeader frame_header(const PlayedFrame& f) {
     return h;
 }
 
-StreamWriter::StreamWriter(httplib::DataSink& sink, Metrics& metrics) : sink_(sink), metrics_(metrics) {
+StreamWriter::StreamWriter(httplib::DataSink& sink, Metrics& metrics) : sink_(&sink), metrics_(&metrics) {
     buf_.reserve(size_t(1) << 16);
 }
 
@@ -60,13 +60,17 @@ void StreamWriter::preamble_and_hello(const std::string& hello_json) {
 }
 
 void StreamWriter::frame(const PlayedFrame& f) {
+    if (!sink_) {
+        measured_ += proto::kFramePrefixSize + f.encoded.size();
+        return;
+    }
     size_t old = buf_.size();
     size_t n = proto::kFramePrefixSize + f.encoded.size();
     buf_.resize(old + n);   // grows only while the buffer is smaller than the largest frame group
     proto::write_frame_prefix(buf_.data() + old, frame_header(f), f.encoded.size());
     if (!f.encoded.empty())
         std::memcpy(buf_.data() + old + proto::kFramePrefixSize, f.encoded.data(), f.encoded.size());
-    ++metrics_.frames_sent;
+    ++metrics_->frames_sent;
 }
 
 void StreamWriter::cursor(const Cursor& c) { proto::append_cursor(buf_, c.index, encode_cursor(c)); }
@@ -84,18 +88,25 @@ void StreamWriter::error(const std::string& code, const std::string& message) {
 bool StreamWriter::flush() {
     if (!ok_) return false;
     if (buf_.empty()) return true;
-    ok_ = sink_.write(reinterpret_cast<const char*>(buf_.data()), buf_.size());
+    if (!sink_) {
+        measured_ += buf_.size();
+        buf_.clear();
+        return true;
+    }
+    ok_ = sink_->write(reinterpret_cast<const char*>(buf_.data()), buf_.size());
     if (ok_) {
-        metrics_.bytes_sent += buf_.size();
+        metrics_->bytes_sent += buf_.size();
         thread_stream_bytes() += buf_.size();
     }
     buf_.clear();   // keeps capacity
     return ok_;
 }
 
-bool run_stream(httplib::DataSink& sink, const StreamPlan& plan, Metrics& metrics, Shutdown& shutdown) {
+namespace {
+
+// The stream loop, shared by writing and measuring. Returns false if a write failed.
+bool play_stream(StreamWriter& w, const StreamPlan& plan, Shutdown& shutdown) {
     using clock = std::chrono::steady_clock;
-    StreamWriter w(sink, metrics);
     w.preamble_and_hello(plan.hello_json);
     if (!w.flush()) return false;
 
@@ -119,9 +130,7 @@ bool run_stream(httplib::DataSink& sink, const StreamPlan& plan, Metrics& metric
         if (!reason && plan.count && sent >= plan.count) reason = proto::kEndComplete;
         if (reason) {
             w.end(reason, plan.cursor(), !cursor_just_sent);
-            if (!w.flush()) return false;
-            if (sink.done) sink.done();   // Content-Length responses have no done()
-            return true;
+            return w.flush();
         }
         if (paced) {
             auto now = clock::now();
@@ -144,6 +153,22 @@ bool run_stream(httplib::DataSink& sink, const StreamPlan& plan, Metrics& metric
         }
         if (paced) deadline += period;
     }
+}
+
+}  // namespace
+
+bool run_stream(httplib::DataSink& sink, const StreamPlan& plan, Metrics& metrics, Shutdown& shutdown) {
+    StreamWriter w(sink, metrics);
+    if (!play_stream(w, plan, shutdown)) return false;
+    if (sink.done) sink.done();   // Content-Length responses have no done()
+    return true;
+}
+
+uint64_t measure_stream(const StreamPlan& plan) {
+    StreamWriter w;
+    Shutdown never;
+    play_stream(w, plan, never);
+    return w.measured();
 }
 
 }  // namespace motex::server

@@ -45,6 +45,9 @@ uint64_t& thread_stream_bytes();
 class StreamWriter {
 public:
     StreamWriter(httplib::DataSink& sink, Metrics& metrics);
+    // Measuring writer: counts the bytes it would write (frames are not copied), writes nothing.
+    StreamWriter() = default;
+    uint64_t measured() const { return measured_; }
 
     // Queue messages into the buffer; flush() writes it. Each returns false once a write failed.
     void preamble_and_hello(const std::string& hello_json);
@@ -58,9 +61,10 @@ public:
     bool ok() const { return ok_; }
 
 private:
-    httplib::DataSink& sink_;
-    Metrics& metrics_;
+    httplib::DataSink* sink_ = nullptr;   // null: measuring
+    Metrics* metrics_ = nullptr;
     std::vector<uint8_t> buf_;
+    uint64_t measured_ = 0;
     bool ok_ = true;
 };
 
@@ -78,5 +82,8 @@ struct StreamPlan {
 // Runs a whole stream on `sink`; calls sink.done() when it ends cleanly. Returns false if the
 // client went away (a write failed).
 bool run_stream(httplib::DataSink& sink, const StreamPlan& plan, Metrics& metrics, Shutdown& shutdown);
+// The exact number of bytes run_stream would write for `plan` (for a Content-Length), without
+// copying frames. `plan` must be a finite stream with its own player.
+uint64_t measure_stream(const StreamPlan& plan);
 
 }  // namespace motex::server
