@@ -29,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "core/atomic_file.h"
 #include "core/transition.h"
 
 namespace motex {
@@ -71,9 +72,5 @@ struct MtexContents {
 // Throws UsageError when the contents are inconsistent (sizes, ranges, missing metadata).
 // META's "fps", "frame_count" and "vertex_count" are taken from the struct fields.
 std::vector<uint8_t> serialize_mtex(const MtexContents& contents);
-// Writes atomically: to PATH.tmp-XXXXXX (mkstemp) in the same directory, fsync, rename over
-// PATH, fsync the directory. Readers that mapped the old file keep a valid mapping.
-// Throws std::runtime_error; the temp file is removed on failure.
-void write_file_atomic(const std::string& path, std::span<const uint8_t> bytes);
 
 }  // namespace motex

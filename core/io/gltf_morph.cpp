@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/atomic_file.h"
 
 // libdraco.so exports its own, older tinygltf under the same symbol names and precedes
 // libtinygltf.so in the link, so calls into the shared library land in draco's copy, which
@@ -471,11 +472,7 @@ std::vector<uint8_t> glb_bytes(const MeshSequence& seq) {
 }
 
 void write_glb(const MeshSequence& seq, const std::string& path) {
-    const std::vector<uint8_t> bytes = glb_bytes(seq);
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-    out.close();
-    if (!out) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+    write_file_atomic(path, glb_bytes(seq));
 }
 
 }  // namespace motex

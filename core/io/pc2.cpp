@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "core/io/obj_sequence.h"
+#include "core/atomic_file.h"
 
 namespace motex {
 
@@ -105,11 +106,7 @@ std::vector<uint8_t> pc2_bytes(const MeshSequence& seq) {
 }
 
 void write_pc2(const MeshSequence& seq, const std::string& path) {
-    const std::vector<uint8_t> bytes = pc2_bytes(seq);
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-    out.close();
-    if (!out) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+    write_file_atomic(path, pc2_bytes(seq));
 }
 
 }  // namespace motex
