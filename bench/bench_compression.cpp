@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "core/draco_codec.h"
+#include "core/demo.h"
 #include "core/io/load_animation.h"
 #include "core/mesh_sequence.h"
 
@@ -219,13 +220,25 @@ int main(int argc, char** argv) {
     const MeshSequence synth = synthetic_mesh();
     print(synth, measure(synth, zlib));
 
-    for (const char* name : {"horse-gallop", "pdance"}) {
-        const fs::path dir = data / name;
-        if (!fs::exists(dir)) {
-            std::printf("\n(%s: %s absent, skipped)\n", name, dir.string().c_str());
+    for (const char* name : {"flag", "tree"}) {
+        MeshSequence seq = make_demo(name);
+        seq.name = std::string("demo ") + name;
+        print(seq, measure(seq, zlib));
+    }
+    // Every animation of ../shared/data: OBJ folders, and the glTF sources of the morph demos.
+    const std::pair<const char*, const char*> shared[] = {
+        {"horse-gallop", "horse-gallop"},
+        {"pdance", "pdance"},
+        {"morph-sphere", "morph-sphere/gltf/AnimatedMorphSphere.gltf"},
+        {"morph-cube", "morph-cube/gltf/AnimatedMorphCube.gltf"},
+    };
+    for (const auto& [name, sub] : shared) {
+        const fs::path path = data / sub;
+        if (!fs::exists(path)) {
+            std::printf("\n(%s: %s absent, skipped)\n", name, path.string().c_str());
             continue;
         }
-        MeshSequence seq = load_animation(dir.string(), LoadOptions{});
+        MeshSequence seq = load_animation(path.string(), LoadOptions{});
         seq.name = name;
         print(seq, measure(seq, zlib));
     }
