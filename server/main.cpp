@@ -145,6 +145,7 @@ int main(int argc, char** argv) {
         set_timeout(cfg.read_timeout, [&](time_t s, time_t us) { svr.set_read_timeout(s, us); });
         set_timeout(cfg.write_timeout, [&](time_t s, time_t us) { svr.set_write_timeout(s, us); });
         svr.set_keep_alive_timeout(std::max<time_t>(1, time_t(cfg.keep_alive_timeout)));
+        svr.set_keep_alive_max_count(cfg.keep_alive_requests);
         svr.set_payload_max_length(cfg.max_upload_bytes);
         svr.set_tcp_nodelay(true);
         api.install(svr);
