@@ -77,6 +77,57 @@ void restrict_to_strongly_connected(uint32_t n, std::vector<Transition>& transit
     std::erase_if(transitions, [&](const Transition& t) { return !playable[t.from] || !playable[t.landing]; });
 }
 
+void balance_weights(uint32_t n, std::vector<Transition>& ts, const std::vector<uint8_t>& playable,
+                     float leave_probability) {
+    if (ts.empty() || n < 2) return;
+    std::sort(ts.begin(), ts.end(), [](const Transition& a, const Transition& b) {
+        return a.from != b.from ? a.from < b.from : a.landing < b.landing;
+    });
+    std::vector<std::pair<size_t, size_t>> at(n, {0, 0});   // choices of each frame: [first, last)
+    for (size_t i = 0; i < ts.size();) {
+        size_t j = i;
+        while (j < ts.size() && ts[j].from == ts[i].from) ++j;
+        at[ts[i].from] = {i, j};
+        i = j;
+    }
+    std::vector<double> pi(n), next(n);
+    uint32_t count = 0;
+    for (uint32_t f = 0; f < n; ++f) count += playable[f];
+    if (count == 0) return;
+    for (int round = 0; round < 12; ++round) {
+        // Stationary distribution of the lazy chain (same fixed point, converges on loops too).
+        for (uint32_t f = 0; f < n; ++f) pi[f] = playable[f] ? 1.0 / count : 0.0;
+        for (int it = 0; it < 400; ++it) {
+            std::fill(next.begin(), next.end(), 0.0);
+            for (uint32_t f = 0; f < n; ++f) {
+                if (pi[f] == 0) continue;
+                next[f] += 0.5 * pi[f];
+                const double m = 0.5 * pi[f];
+                const auto [b, e] = at[f];
+                const bool dead_end = f + 1 >= n || !playable[f + 1];
+                const double leave = b == e ? 0.0 : dead_end ? 1.0 : leave_probability;
+                if (leave < 1.0) next[f + 1] += m * (1.0 - leave);
+                double total = 0;
+                for (size_t k = b; k < e; ++k) total += ts[k].weight;
+                for (size_t k = b; k < e; ++k) next[ts[k].landing] += m * leave * ts[k].weight / total;
+            }
+            pi.swap(next);
+        }
+        // Choices that land on rarely visited frames gain weight, within 20x of each other.
+        const double mean = 1.0 / count;
+        for (uint32_t f = 0; f < n; ++f) {
+            const auto [b, e] = at[f];
+            if (e - b < 2) continue;
+            double hi = 0;
+            for (size_t k = b; k < e; ++k) {
+                ts[k].weight = float(ts[k].weight * std::sqrt(mean / std::max(pi[ts[k].landing], 1e-12)));
+                hi = std::max<double>(hi, ts[k].weight);
+            }
+            for (size_t k = b; k < e; ++k) ts[k].weight = float(std::max<double>(ts[k].weight / hi, 0.05));
+        }
+    }
+}
+
 TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost, const TransitionParams& params,
                                    const MorphLimits& limits, const ProgressFn& progress) {
     const uint32_t n = src.frame_count;
@@ -180,8 +231,11 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
                 if (allowed(last, b)) row.push_back({cost(last, b), last, b});
             std::sort(row.begin(), row.end(), [](auto& x, auto& y) { return x.cost < y.cost; });
             for (size_t i = 0; i < row.size() && i < 12; ++i) {
-                tries.push_back(plan_matched(src, last, row[i].match, params.mode, limits));
-                tries.back().transition.cost = row[i].cost;
+                MorphPlan p = plan_matched(src, last, row[i].match, params.mode, limits);
+                // Landing right before the end would loop straight back to this forced exit.
+                if (float(p.transition.landing) + min_cycle > float(last)) continue;
+                p.transition.cost = row[i].cost;
+                tries.push_back(p);
             }
             // Prefer the shortest smooth one among those that fit.
             std::stable_sort(tries.begin(), tries.end(), [](const MorphPlan& x, const MorphPlan& y) {
@@ -224,6 +278,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
     for (auto& [a, choices] : at)
         for (const Transition& t : choices) g.transitions.push_back(t);
     restrict_to_strongly_connected(n, g.transitions, g.playable);
+    balance_weights(n, g.transitions, g.playable, params.leave_probability);
     std::vector<uint32_t> locations;
     for (const Transition& t : g.transitions) locations.push_back(t.from);
     locations.erase(std::unique(locations.begin(), locations.end()), locations.end());

@@ -10,6 +10,7 @@
 //  4. No dead ends: the last frame always gets a way out (a direct wrap to frame 0 for loops, else
 //     the best planned transition), frame 0 gets a way in, and playback is restricted to the
 //     largest strongly connected set of frames (frame -> frame + 1 and frame -> landing edges).
+//  5. Weights: choices are weighted so the random walk covers the clip evenly (balance_weights).
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -33,6 +34,12 @@ struct TransitionGraph {
 
 TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost, const TransitionParams& params,
                                    const MorphLimits& limits, const ProgressFn& progress = {});
+
+// Sets the weights of the choices at each location so that playback visits source frames as evenly
+// as the graph allows: choices landing on frames the random walk rarely reaches gain weight (the
+// walk's stationary distribution is solved, a few multiplicative rounds). Sorts `transitions`.
+void balance_weights(uint32_t frame_count, std::vector<Transition>& transitions, const std::vector<uint8_t>& playable,
+                     float leave_probability);
 
 // Marks the largest strongly connected set of frames; drops transitions leaving it.
 void restrict_to_strongly_connected(uint32_t frame_count, std::vector<Transition>& transitions,

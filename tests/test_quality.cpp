@@ -28,6 +28,9 @@ void check_quality(std::shared_ptr<const MotionTexture> tex, const std::string& 
 TEST_CASE("quality: demo flag") { check_quality(test::demo_texture("flag"), "flag"); }
 TEST_CASE("quality: demo tree") { check_quality(test::demo_texture("tree"), "tree"); }
 
+// A long one-shot clip: its opening is reached only through a few jumps back.
+TEST_CASE("quality: demo tree, 300 frames") { check_quality(test::demo_texture("tree", 300), "tree-300"); }
+
 TEST_CASE("quality: horse-gallop") {
     auto dir = test::shared_data("horse-gallop");
     if (!dir) return;
@@ -41,6 +44,16 @@ TEST_CASE("quality: pdance") {
     check_quality(tex, "pdance");
     // The naive loop is what motex must beat: its jump from the last frame to the first.
     CHECK(analyze_loop(*tex, 2000).accel_ratio > 3.0);
+}
+
+// A short one-shot clip whose forced exit once landed so near the end that playback looped there.
+TEST_CASE("quality: first 20 frames of pdance") {
+    auto dir = test::shared_data("pdance");
+    if (!dir) return;
+    MeshSequence seq = load_animation(dir->string(), {});
+    seq.frame_count = 20;
+    seq.positions.resize(size_t(20) * seq.floats_per_frame());
+    check_quality(test::build_in_memory(seq), "pdance-20");
 }
 
 TEST_CASE("quality: morph-sphere glTF") {

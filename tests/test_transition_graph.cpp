@@ -38,3 +38,23 @@ TEST_CASE("demo textures: no dead ends and every playable frame has a way forwar
         }
     }
 }
+
+TEST_CASE("balanced weights favour choices that reach rarely visited frames") {
+    // 40 frames, one-shot. Location 30 offers a jump to 20 (often visited) and to 2 (the opening,
+    // otherwise reached only through 39 -> 0); both start equal.
+    std::vector<Transition> ts{{30, 20, 1, TransitionKind::Cut, 0, 1.0f, 1.0f},
+                               {30, 2, 1, TransitionKind::Cut, 0, 1.0f, 1.0f},
+                               {39, 25, 1, TransitionKind::Cut, 0, 1.0f, 1.0f}};
+    std::vector<uint8_t> playable(40, 1);
+    balance_weights(40, ts, playable, 0.5f);
+    const Transition* to20 = nullptr;
+    const Transition* to2 = nullptr;
+    for (const Transition& t : ts) {
+        if (t.from == 30 && t.landing == 20) to20 = &t;
+        if (t.from == 30 && t.landing == 2) to2 = &t;
+    }
+    REQUIRE(to20);
+    REQUIRE(to2);
+    CHECK(to2->weight > to20->weight);
+    CHECK(to20->weight >= 0.05f);   // never starved
+}
