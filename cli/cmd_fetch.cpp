@@ -32,21 +32,12 @@ struct FetchOpts {
 Url frames_url(const FetchOpts& o, Target& target) {
     Url u = parse_url(o.url);
     target = classify(u);
-    auto strip = [](std::string p) {
-        while (p.size() > 1 && p.back() == '/') p.pop_back();
-        return p;
-    };
     switch (target.kind) {
-        case Endpoint::Texture: u.path = strip(u.path) + "/frames"; break;
+        case Endpoint::Texture: u.path = with_endpoint(u.path, "frames"); break;
         case Endpoint::TextureFrames: break;
         case Endpoint::TextureStream:
-            u.path = strip(u.path);
-            u.path.replace(u.path.size() - 6, 6, "frames");
-            u.erase("fps");
-            break;
         case Endpoint::SessionStream:
-            u.path = strip(u.path);
-            u.path.replace(u.path.size() - 6, 6, "frames");
+            u.path = with_endpoint(u.path, "frames");
             u.erase("fps");
             break;
         case Endpoint::SessionFrames: break;

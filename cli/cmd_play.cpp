@@ -37,12 +37,8 @@ struct PlayOpts {
 Url stream_url(const PlayOpts& o, Target& target) {
     Url u = parse_url(o.url);
     target = classify(u);
-    auto strip = [](std::string p) {
-        while (p.size() > 1 && p.back() == '/') p.pop_back();
-        return p;
-    };
     switch (target.kind) {
-        case Endpoint::Texture: u.path = strip(u.path) + "/stream"; break;
+        case Endpoint::Texture: u.path = with_endpoint(u.path, "stream"); break;
         case Endpoint::TextureStream:
         case Endpoint::SessionStream: break;
         case Endpoint::TextureFrames:

@@ -183,6 +183,16 @@ Url parse_url(const std::string& text) {
     return u;
 }
 
+std::string with_endpoint(std::string path, std::string_view endpoint) {
+    while (path.size() > 1 && path.back() == '/') path.pop_back();
+    for (std::string_view last : {"/frames", "/stream"})
+        if (path.size() >= last.size() && path.compare(path.size() - last.size(), last.size(), last) == 0) {
+            path.resize(path.size() - last.size());
+            break;
+        }
+    return path + "/" + std::string(endpoint);
+}
+
 Target classify(const Url& url) {
     Target t;
     std::string p = url.path;

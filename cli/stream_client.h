@@ -55,6 +55,9 @@ struct Target {
     std::string session;   // Session*, from the path
 };
 Target classify(const Url& url);
+// `path` with its trailing slashes removed and its endpoint set to `endpoint` ("frames" or
+// "stream"): a texture or session path gets it appended, a .../frames or .../stream path replaced.
+std::string with_endpoint(std::string path, std::string_view endpoint);
 
 std::string percent_encode(std::string_view s);
 
