@@ -319,12 +319,7 @@ void HttpApi::texture_stream(const Request& req, Response& res) {
     plan->fps = fps;
     plan->cursor_every = frames_per_second(fps);
     res.set_chunked_content_provider(proto::kContentType, [this, plan, slot, player](size_t, httplib::DataSink& sink) {
-        try {
-            return run_stream(sink, *plan, d_.metrics, d_.shutdown);
-        } catch (const std::exception& ex) {
-            d_.log("stream error: " + std::string(ex.what()));
-            return false;
-        }
+        return run_logged(sink, *plan);
     });
 }
 
@@ -423,6 +418,16 @@ void HttpApi::session_frames(const Request& req, Response& res) {
     send_frames(res, tex, start, n, dump(hello), std::move(slot));
 }
 
+// A stream's body: errors after the headers went out can only be logged and end the response.
+bool HttpApi::run_logged(httplib::DataSink& sink, const StreamPlan& plan) {
+    try {
+        return run_stream(sink, plan, d_.metrics, d_.shutdown);
+    } catch (const std::exception& ex) {
+        d_.log("stream error: " + std::string(ex.what()));
+        return false;
+    }
+}
+
 // N frames from `start` as one response with a Content-Length: a first, measuring pass (no frame
 // copies) gives the exact body length and the final cursor for the headers; the body then goes to
 // the socket as it is, with no chunk framing or per-chunk copies.
@@ -447,12 +452,7 @@ void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> te
     auto plan = make_plan(std::shared_ptr<Player>(make_player(tex, d_.morph_cache, start, 0).release()));
     res.set_content_provider(length, proto::kContentType,
                              [this, plan, slot](size_t, size_t, httplib::DataSink& sink) {
-                                 try {
-                                     return run_stream(sink, *plan, d_.metrics, d_.shutdown);
-                                 } catch (const std::exception& ex) {
-                                     d_.log("stream error: " + std::string(ex.what()));
-                                     return false;
-                                 }
+                                 return run_logged(sink, *plan);
                              });
 }
 
@@ -497,12 +497,7 @@ void HttpApi::session_stream(const Request& req, Response& res) {
     plan->fps = fps;
     plan->cursor_every = frames_per_second(fps);
     res.set_chunked_content_provider(proto::kContentType, [this, plan, slot, claim, s](size_t, httplib::DataSink& sink) {
-        try {
-            return run_stream(sink, *plan, d_.metrics, d_.shutdown);
-        } catch (const std::exception& ex) {
-            d_.log("stream error: " + std::string(ex.what()));
-            return false;
-        }
+        return run_logged(sink, *plan);
     });
 }
 
