@@ -118,7 +118,7 @@ bool play_stream(StreamWriter& w, const StreamPlan& plan, Shutdown& shutdown) {
     // its schedule instead, so a burst never exceeds a second of frames.
     const auto max_lag = std::max<clock::duration>(period * 2, std::chrono::seconds(1));
     const uint32_t cursor_every = std::max<uint32_t>(1, plan.cursor_every);
-    constexpr size_t kBatchBytes = size_t(1) << 16;   // unpaced: write ~64 KiB at a time
+    constexpr size_t kBatchBytes = size_t(1) << 18;   // unpaced: write ~256 KiB at a time (fewer syscalls)
 
     auto deadline = clock::now();
     uint64_t sent = 0;
