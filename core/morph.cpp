@@ -58,14 +58,18 @@ void synthesize(const FrameView& src, const Transition& t, float* out) {
     if (t.kind == TransitionKind::Spline) {
         const float* p0 = src.frame(t.from);
         const float* p1 = src.frame(t.landing);
+        // End tangents once per transition, not once per synthesized frame.
+        std::vector<float> v0(m), v1(m);
+        for (size_t i = 0; i < m; ++i) {
+            v0[i] = velocity_in(src, t.from, uint32_t(i));
+            v1[i] = velocity_out(src, t.landing, uint32_t(i));
+        }
         for (uint32_t k = 1; k < T; ++k) {
             const float u = float(k) / float(T), u2 = u * u, u3 = u2 * u;
             const float h00 = 2 * u3 - 3 * u2 + 1, h10 = (u3 - 2 * u2 + u) * float(T);
             const float h01 = -2 * u3 + 3 * u2, h11 = (u3 - u2) * float(T);
             float* o = out + (k - 1) * m;
-            for (size_t i = 0; i < m; ++i)
-                o[i] = h00 * p0[i] + h10 * velocity_in(src, t.from, uint32_t(i)) + h01 * p1[i] +
-                       h11 * velocity_out(src, t.landing, uint32_t(i));
+            for (size_t i = 0; i < m; ++i) o[i] = h00 * p0[i] + h10 * v0[i] + h01 * p1[i] + h11 * v1[i];
         }
     } else if (t.kind == TransitionKind::Blend) {
         for (uint32_t k = 1; k < T; ++k) {
