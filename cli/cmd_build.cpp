@@ -31,6 +31,11 @@ void add_build(CLI::App& app) {
         ->capture_default_str()->check(CLI::IsMember({"auto", "spline", "blend"}));
     cmd->add_option("--quantization", o->params.draco.quantization_bits, "Draco position quantization bits")
         ->capture_default_str()->check(CLI::Range(8, 24));
+    cmd->add_option("--grid-error", o->params.grid_error,
+                    "delta frames (encoding=delta): max error per vertex as a fraction of the bounding-box "
+                    "diagonal; 0 builds none")
+        ->check(CLI::Range(0.0, 0.1))
+        ->capture_default_str();
     cmd->add_option("--spacing", o->params.transitions.spacing, "min frames between transition locations (0: auto)")
         ->capture_default_str()->check(CLI::Range(0.0f, 1e6f));
     cmd->add_option("--max-choices", o->params.transitions.max_choices, "transitions per location")

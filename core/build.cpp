@@ -2,9 +2,11 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <mutex>
 #include <thread>
 
+#include "core/grid_codec.h"
 #include "core/motion_stats.h"
 #include "core/playback_params.h"
 #include "core/transition_graph.h"
@@ -32,6 +34,7 @@ nlohmann::json to_json(const BuildParams& p) {
               {"max_steps", t.max_steps},
               {"leave_probability", t.leave_probability}}},
             {"draco", {{"quantization_bits", p.draco.quantization_bits}, {"speed", p.draco.speed}}},
+            {"grid_error", p.grid_error},
             {"threads", p.threads}};
 }
 
@@ -41,25 +44,26 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// Encodes every source frame with Draco, in parallel.
-std::vector<std::vector<uint8_t>> encode_frames(const MeshSequence& seq, const DracoSettings& draco, int threads,
-                                                const ProgressFn& progress) {
-    std::vector<std::vector<uint8_t>> out(seq.frame_count);
+// Runs encode(f) for every source frame on `threads` threads; reports `stage` progress.
+std::vector<std::vector<uint8_t>> encode_each(uint32_t count, int threads, const char* stage,
+                                              const ProgressFn& progress,
+                                              const std::function<std::vector<uint8_t>(uint32_t)>& encode) {
+    std::vector<std::vector<uint8_t>> out(count);
     std::atomic<uint32_t> next{0}, done{0};
     std::atomic<bool> cancelled{false};
     std::exception_ptr error;
     std::mutex error_mutex;
     auto work = [&] {
-        for (uint32_t f; !cancelled && (f = next++) < seq.frame_count;) {
+        for (uint32_t f; !cancelled && (f = next++) < count;) {
             try {
-                out[f] = encode_frame(seq.frame(f), seq.vertex_count, draco);
+                out[f] = encode(f);
             } catch (...) {
                 std::lock_guard lock(error_mutex);
                 error = std::current_exception();
                 cancelled = true;
             }
             uint32_t d = ++done;
-            if (progress && !progress("encode", d, seq.frame_count)) cancelled = true;
+            if (progress && !progress(stage, d, count)) cancelled = true;
         }
     };
     unsigned n = threads > 0 ? unsigned(threads) : std::max(1u, std::thread::hardware_concurrency());
@@ -100,7 +104,26 @@ MtexContents build_texture(const MeshSequence& seq, const BuildParams& params, c
     m.cost = std::move(cost.values);
     m.transitions = std::move(graph.transitions);
     m.playable = std::move(graph.playable);
-    m.encoded_frames = encode_frames(seq, params.draco, params.threads, progress);
+    m.encoded_frames = encode_each(seq.frame_count, params.threads, "encode", progress, [&](uint32_t f) {
+        return encode_frame(seq.frame(f), seq.vertex_count, params.draco);
+    });
+    Grid grid;
+    if (params.grid_error > 0) {
+        // Delta frames: every frame on one grid, keys and f -> f + 1 steps pre-encoded.
+        const Bounds b = bounds(seq);
+        grid = grid_for(b.min, b.diagonal(), params.grid_error);
+        std::vector<int32_t> q(seq.positions.size());
+        for (uint32_t f = 0; f < seq.frame_count; ++f)
+            grid.quantize(seq.frame(f), seq.vertex_count, q.data() + f * seq.floats_per_frame());
+        const auto at = [&](uint32_t f) { return q.data() + f * seq.floats_per_frame(); };
+        m.grid_keys = encode_each(seq.frame_count, params.threads, "encode keys", progress, [&](uint32_t f) {
+            return encode_grid_frame(at(f), seq.vertex_count, params.draco.speed);
+        });
+        m.grid_steps = encode_each(seq.frame_count, params.threads, "encode deltas", progress, [&](uint32_t f) {
+            if (f + 1 >= seq.frame_count) return std::vector<uint8_t>{};
+            return encode_grid_delta(at(f), at(f + 1), seq.vertex_count, params.draco.speed);
+        });
+    }
     m.encoded_topology = encode_topology(seq.frame(0), seq.vertex_count, seq.triangles, params.draco);
     const double encode_seconds = seconds_since(t);
 
@@ -117,8 +140,11 @@ MtexContents build_texture(const MeshSequence& seq, const BuildParams& params, c
         splines += x.kind == TransitionKind::Spline;
         blends += x.kind == TransitionKind::Blend;
     }
-    size_t encoded_bytes = 0;
+    size_t encoded_bytes = 0, key_bytes = 0, step_bytes = 0;
     for (const auto& e : m.encoded_frames) encoded_bytes += e.size();
+    for (const auto& e : m.grid_keys) key_bytes += e.size();
+    for (const auto& e : m.grid_steps) step_bytes += e.size();
+    const double vertex_frames = double(seq.frame_count) * seq.vertex_count;
 
     m.metadata = {
         {"name", seq.name},
@@ -147,12 +173,15 @@ MtexContents build_texture(const MeshSequence& seq, const BuildParams& params, c
           {"forced_over_limits", graph.forced_over_limits},
           {"playable_frames", playable},
           {"encoded_bytes", encoded_bytes},
-          {"bits_per_vertex", seq.frame_count ? 8.0 * double(encoded_bytes) / (double(seq.frame_count) * seq.vertex_count) : 0.0},
+          {"bits_per_vertex", vertex_frames > 0 ? 8.0 * double(encoded_bytes) / vertex_frames : 0.0},
+          {"delta_bits_per_vertex", seq.frame_count > 1 ? 8.0 * double(step_bytes) / (vertex_frames - seq.vertex_count) : 0.0},
+          {"key_bits_per_vertex", vertex_frames > 0 ? 8.0 * double(key_bytes) / vertex_frames : 0.0},
           {"cost_matrix_seconds", cost_seconds},
           {"transition_seconds", transition_seconds},
           {"encode_seconds", encode_seconds},
           {"build_seconds", seconds_since(t0)}}},
     };
+    if (grid.valid()) m.metadata["grid"] = grid.to_json();
     return m;
 }
 

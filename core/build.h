@@ -31,6 +31,9 @@ struct BuildParams {
     CostParams cost;
     TransitionParams transitions;
     DracoSettings draco;
+    // Delta frames (core/grid_codec.h): the grid keeps every vertex within this fraction of the
+    // bounding-box diagonal; 0 builds no delta frames.
+    double grid_error = 5e-4;
     int threads = 0;
 };
 

@@ -199,6 +199,25 @@ std::vector<uint8_t> encode_frame(const float* positions, uint32_t vertex_count,
     return to_bytes(buf);
 }
 
+std::vector<uint8_t> encode_int_frame(const int32_t* values, uint32_t vertex_count, int speed) {
+    check_settings(DracoSettings{0, speed});
+    draco::PointCloud pc;
+    pc.set_num_points(vertex_count);
+    draco::GeometryAttribute ga;
+    ga.Init(draco::GeometryAttribute::POSITION, nullptr, 3, draco::DT_INT32, false, sizeof(int32_t) * 3, 0);
+    const int id = pc.AddAttribute(ga, /*identity_mapping=*/true, vertex_count);
+    if (id < 0) throw std::runtime_error("Draco: cannot add the position attribute");
+    if (vertex_count > 0)
+        pc.attribute(id)->buffer()->Write(0, values, size_t(vertex_count) * 3 * sizeof(int32_t));
+    draco::Encoder enc;
+    enc.SetSpeedOptions(speed, speed);
+    enc.SetEncodingMethod(draco::POINT_CLOUD_SEQUENTIAL_ENCODING);
+    draco::EncoderBuffer buf;
+    const draco::Status st = enc.EncodePointCloudToBuffer(pc, &buf);
+    if (!st.ok()) fail("integer frame encoding failed", st);
+    return to_bytes(buf);
+}
+
 std::vector<uint8_t> encode_topology(const float* positions, uint32_t vertex_count,
                                      std::span<const uint32_t> triangles, const DracoSettings& s) {
     // Draco cannot decode a sequential mesh without faces; a point cloud says the same thing.
@@ -213,6 +232,30 @@ std::vector<uint8_t> encode_mesh_edgebreaker(const float* positions, uint32_t ve
 
 std::vector<float> decode_positions(std::span<const uint8_t> draco) {
     return read_positions(*decode(draco).pc);
+}
+
+std::vector<int32_t> decode_int_positions(std::span<const uint8_t> draco) {
+    Decoded d = decode(draco);
+    const draco::PointCloud& pc = *d.pc;
+    const uint32_t n = pc.num_points();
+    std::vector<int32_t> out(size_t(n) * 3);
+    if (n == 0) return out;
+    const draco::PointAttribute* att = pc.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+    if (!att || att->num_components() != 3)
+        throw std::runtime_error("Draco data has no 3-component position attribute");
+    if (att->data_type() != draco::DT_INT32)
+        throw std::runtime_error("Draco data holds quantized float positions, not grid integers");
+    if (att->is_mapping_identity() && att->byte_stride() == 12 && att->byte_offset() == 0 && att->size() >= n &&
+        att->buffer()->data_size() >= size_t(n) * 12) {
+        std::memcpy(out.data(), att->buffer()->data(), size_t(n) * 12);
+        return out;
+    }
+    for (uint32_t i = 0; i < n; ++i) {
+        const draco::AttributeValueIndex avi = att->mapped_index(draco::PointIndex(i));
+        if (avi.value() >= att->size() || !att->ConvertValue<int32_t>(avi, 3, &out[size_t(i) * 3]))
+            throw std::runtime_error("Draco data: position of point " + std::to_string(i) + " is unreadable");
+    }
+    return out;
 }
 
 DecodedMesh decode_mesh(std::span<const uint8_t> draco) {

@@ -40,10 +40,15 @@ std::vector<uint8_t> encode_topology(const float* positions, uint32_t vertex_cou
 std::vector<uint8_t> encode_mesh_edgebreaker(const float* positions, uint32_t vertex_count,
                                              std::span<const uint32_t> triangles, const DracoSettings& s);
 
+// Integer xyz triples (grid coordinates or their differences, core/grid_codec.h) -> Draco point
+// cloud with one DT_INT32 POSITION attribute, not quantized (lossless), sequential, order kept.
+std::vector<uint8_t> encode_int_frame(const int32_t* values, uint32_t vertex_count, int speed);
+
 // Decoders (used by tests, the CLI client and analysis). Throw std::runtime_error on bad data.
 // They refuse buffers claiming more than 2^22 points or 2^23 faces before decoding, since
 // Draco allocates whatever a (corrupt) count asks for.
 std::vector<float> decode_positions(std::span<const uint8_t> draco);   // point cloud or mesh
+std::vector<int32_t> decode_int_positions(std::span<const uint8_t> draco);   // exact integers
 struct DecodedMesh { std::vector<float> positions; std::vector<uint32_t> triangles; };
 DecodedMesh decode_mesh(std::span<const uint8_t> draco);   // a point cloud decodes with no faces
 

@@ -126,6 +126,10 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
                                                " overlaps section " +
                                                fourcc_name(load<uint32_t>(base + extents[i - 1].second)));
     }
+    const auto optional_section = [&](uint32_t id) -> const SectionRef* {
+        auto it = found.find(id);
+        return it == found.end() ? nullptr : &it->second;
+    };
     const auto section = [&](uint32_t id) -> const SectionRef& {
         auto it = found.find(id);
         if (it == found.end()) ck.fail(12, "missing section " + fourcc_name(id));
@@ -238,6 +242,41 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
         ck.fail(fofs.offset + 8 * uint64_t(frame_count_),
                 "FOFS ends at " + std::to_string(frame_offsets_[frame_count_]) + " but FDRC is " +
                     std::to_string(fdrc.size) + " bytes");
+
+    // Delta frames: all four sections and META "grid", or none of them.
+    const SectionRef *gkof = optional_section(kGkof), *gkey = optional_section(kGkey),
+                     *gdof = optional_section(kGdof), *gdlt = optional_section(kGdlt);
+    const int grid_sections = (gkof != nullptr) + (gkey != nullptr) + (gdof != nullptr) + (gdlt != nullptr);
+    const bool grid_meta = metadata_.contains("grid");
+    if (grid_sections != 0 && (grid_sections != 4 || !grid_meta))
+        ck.fail(12, "delta frames need sections GKOF, GKEY, GDOF, GDLT and META \"grid\"; found " +
+                        std::to_string(grid_sections) + " of the sections" + (grid_meta ? "" : " and no grid"));
+    if (grid_sections == 4) {
+        try {
+            grid_ = Grid::from_json(metadata_["grid"]);
+        } catch (const std::exception& e) {
+            ck.fail(meta.offset, std::string("META \"grid\": ") + e.what());
+        }
+        const auto offsets = [&](const SectionRef& ofs, const SectionRef& data, const char* oname,
+                                 const char* dname) {
+            ck.expect_size(ofs, oname, (F + 1) * 8, "frame_count + 1 u64");
+            auto o = ck.view<uint64_t>(ofs);
+            if (o[0] != 0) ck.fail(ofs.offset, std::string(oname) + " does not start at 0");
+            for (size_t f = 0; f < frame_count_; ++f)
+                if (o[f + 1] < o[f])
+                    ck.fail(ofs.offset + 8 * (f + 1), std::string(oname) + " is not monotonic at frame " + std::to_string(f + 1));
+            if (o[frame_count_] != data.size)
+                ck.fail(ofs.offset + 8 * uint64_t(frame_count_), std::string(oname) + " does not end at the size of " + dname);
+            return o;
+        };
+        key_offsets_ = offsets(*gkof, *gkey, "GKOF", "GKEY");
+        step_offsets_ = offsets(*gdof, *gdlt, "GDOF", "GDLT");
+        keys_ = ck.view<uint8_t>(*gkey);
+        steps_ = ck.view<uint8_t>(*gdlt);
+        for (size_t f = 0; f < frame_count_; ++f)
+            if (key_offsets_[f + 1] == key_offsets_[f])
+                ck.fail(gkof->offset + 8 * f, "GKEY holds no key frame for frame " + std::to_string(f));
+    }
 }
 
 std::shared_ptr<const MotionTexture> MotionTexture::open(const std::string& path) {
@@ -277,6 +316,18 @@ std::shared_ptr<const MotionTexture> MotionTexture::from_bytes(std::vector<uint8
 std::span<const uint8_t> MotionTexture::encoded_frame(uint32_t f) const {
     if (f >= frame_count_) throw std::out_of_range("encoded_frame: frame " + std::to_string(f) + " out of range");
     return encoded_frames_.subspan(frame_offsets_[f], frame_offsets_[f + 1] - frame_offsets_[f]);
+}
+
+std::span<const uint8_t> MotionTexture::encoded_key(uint32_t f) const {
+    if (!has_grid()) throw std::logic_error("texture " + name_ + " has no delta frames");
+    if (f >= frame_count_) throw std::out_of_range("encoded_key: frame " + std::to_string(f) + " out of range");
+    return keys_.subspan(key_offsets_[f], key_offsets_[f + 1] - key_offsets_[f]);
+}
+
+std::span<const uint8_t> MotionTexture::encoded_step(uint32_t f) const {
+    if (!has_grid()) throw std::logic_error("texture " + name_ + " has no delta frames");
+    if (f >= frame_count_) throw std::out_of_range("encoded_step: frame " + std::to_string(f) + " out of range");
+    return steps_.subspan(step_offsets_[f], step_offsets_[f + 1] - step_offsets_[f]);
 }
 
 std::span<const Transition> MotionTexture::transitions_from(uint32_t f) const {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/grid_codec.h"
 #include "core/transition.h"
 
 namespace motex {
@@ -42,6 +43,14 @@ public:
     std::span<const uint8_t> encoded_frame(uint32_t f) const;   // throws std::out_of_range
     std::span<const uint8_t> encoded_topology() const { return encoded_topology_; }
 
+    // Delta frames (core/grid_codec.h), when the texture was built with a grid: the key frame of
+    // source frame f, and the step f -> f + 1 (empty for the last frame). Both throw
+    // std::out_of_range for a bad f, std::logic_error without a grid.
+    bool has_grid() const { return grid_.valid(); }
+    const Grid& grid() const { return grid_; }
+    std::span<const uint8_t> encoded_key(uint32_t f) const;
+    std::span<const uint8_t> encoded_step(uint32_t f) const;
+
     std::span<const float> cost_matrix() const { return cost_; }      // n x n row-major
     std::span<const Transition> transitions() const { return transitions_; }  // sorted by from
     std::span<const Transition> transitions_from(uint32_t f) const;   // throws std::out_of_range
@@ -69,6 +78,9 @@ private:
     std::span<const uint64_t> frame_offsets_;   // frame_count + 1 offsets into encoded_frames_
     std::span<const uint8_t> encoded_frames_;
     std::span<const uint8_t> encoded_topology_;
+    Grid grid_;
+    std::span<const uint64_t> key_offsets_, step_offsets_;
+    std::span<const uint8_t> keys_, steps_;
     std::span<const float> cost_;
     std::span<const Transition> transitions_;
     std::span<const uint32_t> transition_index_;  // frame_count + 1 offsets into transitions_

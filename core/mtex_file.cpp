@@ -65,6 +65,9 @@ void check_contents(const MtexContents& c) {
     need(c.cost.size() == F * F, "cost size != frame_count^2");
     need(c.playable.size() == F, "playable size != frame_count");
     need(c.encoded_frames.size() == F, "encoded_frames size != frame_count");
+    need(c.grid_keys.size() == c.grid_steps.size(), "grid_keys and grid_steps differ in size");
+    need(c.grid_keys.empty() || (c.grid_keys.size() == F && c.metadata.contains("grid")),
+         "delta frames need frame_count keys, frame_count steps and metadata \"grid\"");
     for (const Transition& t : c.transitions)
         need(t.from < F && t.landing < F && t.steps >= 1 && uint8_t(t.kind) <= uint8_t(TransitionKind::Blend),
              "transition " + std::to_string(t.from) + "->" + std::to_string(t.landing) + " is invalid");
@@ -110,7 +113,7 @@ std::vector<uint8_t> serialize_mtex(const MtexContents& c) {
     Section fdrc{kFdrc, {}};
     for (const auto& b : c.encoded_frames) fdrc.parts.push_back(raw(b));
 
-    const std::vector<Section> sections = {
+    std::vector<Section> sections = {
         {kMeta, {{reinterpret_cast<const uint8_t*>(meta_text.data()), meta_text.size()}}},
         {kTris, {raw(c.triangles)}},
         {kPos, {raw(c.positions)}},
@@ -122,6 +125,23 @@ std::vector<uint8_t> serialize_mtex(const MtexContents& c) {
         fdrc,
         {kTdrc, {raw(c.encoded_topology)}},
     };
+    // Delta frames: an offset table and the buffers, for keys and for steps.
+    std::vector<uint64_t> gkof, gdof;
+    auto blobs = [F](uint32_t ofs_id, uint32_t data_id, const std::vector<std::vector<uint8_t>>& v,
+                     std::vector<uint64_t>& ofs, std::vector<Section>& out) {
+        ofs.assign(size_t(F) + 1, 0);
+        Section data{data_id, {}};
+        for (size_t f = 0; f < F; ++f) {
+            ofs[f + 1] = ofs[f] + v[f].size();
+            data.parts.push_back(raw(v[f]));
+        }
+        out.push_back({ofs_id, {raw(ofs)}});
+        out.push_back(std::move(data));
+    };
+    if (!c.grid_keys.empty()) {
+        blobs(kGkof, kGkey, c.grid_keys, gkof, sections);
+        blobs(kGdof, kGdlt, c.grid_steps, gdof, sections);
+    }
 
     // Lay out: header, table, then each section at the next 64-byte boundary.
     std::vector<size_t> offsets;

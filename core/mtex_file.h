@@ -19,6 +19,9 @@
 //            PLAY (u8 x F, 0 or 1),
 //            FOFS (u64 x F+1: frame f's Draco buffer is FDRC[FOFS[f], FOFS[f+1]) ),
 //            FDRC (Draco frame buffers, concatenated), TDRC (Draco topology mesh)
+//   optional delta frames (core/grid_codec.h), all four or none, with META "grid":
+//            GKOF (u64 x F+1) + GKEY: frame f on the grid, absolute (a key frame)
+//            GDOF (u64 x F+1) + GDLT: grid(f + 1) - grid(f); empty for the last frame
 //   Readers ignore sections with unknown ids (room for additions within a version);
 //   any change to a known section's meaning bumps the format version.
 // See ARCHITECTURE.md for the versioning rules.
@@ -50,7 +53,8 @@ constexpr uint32_t fourcc(const char (&s)[5]) {
 inline constexpr uint32_t kMeta = fourcc("META"), kTris = fourcc("TRIS"), kPos = fourcc("POS "),
                           kCost = fourcc("COST"), kTrns = fourcc("TRNS"), kTidx = fourcc("TIDX"),
                           kPlay = fourcc("PLAY"), kFofs = fourcc("FOFS"), kFdrc = fourcc("FDRC"),
-                          kTdrc = fourcc("TDRC");
+                          kTdrc = fourcc("TDRC"), kGkof = fourcc("GKOF"), kGkey = fourcc("GKEY"),
+                          kGdof = fourcc("GDOF"), kGdlt = fourcc("GDLT");
 std::string fourcc_name(uint32_t id);   // "POS ", or hex when not printable
 }  // namespace mtex_layout
 
@@ -67,6 +71,9 @@ struct MtexContents {
     std::vector<uint8_t> playable;        // frame_count
     std::vector<std::vector<uint8_t>> encoded_frames;   // frame_count Draco buffers
     std::vector<uint8_t> encoded_topology;
+    // Delta frames: both empty (no grid), or frame_count buffers each, and metadata "grid".
+    std::vector<std::vector<uint8_t>> grid_keys;    // frame f, absolute grid coordinates
+    std::vector<std::vector<uint8_t>> grid_steps;   // f -> f + 1 (the last one empty)
 };
 
 // Throws UsageError when the contents are inconsistent (sizes, ranges, missing metadata).
