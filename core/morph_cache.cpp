@@ -10,6 +10,8 @@ namespace motex {
 size_t MorphFrames::bytes() const {
     size_t b = positions.size() * sizeof(float) + sizeof(*this);
     for (const auto& e : encoded) b += e.size();
+    for (const auto& e : grid_keys) b += e.size();
+    for (const auto& e : grid_deltas) b += e.size();
     return b;
 }
 
@@ -37,11 +39,25 @@ std::shared_ptr<const MorphFrames> compute(const MotionTexture& texture, const T
     FrameView src{texture.positions().data(), texture.frame_count(), texture.vertex_count()};
     auto m = std::make_shared<MorphFrames>();
     m->transition = t;
-    m->positions = synthesize(src, t);
+    if (t.steps > 1) m->positions = synthesize(src, t);
     const DracoSettings settings = draco_settings(texture);
     const size_t per = src.floats_per_frame();
     for (uint32_t k = 0; k + 1 < t.steps; ++k)
         m->encoded.push_back(encode_frame(m->positions.data() + k * per, src.vertex_count, settings));
+    if (texture.has_grid()) {
+        // The chain from, synthesized..., landing on the texture's grid.
+        const Grid& grid = texture.grid();
+        const uint32_t V = src.vertex_count;
+        std::vector<int32_t> prev(per), cur(per);
+        grid.quantize(texture.frame(t.from), V, prev.data());
+        for (uint32_t k = 0; k < t.steps; ++k) {
+            const bool landing = k + 1 == t.steps;
+            grid.quantize(landing ? texture.frame(t.landing) : m->positions.data() + k * per, V, cur.data());
+            if (!landing) m->grid_keys.push_back(encode_grid_frame(cur.data(), V, settings.speed));
+            m->grid_deltas.push_back(encode_grid_delta(prev.data(), cur.data(), V, settings.speed));
+            prev.swap(cur);
+        }
+    }
     return m;
 }
 

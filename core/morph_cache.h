@@ -1,5 +1,6 @@
 // Synthesized frames of transitions, computed once per (texture, transition) and shared by
-// every player: positions and their Draco encodings. Thread-safe; concurrent requests for the
+// every player: positions and their Draco encodings (a cut has none, but its delta frame
+// when the texture has a grid). Thread-safe; concurrent requests for the
 // same transition compute it once. Bounded by bytes; least recently used entries go first.
 #pragma once
 #include <atomic>
@@ -17,6 +18,10 @@ struct MorphFrames {
     Transition transition;
     std::vector<float> positions;                 // (steps - 1) frames
     std::vector<std::vector<uint8_t>> encoded;    // Draco point clouds, one per synthesized frame
+    // Delta frames, when the texture has a grid (core/grid_codec.h): a key per synthesized
+    // frame, and the `steps` deltas from -> 1st synthesized -> ... -> landing.
+    std::vector<std::vector<uint8_t>> grid_keys;
+    std::vector<std::vector<uint8_t>> grid_deltas;
     size_t bytes() const;
 };
 

@@ -104,6 +104,11 @@ const PlayedFrame& Player::next() {
         const size_t per = size_t(tex.vertex_count()) * 3;
         out_.positions = morph_->positions.data() + (state_.step - 1) * per;
         out_.encoded = morph_->encoded[state_.step - 1];
+        if (tex.has_grid()) {
+            out_.grid_key = morph_->grid_keys[state_.step - 1];
+            if (!first_) out_.grid_delta = morph_->grid_deltas[state_.step - 1];
+        }
+        first_ = false;
         out_.transition = t;
         out_.step = state_.step;
         out_.transition_start = state_.step == 1;
@@ -121,13 +126,26 @@ const PlayedFrame& Player::next() {
     out_.source_frame = f;
     out_.positions = tex.frame(f);
     out_.encoded = tex.encoded_frame(f);
-    if (state_.flags & (kCursorCutLanding | kCursorLanding)) {
+    const bool landing = (state_.flags & (kCursorCutLanding | kCursorLanding)) != 0;
+    if (landing) {
         out_.transition = state_.transition;
         out_.step = state_.transition.steps;
         out_.transition_start = (state_.flags & kCursorCutLanding) != 0;
     } else {
         out_.on_demand = false;
     }
+    if (tex.has_grid()) {
+        out_.grid_key = tex.encoded_key(f);
+        if (!first_ && landing) {
+            // The last step of the transition (a cut's only one) lives with its morph frames.
+            const Transition& t = state_.transition;
+            if (!morph_ || !morph_->transition.same_path(t)) morph_ = cache_->get(tex, t);
+            out_.grid_delta = morph_->grid_deltas.back();
+        } else if (!first_) {
+            out_.grid_delta = tex.encoded_step(f - 1);   // arrived by the normal step f - 1 -> f
+        }
+    }
+    first_ = false;
     ++state_.index;
     decide_after(f);
     return out_;

@@ -21,6 +21,10 @@ struct PlayedFrame {
     uint16_t step = 0;                // 1 .. steps-1 for synthesized frames
     const float* positions = nullptr; // vertex_count xyz; valid until the next call to next()
     std::span<const uint8_t> encoded; // Draco point cloud; valid until the next call to next()
+    // Delta frames (textures with a grid, else empty): this frame as a key, and the difference
+    // from the frame this player returned before it (empty for the first frame it returns).
+    std::span<const uint8_t> grid_key;
+    std::span<const uint8_t> grid_delta;
 };
 
 class Player {
@@ -47,6 +51,7 @@ private:
     PlaybackParams params_;
     Cursor state_;
     PlayedFrame out_;
+    bool first_ = true;   // no frame returned yet: no delta for the next one
 };
 
 // Plans an on-demand transition the way Player does (for tests and the daemon).
