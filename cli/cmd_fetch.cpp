@@ -11,6 +11,7 @@
 
 #include "cli/commands.h"
 #include "cli/stream_client.h"
+#include "proto/frame_decoder.h"
 #include "core/draco_codec.h"
 #include "core/error.h"
 #include "core/io/load_animation.h"
@@ -22,7 +23,7 @@ namespace {
 using namespace motex::client;
 
 struct FetchOpts {
-    std::string url, output, seed, cursor;
+    std::string url, output, seed, cursor, encoding;
     uint64_t frames = 0;
     bool quiet = false;
 };
@@ -47,6 +48,7 @@ Url frames_url(const FetchOpts& o, Target& target) {
                            ".../v1/textures/ID/frames, .../v1/textures/ID/stream or .../v1/sessions/SID/stream");
     }
     if (o.frames > 0) u.set("n", std::to_string(o.frames));
+    if (!o.encoding.empty()) u.set("encoding", o.encoding);
     if (!u.get("n")) throw CLI::ValidationError("--frames", "how many frames? pass --frames N (or n= in the URL)");
     if (!o.seed.empty()) {
         if (target.kind == Endpoint::SessionStream || target.kind == Endpoint::SessionFrames)
@@ -103,6 +105,7 @@ void run_fetch(const FetchOpts& o) {
     ResumingStream rs(first, resume, ro);
     rs_ptr = &rs;
 
+    proto::FrameDecoder decoder;
     StreamCallbacks cb;
     cb.on_hello = [&](const nlohmann::json& h) {
         if (seq.vertex_count == 0) {
@@ -116,6 +119,7 @@ void run_fetch(const FetchOpts& o) {
         } else if (h.value("vertices", 0u) != seq.vertex_count) {
             throw proto::StreamError("motex stream: vertex count changed on reconnect");
         }
+        decoder.hello(h);
     };
     cb.on_frame = [&](const proto::FrameHeader& h, std::span<const uint8_t> draco, size_t msg_bytes) {
         if (!start_index) throw proto::StreamError("motex stream: FRAME before HELLO");
@@ -125,12 +129,7 @@ void run_fetch(const FetchOpts& o) {
         if (h.index != *start_index + received)
             throw proto::StreamError("motex stream: frames missing before index " + std::to_string(h.index) +
                                      " (expected " + std::to_string(*start_index + received) + ")");
-        std::vector<float> pos;
-        try {
-            pos = decode_positions(draco);
-        } catch (const std::exception& e) {
-            throw proto::StreamError("motex stream: frame " + std::to_string(h.index) + ": bad Draco buffer: " + e.what());
-        }
+        const std::vector<float> pos = decoder.frame(h, draco);
         if (pos.size() != seq.floats_per_frame())
             throw proto::StreamError("motex stream: frame " + std::to_string(h.index) + " has " +
                                      std::to_string(pos.size() / 3) + " vertices, HELLO said " +
@@ -204,6 +203,8 @@ void add_fetch(CLI::App& app) {
     cmd->add_option("-o,--output", o->output, "x.pc2, x.glb, or a folder for OBJ frames")->required();
     cmd->add_option("--seed", o->seed, "random seed (decimal u64; default: the server's, 0)");
     cmd->add_option("--cursor", o->cursor, "continue from a cursor instead of starting fresh");
+    cmd->add_option("--encoding", o->encoding, "frame encoding on the wire: draco (absolute) or delta (grid deltas)")
+        ->check(CLI::IsMember({"draco", "delta"}));
     cmd->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
     cmd->callback([o] {
         try {

@@ -15,6 +15,7 @@
 
 #include "cli/commands.h"
 #include "cli/stream_client.h"
+#include "proto/frame_decoder.h"
 #include "core/draco_codec.h"
 
 namespace motex::cli {
@@ -28,7 +29,7 @@ volatile std::sig_atomic_t g_interrupted = 0;
 extern "C" void on_sigint(int) { g_interrupted = 1; }
 
 struct PlayOpts {
-    std::string url, seed;
+    std::string url, seed, encoding;
     double fps = 0;
     double seconds = 0;
     bool quiet = false;
@@ -50,6 +51,7 @@ Url stream_url(const PlayOpts& o, Target& target) {
                            "' is not a motexd stream URL: expected http://HOST:PORT/v1/textures/ID, "
                            ".../v1/textures/ID/stream or .../v1/sessions/SID/stream");
     }
+    if (!o.encoding.empty()) u.set("encoding", o.encoding);
     if (o.fps > 0) {
         char buf[32];
         std::snprintf(buf, sizeof buf, "%g", o.fps);
@@ -154,8 +156,10 @@ void run_play(const PlayOpts& o) {
     };
     ResumingStream rs(first, resume, ro);
 
+    proto::FrameDecoder decoder;
     StreamCallbacks cb;
     cb.on_hello = [&](const nlohmann::json& h) {
+        decoder.hello(h);
         ++connections;
         new_connection = true;
         texture = h.value("texture", texture);
@@ -170,12 +174,7 @@ void run_play(const PlayOpts& o) {
     };
     cb.on_frame = [&](const proto::FrameHeader& h, std::span<const uint8_t> draco, size_t msg_bytes) {
         auto now = Clock::now();
-        std::vector<float> pos;
-        try {
-            pos = decode_positions(draco);
-        } catch (const std::exception& e) {
-            throw proto::StreamError("motex stream: frame " + std::to_string(h.index) + ": bad Draco buffer: " + e.what());
-        }
+        const std::vector<float> pos = decoder.frame(h, draco);
         if (vertices && pos.size() != size_t(vertices) * 3)
             throw proto::StreamError("motex stream: frame " + std::to_string(h.index) + " has " +
                                      std::to_string(pos.size() / 3) + " vertices, HELLO said " + std::to_string(vertices));
@@ -261,6 +260,8 @@ void add_play(CLI::App& app) {
     cmd->add_option("--seconds", o->seconds, "stop after this many seconds (default: until Ctrl-C)")
         ->check(CLI::PositiveNumber);
     cmd->add_option("--seed", o->seed, "random seed (decimal u64)");
+    cmd->add_option("--encoding", o->encoding, "frame encoding on the wire: draco (absolute) or delta (grid deltas)")
+        ->check(CLI::IsMember({"draco", "delta"}));
     cmd->add_flag("-q,--quiet", o->quiet, "no per-second lines");
     cmd->callback([o] { run_play(*o); });
 }

@@ -53,6 +53,14 @@ inline const char* to_string(MsgType t) {
 inline constexpr uint32_t kFlagTransitionStart = 1u << 0;
 inline constexpr uint32_t kFlagSynthesized = 1u << 1;
 inline constexpr uint32_t kFlagOnDemand = 1u << 2;
+// Delta encoding (`encoding=delta`): the payload holds int32 grid coordinates (GRID_KEY) or
+// their difference from the previous FRAME of this stream (GRID_DELTA); HELLO carries the grid.
+inline constexpr uint32_t kFlagGridKey = 1u << 3;
+inline constexpr uint32_t kFlagGridDelta = 1u << 4;
+
+// Frame encodings a client can ask for (query parameter `encoding`).
+inline constexpr const char* kEncodingDraco = "draco";   // absolute float positions (default)
+inline constexpr const char* kEncodingDelta = "delta";   // key frame, then grid deltas
 
 // END reasons.
 inline constexpr const char* kEndComplete = "complete";
@@ -93,6 +101,8 @@ struct FrameHeader {
     bool transition_start() const { return flags & kFlagTransitionStart; }
     bool synthesized() const { return flags & kFlagSynthesized; }
     bool on_demand() const { return flags & kFlagOnDemand; }
+    bool grid_key() const { return flags & kFlagGridKey; }
+    bool grid_delta() const { return flags & kFlagGridDelta; }
 
     void write(uint8_t* out) const {   // exactly kFrameHeaderSize bytes
         le::put64(out + 0, index);

@@ -50,7 +50,26 @@ json texture_summary(const Entry& e) {
             {"fps", t.fps()},
             {"transitions", t.transitions().size()},
             {"version", t.version()},
-            {"bytes", t.size_bytes()}};
+            {"bytes", t.size_bytes()},
+            {"encodings", t.has_grid() ? json{proto::kEncodingDraco, proto::kEncodingDelta} : json{proto::kEncodingDraco}}};
+}
+
+// encoding=draco (default) | delta. Delta frames need a texture built with a grid.
+bool delta_param(const httplib::Request& req, const Entry& e) {
+    const std::string v = query(req, "encoding").value_or(proto::kEncodingDraco);
+    if (v == proto::kEncodingDraco) return false;
+    if (v != proto::kEncodingDelta) throw bad_parameter("encoding", "encoding must be draco or delta");
+    if (!e.texture->has_grid())
+        throw bad_parameter("encoding", "texture " + e.id +
+                                            " has no delta frames (built with --grid-error 0 or by an older motex): "
+                                            "rebuild it to stream encoding=delta");
+    return true;
+}
+
+// HELLO fields that say how FRAME payloads are encoded.
+void add_encoding(json& hello, bool delta, const MotionTexture& tex) {
+    hello["encoding"] = delta ? proto::kEncodingDelta : proto::kEncodingDraco;
+    if (delta) hello["grid"] = tex.grid().to_json();
 }
 
 bool constant_time_equal(const std::string& a, const std::string& b) {
@@ -252,6 +271,8 @@ void HttpApi::texture_frames(const Request& req, Response& res) {
     std::string format = query(req, "format").value_or("stream");
     if (format != "stream" && format != "pc2" && format != "glb")
         throw bad_parameter("format", "format must be stream, pc2 or glb");
+    const bool delta = delta_param(req, *e);
+    if (delta && format != "stream") throw bad_parameter("encoding", "encoding=delta is for format=stream only");
     auto cursor = cursor_param(req, *tex);
     auto player = make_player(tex, d_.morph_cache, cursor, seed);
     const Cursor start = player->cursor();
@@ -290,7 +311,8 @@ void HttpApi::texture_frames(const Request& req, Response& res) {
                   {"frames", tex->frame_count()}, {"vertices", tex->vertex_count()}, {"texture_fps", tex->fps()},
                   {"fps", tex->fps()}, {"seed", std::to_string(start.seed)}, {"start_index", start.index},
                   {"count", n}};
-    send_frames(res, tex, start, n, dump(hello), acquire_stream_slot());
+    add_encoding(hello, delta, *tex);
+    send_frames(res, tex, start, n, dump(hello), acquire_stream_slot(), delta);
 }
 
 void HttpApi::texture_stream(const Request& req, Response& res) {
@@ -299,6 +321,7 @@ void HttpApi::texture_stream(const Request& req, Response& res) {
     double fps = query_number_range(req, "fps", std::clamp<double>(tex->fps(), d_.config.min_fps, d_.config.max_fps),
                                     d_.config.min_fps, d_.config.max_fps);
     uint64_t seed = query_u64(req, "seed", 0);
+    const bool delta = delta_param(req, *e);
     auto cursor = cursor_param(req, *tex);
     auto player = std::shared_ptr<Player>(make_player(tex, d_.morph_cache, cursor, seed).release());
     const Cursor start = player->cursor();
@@ -307,6 +330,7 @@ void HttpApi::texture_stream(const Request& req, Response& res) {
     json hello = {{"proto", proto::kVersion}, {"texture", e->id}, {"version", tex->version()},
                   {"frames", tex->frame_count()}, {"vertices", tex->vertex_count()}, {"texture_fps", tex->fps()},
                   {"fps", fps}, {"seed", std::to_string(start.seed)}, {"start_index", start.index}};
+    add_encoding(hello, delta, *tex);
     res.set_header("X-Motex-Cursor", encode_cursor(start));   // the start; CURSOR messages follow
     res.set_header("X-Motex-Start-Index", std::to_string(start.index));
     res.set_header("X-Motex-Version", tex->version());
@@ -318,6 +342,7 @@ void HttpApi::texture_stream(const Request& req, Response& res) {
     plan->hello_json = dump(hello);
     plan->fps = fps;
     plan->cursor_every = frames_per_second(fps);
+    plan->delta = delta;
     res.set_chunked_content_provider(proto::kContentType, [this, plan, slot, player](size_t, httplib::DataSink& sink) {
         return run_logged(sink, *plan);
     });
@@ -401,6 +426,7 @@ void HttpApi::session_frames(const Request& req, Response& res) {
     auto s = session(req.matches[1]);
     if (!req.has_param("n")) throw bad_parameter("n", "n (number of frames) is required");
     int64_t n = query_int_range(req, "n", 0, 1, d_.config.max_frames);
+    const bool delta = delta_param(req, *s->entry);
     auto slot = acquire_stream_slot();
     Cursor start, end;
     {
@@ -415,7 +441,8 @@ void HttpApi::session_frames(const Request& req, Response& res) {
                   {"frames", tex->frame_count()}, {"vertices", tex->vertex_count()}, {"texture_fps", tex->fps()},
                   {"fps", tex->fps()}, {"seed", std::to_string(start.seed)}, {"start_index", start.index},
                   {"session", s->id}, {"count", n}};
-    send_frames(res, tex, start, n, dump(hello), std::move(slot));
+    add_encoding(hello, delta, *tex);
+    send_frames(res, tex, start, n, dump(hello), std::move(slot), delta);
 }
 
 // A stream's body: errors after the headers went out can only be logged and end the response.
@@ -432,7 +459,7 @@ bool HttpApi::run_logged(httplib::DataSink& sink, const StreamPlan& plan) {
 // copies) gives the exact body length and the final cursor for the headers; the body then goes to
 // the socket as it is, with no chunk framing or per-chunk copies.
 void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> tex, const Cursor& start, int64_t n,
-                          std::string hello_json, std::shared_ptr<StreamSlot> slot) {
+                          std::string hello_json, std::shared_ptr<StreamSlot> slot, bool delta) {
     auto make_plan = [&](std::shared_ptr<Player> player) {
         auto plan = std::make_shared<StreamPlan>();
         plan->next = [player]() -> const PlayedFrame& { return player->next(); };
@@ -440,6 +467,7 @@ void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> te
         plan->hello_json = hello_json;
         plan->count = uint64_t(n);
         plan->cursor_every = frames_per_second(tex->fps());
+        plan->delta = delta;
         return plan;
     };
     std::shared_ptr<Player> counter(make_player(tex, d_.morph_cache, start, 0).release());
@@ -461,6 +489,7 @@ void HttpApi::session_stream(const Request& req, Response& res) {
     auto tex = s->entry->texture;
     double fps = query_number_range(req, "fps", std::clamp<double>(tex->fps(), d_.config.min_fps, d_.config.max_fps),
                                     d_.config.min_fps, d_.config.max_fps);
+    const bool delta = delta_param(req, *s->entry);
     auto claim = std::make_shared<SessionClaim>(s);   // 409 if already streamed
     auto slot = acquire_stream_slot();
     Cursor start;
@@ -471,6 +500,7 @@ void HttpApi::session_stream(const Request& req, Response& res) {
     json hello = {{"proto", proto::kVersion}, {"texture", s->entry->id}, {"version", tex->version()},
                   {"frames", tex->frame_count()}, {"vertices", tex->vertex_count()}, {"texture_fps", tex->fps()},
                   {"fps", fps}, {"seed", std::to_string(s->seed)}, {"start_index", start.index}, {"session", s->id}};
+    add_encoding(hello, delta, *tex);
     res.set_header("X-Motex-Cursor", encode_cursor(start));
     res.set_header("X-Motex-Start-Index", std::to_string(start.index));
     res.set_header("X-Motex-Version", tex->version());
@@ -496,6 +526,7 @@ void HttpApi::session_stream(const Request& req, Response& res) {
     plan->hello_json = dump(hello);
     plan->fps = fps;
     plan->cursor_every = frames_per_second(fps);
+    plan->delta = delta;
     res.set_chunked_content_provider(proto::kContentType, [this, plan, slot, claim, s](size_t, httplib::DataSink& sink) {
         return run_logged(sink, *plan);
     });

@@ -63,7 +63,7 @@ private:
     void session_frames(const httplib::Request&, httplib::Response&);
     bool run_logged(httplib::DataSink& sink, const StreamPlan& plan);
     void send_frames(httplib::Response& res, std::shared_ptr<const MotionTexture> tex, const Cursor& start, int64_t n,
-                     std::string hello_json, std::shared_ptr<StreamSlot> slot);
+                     std::string hello_json, std::shared_ptr<StreamSlot> slot, bool delta);
     void session_stream(const httplib::Request&, httplib::Response&);
     void session_transition(const httplib::Request&, httplib::Response&);
     void delete_session(const httplib::Request&, httplib::Response&);

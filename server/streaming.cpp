@@ -60,16 +60,25 @@ void StreamWriter::preamble_and_hello(const std::string& hello_json) {
 }
 
 void StreamWriter::frame(const PlayedFrame& f) {
+    std::span<const uint8_t> payload = f.encoded;
+    proto::FrameHeader h = frame_header(f);
+    if (delta_) {
+        // A stream's first frame is a key even when the player has a delta for it: the player
+        // may have played frames this client never received (a session streamed before).
+        const bool key = !sent_frame_ || f.grid_delta.empty();
+        payload = key ? f.grid_key : f.grid_delta;
+        h.flags |= key ? proto::kFlagGridKey : proto::kFlagGridDelta;
+        sent_frame_ = true;
+    }
     if (!sink_) {
-        measured_ += proto::kFramePrefixSize + f.encoded.size();
+        measured_ += proto::kFramePrefixSize + payload.size();
         return;
     }
     size_t old = buf_.size();
-    size_t n = proto::kFramePrefixSize + f.encoded.size();
+    size_t n = proto::kFramePrefixSize + payload.size();
     buf_.resize(old + n);   // grows only while the buffer is smaller than the largest frame group
-    proto::write_frame_prefix(buf_.data() + old, frame_header(f), f.encoded.size());
-    if (!f.encoded.empty())
-        std::memcpy(buf_.data() + old + proto::kFramePrefixSize, f.encoded.data(), f.encoded.size());
+    proto::write_frame_prefix(buf_.data() + old, h, payload.size());
+    if (!payload.empty()) std::memcpy(buf_.data() + old + proto::kFramePrefixSize, payload.data(), payload.size());
     ++metrics_->frames_sent;
 }
 
@@ -107,6 +116,7 @@ namespace {
 // The stream loop, shared by writing and measuring. Returns false if a write failed.
 bool play_stream(StreamWriter& w, const StreamPlan& plan, Shutdown& shutdown) {
     using clock = std::chrono::steady_clock;
+    w.set_delta(plan.delta);
     w.preamble_and_hello(plan.hello_json);
     if (!w.flush()) return false;
 

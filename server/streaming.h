@@ -51,6 +51,8 @@ public:
 
     // Queue messages into the buffer; flush() writes it. Each returns false once a write failed.
     void preamble_and_hello(const std::string& hello_json);
+    // Delta encoding: the first frame as a key, every later one as the delta from the previous.
+    void set_delta(bool delta) { delta_ = delta; }
     void frame(const PlayedFrame& f);
     void cursor(const Cursor& c);
     // CURSOR (unless one was just sent for the same position) then END.
@@ -66,6 +68,8 @@ private:
     std::vector<uint8_t> buf_;
     uint64_t measured_ = 0;
     bool ok_ = true;
+    bool delta_ = false;
+    bool sent_frame_ = false;   // a key went out: deltas may follow
 };
 
 // What a stream plays and when it must stop early.
@@ -77,6 +81,7 @@ struct StreamPlan {
     uint64_t count = 0;                         // frames to send; 0 = endless (live)
     double fps = 0;                             // pacing; 0 = as fast as the socket takes it
     uint32_t cursor_every = 30;                 // frames between CURSOR messages
+    bool delta = false;                         // encoding=delta (the texture has a grid)
 };
 
 // Runs a whole stream on `sink`; calls sink.done() when it ends cleanly. Returns false if the
