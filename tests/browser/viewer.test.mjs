@@ -241,6 +241,36 @@ async function main() {
          + `errors ${JSON.stringify(field?.instances?.map((i) => i.lastError).filter(Boolean).slice(0, 3))}`);
   }
 
+  // 2b. The field streams delta frames (key + grid deltas), and what it shows is exact: sampled
+  // vertices of the frame on screen equal the same stream index of a fresh frames?format=pc2
+  // (raw float32) for the same seed, within the grid's error. Sessions start like a fresh stream
+  // of their seed, and no on-demand transition has been asked for yet.
+  {
+    const SAMPLE_POINTS = 8;   // web/src/instance.js
+    const r = await page.evaluate(() => window.motexViewer.instances.slice(0, 4).map((i) => ({
+      seed: i.seed, index: i.frame?.index, samples: i.positionsSpread, encoding: i.encoding })));
+    const diag = await (await fetch(`${base}/v1/textures/flag`)).json().then((d) => d.metadata?.stats?.diagonal ?? d.stats?.diagonal);
+    let worst = 0, checked = 0, detail = '';
+    for (const inst of r) {
+      if (inst.index == null || !inst.samples.length) continue;
+      const res = await fetch(`${base}/v1/textures/flag/frames?n=${inst.index + 1}&seed=${inst.seed}&format=pc2`);
+      const buf = Buffer.from(await res.arrayBuffer());
+      const V = buf.readInt32LE(16);
+      const frame = new Float32Array(buf.buffer.slice(buf.byteOffset + 32 + inst.index * V * 12, buf.byteOffset + 32 + (inst.index + 1) * V * 12));
+      for (let k = 0; k < SAMPLE_POINTS; k++) {
+        const v = Math.floor(((k + 0.5) * V) / SAMPLE_POINTS);
+        const d = Math.hypot(...[0, 1, 2].map((c) => frame[3 * v + c] - inst.samples[3 * k + c]));
+        worst = Math.max(worst, d);
+      }
+      checked++;
+    }
+    const allDelta = r.every((i) => i.encoding === 'delta');
+    const limit = 6e-4 * (diag || 1);   // the grid keeps every vertex within 5e-4 x diagonal
+    detail = `encodings ${JSON.stringify([...new Set(r.map((i) => i.encoding))])}, ${checked} instances checked, `
+      + `worst distance ${worst.toExponential(2)} (limit ${limit.toExponential(2)}, diagonal ${diag})`;
+    (allDelta && checked >= 2 && diag && worst <= limit ? pass : fail)('field streams encoding=delta, exact to the grid', detail);
+  }
+
   // 3. Two instances show different positions at the same moment.
   {
     let detail = 'never';

@@ -76,7 +76,9 @@ export const api = {
   transition: (sid, to) =>
     postJson(`/v1/sessions/${encodeURIComponent(sid)}/transition`, { to }, { what: `transition to ${to}` }),
   /** The session's endless live stream, paced by the daemon at `fps`. */
-  sessionStreamUrl: (sid, fps) => `/v1/sessions/${encodeURIComponent(sid)}/stream?fps=${fps}`,
+  sessionStreamUrl: (sid, fps, encoding = 'draco') =>
+    `/v1/sessions/${encodeURIComponent(sid)}/stream?fps=${fps}&encoding=${encoding}`,
   /** The session's next `n` frames as one finite stream (sent as fast as the daemon makes them). */
-  sessionFramesUrl: (sid, n) => `/v1/sessions/${encodeURIComponent(sid)}/frames?n=${n}`,
+  sessionFramesUrl: (sid, n, encoding = 'draco') =>
+    `/v1/sessions/${encodeURIComponent(sid)}/frames?n=${n}&encoding=${encoding}`,
 };

@@ -89,8 +89,12 @@ export class Instance {
    *       onApplied(inst), onTransition(inst, frame), onProblem(inst, message, retryMs),
    *       onHealthy(inst), onTopology(inst, topology), slots: StreamSlots}
    */
-  constructor(ctx, { index, textureId, seed, fps, material, live = true }) {
+  constructor(ctx, { index, textureId, seed, fps, material, live = true, encoding = 'draco' }) {
     this.ctx = ctx;
+    this.encoding = encoding;     // 'draco' (absolute frames) or 'delta' (key + grid deltas)
+    this.gridQ = null;            // delta: grid coordinates of the last reconstructed frame
+    this.gridIndex = -1;          // ... and its stream index
+    this.gridChain = Promise.resolve();   // reconstruction runs in stream order
     this.index = index;
     this.textureId = textureId;
     this.seed = String(seed);
@@ -195,6 +199,11 @@ export class Instance {
       // Frames buffered ahead would delay everything (clicks included) by their length: drop
       // all but a few and stream live from the last cursor.
       this.encoded.length = Math.min(this.encoded.length, LIVE_TARGET);
+      // Frames dropped here were never decoded: accept them again from the resumed stream, so
+      // delta frames keep following the last frame actually reconstructed.
+      const kept = this.encoded.length ? this.encoded[this.encoded.length - 1].index
+                                       : (this.ready.length ? this.ready[this.ready.length - 1].frame.index : this.lastIndex);
+      this.lastIndex = Math.min(this.lastIndex, kept);
       this.ctx.slots.cancel(this);
     }
     this._abort('reconnect');
@@ -361,7 +370,8 @@ export class Instance {
   /** One connection. Returns true when a burst (frames?n=N) was read to its END. */
   async _streamOnce(signal, live) {
     const n = Math.max(1, Math.round(this.fps * BURST_S));
-    const url = live ? api.sessionStreamUrl(this.sessionId, this.fps) : api.sessionFramesUrl(this.sessionId, n);
+    const url = live ? api.sessionStreamUrl(this.sessionId, this.fps, this.encoding)
+                     : api.sessionFramesUrl(this.sessionId, n, this.encoding);
     const response = await request(url, { what: live ? 'live stream' : 'frames', signal });
     this.connected = true;
     this.lastByteAt = performance.now();
@@ -403,6 +413,7 @@ export class Instance {
         if ((msg.flags & FrameFlags.ON_DEMAND) && msg.steps > 0 && msg.step === msg.steps) {
           this.lastOnDemandReceived = { to: msg.sourceFrame, index: msg.index, at: performance.now() };
         }
+        if (this.hello?.encoding === 'delta') msg.grid = this.hello.grid;
         this.encoded.push(msg);
         this._pump();
         if (this.lastError) {
@@ -469,7 +480,11 @@ export class Instance {
       const frame = this.encoded.shift();
       const slot = { frame, positions: null, done: false };
       this.ready.push(slot);   // in stream order; filled when its decode finishes
-      this.ctx.decodeFrame(frame.draco).then((positions) => {
+      // Decodes run in parallel on workers; delta reconstruction must follow stream order.
+      const decoded = this.ctx.decodeFrame(frame.draco);
+      const reconstructed = this.gridChain.then(() => decoded).then((values) => this._reconstruct(frame, values));
+      this.gridChain = reconstructed.catch(() => {});
+      reconstructed.then((positions) => {
         this.stats.framesDecoded++;
         slot.positions = positions;
       }, (e) => {
@@ -481,6 +496,39 @@ export class Instance {
         slot.frame.draco = null;
       });
     }
+  }
+
+  /**
+   * Delta encoding: a key frame holds grid coordinates, a delta frame their change since the
+   * previous frame; positions = origin + step * q. The values are exact integers in float32
+   * (DRACOLoader converts the int32 attribute), so sums stay exact. Works in place on the
+   * decoded array. An absolute frame passes through.
+   */
+  _reconstruct(frame, values) {
+    const key = (frame.flags & FrameFlags.GRID_KEY) !== 0;
+    if (!key && !(frame.flags & FrameFlags.GRID_DELTA)) return values;
+    if (!frame.grid) throw new Error('grid frame without a grid in HELLO');
+    if (key) {
+      this.gridQ = Float32Array.from(values);
+    } else {
+      if (!this.gridQ || frame.index !== this.gridIndex + 1 || this.gridQ.length !== values.length) {
+        // Should not happen (every connection starts with a key); resynchronise from a key.
+        this.gridQ = null;
+        this.lastIndex = this.gridIndex;
+        this._abort('reconnect');
+        throw new Error(`delta frame ${frame.index} does not follow frame ${this.gridIndex}`);
+      }
+      const q = this.gridQ;
+      for (let i = 0; i < q.length; i++) q[i] += values[i];
+    }
+    this.gridIndex = frame.index;
+    const q = this.gridQ, o = frame.grid.origin, s = frame.grid.step;
+    for (let i = 0; i < q.length; i += 3) {
+      values[i] = o[0] + s * q[i];
+      values[i + 1] = o[1] + s * q[i + 1];
+      values[i + 2] = o[2] + s * q[i + 2];
+    }
+    return values;
   }
 
   /** Called every animation frame: shows the frames that are due on this player's clock. */
@@ -636,6 +684,7 @@ export class Instance {
       positionsSpread: this.positionsSpread,
       positionsChecksum: this.positionsChecksum,
       version: this.hello?.version ?? null,
+      encoding: this.hello?.encoding ?? null,
     };
   }
 }

@@ -262,11 +262,14 @@ function rebuildInstances() {
   ui.selected.value = String(state.selected);
   ui.selected.max = String(n - 1);
   const base = BigInt(state.seedBase);
+  // Delta frames (a key, then grid differences: about a third of the bytes) when the texture has them.
+  const summary = state.textures.find((t) => t.id === state.textureId);
+  const encoding = summary?.encodings?.includes('delta') ? 'delta' : 'draco';
   state.instances = [];
   for (let i = 0; i < n; i++) {
     const inst = new Instance(instanceCtx, {
       index: i, textureId: state.textureId, seed: (base + BigInt(i)).toString(), fps: streamFps(),
-      material: materialFor(i), live: n <= LIVE_LIMIT || i === state.selected,
+      material: materialFor(i), live: n <= LIVE_LIMIT || i === state.selected, encoding,
     });
     inst.generation = state.generation;
     inst.paused = state.paused;
@@ -573,6 +576,7 @@ window.motexViewer = {
   get fps() { return streamFps(); },
   get selected() { return state.selected; },
   get instances() { return state.instances.map((i) => i.snapshot()); },
+
   get streams() {
     return { live: state.instances.filter((i) => i.live && i.connected).length,
              burst: state.instances.filter((i) => !i.live && i.connected).length,

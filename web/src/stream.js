@@ -10,6 +10,8 @@ export const FrameFlags = Object.freeze({
   TRANSITION_START: 1 << 0,
   SYNTHESIZED: 1 << 1,
   ON_DEMAND: 1 << 2,
+  GRID_KEY: 1 << 3,     // encoding=delta: int32 grid coordinates
+  GRID_DELTA: 1 << 4,   // encoding=delta: change since the previous frame
 });
 
 /** source_frame / transition_* value meaning "none" (a synthesized frame, or outside transitions). */
