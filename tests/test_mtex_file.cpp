@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/content_hash.h"
+#include "core/grid_codec.h"
 #include "core/draco_codec.h"
 #include "core/error.h"
 #include "core/motion_texture.h"
@@ -374,4 +375,57 @@ TEST_CASE("write_file_atomic") {
     auto names = entries();
     std::sort(names.begin(), names.end());
     CHECK(names == std::vector<std::string>{"f.bin", "taken"});
+}
+
+namespace {
+
+// sample_contents() with delta frames on a grid of step 0.01.
+MtexContents sample_with_grid() {
+    MtexContents c = sample_contents();
+    Grid g;
+    g.step = 0.01;
+    c.metadata["grid"] = g.to_json();
+    std::vector<int32_t> q(c.positions.size());
+    for (uint32_t f = 0; f < c.frame_count; ++f) g.quantize(c.positions.data() + f * 18, 6, q.data() + f * 18);
+    for (uint32_t f = 0; f < c.frame_count; ++f) {
+        c.grid_keys.push_back(encode_grid_frame(q.data() + f * 18, 6));
+        c.grid_steps.push_back(f + 1 < c.frame_count ? encode_grid_delta(q.data() + f * 18, q.data() + (f + 1) * 18, 6)
+                                                     : std::vector<uint8_t>{});
+    }
+    return c;
+}
+
+}  // namespace
+
+TEST_CASE("delta sections: round trip, and corruption is reported") {
+    const MtexContents c = sample_with_grid();
+    const auto good = serialize_mtex(c);
+    const auto tex = MotionTexture::from_bytes(good, "mem");
+    REQUIRE(tex->has_grid());
+    CHECK(tex->grid().step == 0.01);
+    for (uint32_t f = 0; f < c.frame_count; ++f) {
+        CHECK(vec(tex->encoded_key(f)) == c.grid_keys[f]);
+        CHECK(vec(tex->encoded_step(f)) == c.grid_steps[f]);
+    }
+    CHECK_FALSE(MotionTexture::from_bytes(serialize_mtex(sample_contents()), "mem")->has_grid());
+
+    MtexContents bad = c;
+    bad.metadata.erase("grid");
+    CHECK_THROWS_AS(serialize_mtex(bad), UsageError);
+    bad = c;
+    bad.grid_steps.pop_back();
+    CHECK_THROWS_AS(serialize_mtex(bad), UsageError);
+
+    auto b = good;
+    std::string needle;
+    const Entry gkof = find_section(good, L::kGkof), gdof = find_section(good, L::kGdof);
+    SECTION("a missing delta section") { poke<uint32_t>(b, gdof.entry, L::fourcc("XDOF")); needle = "found 3 of the sections"; }
+    SECTION("grid metadata missing") { replace_text(b, "\"grid\"", "\"grix\""); needle = "and no grid"; }
+    SECTION("bad grid step") { replace_text(b, "\"step\":0.01", "\"step\":-0.1"); needle = "META \"grid\""; }
+    SECTION("GKOF size") { poke<uint64_t>(b, gkof.entry + 16, gkof.size - 8); needle = "section GKOF is"; }
+    SECTION("GDOF not monotonic") { poke<uint64_t>(b, gdof.offset + 16, 0); needle = "GDOF is not monotonic at frame 2"; }
+    SECTION("GKOF end") { poke<uint64_t>(b, gkof.offset + 48, 1u << 20); needle = "GKOF does not end"; }
+    SECTION("an empty key frame") { poke<uint64_t>(b, gkof.offset + 8, 0); needle = "no key frame for frame 0"; }
+    rehash(b);
+    expect_rejected(b, needle);
 }
