@@ -1,10 +1,12 @@
 // motex build INPUT -o FILE.mtex
 #include <chrono>
+#include <filesystem>
 #include <cstdio>
 
 #include "cli/commands.h"
 #include "cli/progress_bar.h"
 #include "core/build.h"
+#include "core/error.h"
 #include "core/io/load_animation.h"
 #include "core/mtex_file.h"
 
@@ -53,6 +55,10 @@ void add_build(CLI::App& app) {
         o->params.transitions.mode = o->mode == "spline" ? TransitionMode::Spline
                                      : o->mode == "blend" ? TransitionMode::Blend
                                                           : TransitionMode::Auto;
+        // Fail before minutes of building, not after.
+        const std::filesystem::path parent = std::filesystem::absolute(o->output).parent_path();
+        if (!std::filesystem::is_directory(parent))
+            throw UsageError("--output: folder " + parent.string() + " does not exist");
         const auto t0 = std::chrono::steady_clock::now();
         ProgressBar bar(!o->quiet);
         bar.update("load", 0, 1);

@@ -102,4 +102,10 @@ TEST_CASE("motex reports bad input with the file and line, and never crashes") {
     r = test::run(m + " build " + (tmp / "missing").string() + " -o " + (tmp / "x.mtex").string());
     CHECK(r.status == 1);
     CHECK(r.output.find("missing") != std::string::npos);
+    // An output folder that does not exist is reported before the build, not after.
+    std::ofstream(tmp / "frames" / "2.obj", std::ios::trunc) << "v 0 0 0\nv 1 0 0\nv 0 1 0.5\nf 1 2 3\n";
+    r = test::run(m + " build " + (tmp / "frames").string() + " -o " + (tmp / "nowhere" / "x.mtex").string());
+    CHECK(r.status == 1);
+    CHECK(r.output.find("nowhere does not exist") != std::string::npos);
+    CHECK(r.output.find("cost matrix") == std::string::npos);
 }
