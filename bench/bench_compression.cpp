@@ -9,7 +9,12 @@
 //   raw float32, zlib float32 (libz loaded at run time: not linked into motex_core),
 //   Draco sequential point cloud (what .mtex stores and the daemon streams; speed 5 unless
 //   noted),
-//   Draco edgebreaker mesh (positions + connectivity every frame; reorders vertices).
+//   Draco edgebreaker mesh (positions + connectivity every frame; reorders vertices),
+//   motex delta frames (`encoding=delta`, core/grid_codec.h): the texture is built at three grid
+//   errors, then 2000 frames are played (seed 1, transitions and synthesized frames included)
+//   and sent the way motexd sends them: one key frame, then a delta per frame. Bytes are the
+//   Draco payloads (as for every other row); the error is the reconstructed frame against the
+//   player's float frame. Encode / decode: one delta frame (frame 0 -> 1).
 // Edgebreaker's error: its vertex order depends on the connectivity only, so a probe mesh with
 // the same faces and positions (i, 0, 0) decodes to the permutation (x of decoded vertex j is
 // its source index); each frame's decoded vertices are compared to their source vertices
@@ -27,7 +32,11 @@
 #include <string>
 #include <vector>
 
+#include "core/build.h"
 #include "core/draco_codec.h"
+#include "core/grid_codec.h"
+#include "core/motion_texture.h"
+#include "core/player.h"
 #include "core/demo.h"
 #include "core/io/load_animation.h"
 #include "core/mesh_sequence.h"
@@ -96,6 +105,8 @@ struct Zlib {
     }
     bool ok() const { return compress2 && uncompress && bound; }
 };
+
+void measure_delta(const MeshSequence& seq, std::vector<Row>& rows);
 
 std::vector<Row> measure(const MeshSequence& seq, const Zlib& zlib) {
     const uint32_t n = seq.vertex_count, frames = seq.frame_count;
@@ -187,7 +198,57 @@ std::vector<Row> measure(const MeshSequence& seq, const Zlib& zlib) {
         r.bytes = double(encode_mesh_edgebreaker(flat.data(), n, seq.triangles, s).size());
         rows.push_back(r);
     }
+    measure_delta(seq, rows);
     return rows;
+}
+
+// encoding=delta as motexd streams it: one key frame, then deltas, over a played sequence.
+void measure_delta(const MeshSequence& seq, std::vector<Row>& rows) {
+    constexpr int kPlayed = 2000;
+    const uint32_t n = seq.vertex_count;
+    const double diag = bounds(seq).diagonal();
+    for (double grid_error : {1e-3, 5e-4, 2.5e-4}) {
+        BuildParams params;
+        params.grid_error = grid_error;
+        auto tex = MotionTexture::from_bytes(serialize_mtex(build_texture(seq, params)), seq.name);
+        Player player(tex, std::make_shared<MorphCache>(), 1);
+        GridReconstructor rec(tex->grid(), n);
+        double bytes = 0, worst = 0;
+        for (int i = 0; i < kPlayed; ++i) {
+            const PlayedFrame& f = player.next();
+            if (i == 0) {
+                rec.key(f.grid_key);
+                bytes += double(f.grid_key.size());
+            } else {
+                rec.delta(f.grid_delta);
+                bytes += double(f.grid_delta.size());
+            }
+            const std::vector<float> p = rec.positions();
+            for (uint32_t v = 0; v < n; ++v) {
+                const float* a = p.data() + 3 * size_t(v);
+                const float* b = f.positions + 3 * size_t(v);
+                worst = std::max(worst, std::sqrt(double(a[0] - b[0]) * (a[0] - b[0]) + double(a[1] - b[1]) * (a[1] - b[1]) +
+                                                  double(a[2] - b[2]) * (a[2] - b[2])));
+            }
+        }
+        char name[96];
+        std::snprintf(name, sizeof name, "motex delta stream, grid error %.2g%s", grid_error,
+                      grid_error == BuildParams{}.grid_error ? " (default)" : "");
+        Row r{name, 0};
+        r.bytes = bytes / kPlayed;
+        r.max_err = diag > 0 ? worst / diag : 0;
+        if (seq.frame_count > 1) {
+            std::vector<int32_t> a(size_t(n) * 3), b(size_t(n) * 3);
+            tex->grid().quantize(seq.frame(0), n, a.data());
+            tex->grid().quantize(seq.frame(1), n, b.data());
+            std::vector<uint8_t> d;
+            r.enc_us = time_us([&] { d = encode_grid_delta(a.data(), b.data(), n); });
+            GridReconstructor probe(tex->grid(), n);
+            probe.key(tex->encoded_key(0));
+            r.dec_us = time_us([&] { probe.delta(d); });
+        }
+        rows.push_back(r);
+    }
 }
 
 void print(const MeshSequence& seq, const std::vector<Row>& rows) {
