@@ -53,6 +53,15 @@ components:
       in: query
       description: Live stream rate, min fps .. max fps (defaults 1 .. 120). Default the texture's fps.
       schema: {type: number, minimum: 1, maximum: 120}
+    Encoding:
+      name: encoding
+      in: query
+      description: >-
+        FRAME payloads: `draco` (absolute quantized float positions) or `delta` (a key frame of
+        int32 grid coordinates, then grid differences; about a third of the bytes; see STREAM.md
+        "Frame encodings"). `delta` needs a texture built with a grid (`encodings` lists it) and
+        format=stream; otherwise 400 naming `encoding`.
+      schema: {type: string, enum: [draco, delta], default: draco}
   headers:
     Cursor:
       description: Final cursor of a frames response (the start cursor for live streams).
@@ -89,6 +98,7 @@ components:
         transitions: {type: integer, description: number of transitions}
         version: {type: string}
         bytes: {type: integer}
+        encodings: {type: array, items: {type: string, enum: [draco, delta]}, description: frame encodings this texture can stream}
     TransitionRecord:
       type: object
       properties:
@@ -260,6 +270,7 @@ paths:
         - {$ref: "#/components/parameters/N"}
         - {$ref: "#/components/parameters/Seed"}
         - {$ref: "#/components/parameters/Cursor"}
+        - {$ref: "#/components/parameters/Encoding"}
         - name: format
           in: query
           schema: {type: string, enum: [stream, pc2, glb], default: stream}
@@ -277,6 +288,7 @@ paths:
         - {$ref: "#/components/parameters/Seed"}
         - {$ref: "#/components/parameters/Fps"}
         - {$ref: "#/components/parameters/Cursor"}
+        - {$ref: "#/components/parameters/Encoding"}
       responses:
         "200": {$ref: "#/components/responses/Stream"}
         "400": {$ref: "#/components/responses/BadRequest"}
@@ -343,7 +355,7 @@ paths:
     parameters: [{$ref: "#/components/parameters/SessionId"}]
     get:
       summary: The session's next N frames (advances it)
-      parameters: [{$ref: "#/components/parameters/N"}]
+      parameters: [{$ref: "#/components/parameters/N"}, {$ref: "#/components/parameters/Encoding"}]
       responses:
         "200": {$ref: "#/components/responses/Stream"}
         "400": {$ref: "#/components/responses/BadRequest"}
@@ -353,7 +365,7 @@ paths:
     parameters: [{$ref: "#/components/parameters/SessionId"}]
     get:
       summary: Live stream of the session (advances it); one at a time
-      parameters: [{$ref: "#/components/parameters/Fps"}]
+      parameters: [{$ref: "#/components/parameters/Fps"}, {$ref: "#/components/parameters/Encoding"}]
       responses:
         "200": {$ref: "#/components/responses/Stream"}
         "400": {$ref: "#/components/responses/BadRequest"}
