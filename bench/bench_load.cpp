@@ -2,7 +2,7 @@
 //
 //   bench_load [--streams N] [--fps F] [--duration S] [--warmup S] [--client-threads T]
 //              [--url http://HOST:PORT] [--server-pid PID] [--texture ID] [--sweep [--sweep-list A,B,..]]
-//              [--motexd PATH] [--motex PATH] [--source DIR] [--p99-limit MS]
+//              [--motexd PATH] [--motex PATH] [--source DIR] [--p99-limit MS] [--encoding draco|delta]
 //
 // Without --url it starts its own motexd (next to this binary: ../server/motexd) on a loopback
 // ephemeral port, over a temp library holding `pdance` (built once from ../shared/data/pdance
@@ -81,6 +81,7 @@ struct Options {
     double p99_limit = 33;     // ms, for --sweep
     std::string motexd, motex, source;
     double connect_rate = 2000;   // new connections per second (all threads)
+    std::string encoding = "draco";   // FRAME payloads: draco (absolute) or delta (key + grid deltas)
 };
 
 void usage() {
@@ -89,6 +90,7 @@ void usage() {
         "                  [--url http://HOST:PORT] [--server-pid PID] [--texture ID]\n"
         "                  [--sweep] [--sweep-list 250,500,...] [--p99-limit MS]\n"
         "                  [--motexd PATH] [--motex PATH] [--source DIR] [--connect-rate PER_SEC]\n"
+        "                  [--encoding draco|delta]\n"
         "Opens N concurrent live streams at F fps against motexd and prints a markdown table of\n"
         "delivered frames, lateness percentiles and CPU. --sweep runs increasing N and reports the\n"
         "largest with p99 lateness under --p99-limit (default 33 ms).");
@@ -125,7 +127,12 @@ Options parse_args(int argc, char** argv) {
         else if (a == "--motex") o.motex = need(i);
         else if (a == "--source") o.source = need(i);
         else if (a == "--connect-rate") o.connect_rate = std::stod(need(i));
+        else if (a == "--encoding") o.encoding = need(i);
         else die("unknown option " + a + " (see --help)");
+    }
+    if (o.encoding != "draco" && o.encoding != "delta") {
+        std::fprintf(stderr, "bench_load: --encoding must be draco or delta\n");
+        std::exit(2);
     }
     if (o.streams < 1 || o.fps <= 0 || o.duration <= 0 || o.warmup < 0 || o.client_threads < 1)
         die("bad option values");
@@ -226,8 +233,9 @@ void start_server(Server& s, const Options& o, int max_streams, std::string& tex
         auto src = find_pdance(o);
         if (src) {
             fs::path cache = self_dir() / "bench_load_pdance.mtex";
-            if (!fs::exists(cache)) {
-                fs::path motex = o.motex.empty() ? self_dir() / ".." / "cli" / "motex" : fs::path(o.motex);
+            fs::path motex = o.motex.empty() ? self_dir() / ".." / "cli" / "motex" : fs::path(o.motex);
+            // Rebuilt when motex is newer than the cache: a new build may add sections (delta frames).
+            if (!fs::exists(cache) || (fs::exists(motex) && fs::last_write_time(cache) < fs::last_write_time(motex))) {
                 if (!fs::exists(motex)) die("motex not found at " + motex.string() + " (pass --motex)");
                 std::fprintf(stderr, "bench_load: building pdance.mtex from %s (once; cached at %s)\n",
                              src->c_str(), cache.c_str());
@@ -442,7 +450,7 @@ private:
         char fps[32];
         std::snprintf(fps, sizeof fps, "%g", o_.fps);
         std::string req = "GET /v1/textures/" + texture_ + "/stream?seed=" + std::to_string(c.id + 1) + "&fps=" + fps +
-                          " HTTP/1.1\r\nHost: " + srv_.host + ":" + std::to_string(srv_.port) +
+                          "&encoding=" + o_.encoding + " HTTP/1.1\r\nHost: " + srv_.host + ":" + std::to_string(srv_.port) +
                           "\r\nAccept: application/vnd.motex.stream\r\nConnection: close\r\n\r\n";
         ssize_t w = send(c.fd, req.data(), req.size(), MSG_NOSIGNAL);
         if (w != ssize_t(req.size())) return fail(c, "short send of the request");
@@ -748,11 +756,12 @@ int main(int argc, char** argv) {
         auto r = c.Get("/v1/textures/" + texture);
         if (!r || r->status != 200) die("texture " + texture + " is not served (" + (r ? r->body : "no answer") + ")");
         auto j = nlohmann::json::parse(r->body, nullptr, false);
-        auto fr = c.Get("/v1/textures/" + texture + "/frames?n=30&seed=1");
-        size_t per_frame = fr && fr->status == 200 ? fr->body.size() / 30 : 0;
+        auto fr = c.Get("/v1/textures/" + texture + "/frames?n=30&seed=1&encoding=" + o.encoding);
+        if (!fr || fr->status != 200) die("frames with encoding=" + o.encoding + ": " + (fr ? fr->body : "no answer"));
+        size_t per_frame = fr->body.size() / 30;
         char buf[256];
-        std::snprintf(buf, sizeof buf, "texture `%s`: %d frames, %d vertices, ~%zu bytes per frame message",
-                      texture.c_str(), j.value("frames", 0), j.value("vertices", 0), per_frame);
+        std::snprintf(buf, sizeof buf, "texture `%s`: %d frames, %d vertices, encoding=%s, ~%zu bytes per frame message",
+                      texture.c_str(), j.value("frames", 0), j.value("vertices", 0), o.encoding.c_str(), per_frame);
         info = buf;
     }
     std::printf("bench_load: %s; motexd %s:%d; %u CPUs; %d client threads (epoll)\n\n", info.c_str(), srv.host.c_str(),
