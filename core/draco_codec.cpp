@@ -86,27 +86,35 @@ std::vector<uint8_t> encode_mesh(const float* positions, uint32_t vertex_count,
     return to_bytes(buf);
 }
 
-std::vector<float> read_positions(const draco::PointCloud& pc) {
-    const uint32_t n = pc.num_points();
-    std::vector<float> out(size_t(n) * 3);
-    if (n == 0) return out;
+const draco::PointAttribute& position_attribute(const draco::PointCloud& pc) {
     const draco::PointAttribute* att = pc.GetNamedAttribute(draco::GeometryAttribute::POSITION);
     if (!att || att->num_components() != 3)
         throw std::runtime_error("Draco data has no 3-component position attribute");
-    // What we encode decodes to identity-mapped packed float32: copy it in one go.
-    if (att->is_mapping_identity() && att->data_type() == draco::DT_FLOAT32 &&
-        att->byte_stride() == 12 && att->byte_offset() == 0 && att->size() >= n &&
-        att->buffer()->data_size() >= size_t(n) * 12) {
-        std::memcpy(out.data(), att->buffer()->data(), size_t(n) * 12);
+    return *att;
+}
+
+// Positions as T (float, or int32 grid values), vertex order. What we encode decodes to an
+// identity-mapped packed attribute of type `packed`: copied in one go; anything else converts.
+template <class T>
+std::vector<T> read_values(const draco::PointCloud& pc, draco::DataType packed) {
+    const uint32_t n = pc.num_points();
+    std::vector<T> out(size_t(n) * 3);
+    if (n == 0) return out;
+    const draco::PointAttribute& att = position_attribute(pc);
+    if (att.is_mapping_identity() && att.data_type() == packed && att.byte_stride() == 3 * sizeof(T) &&
+        att.byte_offset() == 0 && att.size() >= n && att.buffer()->data_size() >= size_t(n) * 3 * sizeof(T)) {
+        std::memcpy(out.data(), att.buffer()->data(), size_t(n) * 3 * sizeof(T));
         return out;
     }
     for (uint32_t i = 0; i < n; ++i) {
-        const draco::AttributeValueIndex avi = att->mapped_index(draco::PointIndex(i));
-        if (avi.value() >= att->size() || !att->ConvertValue<float>(avi, 3, &out[size_t(i) * 3]))
+        const draco::AttributeValueIndex avi = att.mapped_index(draco::PointIndex(i));
+        if (avi.value() >= att.size() || !att.ConvertValue<T>(avi, 3, &out[size_t(i) * 3]))
             throw std::runtime_error("Draco data: position of point " + std::to_string(i) + " is unreadable");
     }
     return out;
 }
+
+std::vector<float> read_positions(const draco::PointCloud& pc) { return read_values<float>(pc, draco::DT_FLOAT32); }
 
 // Draco trusts the counts in its stream: a corrupt point or face count makes it allocate
 // gigabytes before it notices the data is short. So read those counts from the headers we
@@ -236,26 +244,9 @@ std::vector<float> decode_positions(std::span<const uint8_t> draco) {
 
 std::vector<int32_t> decode_int_positions(std::span<const uint8_t> draco) {
     Decoded d = decode(draco);
-    const draco::PointCloud& pc = *d.pc;
-    const uint32_t n = pc.num_points();
-    std::vector<int32_t> out(size_t(n) * 3);
-    if (n == 0) return out;
-    const draco::PointAttribute* att = pc.GetNamedAttribute(draco::GeometryAttribute::POSITION);
-    if (!att || att->num_components() != 3)
-        throw std::runtime_error("Draco data has no 3-component position attribute");
-    if (att->data_type() != draco::DT_INT32)
+    if (d.pc->num_points() > 0 && position_attribute(*d.pc).data_type() != draco::DT_INT32)
         throw std::runtime_error("Draco data holds quantized float positions, not grid integers");
-    if (att->is_mapping_identity() && att->byte_stride() == 12 && att->byte_offset() == 0 && att->size() >= n &&
-        att->buffer()->data_size() >= size_t(n) * 12) {
-        std::memcpy(out.data(), att->buffer()->data(), size_t(n) * 12);
-        return out;
-    }
-    for (uint32_t i = 0; i < n; ++i) {
-        const draco::AttributeValueIndex avi = att->mapped_index(draco::PointIndex(i));
-        if (avi.value() >= att->size() || !att->ConvertValue<int32_t>(avi, 3, &out[size_t(i) * 3]))
-            throw std::runtime_error("Draco data: position of point " + std::to_string(i) + " is unreadable");
-    }
-    return out;
+    return read_values<int32_t>(*d.pc, draco::DT_INT32);
 }
 
 DecodedMesh decode_mesh(std::span<const uint8_t> draco) {
