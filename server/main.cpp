@@ -22,6 +22,7 @@
 #include "core/morph_cache.h"
 #include "server/config.h"
 #include "server/http_api.h"
+#include "server/http_server.h"
 #include "server/jobs.h"
 #include "server/library.h"
 #include "server/metrics.h"
@@ -47,12 +48,6 @@ void log_line(const std::string& msg) {
     std::fprintf(stderr, "%s.%03dZ motexd: %s\n", ts, int(ms), msg.c_str());
     std::fflush(stderr);
 }
-
-// httplib keeps the listening socket protected; motexd needs it to raise the backlog.
-class Server : public httplib::Server {
-public:
-    int listen_socket() const { return svr_sock_; }
-};
 
 std::string trim(std::string s) {
     const char* ws = " \t\r\n";
@@ -139,12 +134,12 @@ int main(int argc, char** argv) {
         HttpApi api({cfg, library, sessions, jobs, metrics, cache, shutdown, token, find_web_root(cfg.web_root),
                      log_line});
 
-        Server svr;
+        HttpServer svr;
         const size_t pool = cfg.threads;
         svr.new_task_queue = [pool] { return new httplib::ThreadPool(pool); };
         set_timeout(cfg.read_timeout, [&](time_t s, time_t us) { svr.set_read_timeout(s, us); });
         set_timeout(cfg.write_timeout, [&](time_t s, time_t us) { svr.set_write_timeout(s, us); });
-        svr.set_keep_alive_timeout(std::max<time_t>(1, time_t(cfg.keep_alive_timeout)));
+        svr.set_idle_timeout(cfg.keep_alive_timeout);
         svr.set_keep_alive_max_count(cfg.keep_alive_requests);
         svr.set_payload_max_length(cfg.max_upload_bytes);
         svr.set_tcp_nodelay(true);

@@ -1,0 +1,95 @@
+#include "server/socket_stream.h"
+
+#include <algorithm>
+#include <arpa/inet.h>
+#include <cerrno>
+#include <cstring>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+
+namespace motex::server {
+
+namespace {
+
+int to_ms(std::chrono::microseconds t) { return int(std::max<int64_t>(1, (t.count() + 999) / 1000)); }
+
+void address_of(const sockaddr_storage& a, std::string& ip, int& port) {
+    char text[INET6_ADDRSTRLEN] = "";
+    if (a.ss_family == AF_INET) {
+        auto& v4 = reinterpret_cast<const sockaddr_in&>(a);
+        inet_ntop(AF_INET, &v4.sin_addr, text, sizeof text);
+        port = ntohs(v4.sin_port);
+    } else if (a.ss_family == AF_INET6) {
+        auto& v6 = reinterpret_cast<const sockaddr_in6&>(a);
+        inet_ntop(AF_INET6, &v6.sin6_addr, text, sizeof text);
+        port = ntohs(v6.sin6_port);
+    }
+    ip = text;
+}
+
+}  // namespace
+
+int poll_socket(int sock, short events, int timeout_ms) {
+    pollfd p{sock, events, 0};
+    int r;
+    do {
+        r = ::poll(&p, 1, timeout_ms);
+    } while (r < 0 && errno == EINTR);
+    return r;
+}
+
+SocketStream::SocketStream(int sock, std::chrono::microseconds read_timeout, std::chrono::microseconds write_timeout)
+    : sock_(sock), read_timeout_ms_(to_ms(read_timeout)), write_timeout_ms_(to_ms(write_timeout)) {}
+
+bool SocketStream::is_readable() const {
+    return has_buffered_input() || poll_socket(sock_, POLLIN, read_timeout_ms_) > 0;
+}
+
+bool SocketStream::is_writable() const { return poll_socket(sock_, POLLOUT, write_timeout_ms_) > 0; }
+
+ssize_t SocketStream::read(char* ptr, size_t size) {
+    if (!has_buffered_input()) {
+        if (!is_readable()) return -1;
+        if (size >= buf_.size()) return ::recv(sock_, ptr, size, 0);   // large reads bypass the buffer
+        ssize_t n = ::recv(sock_, buf_.data(), buf_.size(), 0);
+        if (n <= 0) return n;
+        off_ = 0;
+        len_ = size_t(n);
+    }
+    size_t n = std::min(size, len_ - off_);
+    std::memcpy(ptr, buf_.data() + off_, n);
+    off_ += n;
+    return ssize_t(n);
+}
+
+ssize_t SocketStream::write(const char* ptr, size_t size) {
+    size_t done = 0;
+    while (done < size) {
+        ssize_t n = ::send(sock_, ptr + done, size - done, MSG_DONTWAIT | MSG_NOSIGNAL);
+        if (n > 0) {
+            done += size_t(n);
+        } else if (n < 0 && errno == EINTR) {
+            continue;
+        } else if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+            if (poll_socket(sock_, POLLOUT, write_timeout_ms_) <= 0) return -1;   // stalled reader
+        } else {
+            return -1;
+        }
+    }
+    return ssize_t(done);
+}
+
+void SocketStream::get_remote_ip_and_port(std::string& ip, int& port) const {
+    sockaddr_storage a{};
+    socklen_t len = sizeof a;
+    if (::getpeername(sock_, reinterpret_cast<sockaddr*>(&a), &len) == 0) address_of(a, ip, port);
+}
+
+void SocketStream::get_local_ip_and_port(std::string& ip, int& port) const {
+    sockaddr_storage a{};
+    socklen_t len = sizeof a;
+    if (::getsockname(sock_, reinterpret_cast<sockaddr*>(&a), &len) == 0) address_of(a, ip, port);
+}
+
+}  // namespace motex::server
