@@ -42,6 +42,9 @@ void add_options(CLI::App& app, Config& c) {
         ->envname("MOTEXD_KEEP_ALIVE_TIMEOUT")->check(CLI::PositiveNumber)->capture_default_str();
     app.add_option("--keep-alive-requests", c.keep_alive_requests, "Requests per keep-alive connection")
         ->envname("MOTEXD_KEEP_ALIVE_REQUESTS")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--max-active-writers", c.max_active_writers,
+                   "Frames responses writing their bodies at once (0: no limit); others wait their turn")
+        ->envname("MOTEXD_MAX_ACTIVE_WRITERS")->capture_default_str();
     app.add_option("--job-threads", c.job_threads, "Concurrent texture builds")
         ->envname("MOTEXD_JOB_THREADS")->check(CLI::PositiveNumber)->capture_default_str();
     app.add_option("--build-threads", c.build_threads, "Threads per build (0: all cores)")

@@ -452,6 +452,7 @@ void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> te
     auto plan = make_plan(std::shared_ptr<Player>(make_player(tex, d_.morph_cache, start, 0).release()));
     res.set_content_provider(length, proto::kContentType,
                              [this, plan, slot](size_t, size_t, httplib::DataSink& sink) {
+                                 WriterGate::Hold writing(d_.writers);   // waits its turn to write
                                  return run_logged(sink, *plan);
                              });
 }

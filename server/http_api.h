@@ -14,6 +14,7 @@
 #include "server/metrics.h"
 #include "server/sessions.h"
 #include "server/streaming.h"
+#include "server/writer_gate.h"
 
 namespace httplib { class Server; struct Request; struct Response; }
 
@@ -32,6 +33,7 @@ public:
         std::optional<std::string> token;      // nullopt: writes disabled (403)
         std::filesystem::path web_root;        // empty or missing index.html: placeholder page
         std::function<void(const std::string&)> log;
+        WriterGate* writers = nullptr;         // bounds concurrent frames bodies; null: no bound
     };
     explicit HttpApi(Deps deps);
 

@@ -131,8 +131,9 @@ int main(int argc, char** argv) {
         Sessions sessions(cfg.max_sessions, cfg.session_idle_timeout, cfg.retry_after);
         JobQueue jobs(cfg.job_threads, log_line);
 
+        WriterGate writers(cfg.max_active_writers);
         HttpApi api({cfg, library, sessions, jobs, metrics, cache, shutdown, token, find_web_root(cfg.web_root),
-                     log_line});
+                     log_line, &writers});
 
         HttpServer svr;
         const size_t pool = cfg.threads;

@@ -8,6 +8,8 @@
 #include <poll.h>
 #include <sys/socket.h>
 
+#include "server/writer_gate.h"
+
 namespace motex::server {
 
 namespace {
@@ -72,7 +74,8 @@ ssize_t SocketStream::write(const char* ptr, size_t size) {
         } else if (n < 0 && errno == EINTR) {
             continue;
         } else if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
-            if (poll_socket(sock_, POLLOUT, write_timeout_ms_) <= 0) return -1;   // stalled reader
+            // A frames response gives up its writer slot if this lasts (server/writer_gate.h).
+            if (WriterGate::wait_writable(sock_, write_timeout_ms_) <= 0) return -1;   // stalled reader
         } else {
             return -1;
         }

@@ -1,0 +1,75 @@
+#include "server/writer_gate.h"
+
+#include <algorithm>
+#include <poll.h>
+
+#include "server/socket_stream.h"
+
+namespace motex::server {
+
+namespace {
+thread_local WriterGate* held = nullptr;   // the gate whose slot this thread holds, if any
+}
+
+WriterGate::WriterGate(size_t slots, std::chrono::milliseconds grace)
+    : unlimited_(slots == 0), grace_ms_(int(grace.count())), free_(slots) {}
+
+WriterGate::Hold::Hold(WriterGate* gate) : gate_(gate && !gate->unlimited_ && held != gate ? gate : nullptr) {
+    if (!gate_) return;
+    gate_->acquire();
+    held = gate_;
+}
+
+WriterGate::Hold::~Hold() {
+    if (!gate_) return;
+    held = nullptr;
+    gate_->release();
+}
+
+void WriterGate::acquire() {
+    std::unique_lock lock(mutex_);
+    if (free_ > 0 && !head_) {
+        --free_;
+        return;
+    }
+    Waiter w;
+    (tail_ ? tail_->next : head_) = &w;
+    tail_ = &w;
+    ++waiting_;
+    w.cv.wait(lock, [&] { return w.granted; });   // release() unlinked us and handed us its slot
+}
+
+void WriterGate::release() {
+    std::lock_guard lock(mutex_);
+    if (!head_) {
+        ++free_;
+        return;
+    }
+    Waiter* w = head_;
+    head_ = w->next;
+    if (!head_) tail_ = nullptr;
+    --waiting_;
+    w->granted = true;
+    w->cv.notify_one();   // under the lock: w lives on its thread's stack until it wakes
+}
+
+size_t WriterGate::waiting() const {
+    std::lock_guard lock(mutex_);
+    return waiting_;
+}
+
+int WriterGate::wait_writable(int sock, int timeout_ms) {
+    WriterGate* gate = held;
+    if (!gate || timeout_ms <= gate->grace_ms_) return poll_socket(sock, POLLOUT, timeout_ms);
+    int r = poll_socket(sock, POLLOUT, gate->grace_ms_);
+    if (r != 0) return r;
+    // A slow reader: let the next writer go while this socket drains.
+    gate->release();
+    held = nullptr;
+    r = poll_socket(sock, POLLOUT, timeout_ms - gate->grace_ms_);
+    gate->acquire();
+    held = gate;
+    return r;
+}
+
+}  // namespace motex::server
