@@ -14,6 +14,7 @@
 #include <fstream>
 #include <httplib.h>
 #include <iostream>
+#include <malloc.h>
 #include <mutex>
 #include <pthread.h>
 #include <sys/socket.h>
@@ -83,6 +84,13 @@ int main(int argc, char** argv) {
         std::cerr << "motexd: --min-fps is above --max-fps\n";
         return 2;
     }
+
+    // Frames responses batch ~256 KiB per write into a per-response buffer. With glibc's dynamic
+    // thresholds those buffers were mmapped or trimmed and faulted in again on every request
+    // (page faults and zeroing: ~4% of motexd's CPU at 1,000 connections); fixed thresholds keep
+    // freed buffers in the arenas for the next response.
+    mallopt(M_MMAP_THRESHOLD, 4 << 20);
+    mallopt(M_TRIM_THRESHOLD, 64 << 20);
 
     // Signals go to one thread (sigwait); every thread created from here inherits the mask.
     std::signal(SIGPIPE, SIG_IGN);
