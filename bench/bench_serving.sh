@@ -2,7 +2,7 @@
 # bench_serving.sh: motexd's frames endpoint against nginx serving the same bytes as a static file.
 #
 #   bench/bench_serving.sh [--build DIR] [--n 300] [--seed 7] [--duration 10] [--conns "1 64 1000"]
-#                          [--texture pdance|flag] [--threads 2]
+#                          [--texture pdance|flag] [--threads 2] [--distinct-seeds]
 #
 # 1. starts motexd (DIR/server/motexd, default build dir: build-client, else build) on a loopback
 #    port over a temp library: pdance (the .mtex bench_load cached in DIR/bench, built from
@@ -13,6 +13,9 @@
 #    file;
 # 4. runs wrk (threads 2; 1 for concurrency 1) for --duration seconds per concurrency against both,
 #    and prints a markdown table: requests/s, MB/s, p99 latency, and motexd/nginx.
+#    motexd computes every response (it has no response cache), so repeating one URL measures
+#    the serving path, not a cache; --distinct-seeds adds a motexd run per concurrency in which
+#    every request has its own seed (a wrk Lua script), i.e. different frames and transitions.
 # Both servers are stopped on exit (trap), whatever happens.
 set -euo pipefail
 
@@ -25,6 +28,7 @@ DURATION=10
 CONNS="1 64 1000"
 TEXTURE=""
 THREADS=2
+DISTINCT=0
 NGINX=${NGINX:-/usr/sbin/nginx}
 
 while (($#)); do
@@ -36,7 +40,8 @@ while (($#)); do
         --conns) CONNS=$2; shift 2 ;;
         --texture) TEXTURE=$2; shift 2 ;;
         --threads) THREADS=$2; shift 2 ;;
-        -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
+        --distinct-seeds) DISTINCT=1; shift ;;
+        -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
         *) echo "bench_serving: unknown option $1" >&2; exit 2 ;;
     esac
 done
@@ -157,10 +162,11 @@ cmp -s "$TMP/www/frames.bin" <(curl -fsS "http://127.0.0.1:$NPORT/frames.bin") |
 
 # ---- wrk ----
 # Prints "req_per_s MB_per_s p99_ms errors" for one run.
-run_wrk() {   # URL CONNS
-    local url=$1 c=$2 t=$THREADS out
+run_wrk() {   # URL CONNS [LUA_SCRIPT]
+    local url=$1 c=$2 t=$THREADS out script=()
     ((c < t)) && t=$c
-    out=$(wrk -t"$t" -c"$c" -d"${DURATION}s" --timeout 10s --latency "$url" 2>&1) || true
+    [[ -n ${3:-} ]] && script=(-s "$3")
+    out=$(wrk -t"$t" -c"$c" -d"${DURATION}s" --timeout 10s --latency "${script[@]}" "$url" 2>&1) || true
     echo "$out" >>"$TMP/wrk.log"
     python3 - "$out" <<'PY'
 import re, sys
@@ -188,14 +194,40 @@ print(f"{rps:.0f} {mb:.1f} {p99} {errs}")
 PY
 }
 
+# Every request its own seed: wrk thread t sends seeds 1000 + t + k * THREADS, k = 1, 2, ...
+cat >"$TMP/seeds.lua" <<EOF
+local threads = 0
+function setup(thread) thread:set("tid", threads); threads = threads + 1 end
+function init(args) n = 0 end
+function request()
+  n = n + 1
+  return wrk.format(nil, string.format("/v1/textures/$TEXTURE/frames?n=$N&seed=%d", 1000 + tid + n * $THREADS))
+end
+EOF
+
 echo "bench_serving: $TEXTURE, frames?n=$N&seed=$SEED = $BYTES bytes per response; wrk ${DURATION}s per run; $(nproc) CPUs" >&2
-printf '\n`GET %s` (%s bytes) from motexd vs. the same bytes as a static file from nginx %s; wrk, %s s per run, %d threads, %s CPUs, loopback.\n\n' \
+printf '\n`GET %s` (%s bytes) from motexd vs. the same bytes as a static file from nginx %s; wrk, %s s per run, %d threads, %s CPUs, loopback.\n' \
     "$PATH_Q" "$BYTES" "$("$NGINX" -v 2>&1 | sed 's/.*nginx\///')" "$DURATION" "$THREADS" "$(nproc)"
-echo "| concurrency | motexd req/s | motexd MB/s | motexd p99 ms | nginx req/s | nginx MB/s | nginx p99 ms | motexd/nginx (req/s) | errors (motexd/nginx) |"
-echo "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+echo "motexd computes every response (no response cache)."
+((DISTINCT)) && printf 'Distinct-seed columns: every request asks for its own seed (frames?n=%s&seed=1000+k), so no two responses are the same bytes; ratio against the same nginx run.\n' "$N"
+echo
+HEAD="| concurrency | motexd req/s | motexd MB/s | motexd p99 ms | nginx req/s | nginx MB/s | nginx p99 ms | motexd/nginx (req/s) | errors (motexd/nginx) |"
+RULE="|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+if ((DISTINCT)); then
+    HEAD="$HEAD motexd req/s, distinct seeds | MB/s | p99 ms | errors | distinct/nginx (req/s) |"
+    RULE="$RULE---:|---:|---:|---:|---:|"
+fi
+echo "$HEAD"
+echo "$RULE"
 for c in $CONNS; do
     read -r m_rps m_mb m_p99 m_err < <(run_wrk "http://127.0.0.1:$MPORT$PATH_Q" "$c")
     read -r n_rps n_mb n_p99 n_err < <(run_wrk "http://127.0.0.1:$NPORT/frames.bin" "$c")
     ratio=$(python3 -c "print(f'{($m_rps / $n_rps) if $n_rps else 0:.2f}')")
-    echo "| $c | $m_rps | $m_mb | $m_p99 | $n_rps | $n_mb | $n_p99 | $ratio | $m_err / $n_err |"
+    row="| $c | $m_rps | $m_mb | $m_p99 | $n_rps | $n_mb | $n_p99 | $ratio | $m_err / $n_err |"
+    if ((DISTINCT)); then
+        read -r d_rps d_mb d_p99 d_err < <(run_wrk "http://127.0.0.1:$MPORT$PATH_Q" "$c" "$TMP/seeds.lua")
+        d_ratio=$(python3 -c "print(f'{($d_rps / $n_rps) if $n_rps else 0:.2f}')")
+        row="$row $d_rps | $d_mb | $d_p99 | $d_err | $d_ratio |"
+    fi
+    echo "$row"
 done
