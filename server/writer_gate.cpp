@@ -21,7 +21,7 @@ WriterGate::Hold::Hold(WriterGate* gate) : gate_(gate && !gate->unlimited_ && he
 }
 
 WriterGate::Hold::~Hold() {
-    if (!gate_) return;
+    if (!gate_ || held != gate_) return;   // wait_writable gave the slot up for a dead client
     held = nullptr;
     gate_->release();
 }
@@ -67,6 +67,7 @@ int WriterGate::wait_writable(int sock, int timeout_ms) {
     gate->release();
     held = nullptr;
     r = poll_socket(sock, POLLOUT, timeout_ms - gate->grace_ms_);
+    if (r <= 0) return r;   // stalled or gone: the write fails, no need to queue again
     gate->acquire();
     held = gate;
     return r;

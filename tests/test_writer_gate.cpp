@@ -79,3 +79,26 @@ TEST_CASE("writer gate: a writer blocked on a full socket lets the next writer g
     ::close(sv[0]);
     ::close(sv[1]);
 }
+
+TEST_CASE("writer gate: a writer whose reader stalls past the timeout fails without queueing again") {
+    WriterGate gate(1, 10ms);
+    int sv[2];
+    REQUIRE(::socketpair(AF_UNIX, SOCK_STREAM, 0, sv) == 0);
+    std::vector<char> chunk(1 << 16, 'x');
+    while (::send(sv[0], chunk.data(), chunk.size(), MSG_DONTWAIT) > 0) {}
+    {
+        WriterGate::Hold h(&gate);
+        CHECK(WriterGate::wait_writable(sv[0], 60) == 0);   // nobody reads sv[1]
+    }
+    // The slot was returned exactly once: one writer gets it at once, a second one waits.
+    std::thread t;
+    {
+        WriterGate::Hold a(&gate);
+        t = std::thread([&] { WriterGate::Hold b(&gate); });
+        wait_for_waiters(gate, 1);
+    }
+    t.join();
+    CHECK(gate.waiting() == 0);
+    ::close(sv[0]);
+    ::close(sv[1]);
+}
