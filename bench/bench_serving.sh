@@ -13,9 +13,10 @@
 #    file;
 # 4. runs wrk (threads 2; 1 for concurrency 1) for --duration seconds per concurrency against both,
 #    and prints a markdown table: requests/s, MB/s, p99 latency, and motexd/nginx.
-#    motexd computes every response (it has no response cache), so repeating one URL measures
-#    the serving path, not a cache; --distinct-seeds adds a motexd run per concurrency in which
-#    every request has its own seed (a wrk Lua script), i.e. different frames and transitions.
+#    Repeating one URL hits motexd's response cache (--response-cache-bytes: a body is cached
+#    from its second request), so that column measures serving cached bytes; --distinct-seeds
+#    adds a motexd run per concurrency in which every request has its own seed (a wrk Lua script):
+#    different frames, never the cache, every body computed (two player passes + copies).
 # Both servers are stopped on exit (trap), whatever happens.
 set -euo pipefail
 
@@ -208,8 +209,8 @@ EOF
 echo "bench_serving: $TEXTURE, frames?n=$N&seed=$SEED = $BYTES bytes per response; wrk ${DURATION}s per run; $(nproc) CPUs" >&2
 printf '\n`GET %s` (%s bytes) from motexd vs. the same bytes as a static file from nginx %s; wrk, %s s per run, %d threads, %s CPUs, loopback.\n' \
     "$PATH_Q" "$BYTES" "$("$NGINX" -v 2>&1 | sed 's/.*nginx\///')" "$DURATION" "$THREADS" "$(nproc)"
-echo "motexd computes every response (no response cache)."
-((DISTINCT)) && printf 'Distinct-seed columns: every request asks for its own seed (frames?n=%s&seed=1000+k), so no two responses are the same bytes; ratio against the same nginx run.\n' "$N"
+echo "The repeated-URL motexd columns are served from motexd's response cache (a body is cached from its second request; --response-cache-bytes)."
+((DISTINCT)) && printf 'Distinct-seed columns: every request asks for its own seed (frames?n=%s&seed=1000+k): no two responses are the same bytes, none comes from the cache; ratio against the same nginx run.\n' "$N"
 echo
 HEAD="| concurrency | motexd req/s | motexd MB/s | motexd p99 ms | nginx req/s | nginx MB/s | nginx p99 ms | motexd/nginx (req/s) | errors (motexd/nginx) |"
 RULE="|---:|---:|---:|---:|---:|---:|---:|---:|---:|"

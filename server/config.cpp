@@ -34,6 +34,9 @@ void add_options(CLI::App& app, Config& c) {
         ->envname("MOTEXD_THREADS")->check(CLI::PositiveNumber)->capture_default_str();
     app.add_option("--morph-cache-bytes", c.morph_cache_bytes, "Shared morph cache size")
         ->envname("MOTEXD_MORPH_CACHE_BYTES")->capture_default_str();
+    app.add_option("--response-cache-bytes", c.response_cache_bytes,
+                   "Cache of repeated frames responses, bytes (0: off; cached from a body's second request)")
+        ->envname("MOTEXD_RESPONSE_CACHE_BYTES")->capture_default_str();
     app.add_option("--read-timeout", c.read_timeout, "Socket read timeout, seconds")
         ->envname("MOTEXD_READ_TIMEOUT")->check(CLI::PositiveNumber)->capture_default_str();
     app.add_option("--write-timeout", c.write_timeout, "Socket write timeout, seconds")

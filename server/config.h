@@ -30,6 +30,7 @@ struct Config {
     size_t threads = 1100;                  // HTTP worker pool: every stream holds one thread
                                             // (streams are capped below this so plain requests keep threads)
     size_t morph_cache_bytes = size_t(256) << 20;
+    size_t response_cache_bytes = size_t(64) << 20;   // repeated frames responses (0: off)
     double read_timeout = 10;               // seconds
     double write_timeout = 10;              // seconds; a reader stalled this long is dropped
     double keep_alive_timeout = 5;          // seconds

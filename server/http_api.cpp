@@ -428,11 +428,38 @@ bool HttpApi::run_logged(httplib::DataSink& sink, const StreamPlan& plan) {
     }
 }
 
+// A cached body: one write (server/response_cache.h).
+static bool write_cached(httplib::DataSink& sink, const CachedResponse& r, Metrics& metrics) {
+    if (!sink.write(reinterpret_cast<const char*>(r.body.data()), r.body.size())) return false;
+    metrics.bytes_sent += r.body.size();
+    metrics.frames_sent += r.frames;
+    thread_stream_bytes() += r.body.size();
+    return true;
+}
+
 // N frames from `start` as one response with a Content-Length: a first, measuring pass (no frame
 // copies) gives the exact body length and the final cursor for the headers; the body then goes to
-// the socket as it is, with no chunk framing or per-chunk copies.
+// the socket as it is, with no chunk framing or per-chunk copies. A body requested before (same
+// start cursor and HELLO) comes from the response cache instead.
 void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> tex, const Cursor& start, int64_t n,
                           std::string hello_json, std::shared_ptr<StreamSlot> slot) {
+    ResponseCache* cache = d_.responses && d_.responses->enabled() ? d_.responses : nullptr;
+    std::string key;
+    if (cache) {
+        key = encode_cursor(start) + '\n' + hello_json;
+        if (auto hit = cache->get(key)) {
+            res.set_header("X-Motex-Cursor", hit->end_cursor);
+            res.set_header("X-Motex-Next-Index", std::to_string(hit->next_index));
+            res.set_header("X-Motex-Start-Index", std::to_string(start.index));
+            res.set_header("X-Motex-Version", tex->version());
+            res.set_content_provider(hit->body.size(), proto::kContentType,
+                                     [this, hit, slot](size_t, size_t, httplib::DataSink& sink) {
+                                         WriterGate::Hold writing(d_.writers);
+                                         return write_cached(sink, *hit, d_.metrics);
+                                     });
+            return;
+        }
+    }
     auto make_plan = [&](std::shared_ptr<Player> player) {
         auto plan = std::make_shared<StreamPlan>();
         plan->next = [player]() -> const PlayedFrame& { return player->next(); };
@@ -450,10 +477,34 @@ void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> te
     res.set_header("X-Motex-Start-Index", std::to_string(start.index));
     res.set_header("X-Motex-Version", tex->version());
     auto plan = make_plan(std::shared_ptr<Player>(make_player(tex, d_.morph_cache, start, 0).release()));
+    std::shared_ptr<void> capture = cache ? cache->admit(key, length) : nullptr;
+    if (!capture) {
+        res.set_content_provider(length, proto::kContentType,
+                                 [this, plan, slot](size_t, size_t, httplib::DataSink& sink) {
+                                     WriterGate::Hold writing(d_.writers);   // waits its turn to write
+                                     return run_logged(sink, *plan);
+                                 });
+        return;
+    }
+    // Second request for this body: keep a copy of what goes out for the next ones.
+    auto entry = std::make_shared<CachedResponse>();
+    entry->end_cursor = encode_cursor(end);
+    entry->next_index = end.index;
+    entry->frames = uint64_t(n);
     res.set_content_provider(length, proto::kContentType,
-                             [this, plan, slot](size_t, size_t, httplib::DataSink& sink) {
-                                 WriterGate::Hold writing(d_.writers);   // waits its turn to write
-                                 return run_logged(sink, *plan);
+                             [this, plan, slot, cache, key, entry, length, capture](size_t, size_t,
+                                                                                    httplib::DataSink& sink) {
+                                 WriterGate::Hold writing(d_.writers);
+                                 entry->body.reserve(length);
+                                 httplib::DataSink tee;
+                                 tee.write = [&](const char* d, size_t l) {
+                                     entry->body.insert(entry->body.end(), d, d + l);
+                                     return sink.write(d, l);
+                                 };
+                                 tee.is_writable = sink.is_writable;
+                                 bool ok = run_logged(tee, *plan);
+                                 if (ok && entry->body.size() == length) cache->put(key, entry);
+                                 return ok;
                              });
 }
 
@@ -539,6 +590,11 @@ void HttpApi::metrics(const Request&, Response& res) {
     s.morph_misses = d_.morph_cache->misses();
     s.morph_bytes = d_.morph_cache->bytes();
     s.morph_entries = d_.morph_cache->entries();
+    if (d_.responses) {
+        s.response_hits = d_.responses->hits();
+        s.response_misses = d_.responses->misses();
+        s.response_bytes = d_.responses->bytes();
+    }
     s.jobs = d_.jobs.counts();
     res.set_content(render_prometheus(d_.metrics, s), "text/plain; version=0.0.4");
 }

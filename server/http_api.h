@@ -11,6 +11,7 @@
 #include "server/config.h"
 #include "server/jobs.h"
 #include "server/library.h"
+#include "server/response_cache.h"
 #include "server/metrics.h"
 #include "server/sessions.h"
 #include "server/streaming.h"
@@ -34,6 +35,7 @@ public:
         std::filesystem::path web_root;        // empty or missing index.html: placeholder page
         std::function<void(const std::string&)> log;
         WriterGate* writers = nullptr;         // bounds concurrent frames bodies; null: no bound
+        ResponseCache* responses = nullptr;    // repeated frames responses; null: none
     };
     explicit HttpApi(Deps deps);
 

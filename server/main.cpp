@@ -140,8 +140,9 @@ int main(int argc, char** argv) {
         JobQueue jobs(cfg.job_threads, log_line);
 
         WriterGate writers(cfg.max_active_writers);
+        ResponseCache responses(cfg.response_cache_bytes);
         HttpApi api({cfg, library, sessions, jobs, metrics, cache, shutdown, token, find_web_root(cfg.web_root),
-                     log_line, &writers});
+                     log_line, &writers, &responses});
 
         HttpServer svr;
         const size_t pool = cfg.threads;

@@ -350,3 +350,34 @@ TEST_CASE("api: uploads of a tar of OBJ frames and of a glb are built by jobs") 
     CHECK(failed["error"].is_string());
     check_error(c.Get("/v1/textures/broken"), 404);
 }
+
+TEST_CASE("api: repeated frames requests come from the response cache, and a replaced texture is never served stale") {
+    Fixture fx;
+    Motexd d(fx.lib, fx.auth_args());
+    auto c = d.client();
+    const char* url = "/v1/textures/flag/frames?n=40&seed=9";
+    auto first = c.Get(url);
+    REQUIRE(first);
+    REQUIRE(first->status == 200);
+    for (int i = 0; i < 3; ++i) {   // the second request fills the cache, the third and fourth hit it
+        auto again = c.Get(url);
+        REQUIRE(again);
+        CHECK(again->body == first->body);
+        CHECK(again->get_header_value("X-Motex-Cursor") == first->get_header_value("X-Motex-Cursor"));
+        CHECK(again->get_header_value("X-Motex-Next-Index") == first->get_header_value("X-Motex-Next-Index"));
+        CHECK(again->get_header_value("Content-Length") == first->get_header_value("Content-Length"));
+    }
+    auto metrics = c.Get("/metrics");
+    REQUIRE(metrics);
+    CHECK(metrics->body.find("motexd_response_cache_hits_total 2") != std::string::npos);
+
+    auto put = c.Put("/v1/textures/flag", bearer(), str(demo_mtex("flag", 60, 1)), "application/octet-stream");
+    REQUIRE(put);
+    REQUIRE(put->status == 200);
+    std::string v2 = json::parse(put->body)["version"];
+    auto fresh = read_stream(c, url);
+    CHECK(fresh.hello()["version"] == v2);
+    auto fresh2 = c.Get(url);
+    REQUIRE(fresh2);
+    CHECK(fresh2->get_header_value("X-Motex-Version") == v2);
+}
