@@ -34,6 +34,9 @@ void add_options(CLI::App& app, Config& c) {
         ->envname("MOTEXD_THREADS")->check(CLI::PositiveNumber)->capture_default_str();
     app.add_option("--morph-cache-bytes", c.morph_cache_bytes, "Shared morph cache size")
         ->envname("MOTEXD_MORPH_CACHE_BYTES")->capture_default_str();
+    app.add_option("--response-cache-bytes", c.response_cache_bytes,
+                   "Cache of repeated frames responses, bytes (0: off; cached from a body's second request)")
+        ->envname("MOTEXD_RESPONSE_CACHE_BYTES")->capture_default_str();
     app.add_option("--read-timeout", c.read_timeout, "Socket read timeout, seconds")
         ->envname("MOTEXD_READ_TIMEOUT")->check(CLI::PositiveNumber)->capture_default_str();
     app.add_option("--write-timeout", c.write_timeout, "Socket write timeout, seconds")
@@ -42,6 +45,9 @@ void add_options(CLI::App& app, Config& c) {
         ->envname("MOTEXD_KEEP_ALIVE_TIMEOUT")->check(CLI::PositiveNumber)->capture_default_str();
     app.add_option("--keep-alive-requests", c.keep_alive_requests, "Requests per keep-alive connection")
         ->envname("MOTEXD_KEEP_ALIVE_REQUESTS")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--max-active-writers", c.max_active_writers,
+                   "Frames responses writing their bodies at once (0: no limit); others wait their turn")
+        ->envname("MOTEXD_MAX_ACTIVE_WRITERS")->capture_default_str();
     app.add_option("--job-threads", c.job_threads, "Concurrent texture builds")
         ->envname("MOTEXD_JOB_THREADS")->check(CLI::PositiveNumber)->capture_default_str();
     app.add_option("--build-threads", c.build_threads, "Threads per build (0: all cores)")

@@ -30,10 +30,13 @@ struct Config {
     size_t threads = 1100;                  // HTTP worker pool: every stream holds one thread
                                             // (streams are capped below this so plain requests keep threads)
     size_t morph_cache_bytes = size_t(256) << 20;
+    size_t response_cache_bytes = size_t(64) << 20;   // repeated frames responses (0: off)
     double read_timeout = 10;               // seconds
     double write_timeout = 10;              // seconds; a reader stalled this long is dropped
     double keep_alive_timeout = 5;          // seconds
     size_t keep_alive_requests = 1000;      // httplib's default, 5, makes busy clients reconnect constantly
+    size_t max_active_writers = 32;         // frames response bodies written at once (0: no limit); the
+                                            // rest wait, so unread bytes in socket buffers stay bounded
     size_t job_threads = 1;                 // concurrent texture builds
     int build_threads = 0;                  // threads per build (0: all cores)
     double shutdown_grace = 5;              // seconds streams get to send END on shutdown

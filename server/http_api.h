@@ -11,9 +11,11 @@
 #include "server/config.h"
 #include "server/jobs.h"
 #include "server/library.h"
+#include "server/response_cache.h"
 #include "server/metrics.h"
 #include "server/sessions.h"
 #include "server/streaming.h"
+#include "server/writer_gate.h"
 
 namespace httplib { class Server; struct Request; struct Response; }
 
@@ -32,6 +34,8 @@ public:
         std::optional<std::string> token;      // nullopt: writes disabled (403)
         std::filesystem::path web_root;        // empty or missing index.html: placeholder page
         std::function<void(const std::string&)> log;
+        WriterGate* writers = nullptr;         // bounds concurrent frames bodies; null: no bound
+        ResponseCache* responses = nullptr;    // repeated frames responses; null: none
     };
     explicit HttpApi(Deps deps);
 

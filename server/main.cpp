@@ -14,6 +14,7 @@
 #include <fstream>
 #include <httplib.h>
 #include <iostream>
+#include <malloc.h>
 #include <mutex>
 #include <pthread.h>
 #include <sys/socket.h>
@@ -22,6 +23,7 @@
 #include "core/morph_cache.h"
 #include "server/config.h"
 #include "server/http_api.h"
+#include "server/http_server.h"
 #include "server/jobs.h"
 #include "server/library.h"
 #include "server/metrics.h"
@@ -47,12 +49,6 @@ void log_line(const std::string& msg) {
     std::fprintf(stderr, "%s.%03dZ motexd: %s\n", ts, int(ms), msg.c_str());
     std::fflush(stderr);
 }
-
-// httplib keeps the listening socket protected; motexd needs it to raise the backlog.
-class Server : public httplib::Server {
-public:
-    int listen_socket() const { return svr_sock_; }
-};
 
 std::string trim(std::string s) {
     const char* ws = " \t\r\n";
@@ -88,6 +84,13 @@ int main(int argc, char** argv) {
         std::cerr << "motexd: --min-fps is above --max-fps\n";
         return 2;
     }
+
+    // Frames responses batch ~256 KiB per write into a per-response buffer. With glibc's dynamic
+    // thresholds those buffers were mmapped or trimmed and faulted in again on every request
+    // (page faults and zeroing: ~4% of motexd's CPU at 1,000 connections); fixed thresholds keep
+    // freed buffers in the arenas for the next response.
+    mallopt(M_MMAP_THRESHOLD, 4 << 20);
+    mallopt(M_TRIM_THRESHOLD, 64 << 20);
 
     // Signals go to one thread (sigwait); every thread created from here inherits the mask.
     std::signal(SIGPIPE, SIG_IGN);
@@ -136,15 +139,17 @@ int main(int argc, char** argv) {
         Sessions sessions(cfg.max_sessions, cfg.session_idle_timeout, cfg.retry_after);
         JobQueue jobs(cfg.job_threads, log_line);
 
+        WriterGate writers(cfg.max_active_writers);
+        ResponseCache responses(cfg.response_cache_bytes);
         HttpApi api({cfg, library, sessions, jobs, metrics, cache, shutdown, token, find_web_root(cfg.web_root),
-                     log_line});
+                     log_line, &writers, &responses});
 
-        Server svr;
+        HttpServer svr;
         const size_t pool = cfg.threads;
         svr.new_task_queue = [pool] { return new httplib::ThreadPool(pool); };
         set_timeout(cfg.read_timeout, [&](time_t s, time_t us) { svr.set_read_timeout(s, us); });
         set_timeout(cfg.write_timeout, [&](time_t s, time_t us) { svr.set_write_timeout(s, us); });
-        svr.set_keep_alive_timeout(std::max<time_t>(1, time_t(cfg.keep_alive_timeout)));
+        svr.set_idle_timeout(cfg.keep_alive_timeout);
         svr.set_keep_alive_max_count(cfg.keep_alive_requests);
         svr.set_payload_max_length(cfg.max_upload_bytes);
         svr.set_tcp_nodelay(true);
