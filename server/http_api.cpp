@@ -527,12 +527,13 @@ void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> te
                                  httplib::DataSink tee;
                                  tee.write = [&](const char* d, size_t l) {
                                      entry->body.insert(entry->body.end(), d, d + l);
+                                     // Cached before the last bytes go out: a client that asks
+                                     // again as soon as it has them must find the entry.
+                                     if (entry->body.size() == length) cache->put(key, entry);
                                      return sink.write(d, l);
                                  };
                                  tee.is_writable = sink.is_writable;
-                                 bool ok = run_logged(tee, *plan);
-                                 if (ok && entry->body.size() == length) cache->put(key, entry);
-                                 return ok;
+                                 return run_logged(tee, *plan);
                              });
 }
 
