@@ -455,13 +455,35 @@ bool HttpApi::run_logged(httplib::DataSink& sink, const StreamPlan& plan) {
     }
 }
 
-// A cached body: one write (server/response_cache.h).
-static bool write_cached(httplib::DataSink& sink, const CachedResponse& r, Metrics& metrics) {
-    if (!sink.write(reinterpret_cast<const char*>(r.body.data()), r.body.size())) return false;
-    metrics.bytes_sent += r.body.size();
-    metrics.frames_sent += r.frames;
-    thread_stream_bytes() += r.body.size();
+// A cached body: one write (server/response_cache.h) of the part asked for.
+static bool write_cached(httplib::DataSink& sink, const CachedResponse& r, size_t offset, size_t length,
+                         Metrics& metrics) {
+    if (offset > r.body.size() || length > r.body.size() - offset) return false;
+    if (!sink.write(reinterpret_cast<const char*>(r.body.data() + offset), length)) return false;
+    metrics.bytes_sent += length;
+    if (offset == 0 && length == r.body.size()) metrics.frames_sent += r.frames;
+    thread_stream_bytes() += length;
     return true;
+}
+
+// A Range request (httplib calls the provider once per range, with its offset and length): the
+// body is generated, not stored, so it is generated from the start and only bytes
+// [offset, offset + length) reach the client. Returns whether the whole window went out.
+static bool write_window(httplib::DataSink& sink, size_t offset, size_t length,
+                         const std::function<bool(httplib::DataSink&)>& produce) {
+    size_t pos = 0, sent = 0;
+    bool failed = false;
+    httplib::DataSink window;
+    window.write = [&](const char* d, size_t l) {
+        const size_t lo = std::max(pos, offset), hi = std::min(pos + l, offset + length);
+        if (lo < hi && !sink.write(d + (lo - pos), hi - lo)) failed = true;
+        if (lo < hi && !failed) sent += hi - lo;
+        pos += l;
+        return !failed && pos < offset + length;   // past the window: stop generating
+    };
+    window.is_writable = sink.is_writable;
+    produce(window);
+    return !failed && sent == length;
 }
 
 // N frames from `start` as one response with a Content-Length: a first, measuring pass (no frame
@@ -480,9 +502,9 @@ void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> te
             res.set_header("X-Motex-Start-Index", std::to_string(start.index));
             res.set_header("X-Motex-Version", tex->version());
             res.set_content_provider(hit->body.size(), proto::kContentType,
-                                     [this, hit, slot](size_t, size_t, httplib::DataSink& sink) {
+                                     [this, hit, slot](size_t offset, size_t length, httplib::DataSink& sink) {
                                          WriterGate::Hold writing(d_.writers);
-                                         return write_cached(sink, *hit, d_.metrics);
+                                         return write_cached(sink, *hit, offset, length, d_.metrics);
                                      });
             return;
         }
@@ -504,13 +526,28 @@ void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> te
     res.set_header("X-Motex-Next-Index", std::to_string(end.index));
     res.set_header("X-Motex-Start-Index", std::to_string(start.index));
     res.set_header("X-Motex-Version", tex->version());
-    auto plan = make_plan(std::shared_ptr<Player>(make_player(tex, d_.morph_cache, start, 0).release()));
+    // Each call of a provider plays the frames again from `start` (httplib calls it once, or once
+    // per range of a Range request).
+    auto new_plan = [this, tex, start, n, hello_json, delta] {
+        auto player = std::shared_ptr<Player>(make_player(tex, d_.morph_cache, start, 0).release());
+        auto plan = std::make_shared<StreamPlan>();
+        plan->next = [player]() -> const PlayedFrame& { return player->next(); };
+        plan->cursor = [player] { return player->cursor(); };
+        plan->hello_json = hello_json;
+        plan->count = uint64_t(n);
+        plan->cursor_every = frames_per_second(tex->fps());
+        plan->delta = delta;
+        return plan;
+    };
     std::shared_ptr<void> capture = cache ? cache->admit(key, length) : nullptr;
     if (!capture) {
         res.set_content_provider(length, proto::kContentType,
-                                 [this, plan, slot](size_t, size_t, httplib::DataSink& sink) {
+                                 [this, new_plan, slot, length](size_t offset, size_t part, httplib::DataSink& sink) {
                                      WriterGate::Hold writing(d_.writers);   // waits its turn to write
-                                     return run_logged(sink, *plan);
+                                     auto plan = new_plan();
+                                     if (offset == 0 && part == length) return run_logged(sink, *plan);
+                                     return write_window(sink, offset, part,
+                                                         [&](httplib::DataSink& w) { return run_logged(w, *plan); });
                                  });
         return;
     }
@@ -520,9 +557,13 @@ void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> te
     entry->next_index = end.index;
     entry->frames = uint64_t(n);
     res.set_content_provider(length, proto::kContentType,
-                             [this, plan, slot, cache, key, entry, length, capture](size_t, size_t,
-                                                                                    httplib::DataSink& sink) {
+                             [this, new_plan, slot, cache, key, entry, length, capture](
+                                 size_t offset, size_t part, httplib::DataSink& sink) {
                                  WriterGate::Hold writing(d_.writers);
+                                 auto plan = new_plan();
+                                 if (offset != 0 || part != length)   // a range: not the whole body
+                                     return write_window(sink, offset, part,
+                                                         [&](httplib::DataSink& w) { return run_logged(w, *plan); });
                                  entry->body.reserve(length);
                                  httplib::DataSink tee;
                                  tee.write = [&](const char* d, size_t l) {

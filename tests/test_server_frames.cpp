@@ -229,3 +229,30 @@ TEST_CASE("textures: list, detail, topology, heatmap, metrics, health") {
     CHECK(root->status == 200);
     CHECK(d.log().find("GET /v1/textures ") != std::string::npos);
 }
+
+TEST_CASE("frames: Range requests get exactly the bytes asked for, computed or cached") {
+    Fixture fx;
+    Motexd d(fx.lib);
+    auto c = d.client();
+    const std::string url = "/v1/textures/flag/frames?n=40&seed=11";
+    auto whole = c.Get(url);
+    REQUIRE(whole);
+    REQUIRE(whole->status == 200);
+    const std::string& body = whole->body;
+    REQUIRE(body.size() > 5000);
+    // Again and again: the second request fills the response cache, the third is served from it.
+    for (int round = 0; round < 3; ++round) {
+        INFO("round " << round);
+        auto part = c.Get(url, {{"Range", "bytes=1000-2999"}});
+        REQUIRE(part);
+        CHECK(part->status == 206);
+        CHECK(part->body == body.substr(1000, 2000));
+        auto tail = c.Get(url, {{"Range", "bytes=-77"}});
+        REQUIRE(tail);
+        CHECK(tail->status == 206);
+        CHECK(tail->body == body.substr(body.size() - 77));
+        auto again = c.Get(url);
+        REQUIRE(again);
+        CHECK(again->body == body);
+    }
+}
