@@ -265,7 +265,10 @@ paths:
     parameters: [{$ref: "#/components/parameters/TextureId"}]
     get:
       summary: N frames (stream format, or a .pc2 / .glb of the played positions)
-      description: Stream format - preamble, HELLO, FRAMEs, a CURSOR every texture-fps frames, CURSOR + END with the final cursor.
+      description: >-
+        Stream format - preamble, HELLO, FRAMEs, a CURSOR every texture-fps frames, CURSOR + END with
+        the final cursor. The response has a Content-Length; Range requests are answered with 206
+        and exactly the bytes asked for (the body is regenerated from its start cursor).
       parameters:
         - {$ref: "#/components/parameters/N"}
         - {$ref: "#/components/parameters/Seed"}
