@@ -509,25 +509,8 @@ void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> te
             return;
         }
     }
-    auto make_plan = [&](std::shared_ptr<Player> player) {
-        auto plan = std::make_shared<StreamPlan>();
-        plan->next = [player]() -> const PlayedFrame& { return player->next(); };
-        plan->cursor = [player] { return player->cursor(); };
-        plan->hello_json = hello_json;
-        plan->count = uint64_t(n);
-        plan->cursor_every = frames_per_second(tex->fps());
-        plan->delta = delta;
-        return plan;
-    };
-    std::shared_ptr<Player> counter(make_player(tex, d_.morph_cache, start, 0).release());
-    const uint64_t length = measure_stream(*make_plan(counter));
-    const Cursor end = counter->cursor();
-    res.set_header("X-Motex-Cursor", encode_cursor(end));
-    res.set_header("X-Motex-Next-Index", std::to_string(end.index));
-    res.set_header("X-Motex-Start-Index", std::to_string(start.index));
-    res.set_header("X-Motex-Version", tex->version());
-    // Each call of a provider plays the frames again from `start` (httplib calls it once, or once
-    // per range of a Range request).
+    // Plays the frames from `start`: once to measure the body, then once per provider call
+    // (httplib calls it once, or once per range of a Range request).
     auto new_plan = [this, tex, start, n, hello_json, delta] {
         auto player = std::shared_ptr<Player>(make_player(tex, d_.morph_cache, start, 0).release());
         auto plan = std::make_shared<StreamPlan>();
@@ -539,6 +522,13 @@ void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> te
         plan->delta = delta;
         return plan;
     };
+    auto counter = new_plan();
+    const uint64_t length = measure_stream(*counter);
+    const Cursor end = counter->cursor();
+    res.set_header("X-Motex-Cursor", encode_cursor(end));
+    res.set_header("X-Motex-Next-Index", std::to_string(end.index));
+    res.set_header("X-Motex-Start-Index", std::to_string(start.index));
+    res.set_header("X-Motex-Version", tex->version());
     std::shared_ptr<void> capture = cache ? cache->admit(key, length) : nullptr;
     if (!capture) {
         res.set_content_provider(length, proto::kContentType,
