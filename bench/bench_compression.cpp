@@ -212,6 +212,7 @@ void measure_delta(const MeshSequence& seq, std::vector<Row>& rows) {
         params.grid_error = grid_error;
         auto tex = MotionTexture::from_bytes(serialize_mtex(build_texture(seq, params)), seq.name);
         Player player(tex, std::make_shared<MorphCache>(), 1);
+        player.set_delta_frames(true);
         GridReconstructor rec(tex->grid(), n);
         double bytes = 0, worst = 0;
         for (int i = 0; i < kPlayed; ++i) {

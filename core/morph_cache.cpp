@@ -2,6 +2,8 @@
 
 #include <future>
 
+#include "core/grid_codec.h"
+
 #include "core/draco_codec.h"
 #include "core/morph.h"
 
@@ -10,8 +12,13 @@ namespace motex {
 size_t MorphFrames::bytes() const {
     size_t b = positions.size() * sizeof(float) + sizeof(*this);
     for (const auto& e : encoded) b += e.size();
-    for (const auto& e : grid_keys) b += e.size();
-    for (const auto& e : grid_deltas) b += e.size();
+    return b;
+}
+
+size_t MorphGridFrames::bytes() const {
+    size_t b = 0;
+    for (const auto& e : keys) b += e.size();
+    for (const auto& e : deltas) b += e.size();
     return b;
 }
 
@@ -44,26 +51,47 @@ std::shared_ptr<const MorphFrames> compute(const MotionTexture& texture, const T
     const size_t per = src.floats_per_frame();
     for (uint32_t k = 0; k + 1 < t.steps; ++k)
         m->encoded.push_back(encode_frame(m->positions.data() + k * per, src.vertex_count, settings));
-    if (texture.has_grid()) {
-        // The chain from, synthesized..., landing on the texture's grid.
-        const Grid& grid = texture.grid();
-        const uint32_t V = src.vertex_count;
-        std::vector<int32_t> prev(per), cur(per);
-        grid.quantize(texture.frame(t.from), V, prev.data());
-        for (uint32_t k = 0; k < t.steps; ++k) {
-            const bool landing = k + 1 == t.steps;
-            grid.quantize(landing ? texture.frame(t.landing) : m->positions.data() + k * per, V, cur.data());
-            if (!landing) m->grid_keys.push_back(encode_grid_frame(cur.data(), V, settings.speed));
-            m->grid_deltas.push_back(encode_grid_delta(prev.data(), cur.data(), V, settings.speed));
-            prev.swap(cur);
-        }
-    }
     return m;
+}
+
+// The chain from, synthesized..., landing on the texture's grid: keys and deltas.
+MorphGridFrames compute_grid(const MotionTexture& texture, const MorphFrames& m) {
+    MorphGridFrames g;
+    const Transition& t = m.transition;
+    const Grid& grid = texture.grid();
+    const uint32_t V = texture.vertex_count();
+    const size_t per = size_t(V) * 3;
+    const int speed = draco_settings(texture).speed;
+    std::vector<int32_t> prev(per), cur(per);
+    grid.quantize(texture.frame(t.from), V, prev.data());
+    for (uint32_t k = 0; k < t.steps; ++k) {
+        const bool landing = k + 1 == t.steps;
+        grid.quantize(landing ? texture.frame(t.landing) : m.positions.data() + k * per, V, cur.data());
+        if (!landing) g.keys.push_back(encode_grid_frame(cur.data(), V, speed));
+        g.deltas.push_back(encode_grid_delta(prev.data(), cur.data(), V, speed));
+        prev.swap(cur);
+    }
+    return g;
 }
 
 }  // namespace
 
-std::shared_ptr<const MorphFrames> MorphCache::get(const MotionTexture& texture, const Transition& t) {
+void MorphCache::ensure_grid(const MotionTexture& texture, const MorphFrames& frames, const std::string& key) {
+    if (!texture.has_grid() || frames.grid()) return;
+    std::call_once(frames.grid_once_, [&] {
+        frames.grid_ = compute_grid(texture, frames);
+        // Published and accounted under the cache's lock, so that get()'s own accounting of a
+        // fresh entry sees either both or neither.
+        std::lock_guard lock(mutex_);
+        frames.grid_ready_.store(true, std::memory_order_release);
+        if (auto it = map_.find(key); it != map_.end() && it->second->bytes > 0) {
+            it->second->bytes += frames.grid_.bytes();
+            bytes_ += frames.grid_.bytes();
+        }
+    });
+}
+
+std::shared_ptr<const MorphFrames> MorphCache::get(const MotionTexture& texture, const Transition& t, bool grid) {
     std::string key = texture.version();
     key += ':' + std::to_string(t.from) + ':' + std::to_string(t.landing) + ':' + std::to_string(t.steps) + ':' +
            std::to_string(int(t.kind));
@@ -85,7 +113,11 @@ std::shared_ptr<const MorphFrames> MorphCache::get(const MotionTexture& texture,
             entry.reset();   // we compute it below
         }
     }
-    if (entry) return entry->frames.get();   // computed (or being computed) by another player
+    if (entry) {
+        auto frames = entry->frames.get();   // computed (or being computed) by another player
+        if (grid) ensure_grid(texture, *frames, key);
+        return frames;
+    }
 
     std::shared_ptr<const MorphFrames> frames;
     try {
@@ -97,9 +129,9 @@ std::shared_ptr<const MorphFrames> MorphCache::get(const MotionTexture& texture,
         throw;
     }
     promise.set_value(frames);
-    std::lock_guard lock(mutex_);
+    std::unique_lock lock(mutex_);
     if (auto it = map_.find(key); it != map_.end()) {
-        it->second->bytes = frames->bytes();
+        it->second->bytes = frames->bytes() + (frames->grid() ? frames->grid()->bytes() : 0);
         bytes_ += it->second->bytes;
     }
     // Evict least recently used finished entries; players keep their own shared_ptr.
@@ -113,6 +145,8 @@ std::shared_ptr<const MorphFrames> MorphCache::get(const MotionTexture& texture,
         bytes_ -= victim->second->bytes;
         map_.erase(victim);
     }
+    lock.unlock();
+    if (grid) ensure_grid(texture, *frames, key);
     return frames;
 }
 

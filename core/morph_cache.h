@@ -1,12 +1,13 @@
 // Synthesized frames of transitions, computed once per (texture, transition) and shared by
-// every player: positions and their Draco encodings (a cut has none, but its delta frame
-// when the texture has a grid). Thread-safe; concurrent requests for the
+// every player: positions and their Draco encodings, and on demand the delta frames (a cut has
+// no synthesized frame, but a delta frame when the texture has a grid). Thread-safe; concurrent requests for the
 // same transition compute it once. Bounded by bytes; least recently used entries go first.
 #pragma once
 #include <atomic>
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
@@ -14,21 +15,36 @@
 
 namespace motex {
 
+// Delta frames of a transition (core/grid_codec.h): a key per synthesized frame, and the
+// `steps` deltas from -> 1st synthesized -> ... -> landing.
+struct MorphGridFrames {
+    std::vector<std::vector<uint8_t>> keys;
+    std::vector<std::vector<uint8_t>> deltas;
+    size_t bytes() const;
+};
+
 struct MorphFrames {
     Transition transition;
     std::vector<float> positions;                 // (steps - 1) frames
     std::vector<std::vector<uint8_t>> encoded;    // Draco point clouds, one per synthesized frame
-    // Delta frames, when the texture has a grid (core/grid_codec.h): a key per synthesized
-    // frame, and the `steps` deltas from -> 1st synthesized -> ... -> landing.
-    std::vector<std::vector<uint8_t>> grid_keys;
-    std::vector<std::vector<uint8_t>> grid_deltas;
-    size_t bytes() const;
+    size_t bytes() const;                         // without the grid frames
+
+    // The delta frames, or null until a player that sends them asked for this transition
+    // (MorphCache::get with grid = true): streams in the default encoding never pay for them.
+    const MorphGridFrames* grid() const { return grid_ready_.load(std::memory_order_acquire) ? &grid_ : nullptr; }
+
+private:
+    friend class MorphCache;
+    mutable std::once_flag grid_once_;
+    mutable MorphGridFrames grid_;
+    mutable std::atomic<bool> grid_ready_{false};
 };
 
 class MorphCache {
 public:
     explicit MorphCache(size_t max_bytes = size_t(256) << 20);
-    std::shared_ptr<const MorphFrames> get(const MotionTexture& texture, const Transition& t);
+    // `grid`: also the delta frames (textures with a grid), computed once, on first request.
+    std::shared_ptr<const MorphFrames> get(const MotionTexture& texture, const Transition& t, bool grid = false);
 
     uint64_t hits() const { return hits_.load(); }
     uint64_t misses() const { return misses_.load(); }
@@ -36,6 +52,7 @@ public:
     size_t entries() const;
 
 private:
+    void ensure_grid(const MotionTexture& texture, const MorphFrames& frames, const std::string& key);
     struct Entry;
     mutable std::mutex mutex_;
     std::unordered_map<std::string, std::shared_ptr<Entry>> map_;

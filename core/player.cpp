@@ -100,13 +100,15 @@ const PlayedFrame& Player::next() {
     if (state_.step > 0) {
         // A synthesized frame of the active transition.
         const Transition& t = state_.transition;
-        if (!morph_ || !morph_->transition.same_path(t)) morph_ = cache_->get(tex, t);
+        // (A player switched to delta frames mid-transition needs them for this one too.)
+        if (!morph_ || !morph_->transition.same_path(t) || (delta_frames_ && !morph_->grid()))
+            morph_ = cache_->get(tex, t, delta_frames_);
         const size_t per = size_t(tex.vertex_count()) * 3;
         out_.positions = morph_->positions.data() + (state_.step - 1) * per;
         out_.encoded = morph_->encoded[state_.step - 1];
-        if (tex.has_grid()) {
-            out_.grid_key = morph_->grid_keys[state_.step - 1];
-            if (!first_) out_.grid_delta = morph_->grid_deltas[state_.step - 1];
+        if (delta_frames_) {
+            out_.grid_key = morph_->grid()->keys[state_.step - 1];
+            if (!first_) out_.grid_delta = morph_->grid()->deltas[state_.step - 1];
         }
         first_ = false;
         out_.transition = t;
@@ -134,13 +136,13 @@ const PlayedFrame& Player::next() {
     } else {
         out_.on_demand = false;
     }
-    if (tex.has_grid()) {
+    if (delta_frames_) {
         out_.grid_key = tex.encoded_key(f);
         if (!first_ && landing) {
             // The last step of the transition (a cut's only one) lives with its morph frames.
             const Transition& t = state_.transition;
-            if (!morph_ || !morph_->transition.same_path(t)) morph_ = cache_->get(tex, t);
-            out_.grid_delta = morph_->grid_deltas.back();
+            if (!morph_ || !morph_->transition.same_path(t) || !morph_->grid()) morph_ = cache_->get(tex, t, true);
+            out_.grid_delta = morph_->grid()->deltas.back();
         } else if (!first_) {
             out_.grid_delta = tex.encoded_step(f - 1);   // arrived by the normal step f - 1 -> f
         }

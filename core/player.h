@@ -21,8 +21,8 @@ struct PlayedFrame {
     uint16_t step = 0;                // 1 .. steps-1 for synthesized frames
     const float* positions = nullptr; // vertex_count xyz; valid until the next call to next()
     std::span<const uint8_t> encoded; // Draco point cloud; valid until the next call to next()
-    // Delta frames (textures with a grid, else empty): this frame as a key, and the difference
-    // from the frame this player returned before it (empty for the first frame it returns).
+    // Delta frames (with set_delta_frames(true), else empty): this frame as a key, and the
+    // difference from the frame this player returned before it (empty for the first frame).
     std::span<const uint8_t> grid_key;
     std::span<const uint8_t> grid_delta;
 };
@@ -42,6 +42,9 @@ public:
     void request_transition(uint32_t target);
 
     const MotionTexture& texture() const { return *texture_; }
+    // Fill PlayedFrame's grid_key / grid_delta (textures with a grid; off by default, so that the
+    // MorphCache computes delta frames only for transitions a delta stream plays).
+    void set_delta_frames(bool on) { delta_frames_ = on && texture_->has_grid(); }
 
 private:
     void decide_after(uint32_t frame);
@@ -52,6 +55,7 @@ private:
     Cursor state_;
     PlayedFrame out_;
     bool first_ = true;   // no frame returned yet: no delta for the next one
+    bool delta_frames_ = false;
 };
 
 // Plans an on-demand transition the way Player does (for tests and the daemon).

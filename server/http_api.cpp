@@ -324,6 +324,7 @@ void HttpApi::texture_stream(const Request& req, Response& res) {
     const bool delta = delta_param(req, *e);
     auto cursor = cursor_param(req, *tex);
     auto player = std::shared_ptr<Player>(make_player(tex, d_.morph_cache, cursor, seed).release());
+    player->set_delta_frames(delta);
     const Cursor start = player->cursor();
     auto slot = acquire_stream_slot();
 
@@ -513,6 +514,7 @@ void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> te
     // (httplib calls it once, or once per range of a Range request).
     auto new_plan = [this, tex, start, n, hello_json, delta] {
         auto player = std::shared_ptr<Player>(make_player(tex, d_.morph_cache, start, 0).release());
+        player->set_delta_frames(delta);
         auto plan = std::make_shared<StreamPlan>();
         plan->next = [player]() -> const PlayedFrame& { return player->next(); };
         plan->cursor = [player] { return player->cursor(); };
@@ -579,6 +581,7 @@ void HttpApi::session_stream(const Request& req, Response& res) {
     Cursor start;
     {
         std::lock_guard lock(s->mutex);
+        s->player->set_delta_frames(delta);
         start = s->player->cursor();
     }
     json hello = {{"proto", proto::kVersion}, {"texture", s->entry->id}, {"version", tex->version()},

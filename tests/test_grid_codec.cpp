@@ -118,6 +118,7 @@ TEST_CASE("grid: playback reconstructs every frame exactly, through transitions 
         auto cache = std::make_shared<MorphCache>();
         const uint32_t V = tex->vertex_count();
         Player p(tex, cache, 99);
+        p.set_delta_frames(true);
         GridReconstructor rec(tex->grid(), V);
         std::vector<Cursor> cursors;
         std::vector<std::vector<int32_t>> truth;
@@ -147,6 +148,7 @@ TEST_CASE("grid: playback reconstructs every frame exactly, through transitions 
         // A resumed player starts with a key (no delta) and continues exactly.
         for (int at : {1, 137, 701, 702, 1201}) {
             Player r(tex, std::make_shared<MorphCache>(), cursors[size_t(at)]);
+            r.set_delta_frames(true);
             GridReconstructor rr(tex->grid(), V);
             for (int i = at; i < std::min(at + 200, 1500); ++i) {
                 const PlayedFrame& f = r.next();
@@ -161,4 +163,32 @@ TEST_CASE("grid: playback reconstructs every frame exactly, through transitions 
             }
         }
     }
+}
+
+TEST_CASE("grid: transitions' delta frames are computed only for players that send them") {
+    auto tex = test::demo_texture("flag");
+    auto cache = std::make_shared<MorphCache>();
+    Player plain(tex, cache, 5);
+    std::vector<Transition> seen;
+    for (int i = 0; i < 800; ++i) {
+        const PlayedFrame& f = plain.next();
+        CHECK(f.grid_key.empty());
+        CHECK(f.grid_delta.empty());
+        if (f.source_frame == kNoFrame && f.step == 1) seen.push_back(f.transition);
+    }
+    REQUIRE(!seen.empty());
+    const size_t plain_bytes = cache->bytes();
+    for (const Transition& t : seen) CHECK(cache->get(*tex, t)->grid() == nullptr);
+
+    // The same walk with delta frames: the cached transitions gain them, and the cache counts them.
+    Player delta(tex, cache, 5);
+    delta.set_delta_frames(true);
+    for (int i = 0; i < 800; ++i) delta.next();
+    for (const Transition& t : seen) {
+        auto m = cache->get(*tex, t);
+        REQUIRE(m->grid() != nullptr);
+        CHECK(m->grid()->keys.size() == t.steps - 1u);
+        CHECK(m->grid()->deltas.size() == t.steps);
+    }
+    CHECK(cache->bytes() > plain_bytes);
 }
