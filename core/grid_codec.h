@@ -27,6 +27,7 @@ struct Grid {
     double step = 0;   // > 0 when valid
 
     bool valid() const { return step > 0; }
+    bool operator==(const Grid&) const = default;
     // Largest distance from a position to its grid point: half a cell's diagonal.
     double max_error() const;
     // q = round((p - origin) / step), computed in double so every machine gets the same q.

@@ -313,21 +313,29 @@ std::shared_ptr<const MotionTexture> MotionTexture::from_bytes(std::vector<uint8
     return std::make_shared<const MotionTexture>(std::move(storage), source);
 }
 
+namespace {
+
+// Buffer f of a blob section indexed by an offset table of frame_count + 1 entries.
+std::span<const uint8_t> blob(std::span<const uint8_t> data, std::span<const uint64_t> offsets, uint32_t f,
+                              const char* what) {
+    if (size_t(f) + 1 >= offsets.size()) throw std::out_of_range(std::string(what) + ": frame " + std::to_string(f) + " out of range");
+    return data.subspan(offsets[f], offsets[f + 1] - offsets[f]);
+}
+
+}  // namespace
+
 std::span<const uint8_t> MotionTexture::encoded_frame(uint32_t f) const {
-    if (f >= frame_count_) throw std::out_of_range("encoded_frame: frame " + std::to_string(f) + " out of range");
-    return encoded_frames_.subspan(frame_offsets_[f], frame_offsets_[f + 1] - frame_offsets_[f]);
+    return blob(encoded_frames_, frame_offsets_, f, "encoded_frame");
 }
 
 std::span<const uint8_t> MotionTexture::encoded_key(uint32_t f) const {
     if (!has_grid()) throw std::logic_error("texture " + name_ + " has no delta frames");
-    if (f >= frame_count_) throw std::out_of_range("encoded_key: frame " + std::to_string(f) + " out of range");
-    return keys_.subspan(key_offsets_[f], key_offsets_[f + 1] - key_offsets_[f]);
+    return blob(keys_, key_offsets_, f, "encoded_key");
 }
 
 std::span<const uint8_t> MotionTexture::encoded_step(uint32_t f) const {
     if (!has_grid()) throw std::logic_error("texture " + name_ + " has no delta frames");
-    if (f >= frame_count_) throw std::out_of_range("encoded_step: frame " + std::to_string(f) + " out of range");
-    return steps_.subspan(step_offsets_[f], step_offsets_[f + 1] - step_offsets_[f]);
+    return blob(steps_, step_offsets_, f, "encoded_step");
 }
 
 std::span<const Transition> MotionTexture::transitions_from(uint32_t f) const {

@@ -100,15 +100,13 @@ const PlayedFrame& Player::next() {
     if (state_.step > 0) {
         // A synthesized frame of the active transition.
         const Transition& t = state_.transition;
-        // (A player switched to delta frames mid-transition needs them for this one too.)
-        if (!morph_ || !morph_->transition.same_path(t) || (delta_frames_ && !morph_->grid()))
-            morph_ = cache_->get(tex, t, delta_frames_);
+        const MorphFrames& m = morph(t, delta_frames_);
         const size_t per = size_t(tex.vertex_count()) * 3;
-        out_.positions = morph_->positions.data() + (state_.step - 1) * per;
-        out_.encoded = morph_->encoded[state_.step - 1];
+        out_.positions = m.positions.data() + (state_.step - 1) * per;
+        out_.encoded = m.encoded[state_.step - 1];
         if (delta_frames_) {
-            out_.grid_key = morph_->grid()->keys[state_.step - 1];
-            if (!first_) out_.grid_delta = morph_->grid()->deltas[state_.step - 1];
+            out_.grid_key = m.grid()->keys[state_.step - 1];
+            if (!first_) out_.grid_delta = m.grid()->deltas[state_.step - 1];
         }
         first_ = false;
         out_.transition = t;
@@ -140,9 +138,7 @@ const PlayedFrame& Player::next() {
         out_.grid_key = tex.encoded_key(f);
         if (!first_ && landing) {
             // The last step of the transition (a cut's only one) lives with its morph frames.
-            const Transition& t = state_.transition;
-            if (!morph_ || !morph_->transition.same_path(t) || !morph_->grid()) morph_ = cache_->get(tex, t, true);
-            out_.grid_delta = morph_->grid()->deltas.back();
+            out_.grid_delta = morph(state_.transition, true).grid()->deltas.back();
         } else if (!first_) {
             out_.grid_delta = tex.encoded_step(f - 1);   // arrived by the normal step f - 1 -> f
         }
@@ -151,6 +147,12 @@ const PlayedFrame& Player::next() {
     ++state_.index;
     decide_after(f);
     return out_;
+}
+
+// (A player switched to delta frames mid-transition needs them for this one too.)
+const MorphFrames& Player::morph(const Transition& t, bool grid) {
+    if (!morph_ || !morph_->transition.same_path(t) || (grid && !morph_->grid())) morph_ = cache_->get(*texture_, t, grid);
+    return *morph_;
 }
 
 // Chooses what follows source frame `f` (just emitted at index - 1): the next frame, or a

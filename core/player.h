@@ -48,6 +48,8 @@ public:
 
 private:
     void decide_after(uint32_t frame);
+    // The active transition's cached frames, with its delta frames when `grid`.
+    const MorphFrames& morph(const Transition& t, bool grid);
     std::shared_ptr<const MotionTexture> texture_;
     std::shared_ptr<MorphCache> cache_;
     std::shared_ptr<const MorphFrames> morph_;   // frames of the active transition

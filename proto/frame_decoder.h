@@ -32,9 +32,7 @@ public:
             } catch (const std::exception& e) {
                 throw StreamError(std::string("motex stream: HELLO has no valid grid for encoding=delta: ") + e.what());
             }
-            const bool same = rec_ && vertices == vertices_ && grid_.step == g.step && grid_.origin[0] == g.origin[0] &&
-                              grid_.origin[1] == g.origin[1] && grid_.origin[2] == g.origin[2];
-            if (!same) rec_.emplace(g, vertices);
+            if (!rec_ || vertices != vertices_ || !(grid_ == g)) rec_.emplace(g, vertices);
             grid_ = g;
         } else if (enc == kEncodingDraco) {
             rec_.reset();
