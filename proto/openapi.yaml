@@ -12,7 +12,16 @@ info:
 
     Texture removal: live streams on a removed texture end with END reason `texture_removed` at
     their next frame; `frames?n=N` responses already being written finish their copy. Replacing
-    a texture never interrupts streams: they keep the version they started with.
+    a texture never interrupts streams: they keep the version they started with. Removing an id
+    ends the streams of every version of it, those replaced before included. Of concurrent PUTs
+    of a new id exactly one answers 201, the others 200 (`replaced: true`).
+
+    Request limits (motexd flags, README "The daemon"), answered before any body is buffered:
+    a head over --max-header-bytes or with more than --max-header-count fields is 431; a request
+    body with a Content-Encoding is 415 (never inflated); a body over --max-body-bytes
+    (uploads: --max-upload-bytes), chunked or not, is 413; a POST without Content-Length or
+    Transfer-Encoding has an empty body. These early answers are the `Error` JSON too, with
+    `Connection: close`.
 servers:
   - url: http://127.0.0.1:8080
 components:
@@ -41,8 +50,11 @@ components:
     Seed:
       name: seed
       in: query
-      description: Unsigned 64-bit decimal. Ignored when `cursor` is given.
-      schema: {type: string, pattern: "^[0-9]{1,20}$", default: "0"}
+      description: >-
+        Unsigned 64-bit decimal. Ignored when `cursor` is given. Without it motexd draws a seed
+        from the kernel's CSPRNG (getrandom), so clients that omit it play independent sequences;
+        the seed used is reported in HELLO `seed` and the `X-Motex-Seed` header, and replays the run.
+      schema: {type: string, pattern: "^[0-9]{1,20}$"}
     Cursor:
       name: cursor
       in: query
@@ -74,6 +86,9 @@ components:
       schema: {type: integer}
     RetryAfter:
       schema: {type: integer}
+    Seed:
+      description: The seed this response plays (drawn at random when the request had none).
+      schema: {type: string}
   schemas:
     Error:
       type: object
@@ -85,9 +100,10 @@ components:
           properties:
             code:
               type: string
-              description: bad_parameter, bad_request, bad_texture, bad_archive, bad_input, not_found, unauthorized, forbidden, conflict, too_large, unsupported_media_type, unavailable, internal
+              description: bad_parameter, bad_request, bad_texture, bad_archive, bad_input, not_found, gone, unauthorized, forbidden, conflict, too_large, unsupported_media_type, range_not_satisfiable, header_too_large, too_many_headers, too_many_sessions, unavailable, internal
             parameter: {type: string, description: "The parameter at fault (n, seed, fps, cursor, id, texture, to, body, format, session)"}
             message: {type: string}
+            request_id: {type: string, description: "The X-Request-Id of the request"}
     TextureSummary:
       type: object
       properties:
@@ -164,6 +180,7 @@ components:
         X-Motex-Cursor: {$ref: "#/components/headers/Cursor"}
         X-Motex-Version: {$ref: "#/components/headers/Version"}
         X-Motex-Next-Index: {$ref: "#/components/headers/NextIndex"}
+        X-Motex-Seed: {$ref: "#/components/headers/Seed"}
       content:
         application/vnd.motex.stream:
           schema: {type: string, format: binary}
@@ -267,8 +284,14 @@ paths:
       summary: N frames (stream format, or a .pc2 / .glb of the played positions)
       description: >-
         Stream format - preamble, HELLO, FRAMEs, a CURSOR every texture-fps frames, CURSOR + END with
-        the final cursor. The response has a Content-Length; Range requests are answered with 206
-        and exactly the bytes asked for (the body is regenerated from its start cursor).
+        the final cursor. The response has a Content-Length. Range (stream and pc2, glb): one
+        range gets 206 with Content-Range; several get 206 multipart/byteranges whose parts carry
+        the real total; ranges are clamped to the body (bytes=0-999999 on a shorter body is the
+        whole body), sorted and coalesced, so the body is produced once per request; no range
+        inside the body (bytes=<len>-) is 416 with `Content-Range: bytes */<len>` and a JSON
+        error; units other than bytes, malformed headers and more than --max-ranges ranges are
+        ignored (200). format=pc2 is produced in bounded pieces whatever n; format=glb is built
+        in memory and over --max-glb-bytes of positions is a 413 naming `n`.
       parameters:
         - {$ref: "#/components/parameters/N"}
         - {$ref: "#/components/parameters/Seed"}
@@ -281,6 +304,9 @@ paths:
         "200": {$ref: "#/components/responses/Stream"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "206": {description: "The ranges asked for (single, or multipart/byteranges)"}
+        "413": {description: "format=glb over --max-glb-bytes", content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}}
+        "416": {description: "No range inside the body; header Content-Range bytes */<length>", content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}}
         "503": {$ref: "#/components/responses/Unavailable"}
   /v1/textures/{id}/stream:
     parameters: [{$ref: "#/components/parameters/TextureId"}]
@@ -335,12 +361,13 @@ paths:
               required: [texture]
               properties:
                 texture: {type: string}
-                seed: {description: "u64 as a number or a decimal string", oneOf: [{type: integer}, {type: string}]}
+                seed: {description: "u64 as a number or a decimal string; without it a seed from getrandom (reported in the session's seed and X-Motex-Seed)", oneOf: [{type: integer}, {type: string}]}
                 cursor: {type: string, description: start from a cursor instead of a seed}
       responses:
-        "201": {description: created, content: {application/json: {schema: {$ref: "#/components/schemas/Session"}}}}
+        "201": {description: "created; the id is s- + 128 bits from getrandom", headers: {X-Motex-Seed: {$ref: "#/components/headers/Seed"}}, content: {application/json: {schema: {$ref: "#/components/schemas/Session"}}}}
         "400": {$ref: "#/components/responses/BadRequest"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "429": {description: "this client address holds --max-sessions-per-client sessions", headers: {Retry-After: {$ref: "#/components/headers/RetryAfter"}}, content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}}
         "503": {$ref: "#/components/responses/Unavailable"}
   /v1/sessions/{sid}:
     parameters: [{$ref: "#/components/parameters/SessionId"}]
@@ -361,6 +388,7 @@ paths:
       parameters: [{$ref: "#/components/parameters/N"}, {$ref: "#/components/parameters/Encoding"}]
       responses:
         "200": {$ref: "#/components/responses/Stream"}
+        "410": {description: "the session's texture was deleted (the session is closed; later requests get 404)", content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}}
         "400": {$ref: "#/components/responses/BadRequest"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {description: a live stream is using the session, content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}}

@@ -56,6 +56,25 @@ void add_options(CLI::App& app, Config& c) {
         ->envname("MOTEXD_SHUTDOWN_GRACE")->capture_default_str();
     app.add_option("--retry-after", c.retry_after, "Retry-After seconds sent with 503")
         ->envname("MOTEXD_RETRY_AFTER")->capture_default_str();
+
+    app.add_option("--max-header-bytes", c.max_header_bytes, "Max request head bytes (431 over it)")
+        ->envname("MOTEXD_MAX_HEADER_BYTES")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--max-header-count", c.max_header_count, "Max header fields per request (431 over it)")
+        ->envname("MOTEXD_MAX_HEADER_COUNT")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--max-body-bytes", c.max_body_bytes, "Max request body but uploads, chunked too (413 over it)")
+        ->envname("MOTEXD_MAX_BODY_BYTES")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--header-timeout", c.header_timeout, "Seconds a client gets to send a whole request head")
+        ->envname("MOTEXD_HEADER_TIMEOUT")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--max-waiting-connections", c.max_waiting_connections,
+                   "Idle or head-sending connections before those waiting over 1 s are closed (0: threads/2)")
+        ->envname("MOTEXD_MAX_WAITING_CONNECTIONS")->capture_default_str();
+    app.add_option("--max-ranges", c.max_ranges, "Max ranges in one Range header (more: ignored, 200)")
+        ->envname("MOTEXD_MAX_RANGES")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--max-sessions-per-client", c.max_sessions_per_client,
+                   "Max live sessions per client address (0: no limit)")
+        ->envname("MOTEXD_MAX_SESSIONS_PER_CLIENT")->capture_default_str();
+    app.add_option("--max-glb-bytes", c.max_glb_bytes, "Max vertex-position bytes of a frames?format=glb answer")
+        ->envname("MOTEXD_MAX_GLB_BYTES")->check(CLI::PositiveNumber)->capture_default_str();
 }
 
 }  // namespace motex::server

@@ -41,6 +41,17 @@ struct Config {
     int build_threads = 0;                  // threads per build (0: all cores)
     double shutdown_grace = 5;              // seconds streams get to send END on shutdown
     int retry_after = 5;                    // Retry-After seconds on 503
+
+    // Hostile clients (server/request_head.h, server/http_server.h, server/ranged_body.h).
+    size_t max_header_bytes = 64 << 10;     // a request head (request line + fields): over it 431
+    size_t max_header_count = 100;          // header fields per request: over it 431
+    size_t max_body_bytes = 1 << 20;        // request bodies but uploads (chunked too): over it 413
+    double header_timeout = 10;             // seconds from a head's first byte to its end
+    size_t max_waiting_connections = 0;     // idle / head-sending connections before the oldest are
+                                            // closed after 1 s (0: threads / 2)
+    size_t max_ranges = 16;                 // range-specs in one Range header (more: ignored, 200)
+    size_t max_sessions_per_client = 100;   // live sessions per client address (0: no limit)
+    size_t max_glb_bytes = size_t(32) << 20;   // positions of a frames?format=glb answer (over: 413)
 };
 
 // Registers every option on `app` (with its MOTEXD_* environment variable).

@@ -17,8 +17,15 @@
 #include "core/io/pc2.h"
 #include "core/player.h"
 #include "proto/stream.h"
+#include "server/frames_export.h"
 #include "server/params.h"
+#include "server/ranged_body.h"
+#include "server/request_head.h"
+#include "server/request_id.h"
+#include "server/secure_random.h"
+#include "server/static_files.h"
 #include "server/tar_reader.h"
+#include "server/token_compare.h"
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -33,7 +40,7 @@ using clock_type = std::chrono::steady_clock;
 
 struct RequestInfo {
     clock_type::time_point start;
-    std::string id;
+    std::string& id = current_request_id();
 };
 RequestInfo& request_info() {
     static thread_local RequestInfo info;
@@ -72,13 +79,6 @@ void add_encoding(json& hello, bool delta, const MotionTexture& tex) {
     if (delta) hello["grid"] = tex.grid().to_json();
 }
 
-bool constant_time_equal(const std::string& a, const std::string& b) {
-    if (a.size() != b.size()) return false;
-    unsigned char diff = 0;
-    for (size_t i = 0; i < a.size(); ++i) diff |= uint8_t(a[i]) ^ uint8_t(b[i]);
-    return diff == 0;
-}
-
 // cursor= parameter → Cursor checked against the texture version.
 std::optional<Cursor> cursor_param(const Request& req, const MotionTexture& tex) {
     auto text = query(req, "cursor");
@@ -102,6 +102,12 @@ std::unique_ptr<Player> make_player(std::shared_ptr<const MotionTexture> tex, st
     } catch (const CursorError& e) {
         throw bad_parameter("cursor", std::string("the cursor does not fit this texture: ") + e.what());
     }
+}
+
+// seed= parameter; without one, a seed from the kernel's CSPRNG (reported in HELLO and
+// X-Motex-Seed, so the run can be replayed), so clients that omit it play different sequences.
+uint64_t seed_param(const Request& req) {
+    return req.has_param("seed") ? query_u64(req, "seed", 0) : secure_random_u64();
 }
 
 uint32_t frames_per_second(double fps) { return uint32_t(std::max(1.0, std::floor(fps))); }
@@ -190,7 +196,7 @@ void HttpApi::require_auth(const Request& req) const {
     std::string h = req.get_header_value("Authorization");
     const std::string prefix = "Bearer ";
     if (h.empty()) throw ApiError(401, "unauthorized", "missing Authorization: Bearer <token>");
-    if (h.compare(0, prefix.size(), prefix) != 0 || !constant_time_equal(h.substr(prefix.size()), *d_.token))
+    if (h.compare(0, prefix.size(), prefix) != 0 || !token_equal(h.substr(prefix.size()), *d_.token))
         throw ApiError(401, "unauthorized", "invalid token");
 }
 
@@ -205,6 +211,11 @@ std::shared_ptr<Session> HttpApi::session(const std::string& id) const {
     check_id(id, "session");
     auto s = d_.sessions.get(id);
     if (!s) throw not_found("session", id);
+    if (s->entry->removed) {
+        d_.sessions.remove(id);
+        throw ApiError(410, "gone", "session '" + id + "' played texture '" + s->entry->id +
+                                        "', which was deleted; the session is closed");
+    }
     return s;
 }
 
@@ -267,7 +278,7 @@ void HttpApi::texture_frames(const Request& req, Response& res) {
     auto tex = e->texture;
     if (!req.has_param("n")) throw bad_parameter("n", "n (number of frames) is required");
     int64_t n = query_int_range(req, "n", 0, 1, d_.config.max_frames);
-    uint64_t seed = query_u64(req, "seed", 0);
+    const uint64_t seed = seed_param(req);
     std::string format = query(req, "format").value_or("stream");
     if (format != "stream" && format != "pc2" && format != "glb")
         throw bad_parameter("format", "format must be stream, pc2 or glb");
@@ -277,8 +288,28 @@ void HttpApi::texture_frames(const Request& req, Response& res) {
     auto player = make_player(tex, d_.morph_cache, cursor, seed);
     const Cursor start = player->cursor();
 
+    res.set_header("X-Motex-Seed", std::to_string(start.seed));
     if (format != "stream") {
+        const uint64_t position_bytes = uint64_t(tex->vertex_count()) * 12 * uint64_t(n);
+        if (format == "glb" && position_bytes > d_.config.max_glb_bytes)
+            throw ApiError(413, "too_large",
+                           "a glb of " + std::to_string(n) + " frames would hold " + std::to_string(position_bytes) +
+                               " bytes of positions, over --max-glb-bytes " + std::to_string(d_.config.max_glb_bytes) +
+                               ": ask for fewer frames, or format=pc2 or stream",
+                           "n");
         auto slot = acquire_stream_slot();
+        // The end cursor goes in the headers: play once to find it (no copies), then the body
+        // plays again from the start as it is written.
+        for (int64_t i = 0; i < n; ++i) player->next();
+        const Cursor end = player->cursor();
+        res.set_header("X-Motex-Cursor", encode_cursor(end));
+        res.set_header("X-Motex-Next-Index", std::to_string(end.index));
+        res.set_header("X-Motex-Start-Index", std::to_string(start.index));
+        res.set_header("X-Motex-Version", tex->version());
+        res.set_header("Content-Disposition", "attachment; filename=\"" + e->id + "." + format + "\"");
+        if (format == "pc2")
+            return set_pc2_body(res, tex, d_.morph_cache, start, uint32_t(n), d_.config.max_ranges, d_.writers, slot);
+        // glb: built in memory, bounded by --max-glb-bytes.
         MeshSequence seq;
         seq.vertex_count = tex->vertex_count();
         seq.frame_count = uint32_t(n);
@@ -287,24 +318,16 @@ void HttpApi::texture_frames(const Request& req, Response& res) {
         seq.triangles.assign(tex->triangles().begin(), tex->triangles().end());
         const size_t per = size_t(tex->vertex_count()) * 3;
         seq.positions.resize(per * size_t(n));
-        for (int64_t i = 0; i < n; ++i) {
-            const PlayedFrame& f = player->next();
-            std::memcpy(seq.positions.data() + per * size_t(i), f.positions, per * sizeof(float));
-        }
-        const Cursor end = player->cursor();
-        res.set_header("X-Motex-Cursor", encode_cursor(end));
-        res.set_header("X-Motex-Next-Index", std::to_string(end.index));
-        res.set_header("X-Motex-Start-Index", std::to_string(start.index));
-        res.set_header("X-Motex-Version", tex->version());
-        if (format == "glb") {
-            auto bytes = glb_bytes(seq);
-            res.set_content(reinterpret_cast<const char*>(bytes.data()), bytes.size(), "model/gltf-binary");
-        } else {
-            auto bytes = pc2_bytes(seq);
-            res.set_content(reinterpret_cast<const char*>(bytes.data()), bytes.size(), "application/octet-stream");
-        }
-        res.set_header("Content-Disposition", "attachment; filename=\"" + e->id + "." + format + "\"");
-        return;
+        Player replay(tex, d_.morph_cache, start);
+        for (int64_t i = 0; i < n; ++i)
+            std::memcpy(seq.positions.data() + per * size_t(i), replay.next().positions, per * sizeof(float));
+        auto bytes = std::make_shared<const std::vector<uint8_t>>(glb_bytes(seq));
+        seq = MeshSequence();
+        return set_ranged_body(res, bytes->size(), "model/gltf-binary",
+                               [bytes, slot](uint64_t off, uint64_t len, httplib::DataSink& sink) {
+                                   return sink.write(reinterpret_cast<const char*>(bytes->data() + off), size_t(len));
+                               },
+                               d_.config.max_ranges);
     }
 
     json hello = {{"proto", proto::kVersion}, {"texture", e->id}, {"version", tex->version()},
@@ -320,7 +343,7 @@ void HttpApi::texture_stream(const Request& req, Response& res) {
     auto tex = e->texture;
     double fps = query_number_range(req, "fps", std::clamp<double>(tex->fps(), d_.config.min_fps, d_.config.max_fps),
                                     d_.config.min_fps, d_.config.max_fps);
-    uint64_t seed = query_u64(req, "seed", 0);
+    const uint64_t seed = seed_param(req);
     const bool delta = delta_param(req, *e);
     auto cursor = cursor_param(req, *tex);
     auto player = std::shared_ptr<Player>(make_player(tex, d_.morph_cache, cursor, seed).release());
@@ -333,6 +356,7 @@ void HttpApi::texture_stream(const Request& req, Response& res) {
                   {"fps", fps}, {"seed", std::to_string(start.seed)}, {"start_index", start.index}};
     add_encoding(hello, delta, *tex);
     res.set_header("X-Motex-Cursor", encode_cursor(start));   // the start; CURSOR messages follow
+    res.set_header("X-Motex-Seed", std::to_string(start.seed));
     res.set_header("X-Motex-Start-Index", std::to_string(start.index));
     res.set_header("X-Motex-Version", tex->version());
     res.set_header("Cache-Control", "no-store");
@@ -396,7 +420,8 @@ void HttpApi::create_session(const Request& req, Response& res) {
     check_id(id, "texture");
     auto e = d_.library.get(id);
     if (!e) throw not_found("texture", id);
-    uint64_t seed = json_u64(body, "seed", 0);
+    const bool has_seed = body.contains("seed") && !body["seed"].is_null();
+    const uint64_t seed = has_seed ? json_u64(body, "seed", 0) : secure_random_u64();   // see seed_param
     std::optional<Cursor> cursor;
     if (body.contains("cursor") && !body["cursor"].is_null()) {
         if (!body["cursor"].is_string()) throw bad_parameter("cursor", "cursor must be a string");
@@ -410,11 +435,12 @@ void HttpApi::create_session(const Request& req, Response& res) {
     }
     std::shared_ptr<Session> s;
     try {
-        s = d_.sessions.create(e, d_.morph_cache, seed, cursor ? &*cursor : nullptr);
+        s = d_.sessions.create(e, d_.morph_cache, seed, cursor ? &*cursor : nullptr, req.remote_addr);
     } catch (const CursorError& ex) {
         throw bad_parameter("cursor", std::string("the cursor does not fit this texture: ") + ex.what());
     }
     res.set_header("Location", "/v1/sessions/" + s->id);
+    res.set_header("X-Motex-Seed", std::to_string(s->seed));
     send_json(res, 201, dump(session_json(*s)));
 }
 
@@ -443,6 +469,7 @@ void HttpApi::session_frames(const Request& req, Response& res) {
                   {"fps", tex->fps()}, {"seed", std::to_string(start.seed)}, {"start_index", start.index},
                   {"session", s->id}, {"count", n}};
     add_encoding(hello, delta, *tex);
+    res.set_header("X-Motex-Seed", std::to_string(s->seed));
     send_frames(res, tex, start, n, dump(hello), std::move(slot), delta);
 }
 
@@ -467,26 +494,6 @@ static bool write_cached(httplib::DataSink& sink, const CachedResponse& r, size_
     return true;
 }
 
-// A Range request (httplib calls the provider once per range, with its offset and length): the
-// body is generated, not stored, so it is generated from the start and only bytes
-// [offset, offset + length) reach the client. Returns whether the whole window went out.
-static bool write_window(httplib::DataSink& sink, size_t offset, size_t length,
-                         const std::function<bool(httplib::DataSink&)>& produce) {
-    size_t pos = 0, sent = 0;
-    bool failed = false;
-    httplib::DataSink window;
-    window.write = [&](const char* d, size_t l) {
-        const size_t lo = std::max(pos, offset), hi = std::min(pos + l, offset + length);
-        if (lo < hi && !sink.write(d + (lo - pos), hi - lo)) failed = true;
-        if (lo < hi && !failed) sent += hi - lo;
-        pos += l;
-        return !failed && pos < offset + length;   // past the window: stop generating
-    };
-    window.is_writable = sink.is_writable;
-    produce(window);
-    return !failed && sent == length;
-}
-
 // N frames from `start` as one response with a Content-Length: a first, measuring pass (no frame
 // copies) gives the exact body length and the final cursor for the headers; the body then goes to
 // the socket as it is, with no chunk framing or per-chunk copies. A body requested before (same
@@ -502,11 +509,12 @@ void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> te
             res.set_header("X-Motex-Next-Index", std::to_string(hit->next_index));
             res.set_header("X-Motex-Start-Index", std::to_string(start.index));
             res.set_header("X-Motex-Version", tex->version());
-            res.set_content_provider(hit->body.size(), proto::kContentType,
-                                     [this, hit, slot](size_t offset, size_t length, httplib::DataSink& sink) {
-                                         WriterGate::Hold writing(d_.writers);
-                                         return write_cached(sink, *hit, offset, length, d_.metrics);
-                                     });
+            set_ranged_body(res, hit->body.size(), proto::kContentType,
+                            [this, hit, slot](uint64_t offset, uint64_t length, httplib::DataSink& sink) {
+                                WriterGate::Hold writing(d_.writers);
+                                return write_cached(sink, *hit, size_t(offset), size_t(length), d_.metrics);
+                            },
+                            d_.config.max_ranges);
             return;
         }
     }
@@ -531,16 +539,19 @@ void HttpApi::send_frames(Response& res, std::shared_ptr<const MotionTexture> te
     res.set_header("X-Motex-Next-Index", std::to_string(end.index));
     res.set_header("X-Motex-Start-Index", std::to_string(start.index));
     res.set_header("X-Motex-Version", tex->version());
-    std::shared_ptr<void> capture = cache ? cache->admit(key, length) : nullptr;
+    // Range requests never fill the cache (their body is not the whole one).
+    const bool ranged = request_context().range.has_value();
+    std::shared_ptr<void> capture = cache && !ranged ? cache->admit(key, length) : nullptr;
     if (!capture) {
-        res.set_content_provider(length, proto::kContentType,
-                                 [this, new_plan, slot, length](size_t offset, size_t part, httplib::DataSink& sink) {
-                                     WriterGate::Hold writing(d_.writers);   // waits its turn to write
-                                     auto plan = new_plan();
-                                     if (offset == 0 && part == length) return run_logged(sink, *plan);
-                                     return write_window(sink, offset, part,
-                                                         [&](httplib::DataSink& w) { return run_logged(w, *plan); });
-                                 });
+        set_ranged_body(res, length, proto::kContentType,
+                        [this, new_plan, slot, length](uint64_t offset, uint64_t part, httplib::DataSink& sink) {
+                            WriterGate::Hold writing(d_.writers);   // waits its turn to write
+                            auto plan = new_plan();
+                            if (offset == 0 && part == length) return run_logged(sink, *plan);
+                            return write_window(sink, offset, part,
+                                                [&](httplib::DataSink& w) { return run_logged(w, *plan); });
+                        },
+                        d_.config.max_ranges);
         return;
     }
     // Second request for this body: keep a copy of what goes out for the next ones.
@@ -589,6 +600,7 @@ void HttpApi::session_stream(const Request& req, Response& res) {
                   {"fps", fps}, {"seed", std::to_string(s->seed)}, {"start_index", start.index}, {"session", s->id}};
     add_encoding(hello, delta, *tex);
     res.set_header("X-Motex-Cursor", encode_cursor(start));
+    res.set_header("X-Motex-Seed", std::to_string(s->seed));
     res.set_header("X-Motex-Start-Index", std::to_string(start.index));
     res.set_header("X-Motex-Version", tex->version());
     res.set_header("Cache-Control", "no-store");
@@ -669,13 +681,10 @@ void HttpApi::metrics(const Request&, Response& res) {
 
 void HttpApi::install(httplib::Server& svr) {
     const Config& cfg = d_.config;
-    static const std::string process_tag = random_hex(3);
-    static std::atomic<uint64_t> counter{0};
-
     svr.set_pre_routing_handler([](const Request&, Response& res) {
         auto& info = request_info();
         info.start = clock_type::now();
-        info.id = process_tag + "-" + std::to_string(++counter);
+        info.id = new_request_id();
         thread_stream_bytes() = 0;
         res.set_header("X-Request-Id", info.id);
         return httplib::Server::HandlerResponse::Unhandled;
@@ -690,6 +699,13 @@ void HttpApi::install(httplib::Server& svr) {
         d_.log("req=" + info.id + " " + req.method + " " + req.path + line);
     });
     svr.set_error_handler([](const Request&, Response& res) {
+        if (request_context().body_over_limit) {   // a chunked body ran past its cap
+            res.status = 413;
+            res.set_header("Connection", "close");
+            return send_error(res, 413, "too_large",
+                              "the request body is over the limit of " +
+                                  std::to_string(request_context().body_limit) + " bytes");
+        }
         if (!res.body.empty()) return;
         std::string msg = res.status == 413 ? "the request body is over the upload limit"
                           : res.status == 404 ? "no such endpoint"
@@ -765,16 +781,16 @@ void HttpApi::install(httplib::Server& svr) {
                 body.insert(body.end(), data, data + n);
                 return true;
             });
-            if (too_large)
+            if (too_large || request_context().body_over_limit)
                 throw ApiError(413, "too_large", "the upload is over the limit of " + std::to_string(max_upload) + " bytes");
             if (!complete) throw ApiError(400, "bad_request", "the upload was cut off");
             if (body.empty()) throw bad_parameter("body", "empty upload");
 
             if (body.size() >= 8 && std::memcmp(body.data(), "MOTEXTEX", 8) == 0) {
-                bool existed = d_.library.get(tid) != nullptr;
+                bool existed = false;   // decided by the library's write lock: one of two racing PUTs creates
                 std::shared_ptr<Entry> e;
                 try {
-                    e = d_.library.put(tid, std::move(body));
+                    e = d_.library.put(tid, std::move(body), &existed);
                 } catch (const InputError& ex) {
                     throw ApiError(400, "bad_texture", std::string("not a valid .mtex: ") + ex.what(), "body");
                 }
@@ -791,7 +807,7 @@ void HttpApi::install(httplib::Server& svr) {
                 throw ApiError(415, "unsupported_media_type",
                                "the body must be a .mtex (MOTEXTEX), a .glb (glTF) or a tar of .obj frames");
             double fps = query_number_range(rq, "fps", 30, 0.1, 1000);
-            fs::path work = fs::temp_directory_path() / ("motexd-upload-" + random_hex(8));
+            fs::path work = fs::temp_directory_path() / (upload_dir_prefix() + random_hex(8));
             fs::create_directories(work);
             fs::path input;
             try {
@@ -817,14 +833,16 @@ void HttpApi::install(httplib::Server& svr) {
             body.clear();
             body.shrink_to_fit();
             int build_threads = d_.config.build_threads;
-            auto job = d_.jobs.submit(tid, [this, tid, work, input, fps, build_threads](Job& jb) {
-                struct Cleanup {
-                    fs::path p;
-                    ~Cleanup() {
-                        std::error_code ec;
-                        fs::remove_all(p, ec);
-                    }
-                } cleanup{work};
+            // The folder goes with the job function: after the build, or unrun when the queue drops it.
+            struct Cleanup {
+                fs::path p;
+                ~Cleanup() {
+                    std::error_code ec;
+                    fs::remove_all(p, ec);
+                }
+            };
+            auto cleanup = std::shared_ptr<Cleanup>(new Cleanup{work});   // no temporary: its destructor would remove it
+            auto job = d_.jobs.submit(tid, [this, tid, work, input, fps, build_threads, cleanup](Job& jb) {
                 jb.set_stage("load", 0);
                 LoadOptions opts;
                 opts.fps = float(fps);
@@ -858,7 +876,10 @@ void HttpApi::install(httplib::Server& svr) {
     svr.Delete("/v1/sessions/(.*)", bind(&HttpApi::delete_session));
 
     if (!d_.web_root.empty()) {
-        svr.set_mount_point("/", d_.web_root.string());
+        auto files = std::make_shared<StaticFiles>(d_.web_root);   // server/static_files.h
+        svr.Get("/.*", wrap([files](const Request& req, Response& res) {
+            if (!files->serve(req.path, res)) throw ApiError(404, "not_found", "no such file");
+        }));
         d_.log("serving the viewer from " + d_.web_root.string());
     } else {
         svr.Get("/", [](const Request&, Response& res) { res.set_content(kNoViewerPage, "text/html; charset=utf-8"); });

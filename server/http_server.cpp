@@ -7,13 +7,62 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "server/params.h"
+#include "server/request_id.h"
 #include "server/socket_stream.h"
 
 namespace motex::server {
 
+namespace {
+
+using steady = std::chrono::steady_clock;
+
+const char* reason(int status) {
+    switch (status) {
+        case 400: return "Bad Request";
+        case 413: return "Payload Too Large";
+        case 415: return "Unsupported Media Type";
+        case 431: return "Request Header Fields Too Large";
+        default: return "Error";
+    }
+}
+
+struct Counted {
+    std::atomic<size_t>& n;
+    explicit Counted(std::atomic<size_t>& c) : n(c) { ++n; }
+    ~Counted() { --n; }
+};
+
+// After an error the peer may still be sending: stop writing, then read and drop a bounded
+// amount (1 s, 8 MiB) so our answer is not lost to a reset, and close.
+void linger_close(int sock) {
+    ::shutdown(sock, SHUT_WR);
+    char buf[16384];
+    size_t dropped = 0;
+    const auto deadline = steady::now() + std::chrono::seconds(1);
+    while (dropped < (8u << 20) && steady::now() < deadline) {
+        if (poll_socket(sock, POLLIN, 100) <= 0) continue;
+        ssize_t n = ::recv(sock, buf, sizeof buf, 0);
+        if (n <= 0) break;
+        dropped += size_t(n);
+    }
+}
+
+}  // namespace
+
 void HttpServer::set_idle_timeout(double seconds) {
     idle_timeout_ms_ = int(std::max<long>(1, std::lround(seconds * 1000)));
     set_keep_alive_timeout(std::max<time_t>(1, time_t(std::ceil(seconds))));   // sent in Keep-Alive
+}
+
+void HttpServer::reject(SocketStream& strm, int status, const std::string& code, const std::string& message) {
+    current_request_id() = new_request_id();
+    const std::string body = error_body(code, message);
+    std::string out = "HTTP/1.1 " + std::to_string(status) + " " + reason(status) +
+                      "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
+                      "\r\nConnection: close\r\nX-Request-Id: " + current_request_id() + "\r\n\r\n" + body;
+    strm.write(out.data(), out.size());
+    if (log_) log_("req=" + current_request_id() + " rejected before routing: " + std::to_string(status) + " " + message);
 }
 
 bool HttpServer::process_and_close_socket(socket_t sock) {
@@ -21,23 +70,60 @@ bool HttpServer::process_and_close_socket(socket_t sock) {
     using std::chrono::seconds;
     SocketStream strm(sock, seconds(read_timeout_sec_) + microseconds(read_timeout_usec_),
                       seconds(write_timeout_sec_) + microseconds(write_timeout_usec_));
+    const auto pressure = std::chrono::milliseconds(int64_t(limits_.pressure_timeout * 1000));
+    auto pressured = [&](steady::time_point since) {
+        return limits_.max_waiting > 0 && waiting_ > limits_.max_waiting && steady::now() - since > pressure;
+    };
     // Waits for the next request in slices, so a stopping server closes idle connections within
     // a slice instead of after the whole idle timeout.
-    constexpr int kSliceMs = 1000;
-    auto next_request = [&] {
+    constexpr int kSliceMs = 250;
+    auto next_request = [&](steady::time_point since) {
         if (strm.has_buffered_input()) return true;
-        for (int left = idle_timeout_ms_; left > 0 && svr_sock_ != INVALID_SOCKET; left -= kSliceMs) {
+        for (int left = idle_timeout_ms_; left > 0 && svr_sock_ != INVALID_SOCKET && !pressured(since); left -= kSliceMs) {
             int r = poll_socket(sock, POLLIN, std::min(left, kSliceMs));
             if (r != 0) return r > 0;
         }
         return false;
     };
-    bool ok = false;
-    for (size_t left = keep_alive_max_count_; left > 0 && svr_sock_ != INVALID_SOCKET && next_request(); --left) {
+    bool ok = false, linger = false;
+    std::string head;
+    for (size_t left = keep_alive_max_count_; left > 0 && svr_sock_ != INVALID_SOCKET; --left) {
+        bool got = false, too_large = false;
+        {
+            Counted waiting(waiting_);
+            const auto since = steady::now();
+            if (!next_request(since)) break;
+            const auto head_deadline =
+                steady::now() + std::chrono::milliseconds(int64_t(limits_.header_timeout * 1000));
+            got = strm.read_head(head, limits_.head.max_header_bytes, too_large, [&] {
+                return svr_sock_ == INVALID_SOCKET || steady::now() > head_deadline || pressured(since);
+            });
+        }
+        if (!got) {
+            if (too_large) {
+                reject(strm, 431, "header_too_large",
+                       "the request head is over " + std::to_string(limits_.head.max_header_bytes) + " bytes");
+                linger = true;
+            }
+            break;
+        }
+        HeadVerdict v = check_request_head(head, limits_.head);
+        if (v.status) {
+            reject(strm, v.status, v.code, v.message);
+            linger = true;
+            break;
+        }
+        RequestContext& ctx = request_context();
+        ctx = RequestContext{};
+        ctx.range = std::move(v.range);
+        ctx.body_limit = v.body_limit;
+        strm.push_head(std::move(v.head), v.body_cap, &ctx.body_over_limit);
         bool connection_closed = false;
         ok = process_request(strm, left == 1, connection_closed, {});
-        if (!ok || connection_closed) break;
+        if (ctx.body_over_limit) linger = true;
+        if (!ok || connection_closed || ctx.body_over_limit) break;
     }
+    if (linger) linger_close(sock);
     ::shutdown(sock, SHUT_RDWR);
     ::close(sock);
     return ok;

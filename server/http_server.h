@@ -8,21 +8,48 @@
 // the writers (frames responses at 0.1x nginx). Here a connection's thread sleeps in one poll()
 // until its next request arrives (httplib's process_request, which is protected, then parses and
 // answers it exactly as before), and writes go through server/socket_stream.h.
+//
+// The loop also reads each request head itself, bounded in bytes and time, and checks it
+// (server/request_head.h) before httplib sees it. Every connection holds a pool thread while it
+// is idle or sending its head; when more than --max-waiting-connections do so at once (a
+// slowloris, or idle keep-alive clients filling the pool), each of them that has waited over
+// a second is closed, so requests that arrive whole still get threads.
 #pragma once
+#include <atomic>
+#include <functional>
 #include <httplib.h>
+#include <string>
+
+#include "server/request_head.h"
 
 namespace motex::server {
+
+class SocketStream;
+
+struct ConnectionLimits {
+    HeadLimits head;
+    double header_timeout = 10;     // seconds from a head's first byte to its end
+    size_t max_waiting = 0;         // connections idle or sending a head before pressure (0: none)
+    double pressure_timeout = 1;    // seconds a waiting connection keeps its thread under pressure
+};
 
 class HttpServer : public httplib::Server {
 public:
     int listen_socket() const { return svr_sock_; }
     // Idle keep-alive connections are closed after this long.
     void set_idle_timeout(double seconds);
+    void set_connection_limits(const ConnectionLimits& limits) { limits_ = limits; }
+    void set_log(std::function<void(const std::string&)> log) { log_ = std::move(log); }
+    size_t waiting_connections() const { return waiting_; }
 
 private:
     bool process_and_close_socket(socket_t sock) override;
+    void reject(SocketStream& strm, int status, const std::string& code, const std::string& message);
 
     int idle_timeout_ms_ = 5000;
+    ConnectionLimits limits_;
+    std::function<void(const std::string&)> log_;
+    std::atomic<size_t> waiting_{0};
 };
 
 }  // namespace motex::server

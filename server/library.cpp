@@ -1,5 +1,9 @@
 #include "server/library.h"
 
+#include <cerrno>
+#include <csignal>
+#include <unistd.h>
+
 #include "core/build.h"
 #include "core/demo.h"
 #include "core/error.h"
@@ -65,7 +69,7 @@ Library::ReloadResult Library::reload() {
             if (old != map_.end() && old->second->texture->version() == tex->version()) {
                 ++r.unchanged;
             } else {
-                map_[id] = make_entry(id, std::move(tex));
+                install(id, make_entry(id, std::move(tex)));
                 ++r.loaded;
             }
             mtimes_[id] = mtime;
@@ -78,7 +82,7 @@ Library::ReloadResult Library::reload() {
     if (!ec) {   // never drop everything because listing failed
         for (auto it = map_.begin(); it != map_.end();) {
             if (!on_disk.count(it->first)) {
-                it->second->removed = true;
+                mark_removed(it->first, *it->second);
                 mtimes_.erase(it->first);
                 it = map_.erase(it);
                 ++r.removed;
@@ -108,7 +112,28 @@ size_t Library::size() const {
     return map_.size();
 }
 
-std::shared_ptr<Entry> Library::put(const std::string& id, std::vector<uint8_t> bytes) {
+void Library::install(const std::string& id, std::shared_ptr<Entry> e) {
+    auto it = map_.find(id);
+    if (it != map_.end()) {
+        auto& old = replaced_[id];
+        std::erase_if(old, [](const std::weak_ptr<Entry>& w) { return w.expired(); });
+        old.push_back(it->second);
+        it->second = std::move(e);
+    } else {
+        map_[id] = std::move(e);
+    }
+}
+
+void Library::mark_removed(const std::string& id, Entry& current) {
+    current.removed = true;
+    auto it = replaced_.find(id);
+    if (it == replaced_.end()) return;
+    for (auto& w : it->second)
+        if (auto e = w.lock()) e->removed = true;
+    replaced_.erase(it);
+}
+
+std::shared_ptr<Entry> Library::put(const std::string& id, std::vector<uint8_t> bytes, bool* replaced) {
     // Validate first: nothing on disk changes for a bad upload.
     auto tex = MotionTexture::from_bytes(std::move(bytes), id + ".mtex");
     std::lock_guard wlock(write_mutex_);
@@ -125,7 +150,8 @@ std::shared_ptr<Entry> Library::put(const std::string& id, std::vector<uint8_t> 
     std::error_code ec;
     auto mtime = fs::last_write_time(path, ec);
     std::lock_guard lock(mutex_);
-    map_[id] = entry;
+    if (replaced) *replaced = map_.count(id) > 0;
+    install(id, entry);
     if (!ec) mtimes_[id] = mtime;
     return entry;
 }
@@ -138,10 +164,10 @@ bool Library::remove(const std::string& id) {
         auto it = map_.find(id);
         if (it == map_.end()) return false;
         e = it->second;
+        mark_removed(id, *e);
         map_.erase(it);
         mtimes_.erase(id);
     }
-    e->removed = true;
     std::error_code ec;
     fs::remove(path_of(id), ec);
     if (ec) log_("library: removing " + path_of(id).string() + ": " + ec.message());
@@ -159,6 +185,49 @@ void ensure_demo_textures(const fs::path& dir, const Logger& log) {
         MtexContents contents = build_texture(seq, params);
         write_file_atomic(p.string(), serialize_mtex(contents));
     }
+}
+
+}  // namespace motex::server
+
+namespace motex::server {
+
+std::string upload_dir_prefix() { return "motexd-upload-" + std::to_string(::getpid()) + "-"; }
+
+size_t remove_stale_files(const fs::path& dir, const Logger& log) {
+    size_t removed = 0;
+    std::error_code ec;
+    for (auto it = fs::directory_iterator(dir, ec); !ec && it != fs::directory_iterator(); it.increment(ec)) {
+        const std::string name = it->path().filename().string();
+        if (name.find(".mtex.tmp-") == std::string::npos || !it->is_regular_file()) continue;
+        std::error_code rm;
+        if (fs::remove(it->path(), rm)) {
+            log("library: removed stale " + it->path().string());
+            ++removed;
+        }
+    }
+    // motexd-upload-<pid>-<hex>: only folders of processes that are gone (other motexd may share
+    // the temp directory).
+    const fs::path tmp = fs::temp_directory_path(ec);
+    if (ec) return removed;
+    const std::string prefix = "motexd-upload-";
+    for (auto it = fs::directory_iterator(tmp, ec); !ec && it != fs::directory_iterator(); it.increment(ec)) {
+        const std::string name = it->path().filename().string();
+        if (name.rfind(prefix, 0) != 0) continue;
+        const std::string rest = name.substr(prefix.size());
+        const size_t dash = rest.find('-');
+        if (dash == std::string::npos || dash == 0) continue;
+        pid_t pid = 0;
+        try {
+            pid = pid_t(std::stol(rest.substr(0, dash)));
+        } catch (...) {
+            continue;
+        }
+        if (pid <= 0 || ::kill(pid, 0) == 0 || errno != ESRCH) continue;   // alive (or not ours to judge)
+        std::error_code rm;
+        removed += size_t(fs::remove_all(it->path(), rm));
+        if (!rm) log("removed the upload folder of a dead motexd: " + it->path().string());
+    }
+    return removed;
 }
 
 }  // namespace motex::server

@@ -48,9 +48,11 @@ public:
     size_t size() const;
 
     // Validates `bytes` as a .mtex (throws InputError before touching disk), writes DIR/<id>.mtex
-    // atomically and swaps the entry. Returns the new entry.
-    std::shared_ptr<Entry> put(const std::string& id, std::vector<uint8_t> bytes);
-    // Removes DIR/<id>.mtex and the entry. False if there was no such id.
+    // atomically and swaps the entry. Returns the new entry; `replaced` (if given) tells whether
+    // the id existed, decided under the write lock (of two concurrent PUTs, one creates).
+    std::shared_ptr<Entry> put(const std::string& id, std::vector<uint8_t> bytes, bool* replaced = nullptr);
+    // Removes DIR/<id>.mtex and the entry, marking every version of the id still streamed
+    // (also those replaced before) removed. False if there was no such id.
     bool remove(const std::string& id);
 
     const std::filesystem::path& dir() const { return dir_; }
@@ -63,7 +65,17 @@ private:
     std::mutex write_mutex_;          // serializes writers (put, remove, reload)
     std::map<std::string, std::shared_ptr<Entry>> map_;
     std::map<std::string, std::filesystem::file_time_type> mtimes_;
+    // Versions replaced by a newer one that may still be streamed: removing the id ends them too.
+    std::map<std::string, std::vector<std::weak_ptr<Entry>>> replaced_;
+    void install(const std::string& id, std::shared_ptr<Entry> e);   // mutex_ held
+    void mark_removed(const std::string& id, Entry& current);        // mutex_ held
 };
+
+// Start-up cleanup of what a killed motexd leaves: DIR/<id>.mtex.tmp-* (a PUT cut by kill -9)
+// and upload folders of dead motexd processes in the temp directory. Returns files removed.
+size_t remove_stale_files(const std::filesystem::path& library_dir, const Logger& log);
+// The upload folder name prefix of this process (motexd-upload-<pid>-).
+std::string upload_dir_prefix();
 
 // Builds flag.mtex and tree.mtex into `dir` if missing (the quick-start library).
 void ensure_demo_textures(const std::filesystem::path& dir, const Logger& log);

@@ -5,6 +5,7 @@
 // live stream sends END "shutdown" with its cursor, then the listener closes and motexd exits 0);
 // SIGHUP rescans the library directory.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -128,6 +129,7 @@ int main(int argc, char** argv) {
             log_line("no --token-file: write endpoints are disabled");
         }
 
+        remove_stale_files(dir, log_line);
         Library library(dir, log_line);
         auto r = library.reload();
         log_line("library " + dir.string() + ": " + std::to_string(r.loaded) + " textures loaded, " +
@@ -136,7 +138,7 @@ int main(int argc, char** argv) {
         auto cache = std::make_shared<motex::MorphCache>(cfg.morph_cache_bytes);
         Metrics metrics;
         Shutdown shutdown;
-        Sessions sessions(cfg.max_sessions, cfg.session_idle_timeout, cfg.retry_after);
+        Sessions sessions(cfg.max_sessions, cfg.session_idle_timeout, cfg.retry_after, cfg.max_sessions_per_client);
         JobQueue jobs(cfg.job_threads, log_line);
 
         WriterGate writers(cfg.max_active_writers);
@@ -153,6 +155,15 @@ int main(int argc, char** argv) {
         svr.set_keep_alive_max_count(cfg.keep_alive_requests);
         svr.set_payload_max_length(cfg.max_upload_bytes);
         svr.set_tcp_nodelay(true);
+        ConnectionLimits limits;
+        limits.head.max_header_bytes = cfg.max_header_bytes;
+        limits.head.max_header_count = cfg.max_header_count;
+        limits.head.max_body_bytes = cfg.max_body_bytes;
+        limits.head.max_upload_bytes = cfg.max_upload_bytes;
+        limits.header_timeout = cfg.header_timeout;
+        limits.max_waiting = cfg.max_waiting_connections ? cfg.max_waiting_connections : std::max<size_t>(1, pool / 2);
+        svr.set_connection_limits(limits);
+        svr.set_log(log_line);
         api.install(svr);
 
         int port = cfg.port;

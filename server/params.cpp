@@ -1,4 +1,5 @@
 #include "server/params.h"
+#include "server/request_id.h"
 
 #include <charconv>
 #include <cmath>
@@ -108,6 +109,7 @@ double query_number_range(const httplib::Request& req, const std::string& name, 
 std::string error_body(const std::string& code, const std::string& message, const std::string& parameter) {
     nlohmann::json e = {{"code", code}, {"message", message}};
     if (!parameter.empty()) e["parameter"] = parameter;
+    if (!current_request_id().empty()) e["request_id"] = current_request_id();
     return nlohmann::json{{"error", e}}.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 

@@ -1,28 +1,9 @@
 #include "server/sessions.h"
 
-#include <random>
 
 #include "server/params.h"
 
 namespace motex::server {
-
-std::string random_hex(size_t bytes) {
-    static thread_local std::mt19937_64 rng([] {
-        std::random_device rd;
-        std::seed_seq seq{rd(), rd(), rd(), rd(), rd(), rd(), rd(), rd()};
-        return std::mt19937_64(seq);
-    }());
-    static const char* hex = "0123456789abcdef";
-    std::string out;
-    uint64_t v = 0;
-    for (size_t i = 0; i < bytes; ++i) {
-        if (i % 8 == 0) v = rng();
-        uint8_t b = uint8_t(v >> (8 * (i % 8)));
-        out += hex[b >> 4];
-        out += hex[b & 15];
-    }
-    return out;
-}
 
 SessionClaim::SessionClaim(std::shared_ptr<Session> s) : s_(std::move(s)) {
     bool expected = false;
@@ -35,8 +16,9 @@ SessionClaim::~SessionClaim() {
     s_->streaming = false;
 }
 
-Sessions::Sessions(size_t max_sessions, double idle_timeout_seconds, int retry_after)
+Sessions::Sessions(size_t max_sessions, double idle_timeout_seconds, int retry_after, size_t max_per_client)
     : max_(max_sessions),
+      max_per_client_(max_per_client),
       idle_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
           std::chrono::duration<double>(idle_timeout_seconds))),
       retry_after_(retry_after),
@@ -52,8 +34,19 @@ Sessions::~Sessions() {
 }
 
 std::shared_ptr<Session> Sessions::create(std::shared_ptr<Entry> entry, std::shared_ptr<MorphCache> cache,
-                                          uint64_t seed, const Cursor* cursor) {
+                                          uint64_t seed, const Cursor* cursor, const std::string& client) {
+    {
+        std::lock_guard lock(mutex_);   // checked before the player is built, again below
+        if (max_per_client_ && per_client_[client] >= max_per_client_) {
+            ApiError e(429, "too_many_sessions",
+                       "this client address holds " + std::to_string(max_per_client_) +
+                           " sessions (--max-sessions-per-client): delete some or let them expire");
+            e.retry_after = retry_after_;
+            throw e;
+        }
+    }
     auto s = std::make_shared<Session>();
+    s->client = client;
     s->entry = entry;
     s->seed = cursor ? cursor->seed : seed;
     s->player = cursor ? std::make_unique<Player>(entry->texture, std::move(cache), *cursor)
@@ -62,10 +55,17 @@ std::shared_ptr<Session> Sessions::create(std::shared_ptr<Entry> entry, std::sha
     std::lock_guard lock(mutex_);
     if (map_.size() >= max_)
         throw unavailable("too many sessions (" + std::to_string(max_) + ")", retry_after_);
+    if (max_per_client_ && per_client_[client] >= max_per_client_) {
+        ApiError e(429, "too_many_sessions",
+                   "this client address holds " + std::to_string(max_per_client_) + " sessions (--max-sessions-per-client)");
+        e.retry_after = retry_after_;
+        throw e;
+    }
     do {
         s->id = "s-" + random_hex(16);
     } while (map_.count(s->id));
     map_[s->id] = s;
+    ++per_client_[client];
     return s;
 }
 
@@ -84,6 +84,7 @@ bool Sessions::remove(const std::string& id) {
         auto it = map_.find(id);
         if (it == map_.end()) return false;
         s = it->second;
+        forget(*s);
         map_.erase(it);
     }
     s->closed = true;
@@ -104,6 +105,7 @@ size_t Sessions::sweep() {
             auto& s = it->second;
             if (!s->streaming && now - s->last_used.load() > idle_.count()) {
                 dropped.push_back(s);
+                forget(*s);
                 it = map_.erase(it);
             } else {
                 ++it;
@@ -112,6 +114,11 @@ size_t Sessions::sweep() {
     }
     for (auto& s : dropped) s->closed = true;
     return dropped.size();
+}
+
+void Sessions::forget(const Session& s) {
+    auto it = per_client_.find(s.client);
+    if (it != per_client_.end() && --it->second == 0) per_client_.erase(it);
 }
 
 void Sessions::reaper() {

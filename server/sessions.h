@@ -14,6 +14,7 @@
 
 #include "core/player.h"
 #include "server/library.h"
+#include "server/secure_random.h"
 
 namespace motex::server {
 
@@ -21,6 +22,7 @@ struct Session {
     std::string id;
     std::shared_ptr<Entry> entry;       // the texture version this session plays
     uint64_t seed = 0;
+    std::string client;                 // remote address that created it (per-client limit)
 
     std::mutex mutex;                   // guards player
     std::unique_ptr<Player> player;
@@ -48,12 +50,15 @@ private:
 
 class Sessions {
 public:
-    Sessions(size_t max_sessions, double idle_timeout_seconds, int retry_after);
+    // max_per_client: live sessions one client address may hold (0: no limit; over it 429), so
+    // one client cannot fill max_sessions and lock every other one out.
+    Sessions(size_t max_sessions, double idle_timeout_seconds, int retry_after, size_t max_per_client = 0);
     ~Sessions();
 
-    // Throws ApiError 503 when full; CursorError from Player for a bad cursor.
+    // Throws ApiError 503 when full, 429 when `client` holds its limit; CursorError from Player
+    // for a bad cursor. Ids are "s-" + 128 bits from getrandom (they act as capabilities).
     std::shared_ptr<Session> create(std::shared_ptr<Entry> entry, std::shared_ptr<MorphCache> cache, uint64_t seed,
-                                    const Cursor* cursor = nullptr);
+                                    const Cursor* cursor = nullptr, const std::string& client = {});
     std::shared_ptr<Session> get(const std::string& id);   // null if unknown; touches it
     bool remove(const std::string& id);
     size_t size() const;
@@ -61,7 +66,10 @@ public:
 
 private:
     void reaper();
+    void forget(const Session& s);   // mutex_ held
     size_t max_;
+    size_t max_per_client_;
+    std::map<std::string, size_t> per_client_;
     std::chrono::steady_clock::duration idle_;
     int retry_after_;
     mutable std::mutex mutex_;
@@ -71,6 +79,5 @@ private:
     std::thread reaper_;
 };
 
-std::string random_hex(size_t bytes);
 
 }  // namespace motex::server

@@ -50,8 +50,48 @@ bool SocketStream::is_readable() const {
 
 bool SocketStream::is_writable() const { return poll_socket(sock_, POLLOUT, write_timeout_ms_) > 0; }
 
+void SocketStream::push_head(std::string head, uint64_t body_cap, bool* over) {
+    head_left_ = head.size();
+    head.append(pending_, pending_off_, std::string::npos);
+    pending_ = std::move(head);
+    pending_off_ = 0;
+    body_left_ = body_cap;
+    over_ = over;
+}
+
 ssize_t SocketStream::read(char* ptr, size_t size) {
-    if (!has_buffered_input()) {
+    if (body_left_ != UINT64_MAX) {
+        // Head bytes are free; body bytes count against the cap.
+        const uint64_t allowed = head_left_ + body_left_;
+        if (allowed == 0) {
+            if (over_) *over_ = true;
+            return -1;
+        }
+        size = size_t(std::min<uint64_t>(size, allowed));
+    }
+    ssize_t n = read_raw(ptr, size);
+    if (n > 0) {
+        size_t body = size_t(n);
+        const size_t h = std::min(head_left_, body);
+        head_left_ -= h;
+        body -= h;
+        if (body_left_ != UINT64_MAX) body_left_ -= body;
+    }
+    return n;
+}
+
+ssize_t SocketStream::read_raw(char* ptr, size_t size) {
+    if (pending_off_ < pending_.size()) {
+        size_t n = std::min(size, pending_.size() - pending_off_);
+        std::memcpy(ptr, pending_.data() + pending_off_, n);
+        pending_off_ += n;
+        if (pending_off_ == pending_.size()) {
+            pending_.clear();
+            pending_off_ = 0;
+        }
+        return ssize_t(n);
+    }
+    if (!(off_ < len_)) {
         if (!is_readable()) return -1;
         if (size >= buf_.size()) return ::recv(sock_, ptr, size, 0);   // large reads bypass the buffer
         ssize_t n = ::recv(sock_, buf_.data(), buf_.size(), 0);

@@ -9,6 +9,10 @@
 #include <array>
 #include <chrono>
 #include <httplib.h>
+#include <string>
+#include <poll.h>
+
+#include "server/request_head.h"
 
 namespace motex::server {
 
@@ -24,9 +28,25 @@ public:
     void get_local_ip_and_port(std::string& ip, int& port) const override;
     socket_t socket() const override { return sock_; }
 
-    bool has_buffered_input() const { return off_ < len_; }
+    bool has_buffered_input() const { return !pending_.empty() || off_ < len_; }
+
+    // Reads until the end of a request head (server/request_head.h) into `head`, leaving what
+    // follows buffered. False if the peer closed, `max_bytes` passed, or `give_up()` said so
+    // (checked between waits of at most 250 ms); `too_large` tells the second case.
+    template <class GiveUp>
+    bool read_head(std::string& head, size_t max_bytes, bool& too_large, GiveUp give_up);
+    // Serves `head` before anything buffered (the checked, rewritten head for httplib), then at
+    // most `body_cap` more bytes for this request: a read past it fails and sets `over`.
+    void push_head(std::string head, uint64_t body_cap, bool* over);
 
 private:
+    ssize_t read_raw(char* ptr, size_t size);
+    std::string pending_;          // served first (a rewritten head)
+    size_t pending_off_ = 0;
+    size_t head_left_ = 0;         // bytes of pending_ that are head, not body
+    uint64_t body_left_ = UINT64_MAX;
+    bool* over_ = nullptr;
+
     int sock_;
     int read_timeout_ms_;
     int write_timeout_ms_;
@@ -37,5 +57,44 @@ private:
 
 // poll() for `events` on `sock` for up to `timeout_ms`, retrying on EINTR: > 0 ready, 0 timed out.
 int poll_socket(int sock, short events, int timeout_ms);
+
+template <class GiveUp>
+bool SocketStream::read_head(std::string& head, size_t max_bytes, bool& too_large, GiveUp give_up) {
+    head.clear();
+    too_large = false;
+    for (;;) {
+        // Whatever is buffered first, then the socket (never reading past what is needed twice).
+        if (!has_buffered_input()) {
+            for (;;) {
+                if (give_up()) return false;
+                int r = poll_socket(sock_, POLLIN, 250);
+                if (r < 0) return false;
+                if (r > 0) break;
+            }
+        }
+        char chunk[4096];
+        ssize_t n = read_raw(chunk, sizeof chunk);
+        if (n <= 0) return false;
+        const size_t scan_from = head.size() > 3 ? head.size() - 3 : 0;
+        head.append(chunk, size_t(n));
+        size_t end = find_head_end(std::string_view(head).substr(scan_from));
+        if (end != std::string_view::npos) {
+            end += scan_from;
+            // Bytes past the head go back in front of the buffer.
+            std::string rest = head.substr(end);
+            rest.append(pending_, pending_off_, std::string::npos);
+            pending_ = std::move(rest);
+            pending_off_ = 0;
+            head.resize(end);
+            if (head.size() > max_bytes) too_large = true;
+            return !too_large;
+        }
+        if (head.size() > max_bytes) {
+            too_large = true;
+            return false;
+        }
+    }
+}
+
 
 }  // namespace motex::server

@@ -4,6 +4,7 @@
 // per test binary) and a stream reader over httplib::Client with proto/stream.h's decoder.
 #pragma once
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <fcntl.h>
@@ -65,7 +66,12 @@ public:
         log_file_ = library.parent_path() / ("motexd-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".log");
         fs::remove(port_file_);
         std::vector<std::string> argv_s = {binary("motexd").string(), "--library", library.string(), "--port", "0",
-                                           "--port-file", port_file_.string(), "--threads", "400"};
+                                           "--port-file", port_file_.string()};
+        // 400 threads unless the test sets its own.
+        if (std::find(args.begin(), args.end(), "--threads") == args.end()) {
+            argv_s.push_back("--threads");
+            argv_s.push_back("400");
+        }
         for (auto& a : args) argv_s.push_back(a);
         pid_ = ::fork();
         REQUIRE(pid_ >= 0);
