@@ -50,7 +50,7 @@ struct Config {
     size_t max_waiting_connections = 0;     // idle / head-sending connections before the oldest are
                                             // closed after 1 s (0: threads / 2)
     size_t max_ranges = 16;                 // range-specs in one Range header (more: ignored, 200)
-    size_t max_sessions_per_client = 100;   // live sessions per client address (0: no limit)
+    size_t max_sessions_per_client = 1000;  // live sessions per client address (0: no limit)
     size_t max_glb_bytes = size_t(32) << 20;   // positions of a frames?format=glb answer (over: 413)
 };
 
