@@ -46,7 +46,7 @@ spaces() { head -c "$1" /dev/zero | tr '\0' ' '; }
 t_pc2() { get "$(frames 'n=10000&format=pc2')"; }
 t_stream() { get "$(frames 'n=10000')"; }
 t_glb() { get "$(frames 'n=10000&format=glb')"; }
-t_glb_small() { get "$(frames 'n=300&format=glb')"; }
+t_glb_small() { get "$(frames 'n=120&format=glb')"; }
 t_ranges390() { get -H "Range: $(ranges bytes= 1000 389000)" "$(frames 'n=10000')"; }
 t_ranges16() { get -H "Range: $(ranges bytes= 100000 1500000)" "$(frames 'n=10000')"; }
 t_chunked() {
@@ -62,7 +62,7 @@ echo "|---|---|---|---|---|---|"
 run "frames n=10000 format=pc2" t_pc2
 run "frames n=10000 format=stream" t_stream
 run "frames n=10000 format=glb" t_glb
-run "frames n=300 format=glb" t_glb_small
+run "frames n=120 format=glb" t_glb_small
 run "390 one-byte ranges of n=10000" t_ranges390
 run "16 one-byte ranges of n=10000" t_ranges16
 run "200 MB chunked POST /v1/sessions" t_chunked

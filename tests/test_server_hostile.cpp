@@ -221,7 +221,7 @@ TEST_CASE("hostile: frames?format=pc2 streams in bounded memory; glb is capped")
 
     auto glb = c.Get("/v1/textures/flag/frames?n=10000&format=glb");
     REQUIRE(glb);
-    if (10000 * v * 12 > (uint64_t(32) << 20)) {
+    if (10000 * v * 12 > (uint64_t(12) << 20)) {
         check_error(glb, 413, "n");
     }
     auto glb_small = c.Get("/v1/textures/flag/frames?n=10&format=glb");
