@@ -397,3 +397,23 @@ TEST_CASE("hostile: without a seed, each request draws one and reports it") {
     CHECK(json::parse(s1->body)["seed"] != json::parse(s2->body)["seed"]);
     CHECK(s1->get_header_value("X-Motex-Seed") == json::parse(s1->body)["seed"]);
 }
+
+TEST_CASE("hostile: pipelined requests and bodies survive the head rewrite") {
+    Fixture fx;
+    Motexd d(fx.lib);
+    RawConn conn(d.port());
+    const std::string body = R"({"texture":"flag","seed":4})";
+    // A POST with a body, a chunked POST and a GET in one write; the last one closes.
+    conn.send("POST /v1/sessions HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: " +
+              std::to_string(body.size()) + "\r\n\r\n" + body +
+              "POST /v1/sessions HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+              "Transfer-Encoding: chunked\r\n\r\n" + "5\r\n{\"tex\r\n" + "16\r\nture\":\"flag\",\"seed\":5}\r\n0\r\n\r\n" +
+              "GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+    std::string raw = conn.read_all();
+    size_t created = 0;
+    for (size_t p = raw.find("HTTP/1.1 201"); p != std::string::npos; p = raw.find("HTTP/1.1 201", p + 1)) ++created;
+    CHECK(created == 2);
+    CHECK(raw.find("\"seed\":\"4\"") != std::string::npos);
+    CHECK(raw.find("\"seed\":\"5\"") != std::string::npos);
+    CHECK(raw.find("{\"status\":\"ok\"}") != std::string::npos);
+}
