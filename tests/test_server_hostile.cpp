@@ -7,6 +7,9 @@
 #include <set>
 #include <thread>
 
+#include "core/io/pc2.h"
+#include "core/morph_cache.h"
+#include "core/player.h"
 #include "tests/raw_http.h"
 #include "tests/server_harness.h"
 
@@ -201,6 +204,18 @@ TEST_CASE("hostile: frames?format=pc2 streams in bounded memory; glb is capped")
     int32_t samples = 0;
     std::memcpy(&samples, small->body.data() + 28, 4);
     CHECK(samples == 20);
+    {   // The bytes pc2_bytes() gives for what a local Player plays with the same seed.
+        Player player(tex, std::make_shared<MorphCache>(size_t(64) << 20), uint64_t(3));
+        MeshSequence seq;
+        seq.vertex_count = tex->vertex_count();
+        seq.frame_count = 20;
+        for (int i = 0; i < 20; ++i) {
+            const float* p = player.next().positions;
+            seq.positions.insert(seq.positions.end(), p, p + v * 3);
+        }
+        auto want = pc2_bytes(seq);
+        CHECK(small->body == std::string(want.begin(), want.end()));
+    }
     // The same seed plays the same frames; a range is a slice of the whole.
     CHECK(c.Get("/v1/textures/flag/frames?n=20&format=pc2&seed=3")->body == small->body);
     auto part = c.Get("/v1/textures/flag/frames?n=20&format=pc2&seed=3", {{"Range", "bytes=100-5099"}});
