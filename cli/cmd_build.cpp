@@ -62,7 +62,7 @@ void add_build(CLI::App& app) {
         const auto t0 = std::chrono::steady_clock::now();
         ProgressBar bar(!o->quiet);
         bar.update("load", 0, 1);
-        MeshSequence seq = load_animation(o->input, LoadOptions{o->fps, o->topology});
+        MeshSequence seq = load_animation(o->input, LoadOptions{o->fps, o->topology, LoadLimits{}});
         MtexContents contents = build_texture(seq, o->params, [&](std::string_view s, double d, double t) {
             return bar.update(s, d, t);
         });

@@ -1,7 +1,15 @@
 #include "core/cursor.h"
 
+#include <cerrno>
+
 #include <cstring>
-#include <xxhash.h>
+#include <fstream>
+#include <iterator>
+#include <mutex>
+#include <openssl/crypto.h>
+#include <openssl/evp.h>
+#include <openssl/hmac.h>
+#include <sys/random.h>
 
 namespace motex {
 
@@ -9,8 +17,25 @@ namespace {
 
 constexpr uint8_t kCursorVersion = 1;
 constexpr size_t kBody = 1 + 1 + 2 + 8 + 8 + 8 + 4 + 4 + 2 + 4 + 4 + 2 + 1;   // fields below
-constexpr size_t kSize = kBody + 4;                                              // + checksum
-constexpr uint32_t kChecksumSeed = 0x6d6f7478;   // "motx"
+constexpr size_t kMac = 16;                                                      // HMAC-SHA256, truncated
+constexpr size_t kSize = kBody + kMac;
+constexpr char kDefaultKey[] = "motex cursor key: built-in, for local playback only";
+
+std::mutex key_mutex;
+std::string key_bytes = kDefaultKey;
+
+void mac(const uint8_t* body, uint8_t out[kMac]) {
+    std::string key;
+    {
+        std::lock_guard lock(key_mutex);
+        key = key_bytes;
+    }
+    unsigned char full[EVP_MAX_MD_SIZE];
+    unsigned int len = 0;
+    if (!HMAC(EVP_sha256(), key.data(), int(key.size()), body, kBody, full, &len) || len < kMac)
+        throw CursorError("cursor MAC failed (OpenSSL HMAC)");
+    std::memcpy(out, full, kMac);
+}
 constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_";
 
 struct Writer {
@@ -55,7 +80,7 @@ std::string encode_cursor(const Cursor& c) {
     w.put<uint32_t>(c.transition.landing);
     w.put<uint16_t>(c.transition.steps);
     w.put<uint8_t>(uint8_t(c.transition.kind));
-    w.put<uint32_t>(XXH32(buf, kBody, kChecksumSeed));
+    mac(buf, buf + kBody);
     std::string out;
     out.reserve((kSize * 4 + 2) / 3);
     for (size_t i = 0; i < kSize; i += 3) {
@@ -92,8 +117,10 @@ Cursor decode_cursor(std::string_view text) {
     Reader r{buf};
     Cursor c;
     uint8_t version = r.get<uint8_t>();
-    if (XXH32(buf, kBody, kChecksumSeed) != Reader{buf + kBody}.get<uint32_t>())
-        throw CursorError("cursor checksum mismatch (corrupted or forged)");
+    uint8_t expected[kMac];
+    mac(buf, expected);
+    if (CRYPTO_memcmp(expected, buf + kBody, kMac) != 0)
+        throw CursorError("cursor MAC mismatch (corrupted, forged, or made with another key)");
     if (version != kCursorVersion)
         throw CursorError("cursor version " + std::to_string(version) + " is not supported");
     c.flags = r.get<uint8_t>();
@@ -111,6 +138,43 @@ Cursor decode_cursor(std::string_view text) {
     if (kind > uint8_t(TransitionKind::Blend)) throw CursorError("cursor names an unknown transition kind");
     c.transition.kind = TransitionKind(kind);
     return c;
+}
+
+void set_cursor_key(std::string_view key) {
+    if (key.size() < kMinCursorKeyBytes)
+        throw std::invalid_argument("cursor key has " + std::to_string(key.size()) + " bytes, needs at least " +
+                                    std::to_string(kMinCursorKeyBytes));
+    std::lock_guard lock(key_mutex);
+    key_bytes = std::string(key);
+}
+
+std::string default_cursor_key() { return kDefaultKey; }
+
+std::string random_cursor_key() {
+    std::string key(32, '\0');
+    size_t got = 0;
+    while (got < key.size()) {
+        const ssize_t n = ::getrandom(key.data() + got, key.size() - got, 0);
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            throw std::runtime_error(std::string("getrandom failed: ") + std::strerror(errno));
+        }
+        got += size_t(n);
+    }
+    return key;
+}
+
+std::string read_cursor_key_file(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    if (!f) throw std::runtime_error("cannot read cursor key file " + path);
+    std::string key((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    while (!key.empty() && (key.back() == '\n' || key.back() == '\r' || key.back() == ' ' || key.back() == '\t'))
+        key.pop_back();
+    if (key.size() < kMinCursorKeyBytes)
+        throw std::runtime_error("cursor key file " + path + " holds " + std::to_string(key.size()) +
+                                 " bytes, needs at least " + std::to_string(kMinCursorKeyBytes) +
+                                 " (e.g. openssl rand -hex 32 > " + path + ")");
+    return key;
 }
 
 }  // namespace motex

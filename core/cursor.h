@@ -1,5 +1,6 @@
 // A cursor: everything needed to resume playback at one stream index exactly, on any process
-// holding the same texture version. ~60 characters of base64url, checksummed.
+// holding the same texture version. 87 characters of base64url, authenticated with a keyed MAC
+// (HMAC-SHA256, truncated to 128 bits) so that only a process holding the key can make one.
 #pragma once
 #include <cstdint>
 #include <stdexcept>
@@ -36,9 +37,20 @@ struct Cursor {
 };
 
 std::string encode_cursor(const Cursor& c);
-// Throws CursorError when the text is not a cursor (bad base64, size, checksum, version).
+// Throws CursorError when the text is not a cursor (bad base64, size, MAC, version).
 // Does not check it against a texture: Player does that.
 Cursor decode_cursor(std::string_view text);
+
+// The process-wide MAC key of encode_cursor / decode_cursor. Until set, a fixed built-in key
+// (what the `motex` CLI, which plays locally, uses): cursors a server makes with its own key
+// are rejected by a process with another. Set it before any thread encodes cursors.
+inline constexpr size_t kMinCursorKeyBytes = 16;
+void set_cursor_key(std::string_view key);          // throws std::invalid_argument if too short
+std::string default_cursor_key();                   // the built-in key
+std::string random_cursor_key();                    // 32 bytes from the OS (getrandom)
+// A key file's content without trailing whitespace (so `openssl rand -hex 32 > f` works).
+// Throws std::runtime_error naming the file if it cannot be read or is shorter than the minimum.
+std::string read_cursor_key_file(const std::string& path);
 
 class CursorError : public std::runtime_error {
 public:

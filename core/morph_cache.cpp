@@ -1,5 +1,8 @@
 #include "core/morph_cache.h"
 
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
 #include <future>
 
 #include "core/grid_codec.h"
@@ -24,11 +27,23 @@ size_t MorphGridFrames::bytes() const {
 
 struct MorphCache::Entry {
     std::shared_future<std::shared_ptr<const MorphFrames>> frames;
-    size_t bytes = 0;
+    size_t bytes = 0;      // once computed (0 while computing)
     uint64_t last_used = 0;
 };
 
-MorphCache::MorphCache(size_t max_bytes) : max_bytes_(max_bytes) {}
+MorphCache::MorphCache(size_t max_bytes, size_t max_computing, double wait_seconds)
+    : max_bytes_(max_bytes), max_computing_(std::max<size_t>(max_computing, 1)), wait_seconds_(wait_seconds) {}
+
+size_t MorphCache::estimate_bytes(const MotionTexture& texture, const Transition& t, bool grid) {
+    // A Draco frame (quantized, or lossless floats / int32) is at most the raw 12 bytes a
+    // vertex plus its header; positions are exact. In 128 bits: steps and vertices are untrusted.
+    using u128 = unsigned __int128;
+    const u128 frame = u128(texture.vertex_count()) * 12, draco = frame + 1024;
+    const u128 mid = t.steps > 0 ? t.steps - 1u : 0;
+    u128 b = sizeof(MorphFrames) + mid * (frame + draco);
+    if (grid && texture.has_grid()) b += mid * draco + u128(t.steps) * draco;
+    return b > u128(SIZE_MAX) ? SIZE_MAX : size_t(b);
+}
 
 namespace {
 
@@ -76,17 +91,65 @@ MorphGridFrames compute_grid(const MotionTexture& texture, const MorphFrames& m)
 
 }  // namespace
 
+void MorphCache::evict_locked(size_t need, const std::string& keep) {
+    // Least recently used finished entries first; players keep their own shared_ptr.
+    while (bytes_ + reserved_ + need > max_bytes_) {
+        auto victim = map_.end();
+        for (auto it = map_.begin(); it != map_.end(); ++it)
+            if (it->second->bytes > 0 && it->first != keep &&
+                (victim == map_.end() || it->second->last_used < victim->second->last_used))
+                victim = it;
+        if (victim == map_.end()) return;
+        bytes_ -= victim->second->bytes;
+        map_.erase(victim);
+    }
+}
+
+void MorphCache::admit(std::unique_lock<std::mutex>& lock, size_t bytes, const std::string& key) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_seconds_);
+    for (;;) {
+        if (computing_ < max_computing_) {
+            evict_locked(bytes, key);
+            if (bytes_ + reserved_ + bytes <= max_bytes_ || reserved_ == 0) break;   // else: in-flight work frees room
+        }
+        if (turn_.wait_until(lock, deadline) == std::cv_status::timeout)
+            throw MorphBusy("morph cache: " + std::to_string(computing_) + " transitions are being computed; try again");
+    }
+    ++computing_;
+    peak_ = std::max(peak_, computing_);
+    reserved_ += bytes;
+}
+
+void MorphCache::release(size_t bytes) {
+    --computing_;
+    reserved_ -= bytes;
+    turn_.notify_all();
+}
+
 void MorphCache::ensure_grid(const MotionTexture& texture, const MorphFrames& frames, const std::string& key) {
     if (!texture.has_grid() || frames.grid()) return;
     std::call_once(frames.grid_once_, [&] {
-        frames.grid_ = compute_grid(texture, frames);
+        const size_t need = estimate_bytes(texture, frames.transition, true) - estimate_bytes(texture, frames.transition, false);
+        {
+            std::unique_lock lock(mutex_);
+            admit(lock, need, key);   // throws: call_once lets a later request retry
+        }
+        try {
+            frames.grid_ = compute_grid(texture, frames);
+        } catch (...) {
+            std::lock_guard lock(mutex_);
+            release(need);
+            throw;
+        }
         // Published and accounted under the cache's lock, so that get()'s own accounting of a
         // fresh entry sees either both or neither.
         std::lock_guard lock(mutex_);
+        release(need);
         frames.grid_ready_.store(true, std::memory_order_release);
         if (auto it = map_.find(key); it != map_.end() && it->second->bytes > 0) {
             it->second->bytes += frames.grid_.bytes();
             bytes_ += frames.grid_.bytes();
+            evict_locked(0, key);
         }
     });
 }
@@ -97,9 +160,20 @@ std::shared_ptr<const MorphFrames> MorphCache::get(const MotionTexture& texture,
            std::to_string(int(t.kind));
     std::promise<std::shared_ptr<const MorphFrames>> promise;
     std::shared_ptr<Entry> entry;
+    const size_t need = estimate_bytes(texture, t, false);
     {
-        std::lock_guard lock(mutex_);
+        std::unique_lock lock(mutex_);
         auto it = map_.find(key);
+        if (it == map_.end()) {
+            const size_t whole = estimate_bytes(texture, t, grid);
+            if (whole > max_bytes_)
+                throw MorphTooLarge("transition " + std::to_string(t.from) + " -> " + std::to_string(t.landing) + " (" +
+                                    std::to_string(t.steps) + " steps) needs up to " + std::to_string(whole) +
+                                    " bytes, more than the morph cache's " + std::to_string(max_bytes_));
+            admit(lock, need, key);
+            it = map_.find(key);   // another request may have started it while we waited
+            if (it != map_.end()) release(need);
+        }
         if (it != map_.end()) {
             it->second->last_used = ++clock_;
             ++hits_;
@@ -125,27 +199,20 @@ std::shared_ptr<const MorphFrames> MorphCache::get(const MotionTexture& texture,
     } catch (...) {
         std::lock_guard lock(mutex_);
         map_.erase(key);
+        release(need);
         promise.set_exception(std::current_exception());
         throw;
     }
     promise.set_value(frames);
-    std::unique_lock lock(mutex_);
-    if (auto it = map_.find(key); it != map_.end()) {
-        it->second->bytes = frames->bytes() + (frames->grid() ? frames->grid()->bytes() : 0);
-        bytes_ += it->second->bytes;
+    {
+        std::lock_guard lock(mutex_);
+        release(need);
+        if (auto it = map_.find(key); it != map_.end()) {
+            it->second->bytes = frames->bytes() + (frames->grid() ? frames->grid()->bytes() : 0);
+            bytes_ += it->second->bytes;
+        }
+        evict_locked(0, key);
     }
-    // Evict least recently used finished entries; players keep their own shared_ptr.
-    while (bytes_ > max_bytes_ && map_.size() > 1) {
-        auto victim = map_.end();
-        for (auto it = map_.begin(); it != map_.end(); ++it)
-            if (it->second->bytes > 0 && it->first != key &&
-                (victim == map_.end() || it->second->last_used < victim->second->last_used))
-                victim = it;
-        if (victim == map_.end()) break;
-        bytes_ -= victim->second->bytes;
-        map_.erase(victim);
-    }
-    lock.unlock();
     if (grid) ensure_grid(texture, *frames, key);
     return frames;
 }
@@ -153,6 +220,11 @@ std::shared_ptr<const MorphFrames> MorphCache::get(const MotionTexture& texture,
 size_t MorphCache::bytes() const {
     std::lock_guard lock(mutex_);
     return bytes_;
+}
+
+size_t MorphCache::peak_computing() const {
+    std::lock_guard lock(mutex_);
+    return peak_;
 }
 
 size_t MorphCache::entries() const {

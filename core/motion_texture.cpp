@@ -13,7 +13,9 @@
 
 #include "core/content_hash.h"
 #include "core/error.h"
+#include "core/morph.h"
 #include "core/mtex_file.h"
+#include "core/playback_params.h"
 
 namespace motex {
 
@@ -68,6 +70,32 @@ struct Checker {
 };
 
 }  // namespace
+
+std::string transition_problem(const Transition& t, uint32_t frame_count, uint16_t max_steps) {
+    if (t.from >= frame_count || t.landing >= frame_count) return "frame out of range";
+    if (t.steps == 0) return "steps is 0";
+    if (t.steps > max_steps)
+        return "longer than the texture's playback.max_steps " + std::to_string(max_steps);
+    switch (t.kind) {
+        case TransitionKind::Cut:
+            if (t.steps != 1) return "a cut has exactly 1 step";
+            break;
+        case TransitionKind::Spline:
+            if (t.steps < 2) return "a spline needs at least 2 steps";
+            // Its end tangents read the neighbours of from and landing.
+            if (frame_count < 2) return "a spline needs a texture of at least 2 frames";
+            break;
+        case TransitionKind::Blend:
+            if (t.steps < 2) return "a blend needs at least 2 steps";
+            if (uint64_t(t.from) + t.steps - 1 >= frame_count) return "the blend runs past the last frame";
+            if (uint64_t(t.landing) + 1 < t.steps) return "the blend's landing is fewer than steps - 1 frames from the start";
+            break;
+        default: return "unknown kind";
+    }
+    FrameView src{nullptr, frame_count, 1};
+    if (!feasible(src, t)) return "not feasible";   // the same rule synthesize() relies on
+    return "";
+}
 
 MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string& source)
     : storage_(std::move(storage)), bytes_(storage_->bytes) {
@@ -164,11 +192,30 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
     const auto& fps = field("fps");
     if (!fps.is_number() || !std::isfinite(fps.get<double>()) || fps.get<double>() <= 0)
         ck.fail(meta.offset, "META \"fps\" must be a positive number");
+    if (fps.get<double>() > kMaxTextureFps) ck.fail(meta.offset, "META \"fps\" is above " + std::to_string(int(kMaxTextureFps)));
     fps_ = fps.get<float>();
+    // Fields that drive work at playback: limits of on-demand planning, Draco settings.
+    if (const std::string e = playback_error(metadata_); !e.empty()) ck.fail(meta.offset, "META " + e);
+    if (auto d = metadata_.find("draco"); d != metadata_.end()) {
+        const auto small_int = [&](const char* key, int lo, int hi) {
+            auto v = d->find(key);
+            if (v != d->end() && (!v->is_number_integer() || v->get<int64_t>() < lo || v->get<int64_t>() > hi))
+                ck.fail(meta.offset, std::string("META \"draco.") + key + "\" must be an integer in [" +
+                                         std::to_string(lo) + ", " + std::to_string(hi) + "]");
+        };
+        if (!d->is_object()) ck.fail(meta.offset, "META \"draco\" must be an object");
+        small_int("quantization_bits", 0, 30);
+        small_int("speed", 0, 10);
+    }
+    const uint16_t max_steps = playback_params(metadata_).limits.max_steps;
     (void)field("params");
     (void)field("stats");
     frame_count_ = count_field("frame_count");
     vertex_count_ = count_field("vertex_count");
+    // The builder's minimum: playback reads a frame's neighbours (spline tangents, the on-demand
+    // morph out of a dead end), so a one-frame image would read past its data.
+    if (frame_count_ < 2)
+        ck.fail(meta.offset, "META \"frame_count\" is " + std::to_string(frame_count_) + ": a texture needs at least 2 frames");
     const u128 F = frame_count_, V = vertex_count_;
 
     // Sizes.
@@ -214,6 +261,12 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
         if (t.steps == 0) ck.fail(at + 8, which + ": steps is 0");
         if (uint8_t(t.kind) > uint8_t(TransitionKind::Blend))
             ck.fail(at + 10, which + ": unknown kind " + std::to_string(unsigned(t.kind)));
+        // Playback synthesizes these frames: they must exist for this texture (see feasible).
+        if (const std::string why = transition_problem(t, frame_count_, max_steps); !why.empty())
+            ck.fail(at + 8, which + " (" + std::to_string(t.from) + " -> " + std::to_string(t.landing) + ", " +
+                                std::to_string(t.steps) + " steps, " + to_string(t.kind) + "): " + why);
+        if (!std::isfinite(t.weight) || t.weight < 0)
+            ck.fail(at + 16, which + ": weight must be a finite number >= 0");
         if (i > 0) {
             const Transition& p = transitions_[i - 1];
             if (t.from < p.from || (t.from == p.from && t.landing < p.landing))

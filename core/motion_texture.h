@@ -14,6 +14,14 @@
 
 namespace motex {
 
+// Largest META "fps" a texture may declare (pacing divides by it).
+inline constexpr double kMaxTextureFps = 10000;
+
+// Why `t` cannot be played on a texture of `frame_count` frames whose playback.max_steps is
+// `max_steps` ("" when it can): the frames synthesize() reads must exist. open() checks every
+// TRNS record with it, Player every transition a cursor names.
+std::string transition_problem(const Transition& t, uint32_t frame_count, uint16_t max_steps);
+
 class MotionTexture {
 public:
     // Maps a .mtex file and validates it (magic, version, sizes, content hash, record ranges).

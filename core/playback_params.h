@@ -1,12 +1,19 @@
 // What playback needs from a texture's build: how often to take a transition and the limits
 // on-demand transitions are planned with. Stored in the .mtex metadata under "playback".
+// A .mtex is untrusted input: MotionTexture::open rejects a "playback" block outside the
+// builder's ranges (playback_error), and playback_params clamps to them whatever it reads.
 #pragma once
+#include <cstdint>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "core/morph.h"
 #include "core/motion_texture.h"
 
 namespace motex {
+
+// The builder's range of transition lengths (morph_limits clamps --max-steps to it).
+inline constexpr uint16_t kMaxTransitionSteps = 1000;
 
 struct PlaybackParams {
     TransitionMode mode = TransitionMode::Auto;
@@ -15,7 +22,11 @@ struct PlaybackParams {
 };
 
 nlohmann::json to_json(const PlaybackParams& p);
+// Never throws: missing or wrong-typed fields take their defaults, numbers are clamped to the
+// builder's ranges (max_steps 1..1000, leave_probability 0..1, limits finite and >= 0).
 PlaybackParams playback_params(const nlohmann::json& metadata);
 inline PlaybackParams playback_params(const MotionTexture& t) { return playback_params(t.metadata()); }
+// Why META's "playback" block is not one the builder could have written ("" when it is, or absent).
+std::string playback_error(const nlohmann::json& metadata);
 
 }  // namespace motex

@@ -1,6 +1,7 @@
 #include "core/player.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/error.h"
 #include "core/morph.h"
@@ -38,9 +39,22 @@ uint32_t start_frame(const MotionTexture& tex, uint64_t seed) {
 }  // namespace
 
 namespace {
+// Planning measures every length up to max_steps in both kinds, ~3 x steps^2 x vertices float
+// operations, under the session's lock: a texture's limits (untrusted, like the file) must not
+// make one request cost seconds. Lengths are capped so a plan stays within this budget
+// (~0.2 s; horse-gallop's 8,431 vertices keep 89 steps, far above the default 64).
+constexpr double kPlanBudget = 2e8;
+
+uint16_t on_demand_max_steps(const MotionTexture& texture, const PlaybackParams& p) {
+    const double cap = std::sqrt(kPlanBudget / (3.0 * std::max<uint32_t>(texture.vertex_count(), 1)));
+    return uint16_t(std::clamp<double>(std::min<double>(p.limits.max_steps, cap), 1, kMaxTransitionSteps));
+}
+
 Transition plan_on_demand(const MotionTexture& texture, const PlaybackParams& p, uint32_t from, uint32_t target) {
     FrameView src{texture.positions().data(), texture.frame_count(), texture.vertex_count()};
-    return plan_to(src, from, target, p.mode, p.limits).transition;
+    MorphLimits limits = p.limits;
+    limits.max_steps = on_demand_max_steps(texture, p);
+    return plan_to(src, from, target, p.mode, limits).transition;
 }
 }  // namespace
 
@@ -70,8 +84,11 @@ Player::Player(std::shared_ptr<const MotionTexture> texture, std::shared_ptr<Mor
         return;
     }
     const Transition& t = c.transition;
-    FrameView src{tex.positions().data(), n, tex.vertex_count()};
-    if (!feasible(src, t) || t.steps > 1000) throw CursorError("cursor names an invalid transition");
+    // Its frames are synthesized on resume: only what this texture could have planned itself
+    // (graph transitions exist in TRNS, below; on-demand ones within the planning cap).
+    const uint16_t max_steps = (c.flags & kCursorOnDemand) ? on_demand_max_steps(tex, params_) : params_.limits.max_steps;
+    if (const std::string why = transition_problem(t, n, max_steps); !why.empty())
+        throw CursorError("cursor names an invalid transition: " + why);
     if (c.step >= t.steps) throw CursorError("cursor step out of range");
     if (c.step == 0 && c.frame != t.landing) throw CursorError("cursor landing does not match its transition");
     if (c.flags & kCursorOnDemand) {

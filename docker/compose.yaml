@@ -10,6 +10,8 @@
 # need the token in secrets/motex_token; create it: `openssl rand -hex 32 > docker/secrets/motex_token`).
 # Without a token, writes are disabled (403) and the library is whatever is in the volume
 # (the first replica builds the demo textures flag and tree into it).
+# Cursors are MACed with the key in secrets/motex_cursor_key, shared by the replicas so a client
+# resumes on any of them: `openssl rand -hex 32 > docker/secrets/motex_cursor_key`.
 name: motex
 
 x-motexd: &motexd
@@ -22,8 +24,10 @@ x-motexd: &motexd
     - library:/library
   secrets:
     - motex_token
+    - motex_cursor_key
   environment: &motexd-env
     MOTEXD_TOKEN_FILE: /run/secrets/motex_token
+    MOTEXD_CURSOR_KEY_FILE: /run/secrets/motex_cursor_key   # the same on every replica: cursors resume anywhere
     MOTEXD_THREADS: "1100"          # every stream holds a thread: threads >= max streams + 64
     MOTEXD_MAX_STREAMS: "1000"
     MOTEXD_MAX_SESSIONS: "10000"
@@ -91,3 +95,5 @@ volumes:
 secrets:
   motex_token:
     file: ./secrets/motex_token
+  motex_cursor_key:                 # openssl rand -hex 32 > docker/secrets/motex_cursor_key
+    file: ./secrets/motex_cursor_key

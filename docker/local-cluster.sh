@@ -70,12 +70,15 @@ cmd_start() {
     library=$(cd "$library" && pwd)
     echo "$library" > "$STATE/library.path"
     [[ -s "$STATE/token" ]] || head -c 24 /dev/urandom | od -An -tx1 | tr -d ' \n' > "$STATE/token"
+    # One cursor MAC key for all replicas: a cursor from one resumes on the others.
+    [[ -s "$STATE/cursor_key" ]] || head -c 32 /dev/urandom | od -An -tx1 | tr -d ' \n' > "$STATE/cursor_key"
     echo "$port" > "$STATE/port"
 
     for i in 1 2 3; do
         local p=$((port + i)) extra=()
         [[ $i == 1 ]] && extra=(--demo)   # the first replica seeds the shared library
         "$motexd" --library "$library" --host 127.0.0.1 --port "$p" --token-file "$STATE/token" \
+            --cursor-key-file "$STATE/cursor_key" \
             "${extra[@]}" >>"$STATE/motexd$i.log" 2>&1 &
         echo $! > "$STATE/motexd$i.pid"
         if [[ $i == 1 ]] && ! wait_ready "http://127.0.0.1:$p/readyz" 120; then

@@ -46,7 +46,7 @@ components:
     Cursor:
       name: cursor
       in: query
-      description: A cursor from a CURSOR/END message or `X-Motex-Cursor`; continues exactly at its next_index. Must be for the texture's current version.
+      description: A cursor from a CURSOR/END message or `X-Motex-Cursor`; continues exactly at its next_index. Must be for the texture's current version, and made by a motexd with the same cursor key (`--cursor-key-file`; cursors carry a MAC). Opaque; its length (87 characters today) may change.
       schema: {type: string}
     Fps:
       name: fps

@@ -15,6 +15,10 @@ void add_options(CLI::App& app, Config& c) {
         ->envname("MOTEXD_DEMO");
     app.add_option("--web-root", c.web_root, "Static viewer directory served at /")->envname("MOTEXD_WEB_ROOT");
     app.add_option("--port-file", c.port_file, "Write the bound port to this file")->envname("MOTEXD_PORT_FILE");
+    app.add_option("--cursor-key-file", c.cursor_key_file,
+                   "File holding the cursors' MAC key (>= 16 bytes), the same on every replica; "
+                   "without it a random key: cursors resume only on this process")
+        ->envname("MOTEXD_CURSOR_KEY_FILE");
 
     app.add_option("--max-frames", c.max_frames, "Max n of a frames request")
         ->envname("MOTEXD_MAX_FRAMES")->check(CLI::PositiveNumber)->capture_default_str();
@@ -28,6 +32,15 @@ void add_options(CLI::App& app, Config& c) {
         ->envname("MOTEXD_MAX_STREAMS")->capture_default_str();
     app.add_option("--max-upload-bytes", c.max_upload_bytes, "Max upload body size")
         ->envname("MOTEXD_MAX_UPLOAD_BYTES")->capture_default_str();
+    app.add_option("--max-upload-frames", c.max_upload_frames, "Max frames an upload may build")
+        ->envname("MOTEXD_MAX_UPLOAD_FRAMES")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--max-upload-vertices", c.max_upload_vertices, "Max vertices of an upload's mesh")
+        ->envname("MOTEXD_MAX_UPLOAD_VERTICES")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--max-upload-seconds", c.max_upload_seconds, "Max duration of an upload's animation, seconds")
+        ->envname("MOTEXD_MAX_UPLOAD_SECONDS")->check(CLI::PositiveNumber)->capture_default_str();
+    app.add_option("--max-upload-output-bytes", c.max_upload_output_bytes,
+                   "Max bytes of an upload's sampled positions (frames x vertices x 12)")
+        ->envname("MOTEXD_MAX_UPLOAD_OUTPUT_BYTES")->check(CLI::PositiveNumber)->capture_default_str();
     app.add_option("--session-idle-timeout", c.session_idle_timeout, "Seconds before an idle session expires")
         ->envname("MOTEXD_SESSION_IDLE_TIMEOUT")->check(CLI::PositiveNumber)->capture_default_str();
     app.add_option("--threads", c.threads, "HTTP worker threads (each stream holds one)")

@@ -18,6 +18,7 @@ struct Config {
     bool demo = false;             // build flag.mtex / tree.mtex into the library if missing
     std::string web_root;          // static viewer; empty: MOTEX_WEB_ROOT / <exe>/../web/dist / source tree
     std::string port_file;         // write the bound port here (for --port 0)
+    std::string cursor_key_file;   // MAC key of cursors, shared by replicas; empty: a random key per process
 
     // Limits.
     int64_t max_frames = 10000;             // n of frames?n=N
@@ -26,6 +27,11 @@ struct Config {
     size_t max_sessions = 10000;
     size_t max_streams = 2000;              // concurrent stream responses (live + frames)
     size_t max_upload_bytes = size_t(512) << 20;
+    // What one upload may build (checked before the loader allocates; core/io/load_limits.h).
+    uint64_t max_upload_frames = 5000;
+    uint64_t max_upload_vertices = 1000000;
+    double max_upload_seconds = 600;
+    uint64_t max_upload_output_bytes = uint64_t(1) << 30;   // sampled positions, frames x vertices x 12
     double session_idle_timeout = 300;      // seconds
     size_t threads = 1100;                  // HTTP worker pool: every stream holds one thread
                                             // (streams are capped below this so plain requests keep threads)

@@ -817,7 +817,12 @@ void HttpApi::install(httplib::Server& svr) {
             body.clear();
             body.shrink_to_fit();
             int build_threads = d_.config.build_threads;
-            auto job = d_.jobs.submit(tid, [this, tid, work, input, fps, build_threads](Job& jb) {
+            LoadLimits limits;   // what one upload may make the builder allocate (--max-upload-*)
+            limits.max_frames = d_.config.max_upload_frames;
+            limits.max_vertices = d_.config.max_upload_vertices;
+            limits.max_seconds = d_.config.max_upload_seconds;
+            limits.max_output_bytes = d_.config.max_upload_output_bytes;
+            auto job = d_.jobs.submit(tid, [this, tid, work, input, fps, build_threads, limits](Job& jb) {
                 struct Cleanup {
                     fs::path p;
                     ~Cleanup() {
@@ -828,7 +833,14 @@ void HttpApi::install(httplib::Server& svr) {
                 jb.set_stage("load", 0);
                 LoadOptions opts;
                 opts.fps = float(fps);
-                MeshSequence seq = load_animation(input.string(), opts);
+                opts.limits = limits;   // a .glb's external buffers: only files in `work`
+                MeshSequence seq;
+                try {
+                    seq = load_animation(input.string(), opts);
+                } catch (const InputError& e) {
+                    // Name the file as uploaded (relative to the upload), not where it was unpacked.
+                    throw InputError(fs::path(e.file()).lexically_relative(work).string(), e.location(), e.message());
+                }
                 if (seq.name.empty()) seq.name = tid;
                 jb.set_stage("build", 0.05);
                 BuildParams params;

@@ -20,6 +20,7 @@
 #include <sys/socket.h>
 #include <thread>
 
+#include "core/cursor.h"
 #include "core/morph_cache.h"
 #include "server/config.h"
 #include "server/http_api.h"
@@ -126,6 +127,19 @@ int main(int argc, char** argv) {
             token = t;
         } else {
             log_line("no --token-file: write endpoints are disabled");
+        }
+
+        // Cursors are MACed: replicas that resume each other's cursors share the key file.
+        if (!cfg.cursor_key_file.empty()) {
+            try {
+                motex::set_cursor_key(motex::read_cursor_key_file(cfg.cursor_key_file));
+            } catch (const std::exception& e) {
+                std::cerr << "motexd: --cursor-key-file: " << e.what() << "\n";
+                return 2;
+            }
+        } else {
+            motex::set_cursor_key(motex::random_cursor_key());
+            log_line("no --cursor-key-file: random cursor key; cursors will not resume on other replicas");
         }
 
         Library library(dir, log_line);

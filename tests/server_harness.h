@@ -3,6 +3,7 @@
 // Header-only so tests/CMakeLists.txt needs no change. Plus helpers: demo textures (built once
 // per test binary) and a stream reader over httplib::Client with proto/stream.h's decoder.
 #pragma once
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <csignal>
@@ -24,6 +25,7 @@
 #include <vector>
 
 #include "core/build.h"
+#include "core/cursor.h"
 #include "core/demo.h"
 #include "core/mtex_file.h"
 #include "proto/stream.h"
@@ -67,6 +69,14 @@ public:
         std::vector<std::string> argv_s = {binary("motexd").string(), "--library", library.string(), "--port", "0",
                                            "--port-file", port_file_.string(), "--threads", "400"};
         for (auto& a : args) argv_s.push_back(a);
+        // Every motexd of a test shares the built-in cursor key (what this process encodes with),
+        // as replicas share a key file, unless the test passes its own.
+        if (std::find(args.begin(), args.end(), "--cursor-key-file") == args.end()) {
+            const fs::path key = library.parent_path() / ("cursor-key-" + std::to_string(::getpid()));
+            std::ofstream(key, std::ios::binary | std::ios::trunc) << default_cursor_key();
+            argv_s.push_back("--cursor-key-file");
+            argv_s.push_back(key.string());
+        }
         pid_ = ::fork();
         REQUIRE(pid_ >= 0);
         if (pid_ == 0) {

@@ -1,6 +1,10 @@
 #include <catch2/catch.hpp>
 
+#include <filesystem>
+#include <fstream>
+
 #include "core/cursor.h"
+#include "tests/test_support.h"
 
 using namespace motex;
 
@@ -24,7 +28,7 @@ static Cursor sample() {
 TEST_CASE("cursor round-trips every field") {
     Cursor c = sample();
     std::string text = encode_cursor(c);
-    CHECK(text.size() < 80);
+    CHECK(text.size() == 87);   // 49 bytes of state + a 16-byte MAC
     CHECK(text.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_") == std::string::npos);
     CHECK(decode_cursor(text) == c);
     Cursor d;
@@ -47,4 +51,47 @@ TEST_CASE("cursor rejects truncation, padding, garbage and every single-characte
         INFO("position " << i);
         CHECK_THROWS_AS(decode_cursor(forged), CursorError);
     }
+}
+
+namespace {
+// Restores the built-in key when a test that changes it ends.
+struct KeyGuard {
+    ~KeyGuard() { set_cursor_key(default_cursor_key()); }
+};
+}  // namespace
+
+TEST_CASE("cursor: a cursor made with another key is rejected, one made with the same key resumes") {
+    KeyGuard guard;
+    const Cursor c = sample();
+    set_cursor_key("replica key A, shared by every replica");
+    const std::string a = encode_cursor(c);
+    CHECK(decode_cursor(a) == c);
+    set_cursor_key(random_cursor_key());
+    CHECK_THROWS_AS(decode_cursor(a), CursorError);
+    set_cursor_key("replica key A, shared by every replica");
+    CHECK(decode_cursor(a) == c);
+    set_cursor_key(default_cursor_key());
+    CHECK_THROWS_AS(decode_cursor(a), CursorError);   // the public built-in key cannot forge it
+}
+
+TEST_CASE("cursor: forging with the old public checksum no longer works") {
+    // The XXH32-checksummed format of earlier builds: a well-formed 71-character cursor.
+    CHECK_THROWS_AS(decode_cursor(std::string(71, 'A')), CursorError);
+    // Flipping a field and recomputing anything public cannot pass: every bit of the body is MACed.
+    const std::string text = encode_cursor(sample());
+    CHECK_THROWS_AS(decode_cursor(text.substr(0, 40) + (text[40] == 'A' ? 'B' : 'A') + text.substr(41)), CursorError);
+}
+
+TEST_CASE("cursor: keys are at least 16 bytes, key files are trimmed and checked") {
+    KeyGuard guard;
+    CHECK_THROWS_AS(set_cursor_key("short"), std::invalid_argument);
+    CHECK(random_cursor_key().size() == 32);
+    CHECK(random_cursor_key() != random_cursor_key());
+    test::TempDir dir("cursor-key");
+    const auto path = (dir / "key").string();
+    std::ofstream(path) << "0123456789abcdef0123456789abcdef\n";
+    CHECK(read_cursor_key_file(path) == "0123456789abcdef0123456789abcdef");
+    std::ofstream(path, std::ios::trunc) << "too short\n";
+    CHECK_THROWS_AS(read_cursor_key_file(path), std::runtime_error);
+    CHECK_THROWS_AS(read_cursor_key_file((dir / "missing").string()), std::runtime_error);
 }

@@ -3,6 +3,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/playback_params.h"
 #include "core/player.h"
 #include "tests/test_support.h"
 
@@ -112,6 +113,33 @@ TEST_CASE("invalid cursors are rejected") {
     bad = c;
     bad.pending = flag->frame_count() + 5;
     CHECK_THROWS_AS(Player(flag, cache, bad), CursorError);
+}
+
+TEST_CASE("cursors naming more work than this texture would plan are rejected") {
+    auto flag = test::demo_texture("flag");
+    auto cache = std::make_shared<MorphCache>();
+    Player p(flag, cache, 5);
+    for (int i = 0; i < 10; ++i) p.next();
+    uint32_t landing = flag->frame_count() / 2;
+    while (!flag->playable(landing)) ++landing;
+    Cursor bad = p.cursor();
+    bad.step = 1;
+    bad.flags = kCursorOnDemand;
+    bad.pending = kNoFrame;
+    // Feasible and <= 1000 steps: what a forged cursor could force before (~6 s of CPU each).
+    bad.transition = Transition{0, landing, 1000, TransitionKind::Spline};
+    CHECK_THROWS_AS(Player(flag, cache, bad), CursorError);
+    bad.transition.steps = uint16_t(playback_params(*flag).limits.max_steps + 1);
+    CHECK_THROWS_AS(Player(flag, cache, bad), CursorError);
+    // A blend whose landing window starts before frame 0 (read 2^32 frames away before).
+    bad.transition = Transition{0, 1, 4, TransitionKind::Blend};
+    CHECK_THROWS_AS(Player(flag, cache, bad), CursorError);
+    // What the planner itself makes resumes.
+    bad.transition = plan_on_demand(*flag, 0, landing);
+    if (bad.transition.steps > 1) {
+        Player ok(flag, cache, bad);
+        CHECK(ok.next().step == 1);
+    }
 }
 
 TEST_CASE("synthesized frames are computed once and shared through the cache") {

@@ -11,10 +11,13 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
+#include <iterator>
 #include <limits>
+#include <span>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/io/load_limits.h"
 #include "core/atomic_file.h"
 
 // libdraco.so exports its own, older tinygltf under the same symbol names and precedes
@@ -36,12 +39,6 @@ namespace {
 
 using tinygltf::Model;
 
-std::string lower_extension(const std::string& path) {
-    std::string ext = std::filesystem::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-    return ext;
-}
-
 std::string indexed(const char* array, size_t i) { return std::string(array) + "[" + std::to_string(i) + "]"; }
 
 // Textures are irrelevant to positions: skip decoding them.
@@ -49,19 +46,85 @@ bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, in
     return true;
 }
 
-Model load_model(const std::string& path) {
+// tinygltf's default file callbacks open any path a buffer's `uri` names (and expand it with
+// wordexp). These read only regular files inside one folder, after resolving symlinks and
+// "..": an upload cannot make the daemon read /etc/passwd into vertex positions.
+struct FolderAccess {
+    std::string root;      // canonical folder, "" when no external file may be read
+    std::string refused;   // the first path refused, for the error message
+};
+
+bool inside_folder(FolderAccess& a, const std::string& path) {
+    std::error_code ec;
+    const std::string p = std::filesystem::weakly_canonical(std::filesystem::path(path), ec).string();
+    const bool ok = !a.root.empty() && !ec && p.size() > a.root.size() &&
+                    p.compare(0, a.root.size(), a.root) == 0 && p[a.root.size()] == '/';
+    if (!ok && a.refused.empty()) a.refused = path;
+    return ok;
+}
+
+bool folder_file_exists(const std::string& path, void* user) {
+    std::error_code ec;
+    return inside_folder(*static_cast<FolderAccess*>(user), path) && std::filesystem::is_regular_file(path, ec);
+}
+
+std::string folder_expand(const std::string& path, void*) { return path; }   // never wordexp
+
+bool folder_read(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
+    if (!inside_folder(*static_cast<FolderAccess*>(user), path)) {
+        if (err) *err = "outside the glTF's folder";
+        return false;
+    }
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+        if (err) *err = "cannot open";
+        return false;
+    }
+    out->assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    return true;
+}
+
+bool folder_write(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+    if (err) *err = "writing is disabled";
+    return false;
+}
+
+// `folder`: where external buffers may be read from ("" : nowhere; data: URIs always work).
+Model load_model(std::span<const uint8_t> bytes, const std::string& file, const std::string& folder) {
+    if (bytes.size() > std::numeric_limits<unsigned int>::max())
+        throw InputError(file, "", "file is larger than 4 GiB");
+    FolderAccess access;
+    if (!folder.empty()) {
+        std::error_code ec;
+        access.root = std::filesystem::canonical(folder, ec).string();
+        if (ec) throw InputError(file, "", "cannot resolve its folder " + folder);
+    }
     tinygltf::TinyGLTF loader;
     loader.SetImageLoader(skip_image, nullptr);
+    loader.SetFsCallbacks(tinygltf::FsCallbacks{folder_file_exists, folder_expand, folder_read, folder_write, &access});
     Model model;
     std::string err, warn;
-    const bool ok = lower_extension(path) == ".glb" ? loader.LoadBinaryFromFile(&model, &err, &warn, path)
-                                                    : loader.LoadASCIIFromFile(&model, &err, &warn, path);
+    const bool glb = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
+    const bool ok = glb ? loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), access.root)
+                        : loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()),
+                                                     unsigned(bytes.size()), access.root);
+    if (!ok && !access.refused.empty())   // say only that it was refused: nothing about the file named
+        throw InputError(file, "buffers", "a buffer's uri names a file outside the glTF's folder (only files next to "
+                                          "the glTF, or data: URIs, are read)");
     while (!err.empty() && std::isspace((unsigned char)err.back())) err.pop_back();
-    if (!ok) throw InputError(path, "", "cannot load glTF: " + (err.empty() ? std::string("unknown error") : err));
+    if (!ok) throw InputError(file, "", "cannot load glTF: " + (err.empty() ? std::string("unknown error") : err));
     for (const std::string& ext : model.extensionsRequired)
         if (ext != "KHR_mesh_quantization")   // integer positions: read_accessor handles them
-            throw InputError(path, "extensionsRequired", "unsupported required extension " + ext);
+            throw InputError(file, "extensionsRequired", "unsupported required extension " + ext);
     return model;
+}
+
+std::vector<uint8_t> read_file_bytes(const std::string& path) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "", "not a readable file");
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path, "", std::string("cannot open: ") + std::strerror(errno));
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
 // One component at `p`, converted to a real number as glTF says (normalized integers map to
@@ -88,16 +151,18 @@ const unsigned char* view_bytes(const Model& m, int view, size_t offset, size_t 
     if (bv.buffer < 0 || size_t(bv.buffer) >= m.buffers.size())
         throw InputError(file, indexed("bufferViews", size_t(view)), "buffer " + std::to_string(bv.buffer) + " does not exist");
     const std::vector<unsigned char>& data = m.buffers[size_t(bv.buffer)].data;
-    if (bv.byteOffset + bv.byteLength > data.size())
+    if (bv.byteOffset > data.size() || bv.byteLength > data.size() - bv.byteOffset)
         throw InputError(file, indexed("bufferViews", size_t(view)), "extends past the end of its buffer");
-    if (offset + size > bv.byteLength)
+    if (offset > bv.byteLength || size > bv.byteLength - offset)
         throw InputError(file, where, "reads past the end of buffer view " + std::to_string(view));
     return data.data() + bv.byteOffset + offset;
 }
 
 // Accessor `index` as count x `components` numbers, sparse substitutions applied.
+// `max_count`: the most elements this accessor may have (checked before allocating: one
+// without a buffer view is all zeros, however large its count).
 template <class T>
-std::vector<T> read_accessor(const Model& m, int index, int components, const std::string& file) {
+std::vector<T> read_accessor(const Model& m, int index, int components, const std::string& file, uint64_t max_count) {
     if (index < 0 || size_t(index) >= m.accessors.size())
         throw InputError(file, "", "accessor " + std::to_string(index) + " does not exist");
     const tinygltf::Accessor& a = m.accessors[size_t(index)];
@@ -112,13 +177,19 @@ std::vector<T> read_accessor(const Model& m, int index, int components, const st
     const int csize = tinygltf::GetComponentSizeInBytes(uint32_t(ct));
 
     const size_t element = size_t(csize) * size_t(components);
-    std::vector<T> out(a.count * size_t(components), T(0));   // no buffer view: all zeros
-    if (a.bufferView >= 0 && a.count > 0) {
+    if (uint64_t(a.count) > max_count)
+        throw InputError(file, where, "count " + std::to_string(a.count) + " is above the limit of " + std::to_string(max_count));
+    const unsigned char* p = nullptr;
+    size_t stride = element;
+    if (a.bufferView >= 0 && a.count > 0) {   // bounds first: the data must exist before we allocate for it
         if (size_t(a.bufferView) >= m.bufferViews.size())
             throw InputError(file, where, "buffer view " + std::to_string(a.bufferView) + " does not exist");
         const size_t view_stride = m.bufferViews[size_t(a.bufferView)].byteStride;
-        const size_t stride = view_stride ? view_stride : element;
-        const unsigned char* p = view_bytes(m, a.bufferView, a.byteOffset, stride * (a.count - 1) + element, file, where);
+        stride = view_stride ? view_stride : element;
+        p = view_bytes(m, a.bufferView, a.byteOffset, stride * (a.count - 1) + element, file, where);
+    }
+    std::vector<T> out(a.count * size_t(components), T(0));   // no buffer view: all zeros
+    if (p) {
         for (size_t e = 0; e < a.count; ++e)
             for (int c = 0; c < components; ++c)
                 out[e * size_t(components) + size_t(c)] = T(component(p + e * stride + size_t(c) * size_t(csize), ct, a.normalized));
@@ -127,7 +198,7 @@ std::vector<T> read_accessor(const Model& m, int index, int components, const st
         const auto& s = a.sparse;
         const int it = s.indices.componentType;
         const int isize = tinygltf::GetComponentSizeInBytes(uint32_t(it));
-        if (s.count <= 0 || (it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+        if (s.count <= 0 || size_t(s.count) > a.count || (it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
                              it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT))
             throw InputError(file, where + ".sparse", "bad sparse count or index type");
         const unsigned char* idx = view_bytes(m, s.indices.bufferView, size_t(s.indices.byteOffset),
@@ -227,8 +298,9 @@ struct MorphSource {
     std::string name;   // the file's stem, like the other readers
 };
 
-MorphSource load_morph_source(const std::string& file) {
-    const Model m = load_model(file);
+MorphSource load_morph_source(std::span<const uint8_t> bytes, const std::string& file, const std::string& folder,
+                              const LoadLimits& limits) {
+    const Model m = load_model(bytes, file, folder);
     MorphSource src;
     src.name = std::filesystem::path(file).stem().string();
 
@@ -250,20 +322,25 @@ MorphSource load_morph_source(const std::string& file) {
 
     auto position = prim->attributes.find("POSITION");
     if (position == prim->attributes.end()) throw InputError(file, prim_where, "primitive has no POSITION");
-    src.base = read_accessor<float>(m, position->second, 3, file);
+    src.base = read_accessor<float>(m, position->second, 3, file, limits.max_vertices);
     const size_t vertices = src.base.size() / 3;
     if (vertices == 0) throw InputError(file, prim_where, "primitive has no vertices");
+    // Each target is a full copy of the positions: bound them together before reading them.
+    if (double(prim->targets.size()) * double(vertices) * 12 > double(limits.max_output_bytes))
+        throw InputError(file, prim_where, std::to_string(prim->targets.size()) + " morph targets of " +
+                                               std::to_string(vertices) + " vertices exceed the limit of " +
+                                               std::to_string(limits.max_output_bytes) + " bytes");
     for (const auto& target : prim->targets) {
         auto p = target.find("POSITION");
         src.targets.push_back(p == target.end() ? std::vector<float>(src.base.size(), 0.0f)
-                                                : read_accessor<float>(m, p->second, 3, file));
+                                                : read_accessor<float>(m, p->second, 3, file, limits.max_vertices));
         if (src.targets.back().size() != src.base.size())
             throw InputError(file, prim_where, "morph target " + std::to_string(src.targets.size() - 1) +
                                                    " has a different vertex count than POSITION");
     }
 
     if (prim->indices >= 0) {
-        std::vector<double> idx = read_accessor<double>(m, prim->indices, 1, file);
+        std::vector<double> idx = read_accessor<double>(m, prim->indices, 1, file, 12 * limits.max_vertices);
         if (m.accessors[size_t(prim->indices)].componentType == TINYGLTF_COMPONENT_TYPE_FLOAT ||
             m.accessors[size_t(prim->indices)].normalized)
             throw InputError(file, indexed("accessors", size_t(prim->indices)), "indices must be unsigned integers");
@@ -305,12 +382,16 @@ MorphSource load_morph_source(const std::string& file) {
     else if (sampler->interpolation == "STEP") track.kind = WeightTrack::Kind::Step;
     else if (sampler->interpolation == "CUBICSPLINE") track.kind = WeightTrack::Kind::Cubic;
     else throw InputError(file, sampler_where, "unknown interpolation " + sampler->interpolation);
-    track.times = read_accessor<float>(m, sampler->input, 1, file);
-    track.values = read_accessor<float>(m, sampler->output, 1, file);
+    // Keys: at most one per output frame and target (what write_glb writes) plus slack.
+    const uint64_t max_keys = limits.max_frames * 4 + limits.max_vertices;
+    track.times = read_accessor<float>(m, sampler->input, 1, file, max_keys);
+    track.values = read_accessor<float>(m, sampler->output, 1, file,
+                                        max_keys * 3 * std::max<uint64_t>(track.targets, 1));
     if (track.times.empty()) throw InputError(file, sampler_where, "animation has no keys");
     for (size_t k = 0; k < track.times.size(); ++k)
-        if (!std::isfinite(track.times[k]) || (k > 0 && track.times[k] < track.times[k - 1]))
-            throw InputError(file, indexed("accessors", size_t(sampler->input)), "key times must be finite and increasing");
+        if (!std::isfinite(track.times[k]) || track.times[k] < 0 || (k > 0 && track.times[k] < track.times[k - 1]))
+            throw InputError(file, indexed("accessors", size_t(sampler->input)),
+                             "key times must be finite, non-negative and increasing");
     const size_t per_key = track.targets * (track.kind == WeightTrack::Kind::Cubic ? 3 : 1);
     if (track.values.size() != track.times.size() * per_key)
         throw InputError(file, sampler_where,
@@ -389,19 +470,37 @@ void append_u32(std::vector<uint8_t>& out, uint32_t v) {
 
 }  // namespace
 
-MeshSequence read_gltf_morph(const std::string& path, float fps) {
+MeshSequence read_gltf_morph_bytes(std::span<const uint8_t> bytes, const std::string& name, const std::string& folder,
+                                   float fps, const LoadLimits& limits) {
     if (!(fps > 0) || !std::isfinite(fps)) throw UsageError("fps must be a positive number");
-    const MorphSource src = load_morph_source(path);
+    MorphSource src = load_morph_source(bytes, name, folder, limits);
     // Every k / fps up to the last key; the small margin keeps a last key stored as a rounded float.
-    const size_t frames = size_t(std::floor(double(src.track.times.back()) * fps + 1e-3)) + 1;
+    // Checked in double before any size_t conversion: a key at 3e38 s is not a frame count.
+    const double last = src.track.times.back();
+    const double frame_count = std::floor(last * fps + 1e-3) + 1;
+    check_load_limits(limits, frame_count, double(src.base.size() / 3), last, name, "animation");
+    const size_t frames = size_t(frame_count);
     std::vector<double> times(frames);
     for (size_t k = 0; k < frames; ++k) times[k] = double(float(k) / fps);   // as write_glb stores them
     return sample(src, times, fps);
 }
 
+MeshSequence read_gltf_morph(const std::string& path, float fps, const LoadLimits& limits) {
+    if (!(fps > 0) || !std::isfinite(fps)) throw UsageError("fps must be a positive number");
+    const std::vector<uint8_t> bytes = read_file_bytes(path);
+    return read_gltf_morph_bytes(bytes, path, std::filesystem::path(path).parent_path().empty()
+                                                  ? std::string(".")
+                                                  : std::filesystem::path(path).parent_path().string(),
+                                 fps, limits);
+}
+
 MeshSequence read_gltf_morph(const std::string& path, const std::vector<double>& times, float fps) {
     if (!(fps > 0) || !std::isfinite(fps)) throw UsageError("fps must be a positive number");
-    return sample(load_morph_source(path), times, fps);
+    const LoadLimits limits;
+    check_load_limits(limits, double(times.size()), 0, 0, path);
+    const std::vector<uint8_t> bytes = read_file_bytes(path);
+    const auto folder = std::filesystem::path(path).parent_path();
+    return sample(load_morph_source(bytes, path, folder.empty() ? "." : folder.string(), limits), times, fps);
 }
 
 std::vector<uint8_t> glb_bytes(const MeshSequence& seq) {

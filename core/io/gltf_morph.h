@@ -2,9 +2,11 @@
 // animation of its node's weights, sampled at `fps`, with the node's world transform applied.
 #pragma once
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
+#include "core/io/load_limits.h"
 #include "core/mesh_sequence.h"
 
 namespace motex {
@@ -15,7 +17,15 @@ namespace motex {
 // are not applied (the static transform is). Rejects with InputError: non-triangle primitives,
 // skinned meshes, required extensions other than KHR_mesh_quantization (e.g. Draco), malformed
 // accessors, samplers or node hierarchies. The sequence is named after the file's stem.
-MeshSequence read_gltf_morph(const std::string& path, float fps = 30.0f);
+// External buffers (`uri`) are read only from the file's own folder (no absolute paths, no
+// "..", no symlink out of it); data: URIs always. Sizes are checked against `limits` before
+// the allocations they drive.
+MeshSequence read_gltf_morph(const std::string& path, float fps = 30.0f, const LoadLimits& limits = {});
+// Same over bytes in memory (a .gltf's JSON or a GLB, told apart by the GLB magic); `name` is
+// used in errors and for the sequence name; external buffers are read only from inside
+// `folder` ("" : none at all). The entry point for fuzzing.
+MeshSequence read_gltf_morph_bytes(std::span<const uint8_t> bytes, const std::string& name, const std::string& folder,
+                                   float fps = 30.0f, const LoadLimits& limits = {});
 // Same, sampled at the given times (seconds); `fps` is stored in the result.
 MeshSequence read_gltf_morph(const std::string& path, const std::vector<double>& times, float fps);
 

@@ -2,6 +2,7 @@
 #pragma once
 #include <string>
 
+#include "core/io/load_limits.h"
 #include "core/mesh_sequence.h"
 
 namespace motex {
@@ -9,8 +10,12 @@ namespace motex {
 struct LoadOptions {
     float fps = 30.0f;          // frame rate of OBJ/PC2 input, sampling rate of glTF
     std::string topology;       // base OBJ for PC2 input
+    LoadLimits limits;          // checked before the big allocations (glTF) and after loading
 };
 
+// Throws InputError for bad input, including input beyond `options.limits` and coordinates
+// of magnitude above kMaxCoordinate (naming the frame and vertex). A glTF's external buffers
+// are read only from inside the glTF's own folder.
 MeshSequence load_animation(const std::string& input, const LoadOptions& options);
 
 // Writes by extension: .pc2, .glb, or otherwise a folder of OBJ frames.

@@ -17,6 +17,7 @@
 #include <tiny_obj_loader.h>
 
 #include "core/error.h"
+#include "core/io/load_limits.h"
 #include "core/io/natural_sort.h"
 
 namespace fs = std::filesystem;
@@ -70,8 +71,11 @@ std::string_view next_token(std::string_view& s) {
 
 // tinyobjloader reads "nan", "inf" and out-of-range numbers without complaint, and fills
 // missing coordinates with 0: check every `v` line ourselves so the error names the line.
-void check_vertex_lines(const std::string& text, const std::string& file) {
+// Returns the number of `v` lines.
+size_t check_vertex_lines(const std::string& text, const std::string& file) {
+    size_t count = 0;
     for_each_line(text, "v", [&](uint64_t line_no, std::string_view rest) {
+        ++count;
         for (int k = 0; k < 3; ++k) {
             std::string_view tok = next_token(rest);
             if (tok.empty()) throw InputError(file, InputError::at_line(line_no), "expected 3 coordinates");
@@ -83,6 +87,29 @@ void check_vertex_lines(const std::string& text, const std::string& file) {
                                  "non-finite coordinate '" + std::string(tok) + "'");
             if (ec != std::errc() || end != digits.data() + digits.size())
                 throw InputError(file, InputError::at_line(line_no), "bad number '" + std::string(tok) + "'");
+            if (std::abs(d) > kMaxCoordinate)
+                throw InputError(file, InputError::at_line(line_no),
+                                 "coordinate '" + std::string(tok) + "' is beyond +-1e15");
+        }
+    });
+    return count;
+}
+
+// tinyobjloader parses face indices with wrap-around ("f 1 2 99999999999999999999" becomes a
+// valid face): parse each vertex index ourselves, exactly, before it does.
+void check_face_lines(const std::string& text, const std::string& file, size_t vertex_count) {
+    for_each_line(text, "f", [&](uint64_t line_no, std::string_view rest) {
+        for (std::string_view tok = next_token(rest); !tok.empty(); tok = next_token(rest)) {
+            const std::string_view index = tok.substr(0, tok.find('/'));   // v, v/vt, v//vn, v/vt/vn
+            int64_t idx = 0;
+            auto [end, ec] = std::from_chars(index.data(), index.data() + index.size(), idx);
+            if (ec == std::errc::result_out_of_range || (ec == std::errc() && end == index.data() + index.size() &&
+                                                         (idx == 0 || (idx < 0 ? uint64_t(0) - uint64_t(idx) : uint64_t(idx)) > vertex_count)))
+                throw InputError(file, InputError::at_line(line_no),
+                                 "vertex index " + std::string(index) + " out of range (" +
+                                     std::to_string(vertex_count) + " vertices)");
+            if (ec != std::errc() || end != index.data() + index.size())
+                throw InputError(file, InputError::at_line(line_no), "bad vertex index '" + std::string(tok) + "'");
         }
     });
 }
@@ -116,9 +143,8 @@ std::string trimmed(std::string s) {
     return s;
 }
 
-ObjFrame parse_obj(const std::string& file) {
-    const std::string text = read_text_file(file);
-    check_vertex_lines(text, file);
+ObjFrame parse_obj_text(const std::string& text, const std::string& file) {
+    check_face_lines(text, file, check_vertex_lines(text, file));
 
     tinyobj::ObjReaderConfig config;
     config.triangulate = true;
@@ -143,6 +169,8 @@ ObjFrame parse_obj(const std::string& file) {
     }
     return frame;
 }
+
+ObjFrame parse_obj(const std::string& file) { return parse_obj_text(read_text_file(file), file); }
 
 // Same vertex count and faces as the first frame, or an InputError naming `file`.
 void check_same_topology(const ObjFrame& frame, const ObjFrame& first, const std::string& file,
@@ -232,14 +260,19 @@ MeshSequence read_obj_sequence(const std::string& dir, float fps) {
     return seq;
 }
 
-MeshSequence read_obj(const std::string& path) {
-    ObjFrame frame = parse_obj(path);
+MeshSequence read_obj_text(const std::string& text, const std::string& name) {
+    ObjFrame frame = parse_obj_text(text, name);
     MeshSequence seq;
-    seq.name = fs::path(path).stem().string();
+    seq.name = fs::path(name).stem().string();
     seq.vertex_count = uint32_t(frame.positions.size() / 3);
     seq.frame_count = 1;
     seq.triangles = std::move(frame.triangles);
     seq.positions = std::move(frame.positions);
+    return seq;
+}
+
+MeshSequence read_obj(const std::string& path) {
+    MeshSequence seq = read_obj_text(read_text_file(path), path);
     return seq;
 }
 

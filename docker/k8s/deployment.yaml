@@ -34,6 +34,8 @@ spec:
           env:
             - name: MOTEXD_TOKEN_FILE
               value: /run/secrets/motex/token
+            - name: MOTEXD_CURSOR_KEY_FILE   # one key for all replicas: cursors resume on any pod
+              value: /run/secrets/motex-cursor/key
           readinessProbe:
             httpGet: { path: /readyz, port: http }
             periodSeconds: 5
@@ -56,6 +58,7 @@ spec:
           volumeMounts:
             - { name: library, mountPath: /library }
             - { name: token, mountPath: /run/secrets/motex, readOnly: true }
+            - { name: cursor-key, mountPath: /run/secrets/motex-cursor, readOnly: true }
       volumes:
         - name: library
           persistentVolumeClaim: { claimName: motex-library }
@@ -63,3 +66,7 @@ spec:
           secret:
             secretName: motex-token     # kubectl create secret generic motex-token --from-literal=token=$(openssl rand -hex 32)
             optional: false             # motexd exits if MOTEXD_TOKEN_FILE is unreadable
+        - name: cursor-key
+          secret:
+            secretName: motex-cursor-key   # kubectl create secret generic motex-cursor-key --from-literal=key=$(openssl rand -hex 32)
+            optional: false                # motexd exits if MOTEXD_CURSOR_KEY_FILE is unreadable

@@ -1,0 +1,25 @@
+// Bounds on what loading an animation may allocate, checked before allocating: a 1 KB glTF
+// can name a 1000 s animation, an accessor of 1e8 elements without data, or a key at 3e38 s.
+// The CLI's defaults are generous; motexd passes its --max-upload-* flags for uploads.
+#pragma once
+#include <cstdint>
+#include <string>
+
+namespace motex {
+
+struct LoadLimits {
+    uint64_t max_frames = 100000;
+    uint64_t max_vertices = 10000000;
+    double max_seconds = 3600;                      // duration: frames / fps, or the last key time
+    uint64_t max_output_bytes = uint64_t(16) << 30; // sampled positions: frames x vertices x 12
+};
+
+// Largest |coordinate| accepted: keeps squared distances (the cost matrix) finite in float.
+inline constexpr double kMaxCoordinate = 1e15;
+
+// Throws InputError(source, where, ...) when a sequence of this shape exceeds `limits`.
+// Values are doubles so a caller can check a count before converting it to an integer.
+void check_load_limits(const LoadLimits& limits, double frames, double vertices, double seconds,
+                       const std::string& source, const std::string& where = "");
+
+}  // namespace motex
