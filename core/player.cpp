@@ -39,14 +39,15 @@ uint32_t start_frame(const MotionTexture& tex, uint64_t seed) {
 }  // namespace
 
 namespace {
-// Planning measures every length up to max_steps in both kinds, ~3 x steps^2 x vertices float
-// operations, under the session's lock: a texture's limits (untrusted, like the file) must not
-// make one request cost seconds. Lengths are capped so a plan stays within this budget
-// (~0.2 s; horse-gallop's 8,431 vertices keep 89 steps, far above the default 64).
-constexpr double kPlanBudget = 2e8;
+// Planning measures every length up to max_steps in both kinds: about steps^2 x vertices
+// vertex-frames synthesized and measured, under the session's lock. A texture's limits are
+// untrusted like the rest of the file, so lengths are capped to keep steps^2 x vertices within
+// what a default 64-step plan on horse-gallop's 8,431 vertices costs (3.5e7): a texture of
+// 200,000 vertices plans at most 14 steps on demand.
+constexpr double kPlanBudget = 4e7;
 
 uint16_t on_demand_max_steps(const MotionTexture& texture, const PlaybackParams& p) {
-    const double cap = std::sqrt(kPlanBudget / (3.0 * std::max<uint32_t>(texture.vertex_count(), 1)));
+    const double cap = std::sqrt(kPlanBudget / std::max<uint32_t>(texture.vertex_count(), 1));
     return uint16_t(std::clamp<double>(std::min<double>(p.limits.max_steps, cap), 1, kMaxTransitionSteps));
 }
 

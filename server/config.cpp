@@ -39,7 +39,7 @@ void add_options(CLI::App& app, Config& c) {
     app.add_option("--max-upload-seconds", c.max_upload_seconds, "Max duration of an upload's animation, seconds")
         ->envname("MOTEXD_MAX_UPLOAD_SECONDS")->check(CLI::PositiveNumber)->capture_default_str();
     app.add_option("--max-upload-output-bytes", c.max_upload_output_bytes,
-                   "Max bytes of an upload's sampled positions (frames x vertices x 12)")
+                   "Max bytes of an upload's positions and cost matrix (F x V x 12 + F^2 x 4)")
         ->envname("MOTEXD_MAX_UPLOAD_OUTPUT_BYTES")->check(CLI::PositiveNumber)->capture_default_str();
     app.add_option("--session-idle-timeout", c.session_idle_timeout, "Seconds before an idle session expires")
         ->envname("MOTEXD_SESSION_IDLE_TIMEOUT")->check(CLI::PositiveNumber)->capture_default_str();
@@ -47,6 +47,9 @@ void add_options(CLI::App& app, Config& c) {
         ->envname("MOTEXD_THREADS")->check(CLI::PositiveNumber)->capture_default_str();
     app.add_option("--morph-cache-bytes", c.morph_cache_bytes, "Shared morph cache size")
         ->envname("MOTEXD_MORPH_CACHE_BYTES")->capture_default_str();
+    app.add_option("--max-morph-computations", c.max_morph_computations,
+                   "Transitions computed at once; others wait (up to 10 s, then fail)")
+        ->envname("MOTEXD_MAX_MORPH_COMPUTATIONS")->check(CLI::PositiveNumber)->capture_default_str();
     app.add_option("--response-cache-bytes", c.response_cache_bytes,
                    "Cache of repeated frames responses, bytes (0: off; cached from a body's second request)")
         ->envname("MOTEXD_RESPONSE_CACHE_BYTES")->capture_default_str();

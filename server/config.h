@@ -31,11 +31,12 @@ struct Config {
     uint64_t max_upload_frames = 5000;
     uint64_t max_upload_vertices = 1000000;
     double max_upload_seconds = 600;
-    uint64_t max_upload_output_bytes = uint64_t(1) << 30;   // sampled positions, frames x vertices x 12
+    uint64_t max_upload_output_bytes = uint64_t(1) << 30;   // positions + cost matrix: F x V x 12 + F^2 x 4
     double session_idle_timeout = 300;      // seconds
     size_t threads = 1100;                  // HTTP worker pool: every stream holds one thread
                                             // (streams are capped below this so plain requests keep threads)
     size_t morph_cache_bytes = size_t(256) << 20;
+    size_t max_morph_computations = 4;      // transitions computed at once (core/morph_cache.h)
     size_t response_cache_bytes = size_t(64) << 20;   // repeated frames responses (0: off)
     double read_timeout = 10;               // seconds
     double write_timeout = 10;              // seconds; a reader stalled this long is dropped

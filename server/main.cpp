@@ -147,7 +147,7 @@ int main(int argc, char** argv) {
         log_line("library " + dir.string() + ": " + std::to_string(r.loaded) + " textures loaded, " +
                  std::to_string(r.failed) + " skipped");
 
-        auto cache = std::make_shared<motex::MorphCache>(cfg.morph_cache_bytes);
+        auto cache = std::make_shared<motex::MorphCache>(cfg.morph_cache_bytes, cfg.max_morph_computations);
         Metrics metrics;
         Shutdown shutdown;
         Sessions sessions(cfg.max_sessions, cfg.session_idle_timeout, cfg.retry_after);

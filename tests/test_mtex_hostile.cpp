@@ -159,12 +159,12 @@ TEST_CASE("hostile mtex: every transition of an accepted crafted texture plays")
 
 TEST_CASE("hostile mtex: the limits in META cannot make on-demand planning unbounded") {
     // max_steps 1000 with max_accel 0: no length fits, so the planner measures every length it
-    // may. On 200,000 vertices that was ~1000^2 x 600,000 float operations (minutes, under the
-    // session's lock); planning is now capped near 2e8 operations: sqrt(2e8 / 600,000) = 18 steps.
-    auto c = contents(8, 200000);
+    // may. On 100,000 vertices that was ~1000^2 x 100,000 vertex-frames (minutes, under the
+    // session's lock); planning is now capped at steps^2 x vertices <= 4e7: 20 steps.
+    auto c = contents(8, 100000);
     c.metadata["playback"] = {{"max_steps", 1000}, {"max_accel", 0}, {"max_flip_share", 0}};
     auto tex = open_contents(c);
     const Transition t = plan_on_demand(*tex, 1, 6);
     CHECK(t.steps >= 1);
-    CHECK(t.steps <= 18);
+    CHECK(t.steps <= 20);
 }

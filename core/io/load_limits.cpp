@@ -29,9 +29,10 @@ void check_load_limits(const LoadLimits& l, double frames, double vertices, doub
     if (vertices > double(l.max_vertices))
         throw InputError(source, where, "mesh has " + number(vertices) + " vertices, more than the limit of " +
                                             number(double(l.max_vertices)));
-    const double bytes = frames * vertices * 12;
+    const double bytes = frames * vertices * 12 + frames * frames * 4;
     if (bytes > double(l.max_output_bytes))
-        throw InputError(source, where, "animation needs " + number(bytes) + " bytes of positions, more than the limit of " +
+        throw InputError(source, where, "animation needs " + number(bytes) +
+                                            " bytes of positions and cost matrix, more than the limit of " +
                                             number(double(l.max_output_bytes)));
 }
 

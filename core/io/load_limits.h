@@ -8,10 +8,10 @@
 namespace motex {
 
 struct LoadLimits {
-    uint64_t max_frames = 100000;
+    uint64_t max_frames = 20000;                    // the build's cost matrix is frames^2 floats (1.6 GB)
     uint64_t max_vertices = 10000000;
     double max_seconds = 3600;                      // duration: frames / fps, or the last key time
-    uint64_t max_output_bytes = uint64_t(16) << 30; // sampled positions: frames x vertices x 12
+    uint64_t max_output_bytes = uint64_t(16) << 30; // positions and cost matrix: F x V x 12 + F^2 x 4
 };
 
 // Largest |coordinate| accepted: keeps squared distances (the cost matrix) finite in float.
