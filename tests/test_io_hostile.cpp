@@ -95,6 +95,14 @@ TEST_CASE("hostile glTF: a buffer uri may only name a file inside the glTF's fol
     }
 }
 
+TEST_CASE("hostile glTF: a missing file next to the glTF is reported as missing", "[io]") {
+    test::TempDir tmp("io-hostile");
+    write_file(tmp / "a.glb", CraftedGltf().external_buffer("missing.bin", 36).glb());
+    const std::string msg = load_message(tmp / "a.glb");
+    CHECK_THAT(msg, Catch::Contains("not found"));
+    CHECK_THAT(msg, !Catch::Contains("outside"));
+}
+
 TEST_CASE("hostile glTF: files next to the glTF and data: URIs still load", "[io]") {
     test::TempDir tmp("io-hostile");
     CraftedGltf g;

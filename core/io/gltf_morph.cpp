@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/io/gltf_files.h"
 #include "core/io/load_limits.h"
 #include "core/atomic_file.h"
 
@@ -46,59 +47,11 @@ bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, in
     return true;
 }
 
-// tinygltf's default file callbacks open any path a buffer's `uri` names (and expand it with
-// wordexp). These read only regular files inside one folder, after resolving symlinks and
-// "..": an upload cannot make the daemon read /etc/passwd into vertex positions.
-struct FolderAccess {
-    std::string root;      // canonical folder, "" when no external file may be read
-    std::string refused;   // the first path refused, for the error message
-};
-
-bool inside_folder(FolderAccess& a, const std::string& path) {
-    std::error_code ec;
-    const std::string p = std::filesystem::weakly_canonical(std::filesystem::path(path), ec).string();
-    const bool ok = !a.root.empty() && !ec && p.size() > a.root.size() &&
-                    p.compare(0, a.root.size(), a.root) == 0 && p[a.root.size()] == '/';
-    if (!ok && a.refused.empty()) a.refused = path;
-    return ok;
-}
-
-bool folder_file_exists(const std::string& path, void* user) {
-    std::error_code ec;
-    return inside_folder(*static_cast<FolderAccess*>(user), path) && std::filesystem::is_regular_file(path, ec);
-}
-
-std::string folder_expand(const std::string& path, void*) { return path; }   // never wordexp
-
-bool folder_read(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
-    if (!inside_folder(*static_cast<FolderAccess*>(user), path)) {
-        if (err) *err = "outside the glTF's folder";
-        return false;
-    }
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
-        if (err) *err = "cannot open";
-        return false;
-    }
-    out->assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    return true;
-}
-
-bool folder_write(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
-    if (err) *err = "writing is disabled";
-    return false;
-}
-
 // `folder`: where external buffers may be read from ("" : nowhere; data: URIs always work).
 Model load_model(std::span<const uint8_t> bytes, const std::string& file, const std::string& folder) {
     if (bytes.size() > std::numeric_limits<unsigned int>::max())
         throw InputError(file, "", "file is larger than 4 GiB");
-    FolderAccess access;
-    if (!folder.empty()) {
-        std::error_code ec;
-        access.root = std::filesystem::canonical(folder, ec).string();
-        if (ec) throw InputError(file, "", "cannot resolve its folder " + folder);
-    }
+    FolderAccess access = folder_access(folder, file);
     tinygltf::TinyGLTF loader;
     loader.SetImageLoader(skip_image, nullptr);
     loader.SetFsCallbacks(tinygltf::FsCallbacks{folder_file_exists, folder_expand, folder_read, folder_write, &access});
@@ -117,14 +70,6 @@ Model load_model(std::span<const uint8_t> bytes, const std::string& file, const 
         if (ext != "KHR_mesh_quantization")   // integer positions: read_accessor handles them
             throw InputError(file, "extensionsRequired", "unsupported required extension " + ext);
     return model;
-}
-
-std::vector<uint8_t> read_file_bytes(const std::string& path) {
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "", "not a readable file");
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path, "", std::string("cannot open: ") + std::strerror(errno));
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
 // One component at `p`, converted to a real number as glTF says (normalized integers map to
