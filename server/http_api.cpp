@@ -833,6 +833,11 @@ void HttpApi::install(httplib::Server& svr) {
             body.clear();
             body.shrink_to_fit();
             int build_threads = d_.config.build_threads;
+            LoadLimits limits;   // what one upload may make the builder allocate (--max-upload-*)
+            limits.max_frames = d_.config.max_upload_frames;
+            limits.max_vertices = d_.config.max_upload_vertices;
+            limits.max_seconds = d_.config.max_upload_seconds;
+            limits.max_output_bytes = d_.config.max_upload_output_bytes;
             // The folder goes with the job function: after the build, or unrun when the queue drops it.
             struct Cleanup {
                 fs::path p;
@@ -842,11 +847,18 @@ void HttpApi::install(httplib::Server& svr) {
                 }
             };
             auto cleanup = std::shared_ptr<Cleanup>(new Cleanup{work});   // no temporary: its destructor would remove it
-            auto job = d_.jobs.submit(tid, [this, tid, work, input, fps, build_threads, cleanup](Job& jb) {
+            auto job = d_.jobs.submit(tid, [this, tid, work, input, fps, build_threads, limits, cleanup](Job& jb) {
                 jb.set_stage("load", 0);
                 LoadOptions opts;
                 opts.fps = float(fps);
-                MeshSequence seq = load_animation(input.string(), opts);
+                opts.limits = limits;   // a .glb's external buffers: only files in `work`
+                MeshSequence seq;
+                try {
+                    seq = load_animation(input.string(), opts);
+                } catch (const InputError& e) {
+                    // Name the file as uploaded (relative to the upload), not where it was unpacked.
+                    throw InputError(fs::path(e.file()).lexically_relative(work).string(), e.location(), e.message());
+                }
                 if (seq.name.empty()) seq.name = tid;
                 jb.set_stage("build", 0.05);
                 BuildParams params;

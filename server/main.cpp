@@ -21,6 +21,7 @@
 #include <sys/socket.h>
 #include <thread>
 
+#include "core/cursor.h"
 #include "core/morph_cache.h"
 #include "server/config.h"
 #include "server/http_api.h"
@@ -130,12 +131,26 @@ int main(int argc, char** argv) {
         }
 
         remove_stale_files(dir, log_line);
+
+        // Cursors are MACed: replicas that resume each other's cursors share the key file.
+        if (!cfg.cursor_key_file.empty()) {
+            try {
+                motex::set_cursor_key(motex::read_cursor_key_file(cfg.cursor_key_file));
+            } catch (const std::exception& e) {
+                std::cerr << "motexd: --cursor-key-file: " << e.what() << "\n";
+                return 2;
+            }
+        } else {
+            motex::set_cursor_key(motex::random_cursor_key());
+            log_line("no --cursor-key-file: random cursor key; cursors will not resume on other replicas");
+        }
+
         Library library(dir, log_line);
         auto r = library.reload();
         log_line("library " + dir.string() + ": " + std::to_string(r.loaded) + " textures loaded, " +
                  std::to_string(r.failed) + " skipped");
 
-        auto cache = std::make_shared<motex::MorphCache>(cfg.morph_cache_bytes);
+        auto cache = std::make_shared<motex::MorphCache>(cfg.morph_cache_bytes, cfg.max_morph_computations);
         Metrics metrics;
         Shutdown shutdown;
         Sessions sessions(cfg.max_sessions, cfg.session_idle_timeout, cfg.retry_after, cfg.max_sessions_per_client);
