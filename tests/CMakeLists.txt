@@ -34,7 +34,9 @@ foreach(src ${MOTEX_TEST_SOURCES})
   if(TARGET motexd)
     add_dependencies(${name} motexd)
   endif()
-  catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 600 ENVIRONMENT "${MOTEX_TEST_ENV}")
+  # Exit 77 = skipped (test::skip in test_support.h), never counted as passed.
+  catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77
+    ENVIRONMENT "${MOTEX_TEST_ENV}")
 endforeach()
 
 # Browser tests: the stream parser under node, and the viewer in Debian's headless Chromium
@@ -42,9 +44,10 @@ endforeach()
 find_program(NODE_EXE node)
 if(NODE_EXE)
   add_test(NAME viewer_stream_parser COMMAND ${NODE_EXE} --test ${CMAKE_CURRENT_SOURCE_DIR}/browser/stream.test.mjs)
+  set_tests_properties(viewer_stream_parser PROPERTIES SKIP_RETURN_CODE 77)
   if(TARGET motexd)
     add_test(NAME browser_viewer COMMAND ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/viewer.test.mjs $<TARGET_FILE:motexd>)
-    set_tests_properties(browser_viewer PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+    set_tests_properties(browser_viewer PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
       ENVIRONMENT "MOTEX_ARTIFACTS=${PROJECT_BINARY_DIR}/test-artifacts")
   endif()
 endif()

@@ -5,7 +5,7 @@
 // reference (frames?n=200 with the same seed, from another replica): indices 0..199 with no
 // gap or repeat, every frame's header and Draco bytes identical.
 //
-// Skipped (WARN) when /usr/sbin/nginx is absent.
+// Skipped (test::skip_missing, exit 77) when /usr/sbin/nginx is absent.
 #include <catch2/catch.hpp>
 
 #include <arpa/inet.h>
@@ -147,10 +147,7 @@ struct Received {
 }  // namespace
 
 TEST_CASE("a stream through nginx survives kill -9 of its replica, frame-exact", "[failover][server]") {
-    if (!fs::exists(kNginx)) {
-        WARN("skipped: " << kNginx << " is absent");
-        return;
-    }
+    if (!fs::exists(kNginx)) test::skip_missing(kNginx);
     const auto t_start = Clock::now();
     TempDir tmp("failover");
     fs::path lib = tmp / "library";

@@ -14,14 +14,33 @@ namespace fs = std::filesystem;
 
 namespace motex::test {
 
-std::optional<fs::path> shared_data(const std::string& sub) {
+void skip(const std::string& reason) {
+    std::fflush(stderr);
+    std::printf("SKIPPED: %s\n", reason.c_str());
+    std::fflush(stdout);
+    std::_Exit(kSkipExitCode);   // no Catch2 summary: it would count the test as passed
+}
+
+void skip_missing(const fs::path& path) { skip("missing " + path.string()); }
+
+static fs::path shared_path(const std::string& sub) {
     const char* env = std::getenv("MOTEX_SHARED_DATA");
     fs::path root = env ? fs::path(env) : fs::path(MOTEX_SHARED_DATA);
-    fs::path p = root / sub;
+    return root / sub;
+}
+
+std::optional<fs::path> shared_data(const std::string& sub) {
+    fs::path p = shared_path(sub);
     if (!fs::exists(p)) {
         WARN("skipped: " << p.string() << " is absent");
         return std::nullopt;
     }
+    return p;
+}
+
+fs::path require_shared_data(const std::string& sub) {
+    fs::path p = shared_path(sub);
+    if (!fs::exists(p)) skip_missing(p);
     return p;
 }
 

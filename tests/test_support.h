@@ -1,6 +1,7 @@
 // Shared helpers for the test suite: temp dirs, the shared data folder, running the built
-// binaries. Catch2 2.13 has no SKIP: tests that need ../shared/data call `shared_data()` and
-// return early (with a WARN) when it is absent.
+// binaries. Catch2 2.13 has no SKIP: a test that cannot run here calls `skip()` / `skip_missing()`,
+// which ends the process with kSkipExitCode; ctest (SKIP_RETURN_CODE) reports it as skipped,
+// never as passed. ctest runs one test case per process, so only that test case ends.
 #pragma once
 #include <filesystem>
 #include <optional>
@@ -8,8 +9,18 @@
 
 namespace motex::test {
 
+// The exit code ctest maps to "skipped" (tests/CMakeLists.txt: SKIP_RETURN_CODE).
+inline constexpr int kSkipExitCode = 77;
+
+// Prints "SKIPPED: <reason>" and ends the process with kSkipExitCode.
+[[noreturn]] void skip(const std::string& reason);
+// skip("missing <path>"): scripts/test.sh fails the run if <path> exists after all.
+[[noreturn]] void skip_missing(const std::filesystem::path& path);
+
 // ../shared/data/<sub> if it exists (MOTEX_SHARED_DATA overrides), else nullopt + WARN.
 std::optional<std::filesystem::path> shared_data(const std::string& sub);
+// ../shared/data/<sub>, or skip_missing() when it is absent.
+std::filesystem::path require_shared_data(const std::string& sub);
 
 // A fresh directory under the build tree, removed when the object dies.
 struct TempDir {

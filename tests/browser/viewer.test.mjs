@@ -6,7 +6,8 @@
 // Needs: web/node_modules (cd web && npm ci), web/dist (npm run build), /usr/bin/chromium.
 // Starts motexd on a fresh temp library with --demo, opens the viewer in headless Chromium
 // (software WebGL) and checks what a person would see. Artifacts (screenshots, motexd log) go to
-// $MOTEX_ARTIFACTS or build/test-artifacts/. Prints one PASS/FAIL line per check and exits 0/1.
+// $MOTEX_ARTIFACTS or build/test-artifacts/. Prints one PASS/FAIL line per check and exits 0/1
+// (77 = skipped when Chromium is absent).
 
 import { spawn } from 'node:child_process';
 import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync, createWriteStream, readdirSync } from 'node:fs';
@@ -63,6 +64,14 @@ async function cleanup() {
   daemon = null;
   if (tmp) rmSync(tmp, { recursive: true, force: true });
   tmp = null;
+}
+
+// Exit 77 = skipped for ctest (SKIP_RETURN_CODE); scripts/test.sh fails the run if the path exists.
+async function skipMissing(path) {
+  finished = true;
+  await cleanup();
+  console.log(`SKIPPED: missing ${path}`);
+  process.exit(77);
 }
 
 async function finish(code) {
@@ -182,10 +191,7 @@ async function main() {
     return finish(1);
   }
   const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
-  if (!existsSync(chromiumPath)) {
-    fail('setup', `${chromiumPath} not found (apt-get install -y chromium)`);
-    return finish(1);
-  }
+  if (!existsSync(chromiumPath)) return skipMissing(chromiumPath);   // apt-get install -y chromium
 
   let base;
   try {
