@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs everything motex needs on Debian 12 (run as root): the compiler and libraries from
+# Installs everything motex needs on Debian 12 (run as root): the compilers (gcc; clang-14 for
+# the sanitizer and fuzz builds) and libraries from
 # Debian's packages, Chromium and nginx for the browser and failover tests, and the npm packages
 # of the viewer and the test tools from their lock files.
 set -euo pipefail
@@ -9,7 +10,8 @@ packages=(
   build-essential cmake ninja-build pkg-config git curl ca-certificates
   libdraco-dev libcpp-httplib-dev nlohmann-json3-dev libglm-dev catch2
   libtinyobjloader-dev libtinygltf-dev libcli11-dev libstb-dev libxxhash-dev zlib1g-dev
-  chromium nginx-light wrk
+  chromium nginx-light wrk python3
+  clang-14 libclang-rt-14-dev llvm-14
 )
 command -v node >/dev/null && command -v npm >/dev/null || packages+=(nodejs npm)
 

@@ -1,13 +1,100 @@
 #!/usr/bin/env bash
-# Installs dependencies, builds, and runs every test (C++ units, end-to-end, server integration,
-# failover through nginx, the browser test in headless Chromium) through ctest.
-# A test skipped although it could run here (its "SKIPPED: missing <path>" exists) fails the run.
+# CI: installs dependencies, then builds and tests motex three ways, timing each phase:
+#   1. Release (build/): every test (C++ units, end-to-end, server integration, failover
+#      through nginx, the browser test in headless Chromium) through ctest.
+#   2. ASan + UBSan + LeakSanitizer, clang-14 (build-asan/, CMakePresets.json "debug-asan"): the
+#      whole suite again, then the fuzz targets' regression inputs and MOTEX_FUZZ_SECONDS (30) of
+#      fuzzing per target (ctest label "fuzz").
+#   3. TSan, clang-14 (build-tsan/, preset "tsan"): the concurrency tests (motexd, sessions,
+#      streams, writer gate, morph cache: MOTEX_TSAN_TESTS).
+# A test skipped although it could run here (its "SKIPPED: missing <path>" exists) fails the run
+# (scripts/check-skips.py); so does any sanitizer report, also from the motexd and motex processes
+# the tests start (reports go to build-*/sanitizer-logs/, printed at the end).
+#
+#   scripts/test.sh [ctest args for the Release run]     MOTEX_CI_PHASES="release asan fuzz tsan"
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/install-deps.sh
-bash scripts/build.sh
-cd build
+root=$PWD
+phases=${MOTEX_CI_PHASES:-release asan fuzz tsan}
+tsan_tests=${MOTEX_TSAN_TESTS:-'^test_(server_[a-z]+|writer_gate|player|client):'}
+jobs=$(nproc)
 rc=0
-ctest --output-on-failure --parallel 2 --timeout 900 --output-junit ctest-junit.xml "$@" || rc=$?
-python3 ../scripts/check-skips.py ctest-junit.xml || rc=1
+declare -a timing
+
+phase() {   # phase NAME COMMAND...: runs it, records its wall time, remembers a failure
+    local name=$1 t0=$SECONDS r=0
+    shift
+    echo "=== $name"
+    "$@" || r=$?
+    timing+=("$(printf '%-28s %4d s  %s' "$name" $((SECONDS - t0)) "$([[ $r == 0 ]] && echo ok || echo "FAILED ($r)")")")
+    [[ $r == 0 ]] || rc=1
+}
+on() { [[ " $phases " == *" $1 "* ]]; }
+
+# ctest in DIR with sanitizer reports collected in DIR/sanitizer-logs; fails on any report.
+sanitized_ctest() {
+    local dir=$1 r=0
+    shift
+    rm -rf "$dir/sanitizer-logs" && mkdir -p "$dir/sanitizer-logs"
+    local logs=$root/$dir/sanitizer-logs
+    ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:log_path=$logs/asan" \
+    UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:log_path=$logs/ubsan" \
+    TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:log_path=$logs/tsan" \
+        ctest --test-dir "$dir" --output-on-failure --parallel 2 --timeout 900 --output-junit ctest-junit.xml "$@" || r=$?
+    python3 scripts/check-skips.py "$dir/ctest-junit.xml" || r=1
+    if compgen -G "$logs/*" >/dev/null; then
+        echo "sanitizer reports ($dir/sanitizer-logs):"
+        for f in "$logs"/*; do echo "--- $f"; head -c 20000 "$f"; done
+        r=1
+    fi
+    return $r
+}
+
+release_tests() {
+    local r=0
+    ctest --test-dir build --output-on-failure --parallel 2 --timeout 900 --output-junit ctest-junit.xml "$@" || r=$?
+    python3 scripts/check-skips.py build/ctest-junit.xml || r=1
+    return $r
+}
+
+build_preset() {   # configure (quietly) and build a preset, only `targets` when given
+    local preset=$1
+    shift
+    cmake --preset "$preset" >/dev/null
+    cmake --build --preset "$preset" --parallel "$jobs" ${1:+--target "$@"}
+}
+
+fuzz_tests() {   # the fuzzers print their own crash reports: no log_path here
+    ASAN_OPTIONS="halt_on_error=1:detect_leaks=1" UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1" \
+        ctest --test-dir build-asan --output-on-failure --parallel 2 -L fuzz
+}
+
+tsan_targets() {   # the test binaries the TSan regex selects, and the daemon they start
+    local t
+    echo motexd motex
+    for t in tests/test_*.cpp; do
+        t=$(basename "$t" .cpp)
+        [[ "$t:" =~ ${tsan_tests#^} ]] && echo "$t"
+    done
+}
+
+phase install-deps bash scripts/install-deps.sh
+if on release; then
+    phase "release: build" bash scripts/build.sh
+    phase "release: tests" release_tests "$@"
+fi
+if on asan || on fuzz; then
+    phase "asan+ubsan: build" build_preset debug-asan
+fi
+on asan && phase "asan+ubsan: tests" sanitized_ctest build-asan -LE fuzz
+on fuzz && phase "fuzz: regressions + 30 s each" fuzz_tests
+if on tsan; then
+    # shellcheck disable=SC2046
+    phase "tsan: build" build_preset tsan $(tsan_targets)
+    phase "tsan: concurrency tests" sanitized_ctest build-tsan -R "$tsan_tests"
+fi
+
+echo "=== timing (wall clock, $(nproc) cores)"
+printf '%s\n' "${timing[@]}"
+echo "total: ${SECONDS} s"
 exit $rc
