@@ -101,7 +101,9 @@ std::vector<uint8_t> plot_cost_matrix_png(std::span<const float> cost, uint32_t 
     for (uint32_t r = 0; r < cells; ++r)
         if (std::isinf(cell[size_t(r) * cells + r]) && (r + 1) * k > n && r * k + 1 == n) cell[size_t(r) * cells + r] = 0;
 
-    const auto [lo_raw, hi] = percentile_range(cost, n);
+    // Not a structured binding: clang 14 (the sanitizer/fuzz builds) cannot capture one in a lambda.
+    const auto range = percentile_range(cost, n);
+    const double lo_raw = range.first, hi = range.second;
     const double lo = lo_raw > 0 ? lo_raw : hi * 1e-6;
     const double log_lo = lo > 0 ? std::log(lo) : 0.0;
     const double log_span = (hi > lo && lo > 0) ? std::log(hi) - log_lo : 0.0;

@@ -9,6 +9,10 @@
 set(MOTEX_FUZZ_SECONDS 30 CACHE STRING "Seconds each fuzz target runs under ctest")
 
 file(GLOB MOTEX_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
+# The Range parser arrives with server/byte_ranges.{h,cpp} (branch httpharden).
+if(NOT EXISTS ${PROJECT_SOURCE_DIR}/server/byte_ranges.h)
+  list(FILTER MOTEX_FUZZ_SOURCES EXCLUDE REGEX "/fuzz_ranges\\.cpp$")
+endif()
 foreach(src ${MOTEX_FUZZ_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   string(REGEX REPLACE "^fuzz_" "" target ${name})

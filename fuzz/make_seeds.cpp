@@ -1,6 +1,7 @@
 // Writes the seed corpora of the fuzz targets into DIR/<target>/ (fuzz/make-seeds.sh runs it
 // and adds the tar seeds): small valid inputs made by the project's own writers from
 // fuzz/tiny_mesh.h, so that fuzzing starts deep inside each format.
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -98,5 +99,14 @@ int main(int argc, char** argv) {
     for (const char* q : {"n=10&seed=42&format=pc2", "fps=29.97&encoding=delta", "cursor=AAAA&n=1&n=2",
                           "seed=18446744073709551615&fps=1e3", "format=glb&n=-1&x=%41%00%zz"})
         put("query", std::string("q") + std::to_string(std::hash<std::string>{}(q) % 100000), std::string(q));
+    // Range headers after an 8-byte body length and a max_ranges byte (fuzz_ranges.cpp).
+    int k = 0;
+    for (const char* h : {"bytes=0-99", "bytes=100-,-50", "bytes=0-0,2-2,1-1,5-", "items=0-5", "bytes=99999999999-"}) {
+        std::string in(9, '\0');
+        const uint64_t length = 26000;
+        std::memcpy(in.data(), &length, 8);
+        in[8] = 16;
+        put("ranges", "range-" + std::to_string(k++), in + h);
+    }
     return 0;
 }
