@@ -12,7 +12,9 @@ add_library(motex_test_main STATIC test_main.cpp test_support.cpp)
 target_link_libraries(motex_test_main PUBLIC Catch2::Catch2 motex_core motex_proto PkgConfig::HTTPLIB)
 target_compile_definitions(motex_test_main PUBLIC
   MOTEX_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
-  MOTEX_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  MOTEX_BINARY_DIR="${PROJECT_BINARY_DIR}"
+  # Not __FILE__: ccache's base_dir (shared caches) makes it relative to the build directory.
+  MOTEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Catch2's header is most of each test's compile time: compile it once.
 # (test_main.cpp defines CATCH_CONFIG_MAIN before including it, so it cannot use the PCH.)
 target_precompile_headers(motex_test_main PUBLIC <catch2/catch.hpp>)
