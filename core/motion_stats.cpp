@@ -40,6 +40,53 @@ float flip_share(const float* a, const float* b, const float* c, uint32_t vertex
     return float(flips) / float(moving);
 }
 
+float reversal_share(const float* a, const float* b, const float* c, uint32_t vertex_count, float moving_speed) {
+    const float m2 = moving_speed * moving_speed;
+    uint32_t moving = 0, flips = 0;
+    for (uint32_t v = 0; v < vertex_count; ++v) {
+        float d1[3], d2[3];
+        for (int k = 0; k < 3; ++k) {
+            d1[k] = b[3 * v + k] - a[3 * v + k];
+            d2[k] = c[3 * v + k] - b[3 * v + k];
+        }
+        float n1 = d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2];
+        float n2 = d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2];
+        if (n1 <= m2 || n2 <= m2) continue;
+        ++moving;
+        float dot = d1[0] * d2[0] + d1[1] * d2[1] + d1[2] * d2[2];
+        if (dot < 0 && dot * dot > 0.25f * n1 * n2) ++flips;
+    }
+    return moving == 0 ? 0.0f : float(flips) / float(moving);
+}
+
+float mean_step_length(const float* a, const float* b, uint32_t vertex_count) {
+    double sum = 0;
+    for (uint32_t v = 0; v < vertex_count; ++v) {
+        const float dx = b[3 * v] - a[3 * v], dy = b[3 * v + 1] - a[3 * v + 1], dz = b[3 * v + 2] - a[3 * v + 2];
+        sum += std::sqrt(dx * dx + dy * dy + dz * dz);
+    }
+    return vertex_count ? float(sum / vertex_count) : 0.0f;
+}
+
+float rms_distance(const float* a, const float* b, uint32_t vertex_count) {
+    double sum = 0;
+    for (uint32_t i = 0; i < 3 * vertex_count; ++i) sum += double(b[i] - a[i]) * double(b[i] - a[i]);
+    return vertex_count ? float(std::sqrt(sum / vertex_count)) : 0.0f;
+}
+
+bool plays_as_loop(const FrameView& src) {
+    const uint32_t n = src.frame_count, nv = src.vertex_count;
+    if (n < 4) return false;
+    float max_step = 0, max_accel = 0;
+    for (uint32_t f = 0; f + 1 < n; ++f) max_step = std::max(max_step, mean_step_length(src.frame(f), src.frame(f + 1), nv));
+    for (uint32_t f = 1; f + 1 < n; ++f)
+        max_accel = std::max(max_accel, max_second_difference(src.frame(f - 1), src.frame(f), src.frame(f + 1), nv));
+    const float wrap = mean_step_length(src.frame(n - 1), src.frame(0), nv);
+    const float a1 = max_second_difference(src.frame(n - 2), src.frame(n - 1), src.frame(0), nv);
+    const float a2 = max_second_difference(src.frame(n - 1), src.frame(0), src.frame(1), nv);
+    return wrap <= 1.5f * max_step && std::max(a1, a2) <= 1.5f * max_accel;
+}
+
 MotionStats source_stats(const FrameView& src) {
     MotionStats s;
     const uint32_t n = src.frame_count, nv = src.vertex_count;

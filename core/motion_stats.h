@@ -18,6 +18,21 @@ inline constexpr float kMinMovingShare = 0.01f;
 
 float max_second_difference(const float* a, const float* b, const float* c, uint32_t vertex_count);
 float flip_share(const float* a, const float* b, const float* c, uint32_t vertex_count, float moving_speed);
+// Reversal share with no floor on the number of moving vertices: the judge's definition
+// (every vertex moving more than `moving_speed` in both steps counts, however few they are).
+float reversal_share(const float* a, const float* b, const float* c, uint32_t vertex_count, float moving_speed);
+// Mean over vertices of |b - a|: one step's "speed".
+float mean_step_length(const float* a, const float* b, uint32_t vertex_count);
+// RMS over vertices of |b - a|.
+float rms_distance(const float* a, const float* b, uint32_t vertex_count);
+
+// Thresholds relative to the bounding-box diagonal d, the same for every clip.
+inline constexpr float kReversalMovingOfDiagonal = 1e-4f;   // a vertex "moves" above this per step
+inline constexpr float kCoverageOfDiagonal = 1e-3f;         // an output frame "shows" a source frame
+
+// Whether the clip plays as a loop: its last -> first step looks like one of its own steps
+// (length and acceleration within the clip's range). A one-shot's last -> first is no step.
+bool plays_as_loop(const FrameView& src);
 
 struct MotionStats {
     float rms_step = 0;        // RMS per-frame vertex displacement
