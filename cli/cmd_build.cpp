@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "cli/commands.h"
+#include "core/analysis.h"
 #include "cli/progress_bar.h"
 #include "core/build.h"
 #include "core/error.h"
@@ -45,7 +46,7 @@ void add_build(CLI::App& app) {
     cmd->add_option("--max-steps", o->params.transitions.max_steps, "longest synthesized transition, in frames")
         ->capture_default_str()->check(CLI::Range(2, 1000));
     cmd->add_option("--leave-probability", o->params.transitions.leave_probability,
-                    "chance of taking a transition at a location")->capture_default_str()->check(CLI::Range(0.0f, 1.0f));
+                    "chance of taking a transition at a location (0: chosen by simulating the walk)")->capture_default_str()->check(CLI::Range(0.0f, 1.0f));
     cmd->add_option("--position-weight", o->params.cost.position_weight, "cost weight of position")->capture_default_str();
     cmd->add_option("--velocity-weight", o->params.cost.velocity_weight, "cost weight of velocity direction")->capture_default_str();
     cmd->add_option("--acceleration-weight", o->params.cost.acceleration_weight, "cost weight of acceleration")->capture_default_str();
@@ -75,6 +76,8 @@ void add_build(CLI::App& app) {
                          o->output.c_str(), contents.frame_count, contents.vertex_count, contents.transitions.size(),
                          bytes.size() / 1024.0,
                          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        if (!o->quiet && !way_back_summary(contents.metadata).empty())
+            std::fprintf(stderr, "motex: %s\n", way_back_summary(contents.metadata).c_str());
         (void)st;
     });
 }

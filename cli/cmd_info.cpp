@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "cli/commands.h"
+#include "core/analysis.h"
 #include "core/motion_texture.h"
 
 namespace motex::cli {
@@ -43,6 +44,7 @@ void add_info(CLI::App& app) {
         for (const Transition& x : t->transitions())
             std::printf("    %5u -> %-5u %-6s %3u steps  cost %.3g\n", x.from, x.landing, to_string(x.kind), x.steps,
                         x.cost);
+        if (!way_back_summary(t->metadata()).empty()) std::printf("  %s\n", way_back_summary(t->metadata()).c_str());
         std::printf("  draco: %.2f bits/vertex/frame (%d-bit quantization)\n", st.value("bits_per_vertex", 0.0),
                     t->metadata().value("draco", nlohmann::json::object()).value("quantization_bits", 0));
         std::printf("  build: %.2f s (cost matrix %.2f s)\n", st.value("build_seconds", 0.0),

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <vector>
 
@@ -186,6 +187,22 @@ QualityReport analyze_loop(const MotionTexture& tex, uint64_t frames) {
         tokens.push_back(f);
     }
     return finish(src, std::move(meter.s), used, tokens, frames);
+}
+
+std::string way_back_summary(const nlohmann::json& metadata) {
+    const auto st = metadata.value("stats", nlohmann::json::object());
+    if (st.value("loop", false)) return "loop: the last frame wraps to frame 0";
+    if (!st.contains("way_back") || !st["way_back"].is_array()) return "";
+    std::string out = "way back from the last frame:";
+    for (const auto& w : st["way_back"])
+        out += " to frame " + std::to_string(w.value("landing", 0u)) + " in " + std::to_string(w.value("steps", 0u)) +
+               " steps (" + w.value("kind", std::string("?")) + "),";
+    if (out.back() == ',') out.pop_back();
+    const auto walk = st.value("walk", nlohmann::json::object());
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "; walk: leave probability %.2f, %.0f%% synthesized", walk.value("leave_probability", 0.0),
+                  100 * walk.value("synthesized_share", 0.0));
+    return out + buf;
 }
 
 nlohmann::json to_json(const QualityReport& r) {

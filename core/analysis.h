@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <string>
 #include <vector>
 
 #include "core/motion_texture.h"
@@ -42,6 +43,11 @@ nlohmann::json to_json(const QualityReport& r);
 
 // Playing the source frames in order on a loop, for comparison (what a naive loop scores).
 QualityReport analyze_loop(const MotionTexture& texture, uint64_t frames);
+
+// One line on how playback returns from the end of a one-shot clip, from a texture's metadata
+// ("way back from the end: to frame 3 in 24 steps (spline), ..."), or "loop: the end wraps to
+// frame 0"; empty for textures built before it was recorded.
+std::string way_back_summary(const nlohmann::json& metadata);
 
 // Two-sample Kolmogorov-Smirnov statistic: the largest gap between the empirical CDFs.
 double ks_statistic(std::vector<double> a, std::vector<double> b);

@@ -130,7 +130,7 @@ MtexContents build_texture(const MeshSequence& seq, const BuildParams& params, c
     PlaybackParams playback;
     playback.mode = tp.mode;
     playback.limits = limits;
-    playback.leave_probability = tp.leave_probability;
+    playback.leave_probability = graph.leave_probability;
 
     uint32_t playable = 0, synthesized = 0, cuts = 0, splines = 0, blends = 0;
     for (uint8_t p : m.playable) playable += p;
@@ -181,6 +181,17 @@ MtexContents build_texture(const MeshSequence& seq, const BuildParams& params, c
           {"encode_seconds", encode_seconds},
           {"build_seconds", seconds_since(t0)}}},
     };
+    // How playback gets back from the end of a one-shot clip (a long morph reads as a pause).
+    nlohmann::json way_back = nlohmann::json::array();
+    for (const Transition& x : m.transitions)
+        if (x.from + 1 == seq.frame_count) way_back.push_back({{"landing", x.landing}, {"steps", x.steps}, {"kind", to_string(x.kind)}});
+    m.metadata["stats"]["loop"] = graph.loop;
+    m.metadata["stats"]["way_back"] = way_back;
+    m.metadata["stats"]["walk"] = {{"leave_probability", graph.leave_probability},
+                                   {"coverage", graph.walk.coverage},
+                                   {"worst_stretch", graph.walk.worst_stretch},
+                                   {"worst_stretch_start", graph.walk.worst_start},
+                                   {"synthesized_share", graph.walk.synthesized_share}};
     if (grid.valid()) m.metadata["grid"] = grid.to_json();
     return m;
 }

@@ -24,7 +24,9 @@ struct TransitionParams {
     float accel_budget = 1.0f;   // synthesized frames keep accel <= this x the source's max
     float flip_margin = 0.01f;   // ... and reversal share <= the source's max + this
     int max_steps = 64;
-    float leave_probability = 0.5f;  // chance of taking a transition at a location
+    // Chance of taking a transition at a location; 0: chosen at build time by simulating the walk
+    // (the largest that keeps synthesized frames a small share of the output).
+    float leave_probability = 0.0f;
 };
 
 struct BuildParams {

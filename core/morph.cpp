@@ -20,6 +20,9 @@ MorphLimits morph_limits(const MotionStats& stats, float accel_budget, float fli
     l.max_accel = accel_budget * stats.max_accel;
     l.max_flip_share = stats.max_flip_share + flip_margin;
     l.moving_speed = stats.moving_speed;
+    l.speed_band = 1.25f;
+    l.speed_floor = kReversalMovingOfDiagonal * stats.diagonal;
+    l.typical_speed = stats.mean_speed;
     l.max_steps = uint16_t(std::clamp(max_steps, 1, 1000));
     return l;
 }
@@ -103,10 +106,33 @@ MorphPlan measure(const FrameView& src, const Transition& t, const MorphLimits& 
     plan.within_limits = true;
     for (size_t i = 1; i + 1 < chain.size(); ++i) {
         float acc = max_second_difference(chain[i - 1], chain[i], chain[i + 1], src.vertex_count);
-        float flips = flip_share(chain[i - 1], chain[i], chain[i + 1], src.vertex_count, limits.moving_speed);
+        float flips = reversal_share(chain[i - 1], chain[i], chain[i + 1], src.vertex_count, limits.moving_speed);
         plan.max_accel = std::max(plan.max_accel, acc);
         plan.flip_share = std::max(plan.flip_share, flips);
         if (acc > limits.max_accel || flips > limits.max_flip_share) plan.within_limits = false;
+    }
+    if (limits.speed_band > 0) {
+        // Tempo: the transition's steps move at the source's speed around its two ends (no
+        // slow-motion ease over a long morph, no rush), each step compared to the speed
+        // interpolated between the step into `from` and the step out of `landing`.
+        const size_t first = t.from > 0 ? 1 : 0;   // chain[first] is x[from]
+        const uint32_t nv = src.vertex_count;
+        const float v0 = t.from > 0 ? mean_step_length(src.frame(t.from - 1), src.frame(t.from), nv)
+                                    : mean_step_length(src.frame(0), src.frame(1), nv);
+        const float v1 = t.landing + 1 < src.frame_count ? mean_step_length(src.frame(t.landing), src.frame(t.landing + 1), nv)
+                                                         : mean_step_length(src.frame(t.landing - 1), src.frame(t.landing), nv);
+        double moved = 0, expected = 0, allowed = 0;
+        for (uint32_t k = 0; k < t.steps; ++k) {
+            const float u = (float(k) + 0.5f) / float(t.steps), local = (1 - u) * v0 + u * v1;
+            moved += mean_step_length(chain[first + k], chain[first + k + 1], nv);
+            expected += local;
+            allowed += std::max(local, limits.typical_speed);   // between still ends: the usual pace
+        }
+        const double floor = double(limits.speed_floor) * t.steps;
+        const double slow = std::max(moved, floor) / std::max(expected, floor);
+        const double fast = std::max(moved, floor) / std::max(allowed, floor);
+        plan.speed_ratio = float(fast > 1 ? fast : slow < 1 ? slow : 1.0);
+        if (fast > limits.speed_band || slow * limits.speed_band < 1) plan.within_limits = false;
     }
     return plan;
 }
@@ -117,7 +143,8 @@ namespace {
 float excess(const MorphPlan& p, const MorphLimits& l) {
     float a = l.max_accel > 0 ? p.max_accel / l.max_accel : p.max_accel;
     float f = p.flip_share - l.max_flip_share;
-    return std::max(0.0f, a - 1.0f) + std::max(0.0f, f) * 10.0f;
+    float s = l.speed_band > 0 ? std::fabs(std::log(p.speed_ratio)) - std::log(l.speed_band) : 0.0f;
+    return std::max(0.0f, a - 1.0f) + std::max(0.0f, f) * 10.0f + std::max(0.0f, s);
 }
 
 // Tries cut, then for each length the kinds `mode` allows; the shortest length that fits wins,
@@ -139,9 +166,26 @@ MorphPlan search(const FrameView& src, uint32_t from, TransitionMode mode, const
         }
         return p.within_limits;
     };
+    const uint32_t nv = src.vertex_count;
+    auto speed_in = [&](uint32_t f) { return f > 0 ? mean_step_length(src.frame(f - 1), src.frame(f), nv) : mean_step_length(src.frame(0), src.frame(1), nv); };
+    auto speed_out = [&](uint32_t f) { return f + 1 < src.frame_count ? mean_step_length(src.frame(f), src.frame(f + 1), nv) : speed_in(f); };
+    const float v0 = limits.speed_band > 0 ? speed_in(from) : 0.0f;
     for (uint32_t steps = 1; steps <= limits.max_steps; ++steps) {
         int64_t landing = landing_for(steps);
         if (landing < 0 || landing >= int64_t(src.frame_count)) continue;
+        if (limits.speed_band > 0) {
+            // Too few steps for the distance at the source's tempo: every path is too fast
+            // (a path is at least as long as the chord), so skip measuring it.
+            const double chord = mean_step_length(src.frame(from), src.frame(uint32_t(landing)), nv);
+            const double floor = double(limits.speed_floor) * steps;
+            const double v1 = speed_out(uint32_t(landing));
+            double expected = 0;   // the most `measure` allows: max(local, typical) per step
+            for (uint32_t k = 0; k < steps; ++k) {
+                const double u = (k + 0.5) / steps;
+                expected += std::max((1 - u) * v0 + u * v1, double(limits.typical_speed));
+            }
+            if (std::max(chord, floor) > 1.02 * limits.speed_band * std::max(expected, floor)) continue;
+        }
         Transition t;
         t.from = from;
         t.landing = uint32_t(landing);

@@ -22,7 +22,12 @@ const char* to_string(TransitionMode m);
 struct MorphLimits {
     float max_accel = 0;        // largest vertex second difference allowed
     float max_flip_share = 0;   // largest share of moving vertices allowed to reverse in one step
-    float moving_speed = 0;
+    float moving_speed = 0;     // a vertex moves above this per step (1e-4 of the diagonal)
+    // Tempo: a transition's mean vertex speed stays within [1 / speed_band, speed_band] x the
+    // source's speed around its ends (0: not checked; textures built before it).
+    float speed_band = 0;
+    float speed_floor = 0;      // speeds below this (near-still source) count as equal
+    float typical_speed = 0;    // the source's mean vertex speed: a long morph may always move this fast
     uint16_t max_steps = 64;    // longest transition considered
 };
 MorphLimits morph_limits(const MotionStats& stats, float accel_budget, float flip_margin, int max_steps);
@@ -37,6 +42,7 @@ struct MorphPlan {
     Transition transition;
     float max_accel = 0;       // over the joined chain from-1 .. landing+1
     float flip_share = 0;
+    float speed_ratio = 1;     // mean vertex speed of its steps over the source's around its ends
     bool within_limits = false;
 };
 

@@ -109,11 +109,16 @@ MotionStats source_stats(const FrameView& src) {
                            (hi[2] - lo[2]) * (hi[2] - lo[2]));
     s.rms_step = n > 1 ? float(std::sqrt(sum / (double(n - 1) * nv))) : 0.0f;
     if (!(s.rms_step > 0)) s.rms_step = s.diagonal > 0 ? 1e-6f * s.diagonal : 1.0f;
-    s.moving_speed = kMovingSpeedFactor * s.rms_step;
+    // Reversals count every vertex that moves at all: a body that slows, stops and comes back
+    // (a spline overshooting) is exactly the case a fraction of the RMS step would miss.
+    s.moving_speed = kReversalMovingOfDiagonal * s.diagonal;
+    double speed = 0;
+    for (uint32_t f = 0; f + 1 < n; ++f) speed += mean_step_length(src.frame(f), src.frame(f + 1), nv);
+    s.mean_speed = n > 1 ? float(speed / (n - 1)) : 0.0f;
     for (uint32_t f = 1; f + 1 < n; ++f) {
         s.max_accel = std::max(s.max_accel, max_second_difference(src.frame(f - 1), src.frame(f), src.frame(f + 1), nv));
         s.max_flip_share = std::max(s.max_flip_share,
-                                    flip_share(src.frame(f - 1), src.frame(f), src.frame(f + 1), nv, s.moving_speed));
+                                    reversal_share(src.frame(f - 1), src.frame(f), src.frame(f + 1), nv, s.moving_speed));
     }
     if (!(s.max_accel > 0)) s.max_accel = s.rms_step;
     return s;

@@ -5,7 +5,8 @@
 //   accel   = max over vertices of |c - 2b + a|
 //   flips   = share of moving vertices whose velocity reverses, cos(b - a, c - b) < -0.5;
 //             a vertex is moving when both |b - a| and |c - b| exceed the moving speed.
-//             Steps where fewer than kMinMovingShare of the vertices move report 0.
+//             flip_share: steps where fewer than kMinMovingShare of the vertices move report 0;
+//             reversal_share (what planning and analysis use): no such floor.
 #pragma once
 #include <cstdint>
 
@@ -36,10 +37,11 @@ bool plays_as_loop(const FrameView& src);
 
 struct MotionStats {
     float rms_step = 0;        // RMS per-frame vertex displacement
-    float moving_speed = 0;    // kMovingSpeedFactor x rms_step
+    float moving_speed = 0;    // kReversalMovingOfDiagonal x diagonal: reversals count every moving vertex
     float max_accel = 0;       // largest accel over interior frames
     float max_flip_share = 0;  // largest flips over interior frames
     float diagonal = 0;        // bounding-box diagonal over all frames
+    float mean_speed = 0;      // mean over steps of the mean vertex step length
 };
 MotionStats source_stats(const FrameView& src);
 

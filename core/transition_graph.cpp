@@ -128,6 +128,61 @@ void balance_weights(uint32_t n, std::vector<Transition>& ts, const std::vector<
     }
 }
 
+namespace {
+
+void tune_walk(uint32_t n, TransitionGraph& g, const TransitionParams& params) {
+    constexpr uint64_t kFrames = 2000;
+    constexpr int kRuns = 6;
+    // Loops play well as they are; one-shots need their way back, which is already synthesized.
+    const double target = g.loop ? 0.08 : 0.2;
+    const bool automatic = !(params.leave_probability > 0);
+    double leave = automatic ? 0.5 : params.leave_probability;
+    std::vector<Transition> initial = g.transitions;   // each balance starts from the cost weights
+    balance_weights(n, g.transitions, g.playable, float(leave));
+    g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns);
+    if (automatic) {
+        // The largest leave probability whose synthesized share is within the target, else the
+        // one with the least (one-shots whose way back is long: more source between returns).
+        double best = leave, best_share = g.walk.synthesized_share;
+        bool within = best_share <= target;
+        for (double p : {0.35, 0.25, 0.18, 0.12, 0.08, 0.05}) {
+            if (within) break;
+            g.transitions = initial;
+            balance_weights(n, g.transitions, g.playable, float(p));
+            const WalkFigures w = simulate_walk(n, g.transitions, g.playable, p, kFrames, kRuns);
+            within = w.synthesized_share <= target;
+            if (within || w.synthesized_share < best_share - 0.005) best = p, best_share = w.synthesized_share;
+        }
+        leave = best;
+        g.transitions = initial;
+        balance_weights(n, g.transitions, g.playable, float(leave));
+        g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns);
+    }
+    // Attractors: a stretch of n/4 frames holding far more than its share of the walk loses
+    // weight on the choices that land in it (where a location has others), a few rounds.
+    const uint32_t window = std::max<uint32_t>(1, n / 4);
+    for (int round = 0; round < 8 && (g.walk.worst_stretch > 1.6 || g.walk.coverage < 0.97); ++round) {
+        const uint32_t lo = g.walk.worst_start, hi = lo + window;
+        bool changed = false;
+        for (size_t i = 0; i < g.transitions.size();) {
+            size_t j = i;
+            while (j < g.transitions.size() && g.transitions[j].from == g.transitions[i].from) ++j;
+            if (j - i >= 2)
+                for (size_t k = i; k < j; ++k)
+                    if (g.transitions[k].landing >= lo && g.transitions[k].landing < hi) {
+                        g.transitions[k].weight *= 0.4f;
+                        changed = true;
+                    }
+            i = j;
+        }
+        if (!changed) break;
+        g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns);
+    }
+    g.leave_probability = float(leave);
+}
+
+}  // namespace
+
 TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost, const TransitionParams& params,
                                    const MorphLimits& limits, const ProgressFn& progress) {
     const uint32_t n = src.frame_count;
@@ -204,12 +259,17 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
             continue;
         }
         p.transition.cost = c.cost;
+        // A long morph lands `steps` frames after its match: a jump back must still close a loop
+        // of min_cycle frames from its landing, or playback circles there (stuck endings).
+        if (p.transition.landing < c.from && float(c.from - p.transition.landing) < min_cycle) continue;
         if (it != at.end() && !distinct_landing(it->second, p.transition.landing)) continue;
         accept(p);
         if (progress && !progress("transitions", double(planned), double(budget))) throw Cancelled();
     }
 
-    // 4a. A way out of the last frame: a direct wrap for loops, else the best plan from there.
+    // 4a. A way out of the last frame: a direct wrap for loops; for one-shots, ways back to the
+    //     first half of the clip (a long morph at the source's tempo if needed), never a circle
+    //     near the end. Up to max_choices of them, so passes through the clip do not repeat.
     auto best_of = [&](auto&& tries) {
         MorphPlan best;
         bool have = false;
@@ -221,31 +281,66 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
         return std::make_pair(best, false);
     };
     const uint32_t last = n - 1;
-    if (!at.count(last)) {
+    {
         std::vector<MorphPlan> tries;
         tries.push_back(plan_to(src, last, 0, params.mode, limits));
         tries.back().transition.cost = cost(last, 0);
-        if (!tries.back().within_limits || tries.back().transition.steps > 1) {
+        g.loop = tries.back().within_limits && tries.back().transition.steps == 1 && plays_as_loop(src);
+        if (!g.loop) {
+            MorphLimits far = limits;   // the way back may be long: at the source's tempo, not squeezed
+            far.max_steps = uint16_t(std::clamp<uint32_t>(std::max<uint32_t>(limits.max_steps, 2 * n), 1, 1000));
+            const uint32_t half = std::max<uint32_t>(1, n / 2);
+            if (!tries.back().within_limits) {
+                tries.push_back(plan_to(src, last, 0, params.mode, far));
+                tries.back().transition.cost = cost(last, 0);
+            }
             row.clear();
-            for (uint32_t b = 0; b + 2 < n; ++b)
-                if (allowed(last, b)) row.push_back({cost(last, b), last, b});
+            for (uint32_t b = 0; b + 2 < n && b < half; ++b) row.push_back({cost(last, b), last, b});
             std::sort(row.begin(), row.end(), [](auto& x, auto& y) { return x.cost < y.cost; });
-            for (size_t i = 0; i < row.size() && i < 12; ++i) {
-                MorphPlan p = plan_matched(src, last, row[i].match, params.mode, limits);
-                // Landing right before the end would loop straight back to this forced exit.
-                if (float(p.transition.landing) + min_cycle > float(last)) continue;
+            for (uint32_t e : {n / 8, n / 4})
+                if (e > 0 && e + 2 < n) {
+                    tries.push_back(plan_to(src, last, e, params.mode, far));
+                    tries.back().transition.cost = cost(last, e);
+                }
+            for (size_t i = 0; i < row.size() && i < 6; ++i) {
+                if (row[i].match > 0) {
+                    tries.push_back(plan_to(src, last, row[i].match, params.mode, far));
+                    tries.back().transition.cost = row[i].cost;
+                }
+                MorphPlan p = plan_matched(src, last, row[i].match, params.mode, far);
+                if (p.transition.landing > half || p.transition.steps == 0) continue;
                 p.transition.cost = row[i].cost;
                 tries.push_back(p);
             }
-            // Prefer the shortest smooth one among those that fit.
-            std::stable_sort(tries.begin(), tries.end(), [](const MorphPlan& x, const MorphPlan& y) {
-                return x.within_limits != y.within_limits ? x.within_limits
-                                                          : x.transition.steps < y.transition.steps;
+            // Prefer the smooth ones, then the least synthesized share of a pass through the clip
+            // (a long way back to an early frame beats a short one that replays only the end).
+            auto share = [&](const MorphPlan& p) {
+                return double(p.transition.steps) / double(p.transition.steps + last - p.transition.landing);
+            };
+            std::stable_sort(tries.begin(), tries.end(), [&](const MorphPlan& x, const MorphPlan& y) {
+                return x.within_limits != y.within_limits ? x.within_limits : share(x) < share(y);
             });
+            planned += tries.size();
+            std::vector<Transition> exits;
+            for (const MorphPlan& p : tries) {
+                if (!p.within_limits || exits.size() >= max_choices) continue;
+                bool distinct = true;
+                for (const Transition& t : exits) distinct &= std::fabs(float(t.landing) - float(p.transition.landing)) >= spacing / 2;
+                if (!distinct) continue;
+                exits.push_back(p.transition);
+                exits.back().weight = 1.0f / (1.0f + p.transition.cost);
+            }
+            at.erase(last);
+            if (exits.empty()) {
+                auto [p, fit] = best_of(tries);
+                ++g.forced_over_limits;
+                accept(p);
+            } else {
+                at[last] = exits;
+            }
+        } else if (!at.count(last)) {
+            accept(tries.back());
         }
-        auto [p, fit] = best_of(tries);
-        if (!fit) ++g.forced_over_limits;
-        accept(p);
     }
 
     // 4b. A way into frame 0 (one-shot clips would otherwise lose their opening frames).
@@ -278,7 +373,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
     for (auto& [a, choices] : at)
         for (const Transition& t : choices) g.transitions.push_back(t);
     restrict_to_strongly_connected(n, g.transitions, g.playable);
-    balance_weights(n, g.transitions, g.playable, params.leave_probability);
+    tune_walk(n, g, params);
     std::vector<uint32_t> locations;
     for (const Transition& t : g.transitions) locations.push_back(t.from);
     locations.erase(std::unique(locations.begin(), locations.end()), locations.end());

@@ -11,6 +11,9 @@
 //     the best planned transition), frame 0 gets a way in, and playback is restricted to the
 //     largest strongly connected set of frames (frame -> frame + 1 and frame -> landing edges).
 //  5. Weights: choices are weighted so the random walk covers the clip evenly (balance_weights).
+//  6. The walk itself is simulated (core/walk_check.h): the leave probability is the largest that
+//     keeps synthesized frames a small share of the output (Video Textures: "keep playing" is the
+//     likely choice), and stretches the walk over-visits lose the transitions that feed them.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -19,6 +22,7 @@
 #include "core/cost_matrix.h"
 #include "core/frame_view.h"
 #include "core/morph.h"
+#include "core/walk_check.h"
 
 namespace motex {
 
@@ -30,6 +34,9 @@ struct TransitionGraph {
     uint32_t candidates_planned = 0;
     uint32_t rejected = 0;            // planned but not smooth enough
     uint32_t forced_over_limits = 0;  // kept although over the limits (only to avoid a dead end)
+    bool loop = false;                // the clip's last -> first step is one of its own steps
+    float leave_probability = 0.5f;   // chosen so synthesized frames stay a minority (see walk)
+    WalkFigures walk;                 // the simulated walk with the final graph
 };
 
 TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost, const TransitionParams& params,

@@ -1,0 +1,25 @@
+// What the random walk of playback actually does with a transition graph, checked at build time
+// by simulating it (Player's rules: leave with `leave_probability` at a location after a normal
+// step, always at a dead end; choices by weight; a transition shows steps - 1 synthesized frames,
+// then its landing). The build uses it to pick the leave probability (synthesized share) and to
+// find attractors: stretches of the clip the walk over-visits.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "core/transition.h"
+
+namespace motex {
+
+struct WalkFigures {
+    double coverage = 1;            // least share, over runs, of playable frames visited
+    double worst_stretch = 0;       // most over runs and stretches of n/4 frames: visits share / fair share
+    uint32_t worst_start = 0;       // first frame of that stretch
+    double synthesized_share = 0;   // mean over runs
+};
+
+// `runs` walks of `frames` frames from different start frames and random streams.
+WalkFigures simulate_walk(uint32_t frame_count, const std::vector<Transition>& transitions,
+                          const std::vector<uint8_t>& playable, double leave_probability, uint64_t frames, int runs);
+
+}  // namespace motex
