@@ -191,7 +191,8 @@ MtexContents build_texture(const MeshSequence& seq, const BuildParams& params, c
                                    {"coverage", graph.walk.coverage},
                                    {"worst_stretch", graph.walk.worst_stretch},
                                    {"worst_stretch_start", graph.walk.worst_start},
-                                   {"synthesized_share", graph.walk.synthesized_share}};
+                                   {"synthesized_share", graph.walk.synthesized_share},
+                                   {"surprise_per_1000_frames", graph.walk.surprise}};
     if (grid.valid()) m.metadata["grid"] = grid.to_json();
     return m;
 }

@@ -155,9 +155,11 @@ MorphPlan search(const FrameView& src, uint32_t from, TransitionMode mode, const
     MorphPlan best;
     float best_excess = std::numeric_limits<float>::max();
     bool have = false;
+    bool all_slow = true;   // every kind measured at this length was smooth but too slow
     auto consider = [&](const Transition& t) -> bool {
         if (!feasible(src, t)) return false;
         MorphPlan p = measure(src, t, limits);
+        all_slow &= p.speed_ratio < 1 && p.max_accel <= limits.max_accel && p.flip_share <= limits.max_flip_share;
         float e = excess(p, limits);
         if (!have || e < best_excess || (e == best_excess && p.max_accel < best.max_accel)) {
             best = p;
@@ -191,6 +193,7 @@ MorphPlan search(const FrameView& src, uint32_t from, TransitionMode mode, const
         t.landing = uint32_t(landing);
         t.steps = uint16_t(steps);
         bool fit = false;
+        all_slow = true;
         if (steps == 1) {
             t.kind = TransitionKind::Cut;
             fit = consider(t);
@@ -206,6 +209,8 @@ MorphPlan search(const FrameView& src, uint32_t from, TransitionMode mode, const
             }
         }
         if (fit) break;   // `best` holds the better-measuring kind at this length
+        // Smooth but already slower than the source: longer ones only get slower.
+        if (all_slow && limits.speed_band > 0 && steps > 1) break;
     }
     if (!have) {
         best.transition.from = from;

@@ -141,21 +141,33 @@ void tune_walk(uint32_t n, TransitionGraph& g, const TransitionParams& params) {
     balance_weights(n, g.transitions, g.playable, float(leave));
     g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns);
     if (automatic) {
-        // The largest leave probability whose synthesized share is within the target, else the
-        // one with the least (one-shots whose way back is long: more source between returns).
-        double best = leave, best_share = g.walk.synthesized_share;
-        bool within = best_share <= target;
+        // The leave probability with the least synthesized share (the largest within the target)
+        // that keeps the walk random enough never to settle into a fixed period.
+        constexpr double kMinSurprise = 12;   // -ln P per 1,000 frames: a repeat is ~e^-12 likely
+        double best = leave;
+        WalkFigures best_walk = g.walk;
         for (double p : {0.35, 0.25, 0.18, 0.12, 0.08, 0.05}) {
-            if (within) break;
+            if (best_walk.synthesized_share <= target) break;
             g.transitions = initial;
             balance_weights(n, g.transitions, g.playable, float(p));
             const WalkFigures w = simulate_walk(n, g.transitions, g.playable, p, kFrames, kRuns);
-            within = w.synthesized_share <= target;
-            if (within || w.synthesized_share < best_share - 0.005) best = p, best_share = w.synthesized_share;
+            if (w.surprise < kMinSurprise && w.surprise < best_walk.surprise) continue;
+            if (w.synthesized_share <= target || w.synthesized_share < best_walk.synthesized_share - 0.005)
+                best = p, best_walk = w;
         }
         leave = best;
         g.transitions = initial;
         balance_weights(n, g.transitions, g.playable, float(leave));
+        g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns);
+    }
+    // Too few random decisions (few locations, one likely choice each): flatten the weights,
+    // then leave more often, until the walk cannot settle into a fixed period.
+    for (int round = 0; round < 4 && g.walk.surprise < 12; ++round) {
+        if (round < 2) {
+            for (Transition& t : g.transitions) t.weight = std::pow(t.weight, 0.35f);
+        } else {
+            leave = std::min(0.75, leave + 0.15);
+        }
         g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns);
     }
     // Attractors: a stretch of n/4 frames holding far more than its share of the walk loses
@@ -236,7 +248,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
     };
     auto accept = [&](const MorphPlan& p) {
         Transition t = p.transition;
-        t.weight = 1.0f / (1.0f + t.cost);
+        t.weight = 1.0f / ((1.0f + t.cost) * float(t.steps));   // short ones: more source, less morph
         at[t.from].push_back(t);
     };
 
@@ -262,6 +274,9 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
         // A long morph lands `steps` frames after its match: a jump back must still close a loop
         // of min_cycle frames from its landing, or playback circles there (stuck endings).
         if (p.transition.landing < c.from && float(c.from - p.transition.landing) < min_cycle) continue;
+        // A jump forward that synthesizes about as many frames as it skips only replaces source
+        // with morph: playing on is better.
+        if (p.transition.landing > c.from && 2u * p.transition.steps > p.transition.landing - c.from) continue;
         if (it != at.end() && !distinct_landing(it->second, p.transition.landing)) continue;
         accept(p);
         if (progress && !progress("transitions", double(planned), double(budget))) throw Cancelled();
@@ -285,10 +300,15 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
         std::vector<MorphPlan> tries;
         tries.push_back(plan_to(src, last, 0, params.mode, limits));
         tries.back().transition.cost = cost(last, 0);
-        g.loop = tries.back().within_limits && tries.back().transition.steps == 1 && plays_as_loop(src);
+        // A loop wraps directly (a cut, or the short spline its own motion allows).
+        g.loop = plays_as_loop(src) && tries.back().within_limits && tries.back().transition.steps <= 2;
         if (!g.loop) {
             MorphLimits far = limits;   // the way back may be long: at the source's tempo, not squeezed
-            far.max_steps = uint16_t(std::clamp<uint32_t>(std::max<uint32_t>(limits.max_steps, 2 * n), 1, 1000));
+            // Long enough for the end-to-start distance at a third of the source's mean speed.
+            const float gap = mean_step_length(src.frame(last), src.frame(0), src.vertex_count);
+            const float pace = std::max(limits.typical_speed, limits.speed_floor);
+            const double need = pace > 0 ? 3.0 * gap / pace : 0.0;
+            far.max_steps = uint16_t(std::clamp<double>(std::max<double>(limits.max_steps, need), 1, std::min<uint32_t>(1000, 2 * n)));
             const uint32_t half = std::max<uint32_t>(1, n / 2);
             if (!tries.back().within_limits) {
                 tries.push_back(plan_to(src, last, 0, params.mode, far));
@@ -328,7 +348,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
                 for (const Transition& t : exits) distinct &= std::fabs(float(t.landing) - float(p.transition.landing)) >= spacing / 2;
                 if (!distinct) continue;
                 exits.push_back(p.transition);
-                exits.back().weight = 1.0f / (1.0f + p.transition.cost);
+                exits.back().weight = 1.0f / ((1.0f + p.transition.cost) * float(p.transition.steps));
             }
             at.erase(last);
             if (exits.empty()) {

@@ -1,6 +1,8 @@
 #include "core/walk_check.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 namespace motex {
 
@@ -27,6 +29,7 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
         if (t.from < n) at[t.from].push_back(&t);
     const uint32_t window = std::max<uint32_t>(1, n / 4);
     double synth_sum = 0;
+    w.surprise = std::numeric_limits<double>::max();
     for (int run = 0; run < runs; ++run) {
         uint64_t state = mix(0x57414C4Bull + uint64_t(run));   // "WALK"
         auto uniform = [&] { return double((state = mix(state)) >> 11) * 0x1.0p-53; };
@@ -34,14 +37,17 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
         uint32_t f = frames_playable[size_t(uniform() * double(frames_playable.size()))];
         bool arrived_normally = false;
         uint64_t out = 0, synthesized = 0;
+        double surprise = 0;
         while (out < frames) {
             ++visits[f];
             ++out;
             const bool dead_end = f + 1 >= n || !playable[f + 1];
             const auto& choices = at[f];
+            if (!choices.empty() && !dead_end && arrived_normally) surprise -= std::log(std::max(leave, 1 - leave));
             if (!choices.empty() && (dead_end || (arrived_normally && uniform() < leave))) {
-                double total = 0;
-                for (const Transition* t : choices) total += t->weight;
+                double total = 0, top = 0;
+                for (const Transition* t : choices) total += t->weight, top = std::max<double>(top, t->weight);
+                if (total > 0) surprise -= std::log(top / total);
                 double r = uniform() * total;
                 const Transition* pick = choices.back();
                 for (const Transition* t : choices) {
@@ -63,6 +69,7 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
         for (uint32_t g : frames_playable) seen += visits[g] > 0, total += visits[g];
         w.coverage = std::min(w.coverage, double(seen) / double(frames_playable.size()));
         synth_sum += double(synthesized) / double(std::max<uint64_t>(out, 1));
+        w.surprise = std::min(w.surprise, 1000.0 * surprise / double(std::max<uint64_t>(out, 1)));
         // Fair share of a stretch: its playable frames over all playable frames.
         for (uint32_t s = 0; s + window <= n; ++s) {
             uint64_t v = 0, p = 0;
@@ -73,6 +80,7 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
         }
     }
     w.synthesized_share = synth_sum / runs;
+    if (w.surprise == std::numeric_limits<double>::max()) w.surprise = 0;
     return w;
 }
 

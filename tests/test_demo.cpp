@@ -39,7 +39,10 @@ TEST_CASE("demo names are listed and unknown ones rejected", "[demo]") {
     REQUIRE(names[0] != nullptr);
     CHECK(std::string(names[0]) == "flag");
     CHECK(std::string(names[1]) == "tree");
-    CHECK(names[2] == nullptr);
+    CHECK(std::string(names[2]) == "collapse");
+    CHECK(std::string(names[3]) == "performer");
+    CHECK(std::string(names[4]) == "drape");
+    CHECK(names[5] == nullptr);
     try {
         make_demo("sphere-pulse");
         FAIL("no UsageError");
@@ -73,8 +76,25 @@ TEST_CASE("demos are deterministic, valid and sized as documented", "[demo]") {
     }
 }
 
+// The hard one-shots are timed relative to their length (--frames stretches the motion).
+TEST_CASE("hard one-shot demos are deterministic, valid and sized as documented", "[demo]") {
+    struct Expect { const char* name; uint32_t frames, min_vertices, max_vertices; };
+    for (const Expect& x : {Expect{"collapse", 53, 3000, 10000}, Expect{"performer", 175, 5000, 10000},
+                            Expect{"drape", 90, 3000, 10000}}) {
+        INFO(x.name);
+        const MeshSequence a = make_demo(x.name), b = make_demo(x.name);
+        CHECK(a.frame_count == x.frames);
+        CHECK(a.vertex_count >= x.min_vertices);
+        CHECK(a.vertex_count <= x.max_vertices);
+        CHECK_NOTHROW(validate(a, x.name));
+        REQUIRE(a.positions.size() == b.positions.size());
+        CHECK(std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * 4) == 0);
+        CHECK(make_demo(x.name, 120).frame_count == 120);
+    }
+}
+
 TEST_CASE("demo motion is smooth and the clips are not loops", "[demo]") {
-    for (const char* name : {"flag", "tree"}) {
+    for (const char* name : {"flag", "tree", "collapse", "performer", "drape"}) {
         INFO(name);
         const MeshSequence s = make_demo(name);
         const double diagonal = bounds(s).diagonal();

@@ -77,6 +77,9 @@ TEST_CASE("far jumps get longer transitions, within the source's acceleration") 
     FrameView src = c.view();
     MotionStats stats = source_stats(src);
     MorphLimits limits = morph_limits(stats, 1.0f, 0.05f, 64);
+    // Acceleration alone (a jump 7 frames ahead cannot keep the source's tempo: that check is
+    // tested below).
+    limits.speed_band = 0;
     MorphPlan near = plan_matched(src, 20, 18, TransitionMode::Spline, limits);
     MorphPlan far = plan_matched(src, 20, 27, TransitionMode::Spline, limits);
     INFO("far: steps " << far.transition.steps << " accel " << far.max_accel << " of " << limits.max_accel << " flips " << far.flip_share);
@@ -103,4 +106,34 @@ TEST_CASE("motion stats: second difference and flips") {
     CHECK(max_second_difference(a.data(), b.data(), c.data(), nv) == Approx(2.0f));
     // Nothing moving: no flips reported.
     CHECK(flip_share(a.data(), a.data(), a.data(), nv, 0.1f) == 0.0f);
+}
+
+// Issue 9: a body that slows, stops and comes back reverses while moving slowly; a floor on the
+// moving share or a threshold tied to the RMS step hides it.
+TEST_CASE("reversal share counts every moving vertex, however few move") {
+    const uint32_t nv = 1000;
+    std::vector<float> a(nv * 3, 0), b(nv * 3, 0), c(nv * 3, 0);
+    for (uint32_t v = 0; v < 5; ++v) b[3 * v] = 1;   // 0.5 % of the vertices move out and back
+    CHECK(flip_share(a.data(), b.data(), c.data(), nv, 0.1f) == 0.0f);
+    CHECK(reversal_share(a.data(), b.data(), c.data(), nv, 0.1f) == 1.0f);
+    CHECK(mean_step_length(a.data(), b.data(), nv) == Approx(0.005f));
+}
+
+// A morph between distant poses moves at the source's tempo: not an ease over many frames.
+TEST_CASE("a long transition moves at the source's speed") {
+    Circles c;
+    FrameView src = c.view();
+    MotionStats stats = source_stats(src);
+    MorphLimits limits = morph_limits(stats, 1.0f, 0.01f, 400);
+    MorphPlan p = plan_to(src, 190, 5, TransitionMode::Spline, limits);   // the drift z makes them far apart
+    INFO("steps " << p.transition.steps << " speed ratio " << p.speed_ratio << " accel " << p.max_accel);
+    REQUIRE(p.within_limits);
+    CHECK(p.speed_ratio <= limits.speed_band);
+    CHECK(p.speed_ratio * limits.speed_band >= 1.0f);
+    // Without the tempo check, the slowest smooth spline would do as well: the check matters.
+    MorphLimits loose = limits;
+    loose.speed_band = 0;
+    MorphPlan slow = measure(src, Transition{190, 5, uint16_t(4 * p.transition.steps), TransitionKind::Spline}, limits);
+    CHECK_FALSE(slow.within_limits);
+    CHECK(measure(src, slow.transition, loose).within_limits);
 }

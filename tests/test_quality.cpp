@@ -1,8 +1,10 @@
-// The engine's quality targets, measured the way `motex analyze` reports them, on the demos and
-// (when ../shared/data is present) on real animations made by others.
+// The engine's quality targets, measured the way `motex analyze` reports them (core/analysis.h,
+// the judge's definitions), on every demo and (when ../shared/data is present) on real
+// animations made by others. Default settings everywhere: nothing here is tuned per clip.
 #include <catch2/catch.hpp>
 
 #include "core/analysis.h"
+#include "core/demo.h"
 #include "core/io/load_animation.h"
 #include "tests/test_support.h"
 
@@ -10,17 +12,28 @@ using namespace motex;
 
 namespace {
 
-void check_quality(std::shared_ptr<const MotionTexture> tex, const std::string& name) {
+// Targets: accel <= 1.2x source, reversals <= source + 0.01, coverage >= 0.95, speed ratio
+// 0.8-1.25, both KS distances <= ks_max, no fixed period.
+void check_quality(std::shared_ptr<const MotionTexture> tex, const std::string& name, double ks_max = 0.2) {
     for (uint64_t seed : {1ull, 2ull, 3ull, 12345678901234ull}) {
         QualityReport r = analyze_playback(tex, seed, 2000);
         INFO(name << " seed " << seed << ": " << to_json(r).dump());
         CHECK(r.finite);
-        CHECK(r.accel_ratio <= 1.5);
-        CHECK(r.output_flips <= r.source_flips + 0.02);
-        CHECK(r.coverage >= 0.9);
+        CHECK(r.accel_ratio <= 1.2);
+        CHECK(r.output_flips <= r.source_flips + 0.01);
+        CHECK(r.coverage >= 0.95);
+        CHECK(r.speed_ratio >= 0.8);
+        CHECK(r.speed_ratio <= 1.25);
+        CHECK(r.ks_accel <= ks_max);
+        CHECK(r.ks_speed <= ks_max);
         CHECK(r.period == 0);
         CHECK(r.transitions > 0);
     }
+}
+
+std::shared_ptr<const MotionTexture> shared(const std::string& sub) {
+    auto path = test::shared_data(sub);
+    return path ? test::build_in_memory(load_animation(path->string(), {})) : nullptr;
 }
 
 }  // namespace
@@ -31,19 +44,24 @@ TEST_CASE("quality: demo tree") { check_quality(test::demo_texture("tree"), "tre
 // A long one-shot clip: its opening is reached only through a few jumps back.
 TEST_CASE("quality: demo tree, 300 frames") { check_quality(test::demo_texture("tree", 300), "tree-300"); }
 
+// Hard one-shots whose end is far from their start (the stuck-ending, slow-motion and
+// slow-reversal failures of issue 9).
+TEST_CASE("quality: demo collapse") { check_quality(test::demo_texture("collapse"), "collapse"); }
+TEST_CASE("quality: demo performer") { check_quality(test::demo_texture("performer"), "performer"); }
+TEST_CASE("quality: demo drape") { check_quality(test::demo_texture("drape"), "drape"); }
+
 TEST_CASE("quality: horse-gallop") {
-    auto dir = test::shared_data("horse-gallop");
-    if (!dir) return;
-    check_quality(test::build_in_memory(load_animation(dir->string(), {})), "horse-gallop");
+    if (auto tex = shared("horse-gallop")) check_quality(tex, "horse-gallop");
 }
 
 TEST_CASE("quality: pdance") {
-    auto dir = test::shared_data("pdance");
-    if (!dir) return;
-    auto tex = test::build_in_memory(load_animation(dir->string(), {}));
+    auto tex = shared("pdance");
+    if (!tex) return;
     check_quality(tex, "pdance");
     // The naive loop is what motex must beat: its jump from the last frame to the first.
     CHECK(analyze_loop(*tex, 2000).accel_ratio > 3.0);
+    // Less morph, more source.
+    CHECK(analyze_playback(tex, 1, 2000).synthesized_share <= 0.4);
 }
 
 // A short one-shot clip whose forced exit once landed so near the end that playback looped there.
@@ -57,7 +75,28 @@ TEST_CASE("quality: first 20 frames of pdance") {
 }
 
 TEST_CASE("quality: morph-sphere glTF") {
-    auto file = test::shared_data("morph-sphere/gltf/AnimatedMorphSphere.gltf");
-    if (!file) return;
-    check_quality(test::build_in_memory(load_animation(file->string(), {})), "morph-sphere");
+    if (auto tex = shared("morph-sphere/gltf/AnimatedMorphSphere.gltf")) check_quality(tex, "morph-sphere");
+}
+
+TEST_CASE("quality: morph-cube glTF") {
+    if (auto tex = shared("morph-cube/gltf/AnimatedMorphCube.gltf")) check_quality(tex, "morph-cube");
+}
+
+TEST_CASE("quality: loops are mostly source") {
+    if (auto tex = shared("horse-gallop")) CHECK(analyze_playback(tex, 1, 2000).synthesized_share <= 0.15);
+}
+
+TEST_CASE("analysis: Kolmogorov-Smirnov statistic") {
+    CHECK(ks_statistic({1, 2, 3}, {1, 2, 3}) == 0.0);
+    CHECK(ks_statistic({1, 2, 3}, {10, 20}) == 1.0);
+    CHECK(ks_statistic({1, 2, 3, 4}, {3, 4, 5, 6}) == Approx(0.5));
+}
+
+// A one-shot's last -> first step is no step; a loop's is (the playing-on-repeat texture of the
+// tree jumps; analyze_loop of a loop does not).
+TEST_CASE("analysis: a one-shot's wrap is not a source step") {
+    auto tex = test::demo_texture("tree");
+    QualityReport r = analyze_loop(*tex, 2000);
+    CHECK_FALSE(r.source_loop);
+    CHECK(r.accel_ratio > 3.0);
 }

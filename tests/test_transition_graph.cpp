@@ -58,3 +58,36 @@ TEST_CASE("balanced weights favour choices that reach rarely visited frames") {
     CHECK(to2->weight > to20->weight);
     CHECK(to20->weight >= 0.05f);   // never starved
 }
+
+// Issue 9: a one-shot's end circled through short morphs among its last frames. The simulated
+// walk sees such an attractor.
+TEST_CASE("simulated walk: an end that mostly circles back near itself is an attractor") {
+    std::vector<Transition> ts{{39, 30, 1, TransitionKind::Cut, 0, 1.0f, 3.0f},
+                               {39, 0, 1, TransitionKind::Cut, 0, 1.0f, 1.0f}};
+    std::vector<uint8_t> playable(40, 1);
+    WalkFigures w = simulate_walk(40, ts, playable, 0.5, 2000, 4);
+    CHECK(w.worst_stretch > 2.0);
+    CHECK(w.worst_start >= 25u);
+    CHECK(w.coverage == 1.0);
+    CHECK(w.synthesized_share == 0.0);   // cuts only
+    // A way back to the start plays every frame equally.
+    std::vector<Transition> back{{39, 0, 5, TransitionKind::Spline, 0, 1.0f, 1.0f}};
+    w = simulate_walk(40, back, playable, 0.5, 2000, 4);
+    CHECK(w.worst_stretch < 1.1);
+    CHECK(w.synthesized_share == Approx(4.0 / 44.0).margin(0.01));
+}
+
+TEST_CASE("one-shot demos whose end is far from the start: ways back to early frames, no attractor") {
+    for (const char* name : {"collapse", "drape", "performer", "tree"}) {
+        auto tex = test::demo_texture(name);
+        const uint32_t n = tex->frame_count();
+        INFO(name << " " << tex->metadata()["stats"].dump());
+        auto exits = tex->transitions_from(n - 1);
+        REQUIRE(!exits.empty());
+        for (const Transition& t : exits) CHECK(t.landing <= n / 2);
+        const auto& walk = tex->metadata()["stats"]["walk"];
+        CHECK(walk["worst_stretch"].get<double>() <= 2.0);
+        CHECK(walk["coverage"].get<double>() >= 0.9);
+        CHECK(tex->metadata()["stats"]["way_back"].size() == exits.size());
+    }
+}
