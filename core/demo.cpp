@@ -254,13 +254,13 @@ MeshSequence make_performer(int frames) {
     for (int f = 0; f < frames; ++f) {
         const double t = f / double(kFps), u = t / T;
         // Energy: dance, a near-still pause around 40 %, a second, different dance.
-        const double energy = 1 - 0.97 * smoothstep(0.3, 0.37, u) * (1 - smoothstep(0.45, 0.52, u));
-        const double style = smoothstep(0.45, 0.6, u);
-        auto osc = [&](double w, double ph) { return energy * std::sin(w * t + ph + 3 * style); };
-        const double sh_r = 0.9 * osc(5.1, 0) + 0.6 * style, sh_l = 0.8 * osc(4.3, 1.3) - 0.5 * style;
+        const double energy = 1 - 0.97 * smoothstep(0.27, 0.37, u) * (1 - smoothstep(0.45, 0.57, u));
+        const double style = smoothstep(0.4, 0.7, u);
+        auto osc = [&](double w, double ph) { return energy * std::sin(w * t + ph + 1.2 * style); };
+        const double sh_r = 0.6 * osc(4.6, 0) + 0.6 * style, sh_l = 0.55 * osc(4.1, 1.3) - 0.5 * style;
         const double el_r = 0.7 + 0.5 * osc(6.3, 0.4), el_l = 0.7 + 0.5 * osc(5.9, 2.0);
-        const double hip_r = 0.5 * osc(3.9, 0.2), hip_l = -0.5 * osc(3.9, 0.2) + 0.2 * style;
-        const double knee_r = 0.4 + 0.4 * osc(6.4, 1.0), knee_l = 0.4 + 0.4 * osc(6.4, 4.1);
+        const double hip_r = 0.35 * osc(3.9, 0.2), hip_l = -0.35 * osc(3.9, 0.2) + 0.2 * style;
+        const double knee_r = 0.4 + 0.3 * osc(6.4, 1.0), knee_l = 0.4 + 0.3 * osc(6.4, 4.1);
         const double bob = 0.04 * osc(6.4, 0.5), lean = 0.15 * osc(2.6, 0.7) + 0.25 * style;
         const double turn = 1.2 * smoothstep(0.5, 1.0, u);                       // slow turn
         const Vec3 drift{0.6 * smoothstep(0.45, 1.0, u), bob, 0.2 * u};           // slow drift

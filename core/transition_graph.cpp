@@ -130,9 +130,13 @@ void balance_weights(uint32_t n, std::vector<Transition>& ts, const std::vector<
 
 namespace {
 
+float spacing_of(uint32_t n, const TransitionParams& params) {
+    return params.spacing > 0 ? params.spacing : std::max(2.0f, float(n) / 12.0f);
+}
+
 void tune_walk(uint32_t n, TransitionGraph& g, const TransitionParams& params) {
     constexpr uint64_t kFrames = 2000;
-    constexpr int kRuns = 6;
+    constexpr int kRuns = 12;
     // Loops play well as they are; one-shots need their way back, which is already synthesized.
     const double target = g.loop ? 0.08 : 0.2;
     const bool automatic = !(params.leave_probability > 0);
@@ -173,8 +177,13 @@ void tune_walk(uint32_t n, TransitionGraph& g, const TransitionParams& params) {
     // Attractors: a stretch of n/4 frames holding far more than its share of the walk loses
     // weight on the choices that land in it (where a location has others), a few rounds.
     const uint32_t window = std::max<uint32_t>(1, n / 4);
-    for (int round = 0; round < 8 && (g.walk.worst_stretch > 1.6 || g.walk.coverage < 0.97); ++round) {
-        const uint32_t lo = g.walk.worst_start, hi = lo + window;
+    for (int round = 0; round < 8 && (g.walk.worst_stretch > 1.6 || g.walk.coverage < 0.98); ++round) {
+        // Over-visited: choices landing in the hot stretch lose weight. Under-visited: choices
+        // landing shortly before the rarest frame gain it.
+        const bool hot = g.walk.worst_stretch > 1.6;
+        const uint32_t lo = hot ? g.walk.worst_start : uint32_t(std::max(0.0f, float(g.walk.rarest) - spacing_of(n, params)));
+        const uint32_t hi = hot ? lo + window : g.walk.rarest + 1;
+        const float factor = hot ? 0.4f : 2.5f;
         bool changed = false;
         for (size_t i = 0; i < g.transitions.size();) {
             size_t j = i;
@@ -182,7 +191,7 @@ void tune_walk(uint32_t n, TransitionGraph& g, const TransitionParams& params) {
             if (j - i >= 2)
                 for (size_t k = i; k < j; ++k)
                     if (g.transitions[k].landing >= lo && g.transitions[k].landing < hi) {
-                        g.transitions[k].weight *= 0.4f;
+                        g.transitions[k].weight *= factor;
                         changed = true;
                     }
             i = j;
@@ -394,6 +403,33 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
         for (const Transition& t : choices) g.transitions.push_back(t);
     restrict_to_strongly_connected(n, g.transitions, g.playable);
     tune_walk(n, g, params);
+    // Frames the walk rarely reaches (e.g. a one-shot's opening, when no way back lands there)
+    // get a transition into them from a frame it does reach, a few rounds.
+    for (int round = 0; round < 3 && g.walk.coverage < 0.98; ++round) {
+        const uint32_t r = g.walk.rarest;
+        if (r + 1 >= n) break;
+        std::vector<Candidate> froms;
+        for (uint32_t a = 1; a < n; ++a) {
+            if (!g.playable[a] || std::fabs(float(a) - float(r)) < min_jump) continue;
+            size_t choices = 0;
+            for (const Transition& t : g.transitions) choices += t.from == a;
+            if (choices < max_choices) froms.push_back({cost(a, r), a, r});
+        }
+        std::sort(froms.begin(), froms.end(), [](auto& x, auto& y) { return x.cost < y.cost; });
+        bool added = false;
+        for (size_t i = 0; i < froms.size() && i < 8 && !added; ++i) {
+            MorphPlan p = plan_to(src, froms[i].from, r, params.mode, limits);
+            ++g.candidates_planned;
+            if (!p.within_limits) continue;
+            p.transition.cost = froms[i].cost;
+            p.transition.weight = 1.0f / ((1.0f + p.transition.cost) * float(p.transition.steps));
+            g.transitions.push_back(p.transition);
+            added = true;
+        }
+        if (!added) break;
+        restrict_to_strongly_connected(n, g.transitions, g.playable);
+        tune_walk(n, g, params);
+    }
     std::vector<uint32_t> locations;
     for (const Transition& t : g.transitions) locations.push_back(t.from);
     locations.erase(std::unique(locations.begin(), locations.end()), locations.end());

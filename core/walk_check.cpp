@@ -28,6 +28,7 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
     for (const Transition& t : ts)
         if (t.from < n) at[t.from].push_back(&t);
     const uint32_t window = std::max<uint32_t>(1, n / 4);
+    std::vector<uint64_t> all_visits(n, 0);
     double synth_sum = 0;
     w.surprise = std::numeric_limits<double>::max();
     for (int run = 0; run < runs; ++run) {
@@ -65,6 +66,7 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
             f = f + 1;
             arrived_normally = true;
         }
+        for (uint32_t g = 0; g < n; ++g) all_visits[g] += visits[g];
         uint64_t seen = 0, total = 0;
         for (uint32_t g : frames_playable) seen += visits[g] > 0, total += visits[g];
         w.coverage = std::min(w.coverage, double(seen) / double(frames_playable.size()));
@@ -80,6 +82,9 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
         }
     }
     w.synthesized_share = synth_sum / runs;
+    w.rarest = frames_playable[0];
+    for (uint32_t g : frames_playable)
+        if (all_visits[g] < all_visits[w.rarest]) w.rarest = g;
     if (w.surprise == std::numeric_limits<double>::max()) w.surprise = 0;
     return w;
 }

@@ -16,6 +16,7 @@ struct WalkFigures {
     double worst_stretch = 0;       // most over runs and stretches of n/4 frames: visits share / fair share
     uint32_t worst_start = 0;       // first frame of that stretch
     double synthesized_share = 0;   // mean over runs
+    uint32_t rarest = 0;            // the playable frame visited least (summed over runs)
     // Randomness: sum of -ln(probability of the likeliest outcome) over the walk's decisions, per
     // 1,000 frames (least over runs). Near 0 the output repeats with a fixed period.
     double surprise = 0;
