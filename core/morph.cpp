@@ -104,12 +104,13 @@ MorphPlan measure(const FrameView& src, const Transition& t, const MorphLimits& 
     chain.push_back(src.frame(t.landing));
     if (t.landing + 1 < src.frame_count) chain.push_back(src.frame(t.landing + 1));
     plan.within_limits = true;
+    std::vector<float> step_out(chain.size(), 0.0f);   // step_out[i]: mean length of chain[i] -> chain[i + 1]
     for (size_t i = 1; i + 1 < chain.size(); ++i) {
-        float acc = max_second_difference(chain[i - 1], chain[i], chain[i + 1], src.vertex_count);
-        float flips = reversal_share(chain[i - 1], chain[i], chain[i + 1], src.vertex_count, limits.moving_speed);
-        plan.max_accel = std::max(plan.max_accel, acc);
-        plan.flip_share = std::max(plan.flip_share, flips);
-        if (acc > limits.max_accel || flips > limits.max_flip_share) plan.within_limits = false;
+        const StepFigures f = step_figures(chain[i - 1], chain[i], chain[i + 1], src.vertex_count, limits.moving_speed);
+        step_out[i] = f.step_out;
+        plan.max_accel = std::max(plan.max_accel, f.accel);
+        plan.flip_share = std::max(plan.flip_share, f.reversal);
+        if (f.accel > limits.max_accel || f.reversal > limits.max_flip_share) plan.within_limits = false;
     }
     if (limits.speed_band > 0) {
         // Tempo: the transition's steps move at the source's speed around its two ends (no
@@ -124,7 +125,7 @@ MorphPlan measure(const FrameView& src, const Transition& t, const MorphLimits& 
         double moved = 0, expected = 0, allowed = 0;
         for (uint32_t k = 0; k < t.steps; ++k) {
             const float u = (float(k) + 0.5f) / float(t.steps), local = (1 - u) * v0 + u * v1;
-            moved += mean_step_length(chain[first + k], chain[first + k + 1], nv);
+            moved += first + k >= 1 ? step_out[first + k] : mean_step_length(chain[0], chain[1], nv);
             expected += local;
             allowed += std::max(local, limits.typical_speed);   // between still ends: the usual pace
         }
@@ -172,7 +173,8 @@ MorphPlan search(const FrameView& src, uint32_t from, TransitionMode mode, const
     auto speed_in = [&](uint32_t f) { return f > 0 ? mean_step_length(src.frame(f - 1), src.frame(f), nv) : mean_step_length(src.frame(0), src.frame(1), nv); };
     auto speed_out = [&](uint32_t f) { return f + 1 < src.frame_count ? mean_step_length(src.frame(f), src.frame(f + 1), nv) : speed_in(f); };
     const float v0 = limits.speed_band > 0 ? speed_in(from) : 0.0f;
-    for (uint32_t steps = 1; steps <= limits.max_steps; ++steps) {
+    // Every length up to 10, then about 10 % apart: long morphs need not be exact to the frame.
+    for (uint32_t steps = 1; steps <= limits.max_steps; steps += steps < 10 ? 1 : std::max(1u, steps / 10)) {
         int64_t landing = landing_for(steps);
         if (landing < 0 || landing >= int64_t(src.frame_count)) continue;
         if (limits.speed_band > 0) {

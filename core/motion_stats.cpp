@@ -59,6 +59,34 @@ float reversal_share(const float* a, const float* b, const float* c, uint32_t ve
     return moving == 0 ? 0.0f : float(flips) / float(moving);
 }
 
+StepFigures step_figures(const float* a, const float* b, const float* c, uint32_t vertex_count, float moving_speed) {
+    const float m2 = moving_speed * moving_speed;
+    uint32_t moving = 0, flips = 0;
+    float best = 0;
+    double length = 0;
+    for (uint32_t v = 0; v < vertex_count; ++v) {
+        float d1[3], d2[3];
+        for (int k = 0; k < 3; ++k) {
+            d1[k] = b[3 * v + k] - a[3 * v + k];
+            d2[k] = c[3 * v + k] - b[3 * v + k];
+        }
+        const float e0 = d2[0] - d1[0], e1 = d2[1] - d1[1], e2 = d2[2] - d1[2];
+        best = std::max(best, e0 * e0 + e1 * e1 + e2 * e2);
+        const float n1 = d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2];
+        const float n2 = d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2];
+        length += std::sqrt(n2);
+        if (n1 <= m2 || n2 <= m2) continue;
+        ++moving;
+        const float dot = d1[0] * d2[0] + d1[1] * d2[1] + d1[2] * d2[2];
+        if (dot < 0 && dot * dot > 0.25f * n1 * n2) ++flips;
+    }
+    StepFigures f;
+    f.accel = std::sqrt(best);
+    f.reversal = moving == 0 ? 0.0f : float(flips) / float(moving);
+    f.step_out = vertex_count ? float(length / vertex_count) : 0.0f;
+    return f;
+}
+
 float mean_step_length(const float* a, const float* b, uint32_t vertex_count) {
     double sum = 0;
     for (uint32_t v = 0; v < vertex_count; ++v) {

@@ -22,6 +22,12 @@ float flip_share(const float* a, const float* b, const float* c, uint32_t vertex
 // Reversal share with no floor on the number of moving vertices: the judge's definition
 // (every vertex moving more than `moving_speed` in both steps counts, however few they are).
 float reversal_share(const float* a, const float* b, const float* c, uint32_t vertex_count, float moving_speed);
+// All three figures of the frames a, b, c in one pass (what morph planning measures per step):
+// max_second_difference, reversal_share and mean_step_length(b, c).
+struct StepFigures {
+    float accel = 0, reversal = 0, step_out = 0;
+};
+StepFigures step_figures(const float* a, const float* b, const float* c, uint32_t vertex_count, float moving_speed);
 // Mean over vertices of |b - a|: one step's "speed".
 float mean_step_length(const float* a, const float* b, uint32_t vertex_count);
 // RMS over vertices of |b - a|.

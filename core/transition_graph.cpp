@@ -317,7 +317,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
             const float gap = mean_step_length(src.frame(last), src.frame(0), src.vertex_count);
             const float pace = std::max(limits.typical_speed, limits.speed_floor);
             const double need = pace > 0 ? 3.0 * gap / pace : 0.0;
-            far.max_steps = uint16_t(std::clamp<double>(std::max<double>(limits.max_steps, need), 1, std::min<uint32_t>(1000, 2 * n)));
+            far.max_steps = uint16_t(std::clamp<double>(std::max<double>(limits.max_steps, need), 1, std::min<uint32_t>({1000, 2 * n, 4u * limits.max_steps})));
             const uint32_t half = std::max<uint32_t>(1, n / 2);
             if (!tries.back().within_limits) {
                 tries.push_back(plan_to(src, last, 0, params.mode, far));
@@ -331,7 +331,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
                     tries.push_back(plan_to(src, last, e, params.mode, far));
                     tries.back().transition.cost = cost(last, e);
                 }
-            for (size_t i = 0; i < row.size() && i < 6; ++i) {
+            for (size_t i = 0; i < row.size() && i < 4; ++i) {
                 if (row[i].match > 0) {
                     tries.push_back(plan_to(src, last, row[i].match, params.mode, far));
                     tries.back().transition.cost = row[i].cost;
