@@ -85,6 +85,7 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
     w.rarest = frames_playable[0];
     for (uint32_t g : frames_playable)
         if (all_visits[g] < all_visits[w.rarest]) w.rarest = g;
+    w.rarest_visits = double(all_visits[w.rarest]) / runs;
     if (w.surprise == std::numeric_limits<double>::max()) w.surprise = 0;
     return w;
 }

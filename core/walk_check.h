@@ -17,6 +17,7 @@ struct WalkFigures {
     uint32_t worst_start = 0;       // first frame of that stretch
     double synthesized_share = 0;   // mean over runs
     uint32_t rarest = 0;            // the playable frame visited least (summed over runs)
+    double rarest_visits = 0;       // its mean visits per run: a frame seen ~3 times a run is missed by some
     // Randomness: sum of -ln(probability of the likeliest outcome) over the walk's decisions, per
     // 1,000 frames (least over runs). Near 0 the output repeats with a fixed period.
     double surprise = 0;
