@@ -47,8 +47,8 @@ done
 python3 - "$work" "${names[@]}" <<'PY'
 import json, sys
 work, names = sys.argv[1], sys.argv[2:]
-print("| clip | frames × verts | kind | accel ratio | reversals out / src | coverage (min) | speed ratio | synthesized | KS accel | KS speed | fixed period | build s |")
-print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+print("| clip | frames × verts | kind | accel ratio | reversals out / src | coverage (min) | speed ratio | synthesized | KS accel | KS speed | worst stretch | fixed period | build s |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 for n in names:
     d = json.load(open(f"{work}/{n}.json")); r = d["runs"]; info = json.load(open(f"{work}/{n}.info.json"))
     st = info["metadata"]["stats"]
@@ -59,5 +59,6 @@ for n in names:
           f"| {100*min(x['coverage'] for x in r):.1f}% | {min(sp):.2f}–{max(sp):.2f} "
           f"| {100*max(x['synthesized_share'] for x in r):.1f}% "
           f"| {max(x['ks']['accel'] for x in r):.3f} | {max(x['ks']['speed'] for x in r):.3f} "
+          f"| {max(x.get('worst_stretch', 0) for x in r):.2f} "
           f"| {'none' if all(x['fixed_period']==0 for x in r) else 'YES'} | {st.get('build_seconds', 0):.2f} |")
 PY

@@ -34,15 +34,15 @@ void add_analyze(CLI::App& app) {
         }
         std::printf("source: %s; reversals count every vertex moving > 1e-4 of the diagonal\n",
                     runs.empty() || !runs[0]["source_loop"].get<bool>() ? "one-shot" : "loop");
-        std::printf("| seed | frames | accel ratio | reversals (source) | coverage | speed ratio | synthesized | KS accel | KS speed | fixed period | transitions | finite |\n");
-        std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        std::printf("| seed | frames | accel ratio | reversals (source) | coverage | speed ratio | synthesized | KS accel | KS speed | worst stretch | fixed period | transitions | finite |\n");
+        std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         auto row = [](const nlohmann::json& r, const std::string& seed) {
-            std::printf("| %s | %llu | %.3f | %.3f (%.3f) | %.1f%% | %.3f | %.1f%% | %.3f | %.3f | %s | %llu | %s |\n", seed.c_str(),
+            std::printf("| %s | %llu | %.3f | %.3f (%.3f) | %.1f%% | %.3f | %.1f%% | %.3f | %.3f | %.2f | %s | %llu | %s |\n", seed.c_str(),
                         (unsigned long long)r["frames"].get<uint64_t>(), r["accel"]["ratio"].get<double>(),
                         r["flips"]["output"].get<double>(), r["flips"]["source"].get<double>(),
                         100 * r["coverage"].get<double>(), r["speed"]["ratio"].get<double>(),
                         100 * r["synthesized_share"].get<double>(), r["ks"]["accel"].get<double>(),
-                        r["ks"]["speed"].get<double>(),
+                        r["ks"]["speed"].get<double>(), r.value("worst_stretch", 0.0),
                         r["fixed_period"].get<uint64_t>() ? std::to_string(r["fixed_period"].get<uint64_t>()).c_str() : "none",
                         (unsigned long long)r["transitions"].get<uint64_t>(), r["finite"].get<bool>() ? "yes" : "NO");
         };

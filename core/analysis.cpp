@@ -148,7 +148,7 @@ QualityReport analyze_playback(std::shared_ptr<const MotionTexture> texture, uin
     const Source src = measure_source(tex);
     Meter meter(tex.vertex_count(), src.moving);
     std::vector<uint8_t> used(tex.frame_count(), 0);
-    std::vector<uint64_t> tokens;
+    std::vector<uint64_t> tokens, visits(tex.frame_count(), 0);
     tokens.reserve(frames);
     uint64_t transitions = 0, synthesized = 0;
     Player player(texture, std::make_shared<MorphCache>(), seed);
@@ -159,6 +159,7 @@ QualityReport analyze_playback(std::shared_ptr<const MotionTexture> texture, uin
         if (f.source_frame != kNoFrame) {
             if (!used[f.source_frame]) mark_matches(src, f.positions, used);   // and its near-duplicates
             used[f.source_frame] = 1;
+            ++visits[f.source_frame];
             tokens.push_back(f.source_frame);
         } else {
             ++synthesized;
@@ -172,6 +173,14 @@ QualityReport analyze_playback(std::shared_ptr<const MotionTexture> texture, uin
     r.transitions = transitions;
     r.synthesized_frames = synthesized;
     r.synthesized_share = frames ? double(synthesized) / double(frames) : 0;
+    const uint32_t n = tex.frame_count(), window = std::max<uint32_t>(1, n / 4);
+    uint64_t total = 0;
+    for (uint64_t v : visits) total += v;
+    for (uint32_t s = 0; s + window <= n && total > 0; ++s) {
+        uint64_t v = 0;
+        for (uint32_t g = s; g < s + window; ++g) v += visits[g];
+        r.worst_stretch = std::max(r.worst_stretch, (double(v) / double(total)) / (double(window) / double(n)));
+    }
     return r;
 }
 
@@ -218,6 +227,7 @@ nlohmann::json to_json(const QualityReport& r) {
             {"synthesized_share", r.synthesized_share},
             {"ks", {{"accel", r.ks_accel}, {"speed", r.ks_speed}}},
             {"fixed_period", r.period},
+            {"worst_stretch", r.worst_stretch},
             {"finite", r.finite},
             {"transitions", r.transitions},
             {"synthesized_frames", r.synthesized_frames}};

@@ -9,6 +9,8 @@
 //   synthesized   share of output frames that are not source frames
 //   KS accel/speed  two-sample Kolmogorov-Smirnov statistic between the source's and the output's
 //                 per-step max vertex second difference / per-step mean vertex step length
+//   worst stretch the largest share of output source frames one stretch of frames/4 holds,
+//                 over its share of the clip (an attractor: > 2)
 //   period        smallest p that the second half of the output repeats at least twice, 0 if none
 #pragma once
 #include <cstdint>
@@ -33,6 +35,7 @@ struct QualityReport {
     double synthesized_share = 0;
     double ks_accel = 0, ks_speed = 0;
     uint64_t period = 0;              // 0: no fixed period
+    double worst_stretch = 0;         // most, over stretches of frames/4, of (share of output source frames) / (share of frames)
     bool finite = true;               // no NaN or infinity in any output frame
     uint64_t transitions = 0;         // transitions taken
     uint64_t synthesized_frames = 0;

@@ -36,6 +36,7 @@ void check_quality(std::shared_ptr<const MotionTexture> tex, const std::string& 
         if (!gaps.ks_accel) CHECK(r.ks_accel <= 0.2);
         CHECK(r.ks_speed <= 0.2 + (gaps.ks_accel ? 0.02 : 0.0));
         if (!gaps.coverage_period) CHECK(r.period == 0);
+        CHECK(r.worst_stretch <= 2.0);   // no attractor
         CHECK(r.transitions > 0);
     }
 }
