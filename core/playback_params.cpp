@@ -11,7 +11,10 @@ nlohmann::json to_json(const PlaybackParams& p) {
             {"max_accel", p.limits.max_accel},
             {"max_flip_share", p.limits.max_flip_share},
             {"moving_speed", p.limits.moving_speed},
-            {"max_steps", p.limits.max_steps}};
+            {"max_steps", p.limits.max_steps},
+            {"speed_band", p.limits.speed_band},
+            {"speed_floor", p.limits.speed_floor},
+            {"typical_speed", p.limits.typical_speed}};
 }
 
 namespace {
@@ -42,6 +45,10 @@ PlaybackParams playback_params(const nlohmann::json& metadata) {
     p.limits.max_flip_share = float(number(j, "max_flip_share", 0, 0, kFloatMax));
     p.limits.moving_speed = float(number(j, "moving_speed", 0, 0, kFloatMax));
     p.limits.max_steps = uint16_t(number(j, "max_steps", 64, 1, kMaxTransitionSteps));
+    // Tempo limits (absent in older textures: 0 turns the check off, as it was for them).
+    p.limits.speed_band = float(number(j, "speed_band", 0, 0, 100));
+    p.limits.speed_floor = float(number(j, "speed_floor", 0, 0, kFloatMax));
+    p.limits.typical_speed = float(number(j, "typical_speed", 0, 0, kFloatMax));
     return p;
 }
 
@@ -65,7 +72,9 @@ std::string playback_error(const nlohmann::json& metadata) {
     for (const std::string& e : {check("max_steps", 1, kMaxTransitionSteps, true),
                                  check("leave_probability", 0, 1, false), check("max_accel", 0, kFloatMax, false),
                                  check("max_flip_share", 0, kFloatMax, false),
-                                 check("moving_speed", 0, kFloatMax, false)})
+                                 check("moving_speed", 0, kFloatMax, false), check("speed_band", 0, 100, false),
+                                 check("speed_floor", 0, kFloatMax, false),
+                                 check("typical_speed", 0, kFloatMax, false)})
         if (!e.empty()) return e;
     return "";
 }
