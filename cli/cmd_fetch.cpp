@@ -107,16 +107,16 @@ void run_fetch(const FetchOpts& o) {
 
     proto::FrameDecoder decoder;
     StreamCallbacks cb;
-    cb.on_hello = [&](const nlohmann::json& h) {
+    cb.on_hello = [&](const proto::Hello& h) {
         if (seq.vertex_count == 0) {
-            texture_id = h.value("texture", texture_id);
+            if (!h.texture.empty()) texture_id = h.texture;
             seq.name = texture_id;
-            seq.vertex_count = h.value("vertices", 0u);
-            seq.fps = h.value("texture_fps", 30.0f);
-            if (!start_index) start_index = h.value("start_index", uint64_t(0));
+            seq.vertex_count = h.vertices;
+            seq.fps = float(h.texture_fps);
+            if (!start_index) start_index = h.start_index;
             if (seq.vertex_count == 0) throw proto::StreamError("motex stream: HELLO has no vertex count");
             seq.positions.resize(size_t(n) * seq.floats_per_frame());
-        } else if (h.value("vertices", 0u) != seq.vertex_count) {
+        } else if (h.vertices != seq.vertex_count) {
             throw proto::StreamError("motex stream: vertex count changed on reconnect");
         }
         decoder.hello(h);
@@ -169,7 +169,7 @@ void run_fetch(const FetchOpts& o) {
     if (topo.vertex_count != seq.vertex_count)
         throw proto::StreamError("the topology of " + texture_id + " has " + std::to_string(topo.vertex_count) +
                                  " vertices, the frames have " + std::to_string(seq.vertex_count));
-    std::string version = rs_ptr->hello().value("version", std::string{});
+    std::string version = rs_ptr->hello() ? rs_ptr->hello()->version : std::string{};
     if (!topo.version.empty() && !version.empty() && topo.version != version)
         throw std::runtime_error("the texture changed while fetching (topology version " + topo.version +
                                  ", frames version " + version + "); try again");

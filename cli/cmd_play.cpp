@@ -158,19 +158,19 @@ void run_play(const PlayOpts& o) {
 
     proto::FrameDecoder decoder;
     StreamCallbacks cb;
-    cb.on_hello = [&](const nlohmann::json& h) {
+    cb.on_hello = [&](const proto::Hello& h) {
         decoder.hello(h);
         ++connections;
         new_connection = true;
-        texture = h.value("texture", texture);
-        vertices = h.value("vertices", 0u);
-        fps = h.value("fps", 30.0);
-        if (connections == 1 && !o.quiet)
+        if (!h.texture.empty()) texture = h.texture;
+        vertices = h.vertices;
+        fps = h.fps;
+        if (connections == 1 && !o.quiet) {
+            const std::string session = h.session ? ", session " + *h.session : "";
             std::fprintf(stderr, "motex play: %s (version %.12s…, %u vertices, %g fps, seed %s%s) from %s\n",
-                         texture.c_str(), h.value("version", std::string{}).c_str(), vertices, fps,
-                         h.value("seed", std::string{}).c_str(),
-                         h.contains("session") ? (", session " + h.value("session", std::string{})).c_str() : "",
-                         first.str().c_str());
+                         texture.c_str(), h.version.c_str(), vertices, fps, std::to_string(h.seed).c_str(),
+                         session.c_str(), first.str().c_str());
+        }
     };
     cb.on_frame = [&](const proto::FrameHeader& h, std::span<const uint8_t> draco, size_t msg_bytes) {
         auto now = Clock::now();

@@ -313,7 +313,7 @@ StreamOutcome read_stream(const Url& url, const StreamCallbacks& cb, double read
                             } catch (const std::exception& e) {
                                 throw proto::StreamError(std::string("motex stream: HELLO is not JSON: ") + e.what());
                             }
-                            if (cb.on_hello) cb.on_hello(j);
+                            if (cb.on_hello) cb.on_hello(proto::Hello::from_json(j));
                             break;
                         }
                         case proto::MsgType::Frame:
@@ -401,13 +401,12 @@ ResumingStream::ResumingStream(Url first, ResumeUrlFn resume, ResumeOptions opti
 StreamOutcome ResumingStream::run(const StreamCallbacks& user) {
     StreamCallbacks cb = user;
     bool progressed = false;
-    cb.on_hello = [&](const nlohmann::json& j) {
-        if (!hello_.is_null() && j.value("version", std::string{}) != hello_.value("version", std::string{}))
-            throw proto::StreamError("motex stream: the texture version changed on reconnect (" +
-                                     hello_.value("version", std::string{}) + " -> " + j.value("version", std::string{}) +
-                                     "); frames cannot be continued");
-        hello_ = j;
-        if (user.on_hello) user.on_hello(j);
+    cb.on_hello = [&](const proto::Hello& h) {
+        if (hello_ && h.version != hello_->version)
+            throw proto::StreamError("motex stream: the texture version changed on reconnect (" + hello_->version +
+                                     " -> " + h.version + "); frames cannot be continued");
+        hello_ = h;
+        if (user.on_hello) user.on_hello(h);
     };
     cb.on_frame = [&](const proto::FrameHeader& h, std::span<const uint8_t> d, size_t bytes) {
         if (last_index_ && h.index <= *last_index_) {

@@ -18,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include "proto/hello.h"
 #include "proto/stream.h"
 
 namespace motex::client {
@@ -103,7 +104,7 @@ Topology fetch_topology(const Url& any_url_on_server, const std::string& texture
 // ---- one streamed GET ---------------------------------------------------------------------
 
 struct StreamCallbacks {
-    std::function<void(const nlohmann::json& hello)> on_hello;
+    std::function<void(const proto::Hello& hello)> on_hello;   // typed: proto/hello.h
     std::function<void(const proto::FrameHeader& h, std::span<const uint8_t> draco, size_t message_bytes)> on_frame;
     std::function<void(uint64_t next_index, std::string_view cursor)> on_cursor;
     std::function<void(size_t bytes)> on_bytes;   // every piece received
@@ -158,7 +159,7 @@ public:
     const std::optional<uint64_t>& last_index() const { return last_index_; }
     const std::string& cursor() const { return cursor_; }
     uint64_t cursor_next_index() const { return cursor_next_; }
-    const nlohmann::json& hello() const { return hello_; }
+    const std::optional<proto::Hello>& hello() const { return hello_; }   // the last HELLO
     uint64_t reconnects() const { return reconnects_; }
     uint64_t duplicates_dropped() const { return duplicates_; }
     uint64_t frames_missing() const { return missing_; }   // gaps (possible on session streams)
@@ -170,7 +171,7 @@ private:
     std::optional<uint64_t> last_index_;
     std::string cursor_;
     uint64_t cursor_next_ = 0;
-    nlohmann::json hello_;
+    std::optional<proto::Hello> hello_;
     uint64_t reconnects_ = 0, duplicates_ = 0, missing_ = 0;
 };
 

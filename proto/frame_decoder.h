@@ -12,6 +12,7 @@
 
 #include "core/draco_codec.h"
 #include "core/grid_codec.h"
+#include "proto/hello.h"
 #include "proto/stream.h"
 
 namespace motex::proto {
@@ -22,25 +23,20 @@ public:
     // A reconnect on the same grid keeps the reconstruction: a resumed stream starts with a key,
     // but when that key repeats a frame the client already has (and drops), the deltas after it
     // continue from the frame the client holds, which is the same frame.
-    void hello(const nlohmann::json& h) {
-        const uint32_t vertices = h.value("vertices", 0u);
-        const std::string enc = h.value("encoding", std::string(kEncodingDraco));
-        if (enc == kEncodingDelta) {
-            Grid g;
-            try {
-                g = Grid::from_json(h.at("grid"));
-            } catch (const std::exception& e) {
-                throw StreamError(std::string("motex stream: HELLO has no valid grid for encoding=delta: ") + e.what());
-            }
-            if (!rec_ || vertices != vertices_ || !(grid_ == g)) rec_.emplace(g, vertices);
+    void hello(const Hello& h) {
+        if (h.encoding == kEncodingDelta) {
+            if (!h.grid) throw StreamError("motex stream: HELLO has no valid grid for encoding=delta");
+            const Grid& g = *h.grid;
+            if (!rec_ || h.vertices != vertices_ || !(grid_ == g)) rec_.emplace(g, h.vertices);
             grid_ = g;
-        } else if (enc == kEncodingDraco) {
+        } else if (h.encoding == kEncodingDraco) {
             rec_.reset();
         } else {
-            throw StreamError("motex stream: unknown encoding \"" + enc + "\"");
+            throw StreamError("motex stream: unknown encoding \"" + h.encoding + "\"");
         }
-        vertices_ = vertices;
+        vertices_ = h.vertices;
     }
+    void hello(const nlohmann::json& h) { hello(Hello::from_json(h)); }
 
     bool delta() const { return rec_.has_value(); }
     // The grid coordinates of the last frame (delta encoding only).

@@ -1,4 +1,10 @@
-// The HTTP API of motexd (proto/openapi.yaml): routes, auth, request logging, error mapping.
+// The HTTP API of motexd (proto/openapi.yaml). One class, its handlers split by resource:
+//   routes.cpp           install (routes, request ids, logging, error mapping), auth, /metrics
+//   textures_api.cpp     /v1/textures/*, /v1/library/reload, /v1/jobs/*
+//   sessions_api.cpp     /v1/sessions/*
+//   uploads.cpp          PUT /v1/textures/{id} (the build job itself: server/upload_build.h)
+//   frames_response.cpp  stream bodies and their X-Motex-* headers
+// Below the router (library, sessions, jobs, streaming) nothing knows HTTP.
 #pragma once
 #include <atomic>
 #include <filesystem>
@@ -9,15 +15,17 @@
 
 #include "core/morph_cache.h"
 #include "server/config.h"
+#include "server/frames_response.h"
 #include "server/jobs.h"
 #include "server/library.h"
 #include "server/response_cache.h"
 #include "server/metrics.h"
 #include "server/sessions.h"
 #include "server/streaming.h"
+#include "server/upload_build.h"
 #include "server/writer_gate.h"
 
-namespace httplib { class Server; struct Request; struct Response; }
+namespace httplib { class Server; struct Request; struct Response; class ContentReader; }
 
 namespace motex::server {
 
@@ -51,29 +59,35 @@ private:
     void require_auth(const httplib::Request& req) const;
     std::shared_ptr<Entry> texture(const std::string& id) const;
     std::shared_ptr<Session> session(const std::string& id) const;
-    std::shared_ptr<StreamSlot> acquire_stream_slot();
+    std::shared_ptr<StreamSlot> acquire_stream_slot();   // 503 when shutting down or over the limit
 
+    // textures_api.cpp
     void list_textures(const httplib::Request&, httplib::Response&);
     void get_texture(const httplib::Request&, httplib::Response&);
     void get_topology(const httplib::Request&, httplib::Response&);
     void get_heatmap(const httplib::Request&, httplib::Response&);
     void texture_frames(const httplib::Request&, httplib::Response&);
+    void texture_export(const httplib::Request&, httplib::Response&, const std::string& format,
+                        std::shared_ptr<Entry> e, std::shared_ptr<Player> player, int64_t n);
     void texture_stream(const httplib::Request&, httplib::Response&);
     void delete_texture(const httplib::Request&, httplib::Response&);
     void reload(const httplib::Request&, httplib::Response&);
     void get_job(const httplib::Request&, httplib::Response&);
+    // uploads.cpp
+    void put_texture(const httplib::Request&, httplib::Response&, const httplib::ContentReader& reader);
+    // sessions_api.cpp
     void create_session(const httplib::Request&, httplib::Response&);
     void get_session(const httplib::Request&, httplib::Response&);
     void session_frames(const httplib::Request&, httplib::Response&);
-    bool run_logged(httplib::DataSink& sink, const StreamPlan& plan);
-    void send_frames(httplib::Response& res, std::shared_ptr<const MotionTexture> tex, const Cursor& start, int64_t n,
-                     std::string hello_json, std::shared_ptr<StreamSlot> slot, bool delta);
     void session_stream(const httplib::Request&, httplib::Response&);
     void session_transition(const httplib::Request&, httplib::Response&);
     void delete_session(const httplib::Request&, httplib::Response&);
+    // routes.cpp
     void metrics(const httplib::Request&, httplib::Response&);
 
     Deps d_;
+    FramesResponder frames_;
+    UploadBuilder uploads_;
     std::atomic<bool> ready_{false};
     size_t stream_limit_;
 };

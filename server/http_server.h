@@ -19,10 +19,19 @@
 #include <functional>
 #include <httplib.h>
 #include <string>
+#include <string_view>
 
 #include "server/request_head.h"
 
 namespace motex::server {
+
+// The one file that touches httplib::Server internals: the protected members svr_sock_,
+// read_timeout_sec_/usec_, write_timeout_sec_/usec_, keep_alive_max_count_, and the virtual
+// process_and_close_socket / protected process_request of cpp-httplib 0.11.4. Another version
+// may rename or change them (and its keep-alive loop may no longer need replacing): check
+// http_server.cpp against it before changing this pin.
+static_assert(std::string_view(CPPHTTPLIB_VERSION) == "0.11.4",
+              "server/http_server.cpp overrides cpp-httplib 0.11.4 internals; re-check them for this version");
 
 class SocketStream;
 

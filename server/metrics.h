@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 
@@ -33,15 +34,23 @@ struct MetricsSnapshot {
 
 std::string render_prometheus(const Metrics& m, const MetricsSnapshot& s);
 
-// Holds one stream slot (streams_active) for its lifetime.
+// One stream slot: streams_active counts the slots held. Both ends of the counter are here:
+// try_acquire() takes one (or none, over `limit`), the destructor gives it back.
 class StreamSlot {
 public:
-    explicit StreamSlot(Metrics& m) : m_(m) { ++m_.streams_total; }
+    static std::shared_ptr<StreamSlot> try_acquire(Metrics& m, size_t limit) {
+        if (size_t(++m.streams_active) > limit) {
+            --m.streams_active;
+            return nullptr;
+        }
+        return std::shared_ptr<StreamSlot>(new StreamSlot(m));
+    }
     ~StreamSlot() { --m_.streams_active; }
     StreamSlot(const StreamSlot&) = delete;
     StreamSlot& operator=(const StreamSlot&) = delete;
 
 private:
+    explicit StreamSlot(Metrics& m) : m_(m) { ++m_.streams_total; }
     Metrics& m_;
 };
 

@@ -1,14 +1,45 @@
 #include "server/sessions.h"
 
-
-#include "server/params.h"
-
 namespace motex::server {
+
+Session::Session(std::shared_ptr<Entry> e, std::unique_ptr<Player> p, uint64_t sd, std::string c)
+    : entry(std::move(e)), seed(sd), client(std::move(c)), player_(std::move(p)) {
+    touch();
+}
+
+Cursor Session::cursor() const {
+    std::lock_guard lock(mutex_);
+    return player_->cursor();
+}
+
+std::pair<Cursor, Cursor> Session::advance(int64_t n) {
+    std::lock_guard lock(mutex_);
+    const Cursor start = player_->cursor();
+    for (int64_t i = 0; i < n; ++i) player_->next();
+    return {start, player_->cursor()};
+}
+
+const PlayedFrame& Session::next() {
+    // The mutex orders it with request_transition and state reads.
+    std::lock_guard lock(mutex_);
+    return player_->next();
+}
+
+Cursor Session::start_stream(bool delta_frames) {
+    std::lock_guard lock(mutex_);
+    player_->set_delta_frames(delta_frames);
+    return player_->cursor();
+}
+
+void Session::request_transition(uint32_t to) {
+    std::lock_guard lock(mutex_);
+    player_->request_transition(to);
+}
 
 SessionClaim::SessionClaim(std::shared_ptr<Session> s) : s_(std::move(s)) {
     bool expected = false;
     if (!s_->streaming.compare_exchange_strong(expected, true))
-        throw ApiError(409, "conflict", "session '" + s_->id + "' is already being streamed");
+        throw SessionError(SessionError::Kind::Busy, "session '" + s_->id + "' is already being streamed");
 }
 
 SessionClaim::~SessionClaim() {
@@ -35,32 +66,23 @@ Sessions::~Sessions() {
 
 std::shared_ptr<Session> Sessions::create(std::shared_ptr<Entry> entry, std::shared_ptr<MorphCache> cache,
                                           uint64_t seed, const Cursor* cursor, const std::string& client) {
+    auto client_limit = [&] {
+        return SessionError(SessionError::Kind::ClientLimit,
+                            "this client address holds " + std::to_string(max_per_client_) +
+                                " sessions (--max-sessions-per-client): delete some or let them expire",
+                            retry_after_);
+    };
     {
         std::lock_guard lock(mutex_);   // checked before the player is built, again below
-        if (max_per_client_ && per_client_[client] >= max_per_client_) {
-            ApiError e(429, "too_many_sessions",
-                       "this client address holds " + std::to_string(max_per_client_) +
-                           " sessions (--max-sessions-per-client): delete some or let them expire");
-            e.retry_after = retry_after_;
-            throw e;
-        }
+        if (max_per_client_ && per_client_[client] >= max_per_client_) throw client_limit();
     }
-    auto s = std::make_shared<Session>();
-    s->client = client;
-    s->entry = entry;
-    s->seed = cursor ? cursor->seed : seed;
-    s->player = cursor ? std::make_unique<Player>(entry->texture, std::move(cache), *cursor)
-                       : std::make_unique<Player>(entry->texture, std::move(cache), seed);
-    s->touch();
+    auto player = cursor ? std::make_unique<Player>(entry->texture, std::move(cache), *cursor)
+                         : std::make_unique<Player>(entry->texture, std::move(cache), seed);
+    auto s = std::make_shared<Session>(entry, std::move(player), cursor ? cursor->seed : seed, client);
     std::lock_guard lock(mutex_);
     if (map_.size() >= max_)
-        throw unavailable("too many sessions (" + std::to_string(max_) + ")", retry_after_);
-    if (max_per_client_ && per_client_[client] >= max_per_client_) {
-        ApiError e(429, "too_many_sessions",
-                   "this client address holds " + std::to_string(max_per_client_) + " sessions (--max-sessions-per-client)");
-        e.retry_after = retry_after_;
-        throw e;
-    }
+        throw SessionError(SessionError::Kind::Full, "too many sessions (" + std::to_string(max_) + ")", retry_after_);
+    if (max_per_client_ && per_client_[client] >= max_per_client_) throw client_limit();
     do {
         s->id = "s-" + random_hex(16);
     } while (map_.count(s->id));

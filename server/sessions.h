@@ -9,8 +9,10 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 
 #include "core/player.h"
 #include "server/library.h"
@@ -18,26 +20,55 @@
 
 namespace motex::server {
 
-struct Session {
-    std::string id;
-    std::shared_ptr<Entry> entry;       // the texture version this session plays
-    uint64_t seed = 0;
-    std::string client;                 // remote address that created it (per-client limit)
-
-    std::mutex mutex;                   // guards player
-    std::unique_ptr<Player> player;
-
-    std::atomic<bool> streaming{false}; // a live stream or frames response is using the player
-    std::atomic<bool> closed{false};    // deleted or expired
-    std::atomic<int64_t> last_used{0};  // steady_clock ticks
-
-    void touch() { last_used = std::chrono::steady_clock::now().time_since_epoch().count(); }
+// Why a session could not be created or claimed; the router maps it to an HTTP status
+// (server/sessions_api.cpp), so this layer knows nothing of HTTP.
+class SessionError : public std::runtime_error {
+public:
+    enum class Kind {
+        Full,          // max_sessions reached
+        ClientLimit,   // this client address holds max_per_client
+        Busy,          // another response has the player
+    };
+    SessionError(Kind kind, const std::string& message, int retry_after = 0)
+        : std::runtime_error(message), kind(kind), retry_after(retry_after) {}
+    Kind kind;
+    int retry_after;   // seconds, for Full and ClientLimit
 };
 
-// Claims a session's player for one response (409 if another has it).
+// A session's player behind its own lock: every method locks inside.
+class Session {
+public:
+    Session(std::shared_ptr<Entry> entry, std::unique_ptr<Player> player, uint64_t seed, std::string client);
+
+    std::string id;                           // set once by Sessions::create, before it is shared
+    const std::shared_ptr<Entry> entry;       // the texture version this session plays
+    const uint64_t seed;
+    const std::string client;                 // remote address that created it (per-client limit)
+
+    std::atomic<bool> streaming{false};       // a live stream or frames response is using the player
+    std::atomic<bool> closed{false};          // deleted or expired
+    std::atomic<int64_t> last_used{0};        // steady_clock ticks
+
+    void touch() { last_used = std::chrono::steady_clock::now().time_since_epoch().count(); }
+
+    Cursor cursor() const;
+    // Plays n frames (nothing is copied); returns the cursors before and after them.
+    std::pair<Cursor, Cursor> advance(int64_t n);
+    // The next frame; it stays valid until the next call. Only the claim holder calls it.
+    const PlayedFrame& next();
+    // Sets the encoding for the frames that follow; returns the cursor they start at.
+    Cursor start_stream(bool delta_frames);
+    void request_transition(uint32_t to);     // UsageError from Player when `to` cannot be reached
+
+private:
+    mutable std::mutex mutex_;
+    std::unique_ptr<Player> player_;
+};
+
+// Claims a session's player for one response (SessionError Busy if another has it).
 class SessionClaim {
 public:
-    explicit SessionClaim(std::shared_ptr<Session> s);   // throws ApiError 409
+    explicit SessionClaim(std::shared_ptr<Session> s);
     ~SessionClaim();
     SessionClaim(const SessionClaim&) = delete;
     SessionClaim& operator=(const SessionClaim&) = delete;
@@ -55,8 +86,7 @@ public:
     Sessions(size_t max_sessions, double idle_timeout_seconds, int retry_after, size_t max_per_client = 0);
     ~Sessions();
 
-    // Throws ApiError 503 when full, 429 when `client` holds its limit; CursorError from Player
-    // for a bad cursor. Ids are "s-" + 128 bits from getrandom (they act as capabilities).
+    // Throws SessionError Full / ClientLimit; CursorError from Player for a bad cursor. Ids are "s-" + 128 bits from getrandom (they act as capabilities).
     std::shared_ptr<Session> create(std::shared_ptr<Entry> entry, std::shared_ptr<MorphCache> cache, uint64_t seed,
                                     const Cursor* cursor = nullptr, const std::string& client = {});
     std::shared_ptr<Session> get(const std::string& id);   // null if unknown; touches it

@@ -217,3 +217,94 @@ TEST_CASE("bad magic, version and oversize are rejected") {
 TEST_CASE("json helpers escape") {
     CHECK(error_json("bad", "a\"b\\c\n") == R"({"error":{"code":"bad","message":"a\"b\\c\n"}})");
 }
+
+// ---- HELLO (proto/hello.h) ------------------------------------------------------------------
+
+#include <nlohmann/json.hpp>
+
+#include "proto/frame_decoder.h"
+#include "proto/hello.h"
+
+TEST_CASE("HELLO round trip: to_json and from_json agree field by field", "[proto][hello]") {
+    Hello h;
+    h.texture = "horse-gallop";
+    h.version = "0123456789abcdef";
+    h.frames = 24;
+    h.vertices = 8431;
+    h.texture_fps = 29.97f;   // a float on the server (MotionTexture::fps)
+    h.fps = 40;
+    h.seed = 18446744073709551615ull;   // beyond a JS number: a string on the wire
+    h.start_index = 250;
+    h.session = "s-00ff";
+    h.count = 120;
+    h.encoding = kEncodingDelta;
+    motex::Grid g;
+    g.origin[0] = -1.5f;
+    g.step = 1e-3;
+    h.grid = g;
+
+    const nlohmann::json j = h.to_json();
+    CHECK(j["seed"] == "18446744073709551615");
+    CHECK(j["proto"] == kVersion);
+    const Hello back = Hello::from_json(nlohmann::json::parse(h.dump()));
+    CHECK(back.texture == h.texture);
+    CHECK(back.version == h.version);
+    CHECK(back.frames == h.frames);
+    CHECK(back.vertices == h.vertices);
+    CHECK(back.texture_fps == h.texture_fps);
+    CHECK(back.fps == h.fps);
+    CHECK(back.seed == h.seed);
+    CHECK(back.start_index == h.start_index);
+    CHECK(back.session == h.session);
+    CHECK(back.count == h.count);
+    CHECK(back.encoding == h.encoding);
+    REQUIRE(back.grid);
+    CHECK(back.grid->origin[0] == g.origin[0]);
+    CHECK(back.grid->step == g.step);
+    CHECK(back.dump() == h.dump());
+}
+
+TEST_CASE("HELLO bytes are those of the hand-built object it replaced", "[proto][hello]") {
+    // What the server built by hand for frames?n=N before proto/hello.h.
+    const float tex_fps = 29.97f;
+    const nlohmann::json old = {{"proto", kVersion}, {"texture", "flag"}, {"version", "v1"},
+                                {"frames", 48u}, {"vertices", 561u}, {"texture_fps", tex_fps},
+                                {"fps", tex_fps}, {"seed", std::to_string(42ull)}, {"start_index", uint64_t(7)},
+                                {"count", int64_t(10)}, {"encoding", kEncodingDraco}};
+    Hello h;
+    h.texture = "flag";
+    h.version = "v1";
+    h.frames = 48;
+    h.vertices = 561;
+    h.texture_fps = tex_fps;
+    h.fps = tex_fps;
+    h.seed = 42;
+    h.start_index = 7;
+    h.count = 10;
+    CHECK(h.dump() == old.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+    CHECK(h.dump().find("\"session\"") == std::string::npos);
+    CHECK(h.dump().find("\"grid\"") == std::string::npos);
+}
+
+TEST_CASE("HELLO: unknown fields are ignored, missing ones keep defaults", "[proto][hello]") {
+    const auto j = nlohmann::json::parse(
+        R"({"proto":1,"texture":"flag","vertices":12,"seed":"5","future_field":{"x":[1,2]},"another":true})");
+    const Hello h = Hello::from_json(j);
+    CHECK(h.texture == "flag");
+    CHECK(h.vertices == 12);
+    CHECK(h.seed == 5);
+    CHECK(h.encoding == kEncodingDraco);
+    CHECK_FALSE(h.session);
+    CHECK_FALSE(h.count);
+    CHECK_FALSE(h.grid);
+    CHECK(h.start_index == 0);
+}
+
+TEST_CASE("HELLO: wrong types and a delta HELLO without its grid are StreamErrors", "[proto][hello]") {
+    CHECK_THROWS_AS(Hello::from_json(nlohmann::json::array()), StreamError);
+    CHECK_THROWS_AS(Hello::from_json(nlohmann::json::parse(R"({"vertices":"many"})")), StreamError);
+    CHECK_THROWS_AS(Hello::from_json(nlohmann::json::parse(R"({"seed":"not a number"})")), StreamError);
+    CHECK_THROWS_WITH(Hello::from_json(nlohmann::json::parse(R"({"encoding":"delta"})")), Catch::Contains("grid"));
+    FrameDecoder dec;
+    CHECK_THROWS_WITH(dec.hello(nlohmann::json::parse(R"({"encoding":"zstd"})")), Catch::Contains("unknown encoding"));
+}

@@ -1,0 +1,93 @@
+// The HELLO message (proto/STREAM.md "HELLO"): what a stream plays and how its FRAME payloads
+// are encoded. The server builds one (server/frames_response.cpp) and clients read one
+// (cli/stream_client.h, proto/frame_decoder.h) through this struct instead of string keys.
+//
+// The JSON is the wire form. to_json() writes the same fields with the same types as the
+// hand-built objects it replaced (nlohmann orders keys, so the bytes are identical); from_json()
+// ignores fields it does not know, so a newer server's HELLO still reads, and missing fields keep
+// their defaults (a HELLO is informative except for the encoding and its grid).
+#pragma once
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "core/grid_codec.h"
+#include "proto/stream.h"
+
+namespace motex::proto {
+
+struct Hello {
+    uint32_t proto = kVersion;
+    std::string texture;                // texture id
+    std::string version;                // texture version (content hash)
+    uint32_t frames = 0;                // source frames of the texture
+    uint32_t vertices = 0;
+    double texture_fps = 30;            // the texture's own rate
+    double fps = 30;                    // this stream's rate (pacing of live streams)
+    uint64_t seed = 0;                  // a decimal string on the wire (64 bits do not fit a JS number)
+    uint64_t start_index = 0;           // stream index of the first FRAME
+    std::optional<std::string> session; // session streams only
+    std::optional<int64_t> count;       // frames?n=N only: N
+    std::string encoding = kEncodingDraco;
+    std::optional<Grid> grid;           // encoding=delta only
+
+    bool delta() const { return encoding == kEncodingDelta; }
+
+    nlohmann::json to_json() const {
+        nlohmann::json j = {{"proto", proto},
+                            {"texture", texture},
+                            {"version", version},
+                            {"frames", frames},
+                            {"vertices", vertices},
+                            {"texture_fps", texture_fps},
+                            {"fps", fps},
+                            {"seed", std::to_string(seed)},
+                            {"start_index", start_index},
+                            {"encoding", encoding}};
+        if (session) j["session"] = *session;
+        if (count) j["count"] = *count;
+        if (grid) j["grid"] = grid->to_json();
+        return j;
+    }
+
+    std::string dump() const {
+        return to_json().dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    }
+
+    // Throws StreamError when a field has the wrong type or encoding=delta has no valid grid.
+    static Hello from_json(const nlohmann::json& j) {
+        if (!j.is_object()) throw StreamError("motex stream: HELLO is not a JSON object");
+        Hello h;
+        try {
+            h.proto = j.value("proto", uint32_t(kVersion));
+            h.texture = j.value("texture", std::string{});
+            h.version = j.value("version", std::string{});
+            h.frames = j.value("frames", 0u);
+            h.vertices = j.value("vertices", 0u);
+            h.texture_fps = j.value("texture_fps", 30.0);
+            h.fps = j.value("fps", 30.0);
+            if (j.contains("seed")) {
+                const auto& s = j["seed"];
+                if (s.is_string()) h.seed = std::stoull(s.get<std::string>());
+                else if (s.is_number_unsigned()) h.seed = s.get<uint64_t>();
+            }
+            h.start_index = j.value("start_index", uint64_t(0));
+            if (j.contains("session") && j["session"].is_string()) h.session = j["session"].get<std::string>();
+            if (j.contains("count") && j["count"].is_number_integer()) h.count = j["count"].get<int64_t>();
+            h.encoding = j.value("encoding", std::string(kEncodingDraco));
+        } catch (const std::exception& e) {
+            throw StreamError(std::string("motex stream: HELLO has a malformed field: ") + e.what());
+        }
+        if (h.delta()) {
+            try {
+                h.grid = Grid::from_json(j.at("grid"));
+            } catch (const std::exception& e) {
+                throw StreamError(std::string("motex stream: HELLO has no valid grid for encoding=delta: ") + e.what());
+            }
+        }
+        return h;
+    }
+};
+
+}  // namespace motex::proto

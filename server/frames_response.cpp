@@ -1,0 +1,166 @@
+#include "server/frames_response.h"
+
+#include <httplib.h>
+
+#include "core/cursor.h"
+#include "server/api_common.h"
+#include "server/ranged_body.h"
+#include "server/request_head.h"
+
+namespace motex::server {
+
+void set_stream_headers(httplib::Response& res, const StreamHeaders& h) {
+    res.set_header("X-Motex-Cursor", h.cursor);
+    if (h.next_index) res.set_header("X-Motex-Next-Index", std::to_string(*h.next_index));
+    if (h.seed) res.set_header("X-Motex-Seed", std::to_string(*h.seed));
+    res.set_header("X-Motex-Start-Index", std::to_string(h.start_index));
+    res.set_header("X-Motex-Version", h.version);
+    if (h.live) res.set_header("Cache-Control", "no-store");
+}
+
+namespace {
+
+// A finite plan over its own player.
+std::shared_ptr<StreamPlan> player_plan(std::shared_ptr<Player> player, const std::string& hello_json, uint64_t count,
+                                        double fps, double cursor_fps, bool delta) {
+    auto plan = std::make_shared<StreamPlan>();
+    plan->next = [player]() -> const PlayedFrame& { return player->next(); };
+    plan->cursor = [player] { return player->cursor(); };
+    plan->hello_json = hello_json;
+    plan->count = count;
+    plan->fps = fps;
+    plan->cursor_every = frames_per_second(cursor_fps);
+    plan->delta = delta;
+    return plan;
+}
+
+// A cached body: one write (server/response_cache.h) of the part asked for.
+bool write_cached(httplib::DataSink& sink, const CachedResponse& r, size_t offset, size_t length, Metrics& metrics) {
+    if (offset > r.body.size() || length > r.body.size() - offset) return false;
+    if (!sink.write(reinterpret_cast<const char*>(r.body.data() + offset), length)) return false;
+    metrics.bytes_sent += length;
+    if (offset == 0 && length == r.body.size()) metrics.frames_sent += r.frames;
+    thread_stream_bytes() += length;
+    return true;
+}
+
+}  // namespace
+
+bool FramesResponder::run_logged(httplib::DataSink& sink, const StreamPlan& plan) {
+    try {
+        return run_stream(sink, plan, d_.metrics, d_.shutdown);
+    } catch (const std::exception& ex) {
+        d_.log("stream error: " + std::string(ex.what()));
+        return false;
+    }
+}
+
+// A first, measuring pass (no frame copies) gives the exact body length and the final cursor for
+// the headers; the body then goes to the socket as it is, with no chunk framing or per-chunk
+// copies.
+void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const MotionTexture> tex, const Cursor& start,
+                             int64_t n, const proto::Hello& hello, std::shared_ptr<StreamSlot> slot) {
+    const std::string hello_json = hello.dump();
+    const bool delta = hello.delta();
+    ResponseCache* cache = d_.responses && d_.responses->enabled() ? d_.responses : nullptr;
+    std::string key;
+    if (cache) {
+        key = encode_cursor(start) + '\n' + hello_json;
+        if (auto hit = cache->get(key)) {
+            set_stream_headers(res, StreamHeaders::frames(hit->end_cursor, hit->next_index, start.index, tex->version()));
+            set_ranged_body(res, hit->body.size(), proto::kContentType,
+                            [this, hit, slot](uint64_t offset, uint64_t length, httplib::DataSink& sink) {
+                                WriterGate::Hold writing(d_.writers);
+                                return write_cached(sink, *hit, size_t(offset), size_t(length), d_.metrics);
+                            },
+                            d_.max_ranges);
+            return;
+        }
+    }
+    // Plays the frames from `start`: once to measure the body, then once per provider call
+    // (httplib calls it once, or once per range of a Range request).
+    auto new_plan = [this, tex, start, n, hello_json, delta] {
+        auto player = make_player(tex, d_.morph_cache, start, 0);
+        player->set_delta_frames(delta);
+        return player_plan(player, hello_json, uint64_t(n), 0, tex->fps(), delta);
+    };
+    auto counter = new_plan();
+    const uint64_t length = measure_stream(*counter);
+    const Cursor end = counter->cursor();
+    set_stream_headers(res, StreamHeaders::frames(encode_cursor(end), end.index, start.index, tex->version()));
+    // Range requests never fill the cache (their body is not the whole one).
+    const bool ranged = request_context().range.has_value();
+    std::shared_ptr<void> capture = cache && !ranged ? cache->admit(key, length) : nullptr;
+    if (!capture) {
+        set_ranged_body(res, length, proto::kContentType,
+                        [this, new_plan, slot, length](uint64_t offset, uint64_t part, httplib::DataSink& sink) {
+                            WriterGate::Hold writing(d_.writers);   // waits its turn to write
+                            auto plan = new_plan();
+                            if (offset == 0 && part == length) return run_logged(sink, *plan);
+                            return write_window(sink, offset, part,
+                                                [&](httplib::DataSink& w) { return run_logged(w, *plan); });
+                        },
+                        d_.max_ranges);
+        return;
+    }
+    // Second request for this body: keep a copy of what goes out for the next ones.
+    auto entry = std::make_shared<CachedResponse>();
+    entry->end_cursor = encode_cursor(end);
+    entry->next_index = end.index;
+    entry->frames = uint64_t(n);
+    res.set_content_provider(length, proto::kContentType,
+                             [this, new_plan, slot, cache, key, entry, length, capture](
+                                 size_t offset, size_t part, httplib::DataSink& sink) {
+                                 WriterGate::Hold writing(d_.writers);
+                                 auto plan = new_plan();
+                                 if (offset != 0 || part != length)   // a range: not the whole body
+                                     return write_window(sink, offset, part,
+                                                         [&](httplib::DataSink& w) { return run_logged(w, *plan); });
+                                 entry->body.reserve(length);
+                                 httplib::DataSink tee;
+                                 tee.write = [&](const char* d, size_t l) {
+                                     entry->body.insert(entry->body.end(), d, d + l);
+                                     // Cached before the last bytes go out: a client that asks
+                                     // again as soon as it has them must find the entry.
+                                     if (entry->body.size() == length) cache->put(key, entry);
+                                     return sink.write(d, l);
+                                 };
+                                 tee.is_writable = sink.is_writable;
+                                 return run_logged(tee, *plan);
+                             });
+}
+
+void FramesResponder::live(httplib::Response& res, std::shared_ptr<Player> player, std::shared_ptr<Entry> entry,
+                           const proto::Hello& hello, std::shared_ptr<StreamSlot> slot) {
+    const Cursor start = player->cursor();
+    set_stream_headers(res, StreamHeaders::live_stream(encode_cursor(start), start.index, hello.version, start.seed));
+    auto plan = player_plan(player, hello.dump(), 0, hello.fps, hello.fps, hello.delta());
+    plan->stop_reason = [entry]() -> const char* { return entry->removed ? proto::kEndTextureRemoved : nullptr; };
+    res.set_chunked_content_provider(proto::kContentType, [this, plan, slot](size_t, httplib::DataSink& sink) {
+        return run_logged(sink, *plan);
+    });
+}
+
+void FramesResponder::live(httplib::Response& res, std::shared_ptr<SessionClaim> claim, const Cursor& start,
+                           const proto::Hello& hello, std::shared_ptr<StreamSlot> slot) {
+    Session* s = &**claim;   // alive while the claim is: the provider holds it
+    set_stream_headers(res, StreamHeaders::live_stream(encode_cursor(start), start.index, hello.version, s->seed));
+    auto plan = std::make_shared<StreamPlan>();
+    // Only this stream calls next() while it holds the claim; the frame stays valid until our next call.
+    plan->next = [s]() -> const PlayedFrame& { return s->next(); };
+    plan->cursor = [s] { return s->cursor(); };
+    plan->stop_reason = [s]() -> const char* {
+        if (s->closed) return proto::kEndSessionClosed;
+        if (s->entry->removed) return proto::kEndTextureRemoved;
+        return nullptr;
+    };
+    plan->hello_json = hello.dump();
+    plan->fps = hello.fps;
+    plan->cursor_every = frames_per_second(hello.fps);
+    plan->delta = hello.delta();
+    res.set_chunked_content_provider(proto::kContentType, [this, plan, slot, claim](size_t, httplib::DataSink& sink) {
+        return run_logged(sink, *plan);
+    });
+}
+
+}  // namespace motex::server

@@ -1,0 +1,249 @@
+// Installing the API on the server: routes, request ids, request logging, error mapping, auth,
+// /healthz, /readyz, /metrics and the static viewer (server/http_api.h).
+#include "server/http_api.h"
+
+#include <chrono>
+#include <cstdio>
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#include "core/cursor.h"
+#include "core/error.h"
+#include "server/api_common.h"
+#include "server/params.h"
+#include "server/request_head.h"
+#include "server/request_id.h"
+#include "server/static_files.h"
+#include "server/token_compare.h"
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using httplib::Request;
+using httplib::Response;
+
+namespace motex::server {
+
+namespace {
+
+using clock_type = std::chrono::steady_clock;
+
+struct RequestInfo {
+    clock_type::time_point start;
+    std::string& id = current_request_id();
+};
+RequestInfo& request_info() {
+    static thread_local RequestInfo info;
+    return info;
+}
+
+// Sessions' own errors as HTTP errors.
+ApiError session_error(const SessionError& e) {
+    switch (e.kind) {
+        case SessionError::Kind::Busy: return ApiError(409, "conflict", e.what());
+        case SessionError::Kind::Full: return unavailable(e.what(), e.retry_after);
+        case SessionError::Kind::ClientLimit: {
+            ApiError a(429, "too_many_sessions", e.what());
+            a.retry_after = e.retry_after;
+            return a;
+        }
+    }
+    return ApiError(500, "internal", e.what());
+}
+
+const char* kNoViewerPage =
+    "<!doctype html><html><head><meta charset=\"utf-8\"><title>motexd</title></head><body>"
+    "<h1>motexd</h1><p>The web viewer is not built. Build <code>web/dist</code> (or pass "
+    "<code>--web-root</code>) to get it here.</p><p>API: <a href=\"/v1/textures\">/v1/textures</a>, "
+    "<a href=\"/metrics\">/metrics</a>, <a href=\"/healthz\">/healthz</a>.</p></body></html>\n";
+
+}  // namespace
+
+fs::path find_web_root(const std::string& flag) {
+    auto ok = [](const fs::path& p) {
+        std::error_code ec;
+        return !p.empty() && fs::exists(p / "index.html", ec);
+    };
+    if (!flag.empty()) return ok(flag) ? fs::path(flag) : fs::path();
+#ifdef MOTEX_WEB_ROOT
+    if (ok(MOTEX_WEB_ROOT)) return MOTEX_WEB_ROOT;
+#endif
+    std::error_code ec;
+    fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+    if (!ec) {
+        fs::path p = exe.parent_path() / ".." / "web" / "dist";
+        if (ok(p)) return fs::weakly_canonical(p, ec);
+        p = exe.parent_path() / ".." / ".." / "web" / "dist";   // build-dir/server/motexd
+        if (ok(p)) return fs::weakly_canonical(p, ec);
+    }
+    fs::path src = fs::path(__FILE__).parent_path().parent_path() / "web" / "dist";
+    if (ok(src)) return src;
+    return {};
+}
+
+HttpApi::HttpApi(Deps deps)
+    : d_(std::move(deps)),
+      frames_({d_.metrics, d_.shutdown, d_.morph_cache, d_.writers, d_.responses, d_.config.max_ranges, d_.log}),
+      uploads_({d_.jobs, d_.library, d_.shutdown, d_.log, d_.config.build_threads}) {
+    size_t t = d_.config.threads;
+    size_t cap = t > 128 ? t - 64 : std::max<size_t>(1, t / 2);
+    stream_limit_ = std::min(d_.config.max_streams, cap);
+}
+
+HttpApi::Handler HttpApi::wrap(Handler h) {
+    return [this, h = std::move(h)](const Request& req, Response& res) {
+        try {
+            h(req, res);
+        } catch (const ApiError& e) {
+            send_error(res, e);
+        } catch (const SessionError& e) {
+            send_error(res, session_error(e));
+        } catch (const CursorError& e) {
+            send_error(res, 400, "bad_parameter", std::string("bad cursor: ") + e.what(), "cursor");
+        } catch (const UsageError& e) {
+            send_error(res, 400, "bad_request", e.what());
+        } catch (const InputError& e) {
+            send_error(res, 400, "bad_input", e.what());
+        } catch (const std::exception& e) {
+            d_.log("req=" + request_info().id + " internal error: " + e.what());
+            send_error(res, 500, "internal", std::string("internal error: ") + e.what());
+        } catch (...) {
+            d_.log("req=" + request_info().id + " internal error: unknown exception");
+            send_error(res, 500, "internal", "internal error");
+        }
+    };
+}
+
+void HttpApi::require_auth(const Request& req) const {
+    if (!d_.token) throw ApiError(403, "forbidden", "writes are disabled (motexd was started without --token-file)");
+    std::string h = req.get_header_value("Authorization");
+    const std::string prefix = "Bearer ";
+    if (h.empty()) throw ApiError(401, "unauthorized", "missing Authorization: Bearer <token>");
+    if (h.compare(0, prefix.size(), prefix) != 0 || !token_equal(h.substr(prefix.size()), *d_.token))
+        throw ApiError(401, "unauthorized", "invalid token");
+}
+
+std::shared_ptr<Entry> HttpApi::texture(const std::string& id) const {
+    check_id(id, "id");
+    auto e = d_.library.get(id);
+    if (!e) throw not_found("texture", id);
+    return e;
+}
+
+std::shared_ptr<StreamSlot> HttpApi::acquire_stream_slot() {
+    if (d_.shutdown.stopping()) throw unavailable("motexd is shutting down", d_.config.retry_after);
+    auto slot = StreamSlot::try_acquire(d_.metrics, stream_limit_);
+    if (!slot)
+        throw unavailable("too many concurrent streams (" + std::to_string(stream_limit_) + ")", d_.config.retry_after);
+    return slot;
+}
+
+void HttpApi::metrics(const Request&, Response& res) {
+    MetricsSnapshot s;
+    s.sessions = d_.sessions.size();
+    s.textures = d_.library.size();
+    s.morph_hits = d_.morph_cache->hits();
+    s.morph_misses = d_.morph_cache->misses();
+    s.morph_bytes = d_.morph_cache->bytes();
+    s.morph_entries = d_.morph_cache->entries();
+    if (d_.responses) {
+        s.response_hits = d_.responses->hits();
+        s.response_misses = d_.responses->misses();
+        s.response_bytes = d_.responses->bytes();
+    }
+    s.jobs = d_.jobs.counts();
+    res.set_content(render_prometheus(d_.metrics, s), "text/plain; version=0.0.4");
+}
+
+// ---- install --------------------------------------------------------------------------------
+
+void HttpApi::install(httplib::Server& svr) {
+    svr.set_pre_routing_handler([](const Request&, Response& res) {
+        auto& info = request_info();
+        info.start = clock_type::now();
+        info.id = new_request_id();
+        thread_stream_bytes() = 0;
+        res.set_header("X-Request-Id", info.id);
+        return httplib::Server::HandlerResponse::Unhandled;
+    });
+    svr.set_logger([this](const Request& req, const Response& res) {
+        auto& info = request_info();
+        double ms = std::chrono::duration<double, std::milli>(clock_type::now() - info.start).count();
+        uint64_t bytes = res.body.size() + thread_stream_bytes();
+        d_.metrics.count_request(res.status);
+        char line[96];
+        std::snprintf(line, sizeof line, " %d %llub %.1fms", res.status, (unsigned long long)bytes, ms);
+        d_.log("req=" + info.id + " " + req.method + " " + req.path + line);
+    });
+    svr.set_error_handler([](const Request&, Response& res) {
+        if (request_context().body_over_limit) {   // a chunked body ran past its cap
+            res.status = 413;
+            res.set_header("Connection", "close");
+            return send_error(res, 413, "too_large",
+                              "the request body is over the limit of " +
+                                  std::to_string(request_context().body_limit) + " bytes");
+        }
+        if (!res.body.empty()) return;
+        std::string msg = res.status == 413 ? "the request body is over the upload limit"
+                          : res.status == 404 ? "no such endpoint"
+                                              : "request failed";
+        send_error(res, res.status, default_code(res.status), msg);
+    });
+    svr.set_exception_handler([this](const Request&, Response& res, std::exception_ptr ep) {
+        std::string what = "unknown exception";
+        try {
+            if (ep) std::rethrow_exception(ep);
+        } catch (const std::exception& e) {
+            what = e.what();
+        } catch (...) {
+        }
+        d_.log("req=" + request_info().id + " internal error: " + what);
+        send_error(res, 500, "internal", "internal error: " + what);
+    });
+
+    auto bind = [this](void (HttpApi::*fn)(const Request&, Response&)) {
+        return wrap([this, fn](const Request& req, Response& res) { (this->*fn)(req, res); });
+    };
+
+    svr.Get("/healthz", wrap([](const Request&, Response& res) { send_json(res, 200, R"({"status":"ok"})"); }));
+    svr.Get("/readyz", wrap([this](const Request&, Response& res) {
+        if (d_.shutdown.stopping()) return send_error(res, 503, "unavailable", "motexd is shutting down");
+        if (!ready_) return send_error(res, 503, "unavailable", "motexd is loading its library");
+        send_json(res, 200, dump({{"status", "ready"}, {"textures", d_.library.size()}}));
+    }));
+    svr.Get("/metrics", bind(&HttpApi::metrics));
+
+    const std::string id = "([^/]*)";
+    svr.Get("/v1/textures", bind(&HttpApi::list_textures));
+    svr.Get("/v1/textures/" + id + "/topology", bind(&HttpApi::get_topology));
+    svr.Get("/v1/textures/" + id + "/heatmap\\.png", bind(&HttpApi::get_heatmap));
+    svr.Get("/v1/textures/" + id + "/frames", bind(&HttpApi::texture_frames));
+    svr.Get("/v1/textures/" + id + "/stream", bind(&HttpApi::texture_stream));
+    svr.Get("/v1/textures/(.*)", bind(&HttpApi::get_texture));   // also catches ids with '/': 400
+    svr.Delete("/v1/textures/(.*)", bind(&HttpApi::delete_texture));
+
+    // Uploads: auth and size are checked before the body is read (server/uploads.cpp).
+    svr.Put("/v1/textures/(.*)", [this](const Request& req, Response& res, const httplib::ContentReader& reader) {
+        wrap([&](const Request& rq, Response& rs) { put_texture(rq, rs, reader); })(req, res);
+    });
+    svr.Post("/v1/library/reload", bind(&HttpApi::reload));
+    svr.Get("/v1/jobs/(.*)", bind(&HttpApi::get_job));
+
+    svr.Post("/v1/sessions", bind(&HttpApi::create_session));
+    svr.Get("/v1/sessions/" + id + "/frames", bind(&HttpApi::session_frames));
+    svr.Get("/v1/sessions/" + id + "/stream", bind(&HttpApi::session_stream));
+    svr.Post("/v1/sessions/" + id + "/transition", bind(&HttpApi::session_transition));
+    svr.Get("/v1/sessions/(.*)", bind(&HttpApi::get_session));
+    svr.Delete("/v1/sessions/(.*)", bind(&HttpApi::delete_session));
+
+    if (!d_.web_root.empty()) {
+        auto files = std::make_shared<StaticFiles>(d_.web_root);   // server/static_files.h
+        svr.Get("/.*", wrap([files](const Request& req, Response& res) {
+            if (!files->serve(req.path, res)) throw ApiError(404, "not_found", "no such file");
+        }));
+        d_.log("serving the viewer from " + d_.web_root.string());
+    } else {
+        svr.Get("/", [](const Request&, Response& res) { res.set_content(kNoViewerPage, "text/html; charset=utf-8"); });
+    }
+}
+
+}  // namespace motex::server
