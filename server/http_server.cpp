@@ -7,6 +7,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "server/connection_context.h"
 #include "server/params.h"
 #include "server/request_id.h"
 #include "server/socket_stream.h"
@@ -68,8 +69,10 @@ void HttpServer::reject(SocketStream& strm, int status, const std::string& code,
 bool HttpServer::process_and_close_socket(socket_t sock) {
     using std::chrono::microseconds;
     using std::chrono::seconds;
+    ConnectionContext conn;          // this connection's state, for its stream and its handlers
+    ConnectionScope serving(conn);
     SocketStream strm(sock, seconds(read_timeout_sec_) + microseconds(read_timeout_usec_),
-                      seconds(write_timeout_sec_) + microseconds(write_timeout_usec_));
+                      seconds(write_timeout_sec_) + microseconds(write_timeout_usec_), &conn);
     const auto pressure = std::chrono::milliseconds(int64_t(limits_.pressure_timeout * 1000));
     auto pressured = [&](steady::time_point since) {
         return limits_.max_waiting > 0 && waiting_ > limits_.max_waiting && steady::now() - since > pressure;
@@ -113,7 +116,7 @@ bool HttpServer::process_and_close_socket(socket_t sock) {
             linger = true;
             break;
         }
-        RequestContext& ctx = request_context();
+        RequestContext& ctx = conn.request;
         ctx = RequestContext{};
         ctx.range = std::move(v.range);
         ctx.body_limit = v.body_limit;

@@ -128,9 +128,4 @@ HeadVerdict check_request_head(std::string_view head, const HeadLimits& limits) 
     return v;
 }
 
-RequestContext& request_context() {
-    static thread_local RequestContext c;
-    return c;
-}
-
 }  // namespace motex::server

@@ -43,7 +43,8 @@ size_t find_head_end(std::string_view data);
 // `head`: the bytes up to find_head_end.
 HeadVerdict check_request_head(std::string_view head, const HeadLimits& limits);
 
-// Per-request state the connection loop shares with the handlers (same thread).
+// Per-request state the connection loop shares with the handlers (same thread): part of the
+// connection's ConnectionContext (server/connection_context.h).
 struct RequestContext {
     std::optional<std::string> range;
     bool body_over_limit = false;

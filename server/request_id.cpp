@@ -2,6 +2,7 @@
 
 #include <atomic>
 
+#include "server/connection_context.h"
 #include "server/secure_random.h"
 
 namespace motex::server {
@@ -12,9 +13,6 @@ std::string new_request_id() {
     return process_tag + "-" + std::to_string(++counter);
 }
 
-std::string& current_request_id() {
-    static thread_local std::string id;
-    return id;
-}
+std::string& current_request_id() { return ConnectionContext::current().request_id; }
 
 }  // namespace motex::server

@@ -6,6 +6,6 @@
 namespace motex::server {
 
 std::string new_request_id();
-std::string& current_request_id();   // thread-local; set by the pre-routing handler
+std::string& current_request_id();   // of this connection (ConnectionContext); set by the pre-routing handler
 
 }  // namespace motex::server

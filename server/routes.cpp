@@ -10,6 +10,7 @@
 #include "core/cursor.h"
 #include "core/error.h"
 #include "server/api_common.h"
+#include "server/connection_context.h"
 #include "server/params.h"
 #include "server/request_head.h"
 #include "server/request_id.h"
@@ -27,13 +28,14 @@ namespace {
 
 using clock_type = std::chrono::steady_clock;
 
+// The request being answered on this connection (server/connection_context.h).
 struct RequestInfo {
-    clock_type::time_point start;
-    std::string& id = current_request_id();
+    clock_type::time_point& start;
+    std::string& id;
 };
-RequestInfo& request_info() {
-    static thread_local RequestInfo info;
-    return info;
+RequestInfo request_info() {
+    ConnectionContext& c = ConnectionContext::current();
+    return {c.request_start, c.request_id};
 }
 
 // Sessions' own errors as HTTP errors.
@@ -158,7 +160,7 @@ void HttpApi::metrics(const Request&, Response& res) {
 
 void HttpApi::install(httplib::Server& svr) {
     svr.set_pre_routing_handler([](const Request&, Response& res) {
-        auto& info = request_info();
+        auto info = request_info();
         info.start = clock_type::now();
         info.id = new_request_id();
         thread_stream_bytes() = 0;
@@ -166,7 +168,7 @@ void HttpApi::install(httplib::Server& svr) {
         return httplib::Server::HandlerResponse::Unhandled;
     });
     svr.set_logger([this](const Request& req, const Response& res) {
-        auto& info = request_info();
+        auto info = request_info();
         double ms = std::chrono::duration<double, std::milli>(clock_type::now() - info.start).count();
         uint64_t bytes = res.body.size() + thread_stream_bytes();
         d_.metrics.count_request(res.status);

@@ -8,6 +8,7 @@
 #include <poll.h>
 #include <sys/socket.h>
 
+#include "server/connection_context.h"
 #include "server/writer_gate.h"
 
 namespace motex::server {
@@ -41,8 +42,12 @@ int poll_socket(int sock, short events, int timeout_ms) {
     return r;
 }
 
-SocketStream::SocketStream(int sock, std::chrono::microseconds read_timeout, std::chrono::microseconds write_timeout)
-    : sock_(sock), read_timeout_ms_(to_ms(read_timeout)), write_timeout_ms_(to_ms(write_timeout)) {}
+SocketStream::SocketStream(int sock, std::chrono::microseconds read_timeout, std::chrono::microseconds write_timeout,
+                           ConnectionContext* conn)
+    : conn_(conn ? conn : &ConnectionContext::current()),
+      sock_(sock),
+      read_timeout_ms_(to_ms(read_timeout)),
+      write_timeout_ms_(to_ms(write_timeout)) {}
 
 bool SocketStream::is_readable() const {
     return has_buffered_input() || poll_socket(sock_, POLLIN, read_timeout_ms_) > 0;
@@ -115,7 +120,7 @@ ssize_t SocketStream::write(const char* ptr, size_t size) {
             continue;
         } else if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
             // A frames response gives up its writer slot if this lasts (server/writer_gate.h).
-            if (WriterGate::wait_writable(sock_, write_timeout_ms_) <= 0) return -1;   // stalled reader
+            if (WriterGate::wait_writable(sock_, write_timeout_ms_, conn_->held_gate) <= 0) return -1;   // stalled reader
         } else {
             return -1;
         }

@@ -16,9 +16,13 @@
 
 namespace motex::server {
 
+struct ConnectionContext;
+
 class SocketStream final : public httplib::Stream {
 public:
-    SocketStream(int sock, std::chrono::microseconds read_timeout, std::chrono::microseconds write_timeout);
+    // `conn`: the connection's context (its held writer-gate slot); null: the current one.
+    SocketStream(int sock, std::chrono::microseconds read_timeout, std::chrono::microseconds write_timeout,
+                 ConnectionContext* conn = nullptr);
 
     bool is_readable() const override;
     bool is_writable() const override;
@@ -47,6 +51,7 @@ private:
     uint64_t body_left_ = UINT64_MAX;
     bool* over_ = nullptr;
 
+    ConnectionContext* conn_;
     int sock_;
     int read_timeout_ms_;
     int write_timeout_ms_;

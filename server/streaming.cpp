@@ -1,5 +1,7 @@
 #include "server/streaming.h"
 
+#include "server/connection_context.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -25,10 +27,7 @@ bool Shutdown::sleep_until(std::chrono::steady_clock::time_point t) {
     return stopping_;
 }
 
-uint64_t& thread_stream_bytes() {
-    static thread_local uint64_t bytes = 0;
-    return bytes;
-}
+uint64_t& thread_stream_bytes() { return ConnectionContext::current().stream_bytes; }
 
 proto::FrameHeader frame_header(const PlayedFrame& f) {
     proto::FrameHeader h;

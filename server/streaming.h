@@ -39,7 +39,7 @@ private:
 // FRAME header fields for a played frame.
 proto::FrameHeader frame_header(const PlayedFrame& f);
 
-// Bytes this thread wrote to streams during the current request (for the request log).
+// Bytes written to streams during the current request (for the request log; ConnectionContext).
 uint64_t& thread_stream_bytes();
 
 class StreamWriter {

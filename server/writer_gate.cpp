@@ -3,26 +3,29 @@
 #include <algorithm>
 #include <poll.h>
 
+#include "server/connection_context.h"
 #include "server/socket_stream.h"
 
 namespace motex::server {
 
 namespace {
-thread_local WriterGate* held = nullptr;   // the gate whose slot this thread holds, if any
+// The gate whose slot this connection's writer holds, if any.
+WriterGate*& held_gate() { return ConnectionContext::current().held_gate; }
 }
 
 WriterGate::WriterGate(size_t slots, std::chrono::milliseconds grace)
     : unlimited_(slots == 0), grace_ms_(int(grace.count())), free_(slots) {}
 
-WriterGate::Hold::Hold(WriterGate* gate) : gate_(gate && !gate->unlimited_ && held != gate ? gate : nullptr) {
+WriterGate::Hold::Hold(WriterGate* gate)
+    : held_(held_gate()), gate_(gate && !gate->unlimited_ && held_ != gate ? gate : nullptr) {
     if (!gate_) return;
     gate_->acquire();
-    held = gate_;
+    held_ = gate_;
 }
 
 WriterGate::Hold::~Hold() {
-    if (!gate_ || held != gate_) return;   // wait_writable gave the slot up for a dead client
-    held = nullptr;
+    if (!gate_ || held_ != gate_) return;   // wait_writable gave the slot up for a dead client
+    held_ = nullptr;
     gate_->release();
 }
 
@@ -58,7 +61,9 @@ size_t WriterGate::waiting() const {
     return waiting_;
 }
 
-int WriterGate::wait_writable(int sock, int timeout_ms) {
+int WriterGate::wait_writable(int sock, int timeout_ms) { return wait_writable(sock, timeout_ms, held_gate()); }
+
+int WriterGate::wait_writable(int sock, int timeout_ms, WriterGate*& held) {
     WriterGate* gate = held;
     if (!gate || timeout_ms <= gate->grace_ms_) return poll_socket(sock, POLLOUT, timeout_ms);
     int r = poll_socket(sock, POLLOUT, gate->grace_ms_);

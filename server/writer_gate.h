@@ -25,7 +25,7 @@ public:
     // slots = 0: no limit.
     explicit WriterGate(size_t slots, std::chrono::milliseconds grace = std::chrono::milliseconds(250));
 
-    // Holds a slot for the calling thread's body writes, from construction to destruction.
+    // Holds a slot for the current connection's body writes, from construction to destruction.
     // Null gate: holds nothing.
     class Hold {
     public:
@@ -35,12 +35,16 @@ public:
         Hold& operator=(const Hold&) = delete;
 
     private:
+        WriterGate*& held_;   // the connection's held gate (server/connection_context.h)
         WriterGate* gate_;
     };
 
     // Waits up to timeout_ms for `sock` to take more bytes (> 0 ready, 0 timed out, < 0 error).
     // If the calling thread holds a slot and the wait outlasts the grace period, the slot goes to
     // the next waiter meanwhile and is taken back (in arrival order) before returning.
+    // `held`: the connection's held gate (ConnectionContext::held_gate), passed by SocketStream;
+    // the two-argument form uses the current connection's.
+    static int wait_writable(int sock, int timeout_ms, WriterGate*& held);
     static int wait_writable(int sock, int timeout_ms);
 
     size_t waiting() const;

@@ -1,0 +1,44 @@
+// Per-connection state shared by the connection loop (server/http_server.cpp), its stream
+// (server/socket_stream.h) and the handlers that answer on the connection's thread: what used to
+// be five separate thread-locals (request id, request start, stream bytes, the request head's
+// facts, the writer-gate slot held).
+//
+// The loop owns one ConnectionContext per connection and hands it to its SocketStream, which
+// passes the held gate to WriterGate explicitly. httplib calls handlers with only the Request
+// and Response, so they reach the context through current(): one thread-local pointer, set by a
+// ConnectionScope for as long as the loop serves the connection.
+#pragma once
+#include <chrono>
+#include <cstdint>
+#include <string>
+
+#include "server/request_head.h"
+
+namespace motex::server {
+
+class WriterGate;
+
+struct ConnectionContext {
+    RequestContext request;                              // this request's head facts
+    std::string request_id;                              // X-Request-Id of the request being answered
+    std::chrono::steady_clock::time_point request_start; // for the request log
+    uint64_t stream_bytes = 0;                           // stream body bytes of this request (request log)
+    WriterGate* held_gate = nullptr;                     // the gate whose slot this connection's writer holds
+
+    // The context of the connection this thread serves; outside a ConnectionScope (unit tests,
+    // threads of ours) a per-thread one.
+    static ConnectionContext& current();
+};
+
+class ConnectionScope {
+public:
+    explicit ConnectionScope(ConnectionContext& c);
+    ~ConnectionScope();
+    ConnectionScope(const ConnectionScope&) = delete;
+    ConnectionScope& operator=(const ConnectionScope&) = delete;
+
+private:
+    ConnectionContext* previous_;
+};
+
+}  // namespace motex::server
