@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "core/build.h"
+#include "core/error.h"
 #include "core/io/load_animation.h"
 #include "core/mtex_file.h"
 #include "server/secure_random.h"
