@@ -75,7 +75,7 @@ std::string transition_problem(const Transition& t, uint32_t frame_count, uint16
     if (t.from >= frame_count || t.landing >= frame_count) return "frame out of range";
     if (t.steps == 0) return "steps is 0";
     if (t.steps > max_steps)
-        return "longer than the texture's playback.max_steps " + std::to_string(max_steps);
+        return "longer than the " + std::to_string(max_steps) + " steps the texture's playback.max_steps allows";
     switch (t.kind) {
         case TransitionKind::Cut:
             if (t.steps != 1) return "a cut has exactly 1 step";
@@ -207,7 +207,6 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
         small_int("quantization_bits", 0, 30);
         small_int("speed", 0, 10);
     }
-    const uint16_t max_steps = playback_params(metadata_).limits.max_steps;
     (void)field("params");
     (void)field("stats");
     frame_count_ = count_field("frame_count");
@@ -217,6 +216,7 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
     if (frame_count_ < 2)
         ck.fail(meta.offset, "META \"frame_count\" is " + std::to_string(frame_count_) + ": a texture needs at least 2 frames");
     const u128 F = frame_count_, V = vertex_count_;
+    const uint16_t max_steps = max_record_steps(playback_params(metadata_).limits.max_steps, frame_count_);
 
     // Sizes.
     if (tris.size % 12 != 0)

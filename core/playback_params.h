@@ -3,6 +3,7 @@
 // A .mtex is untrusted input: MotionTexture::open rejects a "playback" block outside the
 // builder's ranges (playback_error), and playback_params clamps to them whatever it reads.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -14,6 +15,14 @@ namespace motex {
 
 // The builder's range of transition lengths (morph_limits clamps --max-steps to it).
 inline constexpr uint16_t kMaxTransitionSteps = 1000;
+
+// The longest transition record a texture may hold: `max_steps`, except the way back from a
+// one-shot's end (core/transition_graph.cpp), which moves at the source's tempo and may take up
+// to 4 x max_steps, bounded by 2 x the frame count and kMaxTransitionSteps.
+inline uint16_t max_record_steps(uint16_t max_steps, uint32_t frame_count) {
+    const uint32_t way_back = std::min<uint32_t>({kMaxTransitionSteps, 2 * frame_count, 4u * max_steps});
+    return uint16_t(std::max<uint32_t>(max_steps, way_back));
+}
 
 struct PlaybackParams {
     TransitionMode mode = TransitionMode::Auto;

@@ -317,7 +317,7 @@ TEST_CASE("structural corruption (hash recomputed) is reported") {
     SECTION("transition kind unknown") { poke<uint8_t>(b, trns.offset + 10, 7); needle = "transition 0: unknown kind 7"; }
     // Records the structure allows but playback cannot synthesize (issue 10: SEGV in synthesize).
     SECTION("blend window before frame 0") { poke<uint32_t>(b, trns.offset + 4, 0); needle = "transition 0 (0 -> 0, 2 steps, blend): the blend's landing is fewer than steps - 1"; }
-    SECTION("65535 steps") { poke<uint16_t>(b, trns.offset + 8, 65535); needle = "longer than the texture's playback.max_steps 64"; }
+    SECTION("65535 steps") { poke<uint16_t>(b, trns.offset + 8, 65535); needle = "steps the texture's playback.max_steps allows"; }
     SECTION("transitions out of order") { poke<uint32_t>(b, trns.offset + 20 + 4, 2); needle = "out of order"; }
     SECTION("TIDX not monotonic") { poke<uint32_t>(b, tidx.offset + 8, 0); needle = "TIDX is not monotonic at frame 2"; }
     SECTION("TIDX points at the wrong frame") { poke<uint32_t>(b, tidx.offset + 4, 0); needle = "TIDX range of frame 1"; }

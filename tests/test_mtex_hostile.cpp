@@ -80,14 +80,15 @@ TEST_CASE("hostile mtex: transition records that synthesize() cannot play are re
         c.transitions = {{1, 3, 3, TransitionKind::Cut, 0, 1, 1}};
         needle = "exactly 1 step";
     }
-    SECTION("longer than the texture's playback.max_steps (default 64)") {
-        c.transitions = {{0, 3, 65, TransitionKind::Spline, 0, 1, 1}};
-        needle = "playback.max_steps 64";
+    SECTION("longer than the texture's playback.max_steps (default 64) allows") {
+        const uint16_t longest = max_record_steps(64, c.frame_count);
+        c.transitions = {{0, 3, uint16_t(longest + 1), TransitionKind::Spline, 0, 1, 1}};
+        needle = "longer than the " + std::to_string(longest) + " steps the texture's playback.max_steps allows";
     }
     SECTION("65535 steps: an 877 MB cache entry on horse-gallop") {
         c.metadata["playback"] = {{"max_steps", 1000}};
         c.transitions = {{0, 3, 65535, TransitionKind::Spline, 0, 1, 1}};
-        needle = "playback.max_steps 1000";
+        needle = "steps the texture's playback.max_steps allows";
     }
     SECTION("NaN weight") {
         c.transitions = {{0, 3, 2, TransitionKind::Spline, 0, 1, std::numeric_limits<float>::quiet_NaN()}};
