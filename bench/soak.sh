@@ -8,7 +8,8 @@
 # frames requests (draco, delta, pc2, glb), sessions (create, frames, transition, delete),
 # uploads of a .mtex, replaced by a second version while a stream of it runs, then deleted,
 # and a build job from a .glb upload every minute. Counts answers per status class; any 5xx
-# or a connection failure is listed at the end. Needs curl.
+# or a connection failure is counted at the end. Needs curl. Under an ASan build (--build
+# build-asan) it doubles as a leak / memory-error check of motexd under mixed load.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 minutes=30 every=10 build=build out=""
@@ -38,8 +39,8 @@ mkdir -p "$tmp/lib"
 echo "soak-token-$$" >"$tmp/token"
 "$motex" demo flag --frames 40 -o "$tmp/flag40" >/dev/null
 "$motex" demo flag --frames 50 -o "$tmp/flag50" >/dev/null
-"$motex" build "$tmp/flag40" -o "$tmp/v1.mtex" >/dev/null
-"$motex" build "$tmp/flag50" -o "$tmp/v2.mtex" >/dev/null
+"$motex" build "$tmp/flag40" -o "$tmp/v1.mtex" -q
+"$motex" build "$tmp/flag50" -o "$tmp/v2.mtex" -q
 "$motex" demo tree --frames 30 -o "$tmp/tree.glb" >/dev/null
 
 "$motexd" --library "$tmp/lib" --host 127.0.0.1 --port 0 --port-file "$tmp/port" --demo \
@@ -74,7 +75,7 @@ frames() {
 sessions() {
     local sid
     sid=$(curl -s --max-time 10 -X POST -H 'Content-Type: application/json' \
-        -d "{\"texture\":\"flag\",\"seed\":$RANDOM}" "$base/v1/sessions" | sed -n 's/.*"id" *: *"\([^"]*\)".*/\1/p')
+        -d "{\"texture\":\"flag\",\"seed\":$RANDOM}" "$base/v1/sessions" | sed -n 's/.*"session" *: *"\([^"]*\)".*/\1/p')
     if [[ -z $sid ]]; then echo "session 000" >>"$tmp/tally"; sleep 1; return; fi
     req session "$base/v1/sessions/$sid/frames?n=30"
     req session -X POST -H 'Content-Type: application/json' -d "{\"to\":$((RANDOM % 40))}" "$base/v1/sessions/$sid/transition"
