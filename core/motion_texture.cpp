@@ -174,6 +174,8 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
         metadata_ = nlohmann::json::parse(meta_text, meta_text + meta.size);
     } catch (const nlohmann::json::parse_error& e) {
         ck.fail(meta.offset + (e.byte > 0 ? e.byte - 1 : 0), "META is not valid JSON");
+    } catch (const nlohmann::json::exception& e) {   // e.g. a number past a double's range
+        ck.fail(meta.offset, std::string("META is not valid JSON: ") + e.what());
     }
     if (!metadata_.is_object()) ck.fail(meta.offset, "META is not a JSON object");
     const auto field = [&](const char* key) -> const nlohmann::json& {

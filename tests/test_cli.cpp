@@ -49,7 +49,7 @@ TEST_CASE("motex demo -> build -> info -> synth -> analyze -> plot") {
     REQUIRE(test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 50 --seed 9 -o " + (tmp / "c.glb").string()).status == 0);
     CHECK(read_gltf_morph((tmp / "c.glb").string(), 30).frame_count >= 50);
     if (std::getenv("MOTEX_GLTF_VALIDATOR_DIR")) {
-        const fs::path script = fs::path(__FILE__).parent_path() / "gltf_validate.mjs";
+        const fs::path script = fs::path(MOTEX_SOURCE_DIR) / "tests" / "gltf_validate.mjs";
         auto v = test::run("node '" + script.string() + "' '" + (tmp / "c.glb").string() + "'");
         INFO(v.output);
         CHECK(v.status == 0);   // 0 errors from the Khronos glTF-Validator

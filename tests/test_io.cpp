@@ -462,13 +462,10 @@ TEST_CASE("GLB written by write_glb plays back the frames", "[io][gltf]") {
 
 TEST_CASE("GLB passes the Khronos glTF-Validator", "[io][gltf]") {
     const char* dir = std::getenv("MOTEX_GLTF_VALIDATOR_DIR");
-    if (!dir) {
-        WARN("skipped: set MOTEX_GLTF_VALIDATOR_DIR to the folder holding node_modules/gltf-validator");
-        return;
-    }
+    if (!dir) motex::test::skip("MOTEX_GLTF_VALIDATOR_DIR is unset (the folder holding node_modules/gltf-validator)");
     TempDir tmp("glb-validate");
     write_glb(small_sequence(30), (tmp / "small.glb").string());
-    const fs::path script = fs::path(__FILE__).parent_path() / "gltf_validate.mjs";
+    const fs::path script = fs::path(MOTEX_SOURCE_DIR) / "tests" / "gltf_validate.mjs";
     const auto result = motex::test::run("node '" + script.string() + "' '" + (tmp / "small.glb").string() + "'");
     INFO(result.output);
     CHECK(result.status == 0);
@@ -512,26 +509,24 @@ TEST_CASE("load_animation picks the reader by input and validates", "[io]") {
 // ---------------------------------------------------------------- shared data
 
 TEST_CASE("shared data: horse-gallop OBJ folder", "[io][data]") {
-    auto dir = motex::test::shared_data("horse-gallop");
-    if (!dir) return;
-    const MeshSequence seq = load_animation(dir->string(), {});
+    const auto dir = motex::test::require_shared_data("horse-gallop");
+    const MeshSequence seq = load_animation(dir.string(), {});
     CHECK(seq.name == "horse-gallop");
     CHECK(seq.frame_count == 24);
     CHECK(seq.vertex_count == 8431);
     CHECK(seq.triangles.size() == 16843u * 3);
-    const MeshSequence last = read_obj((*dir / "0024.obj").string());
+    const MeshSequence last = read_obj((dir / "0024.obj").string());
     CHECK(std::equal(last.positions.begin(), last.positions.end(), seq.frame(23)));
 }
 
 TEST_CASE("shared data: pdance sorts 1..45 naturally", "[io][data]") {
-    auto dir = motex::test::shared_data("pdance");
-    if (!dir) return;
-    const MeshSequence seq = read_obj_sequence(dir->string());
+    const auto dir = motex::test::require_shared_data("pdance");
+    const MeshSequence seq = read_obj_sequence(dir.string());
     CHECK(seq.frame_count == 45);
     CHECK(seq.vertex_count == 7061);
     CHECK(seq.triangles.size() == 14118u * 3);
     for (uint32_t f : {1u, 9u, 10u, 44u}) {
-        const MeshSequence one = read_obj((*dir / (std::to_string(f + 1) + ".obj")).string());
+        const MeshSequence one = read_obj((dir / (std::to_string(f + 1) + ".obj")).string());
         CHECK(std::equal(one.positions.begin(), one.positions.end(), seq.frame(f)));
     }
 }
@@ -567,13 +562,11 @@ void check_gltf_against_frames(const fs::path& root, const std::string& gltf) {
 }  // namespace
 
 TEST_CASE("shared data: morph-sphere glTF matches its baked frames", "[io][data][gltf]") {
-    auto root = motex::test::shared_data("morph-sphere");
-    if (!root) return;
-    check_gltf_against_frames(*root, "AnimatedMorphSphere.gltf");
+    const auto root = motex::test::require_shared_data("morph-sphere");
+    check_gltf_against_frames(root, "AnimatedMorphSphere.gltf");
 }
 
 TEST_CASE("shared data: morph-cube glTF matches its baked frames", "[io][data][gltf]") {
-    auto root = motex::test::shared_data("morph-cube");
-    if (!root) return;
-    check_gltf_against_frames(*root, "AnimatedMorphCube.gltf");
+    const auto root = motex::test::require_shared_data("morph-cube");
+    check_gltf_against_frames(root, "AnimatedMorphCube.gltf");
 }

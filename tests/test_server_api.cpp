@@ -149,7 +149,8 @@ TEST_CASE("api: upload while streaming — old streams keep the old version, new
     Motexd d(fx.lib, fx.auth_args());
     auto c = d.client();
     std::string v1 = json_of(c.Get("/v1/textures/flag"))["version"];
-    auto old_frames = frame_list(read_stream(c, "/v1/textures/flag/frames?n=150&seed=4"));
+    // 600 frames at 60 fps: 10 s for the upload to land mid-stream, even under TSan.
+    auto old_frames = frame_list(read_stream(c, "/v1/textures/flag/frames?n=600&seed=4"));
     std::string old_cursor = c.Get("/v1/textures/flag/frames?n=5&seed=4")->get_header_value("X-Motex-Cursor");
 
     std::atomic<size_t> seen{0};
@@ -158,7 +159,7 @@ TEST_CASE("api: upload while streaming — old streams keep the old version, new
         auto cc = d.client();
         live = read_stream(cc, "/v1/textures/flag/stream?seed=4&fps=60", [&](const StreamResult& r) {
             seen = r.frames().size();
-            return r.frames().size() >= 150;
+            return r.frames().size() >= 600;
         });
     });
     while (seen < 20) std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -170,11 +171,11 @@ TEST_CASE("api: upload while streaming — old streams keep the old version, new
     REQUIRE(put->status == 200);
     std::string v2 = json::parse(put->body)["version"];
     CHECK(v2 != v1);
-    CHECK(seen < 150);   // the upload landed mid-stream
+    CHECK(seen < 600);   // the upload landed mid-stream
     t.join();
 
     CHECK(live.hello()["version"] == v1);
-    CHECK(frame_list(live) == old_frames);   // all 150 frames from the old version
+    CHECK(frame_list(live) == old_frames);   // all 600 frames from the old version
     CHECK(json_of(c.Get("/v1/textures/flag"))["version"] == v2);
     auto fresh = read_stream(c, "/v1/textures/flag/frames?n=5&seed=4");
     CHECK(fresh.hello()["version"] == v2);

@@ -491,8 +491,8 @@ std::vector<uint8_t> glb_bytes(const MeshSequence& seq) {
                                {"channels", {{{"sampler", 0}, {"target", {{"node", 0}, {"path", "weights"}}}}}},
                                {"samplers", {{{"input", input}, {"interpolation", "STEP"}, {"output", output}}}}}};
     }
-    mesh["primitives"] = {primitive};
-    gltf["meshes"] = {mesh};
+    mesh["primitives"] = nlohmann::json::array({primitive});
+    gltf["meshes"] = nlohmann::json::array({mesh});
     gltf["accessors"] = b.accessors;
     gltf["bufferViews"] = b.views;
     gltf["buffers"] = {{{"byteLength", b.bin.size()}}};
