@@ -193,6 +193,7 @@ MtexContents build_texture(const MeshSequence& seq, const BuildParams& params, c
                                    {"worst_stretch_start", graph.walk.worst_start},
                                    {"synthesized_share", graph.walk.synthesized_share},
                                    {"surprise_per_1000_frames", graph.walk.surprise},
+                                   {"periodic_runs", graph.walk.periodic_runs},
                                    {"rarest_frame", graph.walk.rarest},
                                    {"rarest_visits", graph.walk.rarest_visits}};
     if (grid.valid()) m.metadata["grid"] = grid.to_json();

@@ -168,13 +168,15 @@ void tune_walk(uint32_t n, TransitionGraph& g, const TransitionParams& params) {
         balance_weights(n, g.transitions, g.playable, float(leave));
         g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns);
     }
-    // Too few random decisions (few locations, one likely choice each): flatten the weights,
-    // then leave more often, until the walk cannot settle into a fixed period.
-    for (int round = 0; round < 4 && g.walk.surprise < 12; ++round) {
+    // Too few random decisions (few locations, one likely choice each), or simulated runs that
+    // settle into a fixed period: flatten the weights, then leave more often.
+    for (int round = 0; round < 5 && (g.walk.surprise < 12 || g.walk.periodic_runs > 0); ++round) {
         if (round < 2) {
             for (Transition& t : g.transitions) t.weight = std::pow(t.weight, 0.35f);
         } else {
-            leave = std::min(0.75, leave + 0.15);
+            // Past 1/2 the leave decision itself is less random, and the frames just after
+            // each location are skipped more often (coverage).
+            leave = std::max(leave, std::min(0.5, leave + 0.15));
         }
         g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns);
     }
@@ -267,7 +269,14 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
 
     // 2 + 3. Greedy cheapest first, with spacing; plan the ones that fit.
     const size_t budget = size_t(8.0f * float(n) / spacing) + 64;
+    const bool looping = plays_as_loop(src);
+    // In a loop, a jump forward to near the end is also a short circle through the wrap.
+    auto short_circle = [&](uint32_t from, uint32_t landing) {
+        if (landing < from) return float(from - landing) < min_cycle;
+        return looping && float(n - landing + from) < min_cycle;
+    };
     size_t planned = 0;
+    std::vector<Transition> reserve;   // forward jumps set aside, for walks that lack randomness
     for (size_t i = 0; i < cands.size() && planned < budget; ++i) {
         const Candidate& c = cands[i];
         auto it = at.find(c.from);
@@ -286,10 +295,13 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
         p.transition.cost = c.cost;
         // A long morph lands `steps` frames after its match: a jump back must still close a loop
         // of min_cycle frames from its landing, or playback circles there (stuck endings).
-        if (p.transition.landing < c.from && float(c.from - p.transition.landing) < min_cycle) continue;
+        if (short_circle(c.from, p.transition.landing)) continue;
         // A jump forward that synthesizes about as many frames as it skips only replaces source
         // with morph: playing on is better.
-        if (p.transition.landing > c.from && 2u * p.transition.steps > p.transition.landing - c.from) continue;
+        if (p.transition.landing > c.from && 2u * p.transition.steps > p.transition.landing - c.from) {
+            if (it == at.end()) reserve.push_back(p.transition);
+            continue;
+        }
         if (it != at.end() && !distinct_landing(it->second, p.transition.landing)) continue;
         accept(p);
         if (progress && !progress("transitions", double(planned), double(budget))) throw Cancelled();
@@ -424,13 +436,38 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
         for (size_t i = 0; i < froms.size() && i < 8 && !added; ++i) {
             MorphPlan p = plan_to(src, froms[i].from, r, params.mode, limits);
             ++g.candidates_planned;
-            if (!p.within_limits) continue;
+            if (!p.within_limits || short_circle(froms[i].from, p.transition.landing)) continue;
             p.transition.cost = froms[i].cost;
             p.transition.weight = 1.0f / ((1.0f + p.transition.cost) * float(p.transition.steps));
             g.transitions.push_back(p.transition);
             added = true;
         }
         if (!added) break;
+        restrict_to_strongly_connected(n, g.transitions, g.playable);
+        tune_walk(n, g, params);
+    }
+    // Too few locations for a random walk (it settles into a fixed period, or the likeliest
+    // continuation is too likely): forward jumps set aside above are admitted at new locations,
+    // short and cheap first, one spacing apart, until the walk is random enough.
+    std::sort(reserve.begin(), reserve.end(), [](const Transition& x, const Transition& y) {
+        return (1 + x.cost) * float(x.steps) < (1 + y.cost) * float(y.steps);   // short and cheap first
+    });
+    for (size_t i = 0; i < reserve.size() && (g.walk.periodic_runs > 0 || g.walk.surprise < 12);) {
+        size_t added = 0;
+        for (; i < reserve.size() && added < 2; ++i) {
+            const Transition& t = reserve[i];
+            if (!g.playable[t.from] || !g.playable[t.landing]) continue;
+            bool apart = true;
+            for (const Transition& o : g.transitions) apart &= std::fabs(float(o.from) - float(t.from)) >= spacing;
+            if (!apart) continue;
+            g.transitions.push_back(t);
+            g.transitions.back().weight = 1.0f / ((1.0f + t.cost) * float(t.steps));
+            ++added;
+        }
+        if (added == 0) break;
+        std::sort(g.transitions.begin(), g.transitions.end(), [](const Transition& x, const Transition& y) {
+            return x.from != y.from ? x.from < y.from : x.landing < y.landing;
+        });
         restrict_to_strongly_connected(n, g.transitions, g.playable);
         tune_walk(n, g, params);
     }

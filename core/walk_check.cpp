@@ -15,6 +15,17 @@ uint64_t mix(uint64_t x) {   // splitmix64: a fixed stream per run, the same on 
     return x ^ (x >> 31);
 }
 
+// Whether the second half of `tokens` repeats with some period p (at least twice).
+bool periodic(const std::vector<uint64_t>& tokens) {
+    const size_t n = tokens.size(), start = n / 2;
+    for (size_t p = 1; 2 * p <= n - start; ++p) {
+        bool same = true;
+        for (size_t t = start; t + p < n && same; ++t) same = tokens[t] == tokens[t + p];
+        if (same) return true;
+    }
+    return false;
+}
+
 }  // namespace
 
 WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const std::vector<uint8_t>& playable,
@@ -39,9 +50,12 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
         bool arrived_normally = false;
         uint64_t out = 0, synthesized = 0;
         double surprise = 0;
+        std::vector<uint64_t> tokens;
+        tokens.reserve(frames);
         while (out < frames) {
             ++visits[f];
             ++out;
+            tokens.push_back(f);
             const bool dead_end = f + 1 >= n || !playable[f + 1];
             const auto& choices = at[f];
             if (!choices.empty() && !dead_end && arrived_normally) surprise -= std::log(std::max(leave, 1 - leave));
@@ -56,6 +70,8 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
                     r -= t->weight;
                 }
                 const uint64_t s = std::min<uint64_t>(pick->steps - 1u, frames - out);
+                const uint64_t id = uint64_t(pick - ts.data());
+                for (uint64_t k = 0; k < s; ++k) tokens.push_back(uint64_t(n) + (id << 16) + k);
                 synthesized += s;
                 out += s;
                 f = pick->landing;
@@ -66,6 +82,7 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
             f = f + 1;
             arrived_normally = true;
         }
+        w.periodic_runs += periodic(tokens);
         for (uint32_t g = 0; g < n; ++g) all_visits[g] += visits[g];
         uint64_t seen = 0, total = 0;
         for (uint32_t g : frames_playable) seen += visits[g] > 0, total += visits[g];

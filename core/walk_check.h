@@ -21,6 +21,9 @@ struct WalkFigures {
     // Randomness: sum of -ln(probability of the likeliest outcome) over the walk's decisions, per
     // 1,000 frames (least over runs). Near 0 the output repeats with a fixed period.
     double surprise = 0;
+    // Runs whose second half repeats with a fixed period (the judge's test, core/analysis.cpp),
+    // source frames and each transition's morph frames as distinct tokens.
+    int periodic_runs = 0;
 };
 
 // `runs` walks of `frames` frames from different start frames and random streams.
