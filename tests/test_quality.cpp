@@ -111,12 +111,10 @@ TEST_CASE("quality gap: first 20 frames of pdance", "[!mayfail]") {
     if (auto tex = first_20_of_pdance()) check_gap(tex, "pdance-20");
 }
 
+// Few transition locations pass the morph checks here: the walk check must admit more (no
+// fixed period, full coverage on every seed).
 TEST_CASE("quality: morph-sphere glTF") {
-    if (auto tex = shared("morph-sphere/gltf/AnimatedMorphSphere.gltf")) check_quality(tex, "morph-sphere", {false, true});
-}
-
-TEST_CASE("quality gap: morph-sphere glTF", "[!mayfail]") {
-    if (auto tex = shared("morph-sphere/gltf/AnimatedMorphSphere.gltf")) check_gap(tex, "morph-sphere");
+    if (auto tex = shared("morph-sphere/gltf/AnimatedMorphSphere.gltf")) check_quality(tex, "morph-sphere");
 }
 
 TEST_CASE("quality: morph-cube glTF") {

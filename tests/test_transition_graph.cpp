@@ -77,6 +77,17 @@ TEST_CASE("simulated walk: an end that mostly circles back near itself is an att
     CHECK(w.synthesized_share == Approx(4.0 / 44.0).margin(0.01));
 }
 
+// Issue 9: morph-sphere's walk repeated with a fixed period; the walk check runs the judge's test.
+TEST_CASE("simulated walk: a walk with no random decision is periodic, one with many is not") {
+    std::vector<uint8_t> playable(40, 1);
+    std::vector<Transition> forced{{39, 0, 5, TransitionKind::Spline, 0, 1.0f, 1.0f}};
+    CHECK(simulate_walk(40, forced, playable, 0.5, 2000, 4).periodic_runs == 4);
+    std::vector<Transition> many;
+    for (uint32_t a = 4; a < 36; a += 4) many.push_back({a, a < 20 ? a + 12 : a - 16, 1, TransitionKind::Cut, 0, 1.0f, 1.0f});
+    many.push_back({39, 0, 5, TransitionKind::Spline, 0, 1.0f, 1.0f});
+    CHECK(simulate_walk(40, many, playable, 0.5, 2000, 4).periodic_runs == 0);
+}
+
 TEST_CASE("one-shot demos whose end is far from the start: ways back to early frames, no attractor") {
     for (const char* name : {"collapse", "drape", "performer", "tree"}) {
         auto tex = test::demo_texture(name);
