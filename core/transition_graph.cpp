@@ -333,6 +333,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
             const float gap = mean_step_length(src.frame(last), src.frame(0), src.vertex_count);
             const float pace = std::max(limits.typical_speed, limits.speed_floor);
             const double need = pace > 0 ? 3.0 * gap / pace : 0.0;
+            // Never past max_record_steps (core/playback_params.h), the bound MotionTexture::open checks.
             far.max_steps = uint16_t(std::clamp<double>(std::max<double>(limits.max_steps, need), 1, std::min<uint32_t>({1000, 2 * n, 4u * limits.max_steps})));
             const uint32_t half = std::max<uint32_t>(1, n / 2);
             if (!tries.back().within_limits) {

@@ -54,8 +54,9 @@ void check_gap(std::shared_ptr<const MotionTexture> tex, const std::string& name
 }
 
 std::shared_ptr<const MotionTexture> shared(const std::string& sub) {
-    auto path = test::shared_data(sub);
-    return path ? test::build_in_memory(load_animation(path->string(), {})) : nullptr;
+    // Absent shared data: the test is reported as skipped (exit 77), never as passed.
+    const auto path = test::require_shared_data(sub);
+    return test::build_in_memory(load_animation(path.string(), {}));
 }
 
 }  // namespace
@@ -95,9 +96,8 @@ TEST_CASE("quality gap: pdance", "[!mayfail]") {
 
 // A short one-shot clip whose forced exit once landed so near the end that playback looped there.
 static std::shared_ptr<const MotionTexture> first_20_of_pdance() {
-    auto dir = test::shared_data("pdance");
-    if (!dir) return nullptr;
-    MeshSequence seq = load_animation(dir->string(), {});
+    const auto dir = test::require_shared_data("pdance");
+    MeshSequence seq = load_animation(dir.string(), {});
     seq.frame_count = 20;
     seq.positions.resize(size_t(20) * seq.floats_per_frame());
     return test::build_in_memory(seq);
