@@ -1,11 +1,9 @@
 find_package(Catch2 REQUIRED)
 include(Catch)
 
-# Tests that run third-party checkers find them here (installed by scripts/install-deps.sh).
+# Tests find the source tree (scripts, tests/node's third-party checkers) through this.
+# One variable only: catch_discover_tests splits a list given to ENVIRONMENT.
 set(MOTEX_TEST_ENV "MOTEX_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/node/node_modules/gltf-validator)
-  list(APPEND MOTEX_TEST_ENV "MOTEX_GLTF_VALIDATOR_DIR=${CMAKE_CURRENT_SOURCE_DIR}/node")
-endif()
 
 # Shared helpers: Catch2's main, temp dirs, shared data, the motexd harness.
 add_library(motex_test_main STATIC test_main.cpp test_support.cpp)

@@ -48,7 +48,7 @@ TEST_CASE("motex demo -> build -> info -> synth -> analyze -> plot") {
     CHECK(read_pc2((tmp / "a.pc2").string(), topo, 30).frame_count == 300);
     REQUIRE(test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 50 --seed 9 -o " + (tmp / "c.glb").string()).status == 0);
     CHECK(read_gltf_morph((tmp / "c.glb").string(), 30).frame_count >= 50);
-    if (std::getenv("MOTEX_GLTF_VALIDATOR_DIR")) {
+    if (fs::exists(fs::path(MOTEX_SOURCE_DIR) / "tests" / "node" / "node_modules" / "gltf-validator")) {
         const fs::path script = fs::path(MOTEX_SOURCE_DIR) / "tests" / "gltf_validate.mjs";
         auto v = test::run("node '" + script.string() + "' '" + (tmp / "c.glb").string() + "'");
         INFO(v.output);

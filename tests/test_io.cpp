@@ -461,8 +461,9 @@ TEST_CASE("GLB written by write_glb plays back the frames", "[io][gltf]") {
 }
 
 TEST_CASE("GLB passes the Khronos glTF-Validator", "[io][gltf]") {
-    const char* dir = std::getenv("MOTEX_GLTF_VALIDATOR_DIR");
-    if (!dir) motex::test::skip("MOTEX_GLTF_VALIDATOR_DIR is unset (the folder holding node_modules/gltf-validator)");
+    // scripts/install-deps.sh installs the validator into tests/node.
+    const fs::path validator = fs::path(MOTEX_SOURCE_DIR) / "tests" / "node" / "node_modules" / "gltf-validator";
+    if (!fs::exists(validator)) motex::test::skip_missing(validator);
     TempDir tmp("glb-validate");
     write_glb(small_sequence(30), (tmp / "small.glb").string());
     const fs::path script = fs::path(MOTEX_SOURCE_DIR) / "tests" / "gltf_validate.mjs";
