@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 packages=(
   build-essential cmake ninja-build pkg-config git curl ca-certificates
   libdraco-dev libcpp-httplib-dev nlohmann-json3-dev libglm-dev catch2
-  libtinyobjloader-dev libtinygltf-dev libcli11-dev libstb-dev libxxhash-dev zlib1g-dev
+  libtinyobjloader-dev libtinygltf-dev libcli11-dev libstb-dev libxxhash-dev zlib1g-dev libssl-dev ccache
   chromium nginx-light wrk python3
   clang-14 libclang-rt-14-dev llvm-14
 )
