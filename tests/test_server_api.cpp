@@ -152,6 +152,8 @@ TEST_CASE("api: upload while streaming — old streams keep the old version, new
     // 600 frames at 60 fps: 10 s for the upload to land mid-stream, even under TSan.
     auto old_frames = frame_list(read_stream(c, "/v1/textures/flag/frames?n=600&seed=4"));
     std::string old_cursor = c.Get("/v1/textures/flag/frames?n=5&seed=4")->get_header_value("X-Motex-Cursor");
+    // Built before the stream starts: a build takes seconds under the sanitizers.
+    const auto v2_bytes = demo_mtex("flag", 60, 1);
 
     std::atomic<size_t> seen{0};
     StreamResult live;
@@ -164,7 +166,6 @@ TEST_CASE("api: upload while streaming — old streams keep the old version, new
     });
     while (seen < 20) std::this_thread::sleep_for(std::chrono::milliseconds(5));
 
-    auto v2_bytes = demo_mtex("flag", 60, 1);
     auto put = c.Put("/v1/textures/flag", bearer(), str(v2_bytes), "application/octet-stream");
     REQUIRE(put);
     INFO(put->body);
