@@ -13,6 +13,7 @@
 
 #include "core/content_hash.h"
 #include "core/error.h"
+#include "core/io/load_limits.h"
 #include "core/morph.h"
 #include "core/mtex_file.h"
 #include "core/playback_params.h"
@@ -206,7 +207,7 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
                                          std::to_string(lo) + ", " + std::to_string(hi) + "]");
         };
         if (!d->is_object()) ck.fail(meta.offset, "META \"draco\" must be an object");
-        small_int("quantization_bits", 0, 30);
+        small_int("quantization_bits", 8, 24);   // the builder's range (motex build --quantization): more bits make Draco's entropy tables 2^bits long
         small_int("speed", 0, 10);
     }
     (void)field("params");
@@ -246,10 +247,13 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
         if (triangles_[i] >= vertex_count_)
             ck.fail(tris.offset + 4 * i, "triangle " + std::to_string(i / 3) + " uses vertex " +
                                              std::to_string(triangles_[i]) + " of " + std::to_string(vertex_count_));
+    // The loaders' bound (core/io/load_limits.h): splines of larger coordinates overflow Draco's
+    // integer quantization (a crash in its entropy coder, found by fuzz/fuzz_mtex_open).
     for (size_t i = 0; i < positions_.size(); ++i)
-        if (!std::isfinite(positions_[i]))
-            ck.fail(pos.offset + 4 * i, "non-finite coordinate in frame " +
-                                            std::to_string(i / (size_t(vertex_count_) * 3)));
+        if (!std::isfinite(positions_[i]) || std::fabs(positions_[i]) > kMaxCoordinate)
+            ck.fail(pos.offset + 4 * i, "coordinate " + std::to_string(positions_[i]) + " in frame " +
+                                            std::to_string(i / (size_t(vertex_count_) * 3)) +
+                                            " is not a finite number within +-1e15");
     for (size_t i = 0; i < playable_.size(); ++i)
         if (playable_[i] > 1) ck.fail(play.offset + i, "PLAY value " + std::to_string(playable_[i]) + " is not 0 or 1");
 

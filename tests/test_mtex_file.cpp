@@ -309,8 +309,8 @@ TEST_CASE("structural corruption (hash recomputed) is reported") {
     SECTION("TRIS size") { poke<uint64_t>(b, tris.entry + 16, tris.size - 4); needle = "not a multiple of 12"; }
     SECTION("POS size") { poke<uint64_t>(b, pos.entry + 16, pos.size - 12); needle = "section POS is"; }
     SECTION("triangle index out of range") { poke<uint32_t>(b, tris.offset + 16, 6); needle = "triangle 1 uses vertex 6 of 6"; }
-    SECTION("NaN in positions") { poke<float>(b, pos.offset + 4 * 20, std::numeric_limits<float>::quiet_NaN()); needle = "non-finite coordinate in frame 1"; }
-    SECTION("infinity in positions") { poke<float>(b, pos.offset, INFINITY); needle = "non-finite coordinate in frame 0"; }
+    SECTION("NaN in positions") { poke<float>(b, pos.offset + 4 * 20, std::numeric_limits<float>::quiet_NaN()); needle = "in frame 1 is not a finite number"; }
+    SECTION("infinity in positions") { poke<float>(b, pos.offset, INFINITY); needle = "in frame 0 is not a finite number"; }
     SECTION("transition from out of range") { poke<uint32_t>(b, trns.offset + 60, 6); needle = "transition 3: from frame 6 out of range"; }
     SECTION("transition landing out of range") { poke<uint32_t>(b, trns.offset + 4, 99); needle = "transition 0: landing frame 99 out of range"; }
     SECTION("transition steps 0") { poke<uint16_t>(b, trns.offset + 28, 0); needle = "transition 1: steps is 0"; }
