@@ -149,19 +149,21 @@ TEST_CASE("api: upload while streaming — old streams keep the old version, new
     Motexd d(fx.lib, fx.auth_args());
     auto c = d.client();
     std::string v1 = json_of(c.Get("/v1/textures/flag"))["version"];
-    // 600 frames at 60 fps: 10 s for the upload to land mid-stream, even under TSan.
-    auto old_frames = frame_list(read_stream(c, "/v1/textures/flag/frames?n=600&seed=4"));
+    // The live stream runs until the upload has landed, then 30 frames more (at most 6,000
+    // frames: 100 s at 60 fps, so a slow sanitizer build still lands mid-stream).
+    auto old_frames = frame_list(read_stream(c, "/v1/textures/flag/frames?n=6000&seed=4"));
     std::string old_cursor = c.Get("/v1/textures/flag/frames?n=5&seed=4")->get_header_value("X-Motex-Cursor");
     // Built before the stream starts: a build takes seconds under the sanitizers.
     const auto v2_bytes = demo_mtex("flag", 60, 1);
 
-    std::atomic<size_t> seen{0};
+    std::atomic<size_t> seen{0}, seen_at_put{0};
+    std::atomic<bool> put_done{false};
     StreamResult live;
     std::thread t([&] {
         auto cc = d.client();
         live = read_stream(cc, "/v1/textures/flag/stream?seed=4&fps=60", [&](const StreamResult& r) {
             seen = r.frames().size();
-            return r.frames().size() >= 600;
+            return (put_done && seen >= seen_at_put + 30) || seen >= 6000;
         });
     });
     while (seen < 20) std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -172,11 +174,15 @@ TEST_CASE("api: upload while streaming — old streams keep the old version, new
     REQUIRE(put->status == 200);
     std::string v2 = json::parse(put->body)["version"];
     CHECK(v2 != v1);
-    CHECK(seen < 600);   // the upload landed mid-stream
+    seen_at_put = seen.load();
+    put_done = true;
     t.join();
+    CHECK(seen_at_put < frame_list(live).size());   // the upload landed mid-stream
 
     CHECK(live.hello()["version"] == v1);
-    CHECK(frame_list(live) == old_frames);   // all 600 frames from the old version
+    const auto live_frames = frame_list(live);   // every frame from the old version
+    REQUIRE(live_frames.size() <= old_frames.size());
+    CHECK(std::equal(live_frames.begin(), live_frames.end(), old_frames.begin()));
     CHECK(json_of(c.Get("/v1/textures/flag"))["version"] == v2);
     auto fresh = read_stream(c, "/v1/textures/flag/frames?n=5&seed=4");
     CHECK(fresh.hello()["version"] == v2);
