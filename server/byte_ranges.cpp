@@ -1,9 +1,10 @@
 #include "server/byte_ranges.h"
 
 #include <algorithm>
-#include <cctype>
 #include <limits>
 #include <optional>
+
+#include "server/http_tokens.h"
 
 namespace motex::server {
 
@@ -29,14 +30,6 @@ std::optional<uint64_t> digits(std::string_view s) {
         v = v > (kMax - d) / 10 ? kMax : v * 10 + d;
     }
     return v;
-}
-
-bool iequals(std::string_view a, std::string_view b) {
-    if (a.size() != b.size()) return false;
-    for (size_t i = 0; i < a.size(); ++i)
-        if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i])))
-            return false;
-    return true;
 }
 
 }  // namespace

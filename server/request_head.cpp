@@ -1,7 +1,8 @@
 #include "server/request_head.h"
 
-#include <cctype>
 #include <vector>
+
+#include "server/http_tokens.h"
 
 namespace motex::server {
 
@@ -11,14 +12,6 @@ std::string_view trim(std::string_view s) {
     while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
     while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
     return s;
-}
-
-bool iequals(std::string_view a, std::string_view b) {
-    if (a.size() != b.size()) return false;
-    for (size_t i = 0; i < a.size(); ++i)
-        if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i])))
-            return false;
-    return true;
 }
 
 HeadVerdict reject(int status, std::string code, std::string message) {
