@@ -19,9 +19,17 @@ float max_second_difference(const float* a, const float* b, const float* c, uint
     return std::sqrt(best);
 }
 
-float flip_share(const float* a, const float* b, const float* c, uint32_t vertex_count, float moving_speed) {
-    const float m2 = moving_speed * moving_speed;
+namespace {
+
+struct Reversals {
     uint32_t moving = 0, flips = 0;
+};
+
+// Vertices moving more than `moving_speed` in both steps a->b and b->c, and those of them whose
+// two step vectors have cos < -0.5.
+Reversals count_reversals(const float* a, const float* b, const float* c, uint32_t vertex_count, float moving_speed) {
+    const float m2 = moving_speed * moving_speed;
+    Reversals r;
     for (uint32_t v = 0; v < vertex_count; ++v) {
         float d1[3], d2[3];
         for (int k = 0; k < 3; ++k) {
@@ -31,32 +39,25 @@ float flip_share(const float* a, const float* b, const float* c, uint32_t vertex
         float n1 = d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2];
         float n2 = d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2];
         if (n1 <= m2 || n2 <= m2) continue;
-        ++moving;
+        ++r.moving;
         float dot = d1[0] * d2[0] + d1[1] * d2[1] + d1[2] * d2[2];
         // cos < -0.5  <=>  dot < -0.5 |d1||d2|  <=>  dot < 0 && dot^2 > 0.25 n1 n2
-        if (dot < 0 && dot * dot > 0.25f * n1 * n2) ++flips;
+        if (dot < 0 && dot * dot > 0.25f * n1 * n2) ++r.flips;
     }
-    if (moving == 0 || float(moving) < kMinMovingShare * float(vertex_count)) return 0;
-    return float(flips) / float(moving);
+    return r;
+}
+
+}  // namespace
+
+float flip_share(const float* a, const float* b, const float* c, uint32_t vertex_count, float moving_speed) {
+    const Reversals r = count_reversals(a, b, c, vertex_count, moving_speed);
+    if (r.moving == 0 || float(r.moving) < kMinMovingShare * float(vertex_count)) return 0;
+    return float(r.flips) / float(r.moving);
 }
 
 float reversal_share(const float* a, const float* b, const float* c, uint32_t vertex_count, float moving_speed) {
-    const float m2 = moving_speed * moving_speed;
-    uint32_t moving = 0, flips = 0;
-    for (uint32_t v = 0; v < vertex_count; ++v) {
-        float d1[3], d2[3];
-        for (int k = 0; k < 3; ++k) {
-            d1[k] = b[3 * v + k] - a[3 * v + k];
-            d2[k] = c[3 * v + k] - b[3 * v + k];
-        }
-        float n1 = d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2];
-        float n2 = d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2];
-        if (n1 <= m2 || n2 <= m2) continue;
-        ++moving;
-        float dot = d1[0] * d2[0] + d1[1] * d2[1] + d1[2] * d2[2];
-        if (dot < 0 && dot * dot > 0.25f * n1 * n2) ++flips;
-    }
-    return moving == 0 ? 0.0f : float(flips) / float(moving);
+    const Reversals r = count_reversals(a, b, c, vertex_count, moving_speed);
+    return r.moving == 0 ? 0.0f : float(r.flips) / float(r.moving);
 }
 
 StepFigures step_figures(const float* a, const float* b, const float* c, uint32_t vertex_count, float moving_speed) {
