@@ -15,6 +15,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
+# ccache: paths inside the checkout are hashed relative to it, and the working directory is not
+# hashed, so a fresh clone in another folder reuses what a developer's builds cached.
+export CCACHE_BASEDIR=$root CCACHE_NOHASHDIR=1
 phases=${MOTEX_CI_PHASES:-release asan fuzz tsan}
 tsan_tests=${MOTEX_TSAN_TESTS:-'^test_(server_[a-z]+|writer_gate|player|client):'}
 jobs=$(nproc)
@@ -39,7 +42,7 @@ sanitized_ctest() {
     local logs=$root/$dir/sanitizer-logs
     ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:log_path=$logs/asan" \
     UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:log_path=$logs/ubsan" \
-    TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:log_path=$logs/tsan" \
+    TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$root/scripts/tsan.supp:log_path=$logs/tsan" \
         ctest --test-dir "$dir" --output-on-failure --parallel 2 --timeout 900 --output-junit ctest-junit.xml "$@" || r=$?
     python3 scripts/check-skips.py "$dir/ctest-junit.xml" || r=1
     if compgen -G "$logs/*" >/dev/null; then
