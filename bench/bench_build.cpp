@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "core/build.h"
+#include "core/offline/build.h"
 #include "core/io/load_animation.h"
 
 using namespace motex;

@@ -10,7 +10,7 @@
 //   Draco sequential point cloud (what .mtex stores and the daemon streams; speed 5 unless
 //   noted),
 //   Draco edgebreaker mesh (positions + connectivity every frame; reorders vertices),
-//   motex delta frames (`encoding=delta`, core/grid_codec.h): the texture is built at three grid
+//   motex delta frames (`encoding=delta`, core/format/grid_codec.h): the texture is built at three grid
 //   errors, then 2000 frames are played (seed 1, transitions and synthesized frames included)
 //   and sent the way motexd sends them: one key frame, then a delta per frame. Bytes are the
 //   Draco payloads (as for every other row); the error is the reconstructed frame against the
@@ -32,14 +32,14 @@
 #include <string>
 #include <vector>
 
-#include "core/build.h"
-#include "core/draco_codec.h"
-#include "core/grid_codec.h"
-#include "core/motion_texture.h"
-#include "core/player.h"
-#include "core/demo.h"
+#include "core/offline/build.h"
+#include "core/format/draco_codec.h"
+#include "core/format/grid_codec.h"
+#include "core/runtime/motion_texture.h"
+#include "core/runtime/player.h"
+#include "core/tools/demo.h"
 #include "core/io/load_animation.h"
-#include "core/mesh_sequence.h"
+#include "core/offline/mesh_sequence.h"
 
 namespace fs = std::filesystem;
 using namespace motex;

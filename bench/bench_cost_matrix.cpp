@@ -22,7 +22,7 @@
 #include <thread>
 #include <vector>
 
-#include "core/cost_matrix.h"
+#include "core/offline/cost_matrix.h"
 
 using namespace motex;
 using Clock = std::chrono::steady_clock;

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # bench_quality.sh: the README's quality table. Builds every demo and the shared animations with
 # default settings and runs `motex analyze` (2,000 frames, seeds 1-2 unless --seeds) on them.
-# Figures and targets: README "Quality"; definitions: core/analysis.h.
+# Figures and targets: README "Quality"; definitions: core/tools/analysis.h.
 #
 #   bench/bench_quality.sh [--build DIR] [--data DIR] [--seeds 1,2] [--only NAME]
 set -euo pipefail

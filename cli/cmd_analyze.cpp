@@ -2,7 +2,7 @@
 #include <cstdio>
 
 #include "cli/commands.h"
-#include "core/analysis.h"
+#include "core/tools/analysis.h"
 
 namespace motex::cli {
 

@@ -4,12 +4,12 @@
 #include <cstdio>
 
 #include "cli/commands.h"
-#include "core/analysis.h"
+#include "core/tools/analysis.h"
 #include "cli/progress_bar.h"
-#include "core/build.h"
-#include "core/error.h"
+#include "core/offline/build.h"
+#include "core/format/error.h"
 #include "core/io/load_animation.h"
-#include "core/mtex_file.h"
+#include "core/offline/mtex_file.h"
 
 namespace motex::cli {
 

@@ -2,7 +2,7 @@
 #include <cstdio>
 
 #include "cli/commands.h"
-#include "core/demo.h"
+#include "core/tools/demo.h"
 #include "core/io/load_animation.h"
 
 namespace motex::cli {

@@ -12,8 +12,8 @@
 #include "cli/commands.h"
 #include "cli/stream_client.h"
 #include "proto/frame_decoder.h"
-#include "core/draco_codec.h"
-#include "core/error.h"
+#include "core/format/draco_codec.h"
+#include "core/format/error.h"
 #include "core/io/load_animation.h"
 
 namespace motex::cli {

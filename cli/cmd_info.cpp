@@ -2,8 +2,8 @@
 #include <cstdio>
 
 #include "cli/commands.h"
-#include "core/analysis.h"
-#include "core/motion_texture.h"
+#include "core/tools/analysis.h"
+#include "core/runtime/motion_texture.h"
 
 namespace motex::cli {
 

@@ -16,7 +16,7 @@
 #include "cli/commands.h"
 #include "cli/stream_client.h"
 #include "proto/frame_decoder.h"
-#include "core/draco_codec.h"
+#include "core/format/draco_codec.h"
 
 namespace motex::cli {
 

@@ -2,9 +2,9 @@
 #include <fstream>
 
 #include "cli/commands.h"
-#include "core/motion_texture.h"
-#include "core/mtex_file.h"
-#include "core/plot.h"
+#include "core/runtime/motion_texture.h"
+#include "core/offline/mtex_file.h"
+#include "core/tools/plot.h"
 
 namespace motex::cli {
 

@@ -4,7 +4,7 @@
 
 #include "cli/commands.h"
 #include "core/io/load_animation.h"
-#include "core/player.h"
+#include "core/runtime/player.h"
 
 namespace motex::cli {
 

@@ -3,8 +3,8 @@
 #include <exception>
 
 #include "cli/commands.h"
-#include "core/cursor.h"
-#include "core/error.h"
+#include "core/runtime/cursor.h"
+#include "core/format/error.h"
 
 int main(int argc, char** argv) {
     CLI::App app{"motex: endless, varied animation from one short mesh animation"};

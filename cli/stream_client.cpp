@@ -6,7 +6,7 @@
 #include <httplib.h>
 #include <thread>
 
-#include "core/draco_codec.h"
+#include "core/format/draco_codec.h"
 
 namespace motex::client {
 

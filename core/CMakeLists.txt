@@ -1,11 +1,37 @@
-# motex_core: the engine. Knows nothing of HTTP.
-file(GLOB MOTEX_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
-find_package(OpenSSL REQUIRED COMPONENTS Crypto)   # HMAC of cursors (core/cursor.cpp)
-add_library(motex_core STATIC ${MOTEX_CORE_SOURCES})
-target_include_directories(motex_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(motex_core
-  PUBLIC nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE draco::draco glm::glm tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF PkgConfig::XXHASH PkgConfig::STB OpenSSL::Crypto)
-if(MOTEX_NATIVE)
-  target_compile_options(motex_core PRIVATE -march=native)
-endif()
+# The engine, in layers (ARCHITECTURE.md "Modules"). Knows nothing of HTTP.
+#   motex_format   the .mtex layout, the Transition record, Draco and grid codecs, content hash
+#   motex_runtime  opening a texture and playing it: reader, player, cursor, morphs, morph cache
+#   motex_offline  building a texture: kinematics, cost matrix, transition graph, walk check, writer
+#   motex_io       animation files: OBJ, PC2, glTF (readers and writers)
+#   motex_tools    analysis, plots, procedural demos
+# Each layer links only the ones above it: a player (motexd serving, a game client) links
+# motex_runtime without the builder; tests/runtime_link_check.cpp keeps it so.
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)   # HMAC of cursors (core/runtime/cursor.cpp)
+
+function(motex_layer name folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  add_library(${name} STATIC ${sources})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  if(MOTEX_NATIVE)
+    target_compile_options(${name} PRIVATE -march=native)
+  endif()
+endfunction()
+
+motex_layer(motex_format format)
+target_link_libraries(motex_format PUBLIC nlohmann_json::nlohmann_json PRIVATE draco::draco PkgConfig::XXHASH)
+
+motex_layer(motex_runtime runtime)
+target_link_libraries(motex_runtime PUBLIC motex_format Threads::Threads PRIVATE OpenSSL::Crypto)
+
+motex_layer(motex_offline offline)
+target_link_libraries(motex_offline PUBLIC motex_runtime)
+
+motex_layer(motex_io io)
+target_link_libraries(motex_io PUBLIC motex_offline PRIVATE draco::draco glm::glm tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF)
+
+motex_layer(motex_tools tools)
+target_link_libraries(motex_tools PUBLIC motex_offline PRIVATE PkgConfig::STB)
+
+# Everything, for the CLI, the daemon and the tests.
+add_library(motex_core INTERFACE)
+target_link_libraries(motex_core INTERFACE motex_format motex_runtime motex_offline motex_io motex_tools)

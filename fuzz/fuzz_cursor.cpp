@@ -5,11 +5,11 @@
 #include <cstring>
 #include <string>
 
-#include "core/build.h"
-#include "core/cursor.h"
-#include "core/error.h"
-#include "core/mtex_file.h"
-#include "core/player.h"
+#include "core/offline/build.h"
+#include "core/runtime/cursor.h"
+#include "core/format/error.h"
+#include "core/offline/mtex_file.h"
+#include "core/runtime/player.h"
 #include "fuzz/tiny_mesh.h"
 
 namespace {

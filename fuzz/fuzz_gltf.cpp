@@ -3,7 +3,7 @@
 // folder, so a relative "uri" finds nothing next to it.
 #include <cstring>
 
-#include "core/error.h"
+#include "core/format/error.h"
 #include "core/io/gltf_morph.h"
 #include "fuzz/fuzz_support.h"
 

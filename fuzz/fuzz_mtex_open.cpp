@@ -1,16 +1,16 @@
 // .mtex open, structure-aware: the custom mutator mutates the bytes, then fixes the content
-// hash (core/content_hash.h: XXH3-128 of everything after the 40-byte header, at offset 24) and
+// hash (core/format/content_hash.h: XXH3-128 of everything after the 40-byte header, at offset 24) and
 // the file size field, so mutations reach the structural checks instead of the hash check.
 // A texture that opens is then played for a few frames (that is where a hostile TRNS or META
 // record does its damage).
 #include <cstring>
 #include <vector>
 
-#include "core/content_hash.h"
-#include "core/error.h"
-#include "core/motion_texture.h"
-#include "core/mtex_file.h"
-#include "core/player.h"
+#include "core/format/content_hash.h"
+#include "core/format/error.h"
+#include "core/runtime/motion_texture.h"
+#include "core/offline/mtex_file.h"
+#include "core/runtime/player.h"
 
 namespace L = motex::mtex_layout;
 

@@ -1,6 +1,6 @@
 // The OBJ reader (core/io/obj_sequence.h: our line scanner for v/f lines, then tinyobjloader)
 // on one file: InputError or a valid single-frame sequence.
-#include "core/error.h"
+#include "core/format/error.h"
 #include "core/io/obj_sequence.h"
 #include "fuzz/fuzz_support.h"
 

@@ -4,7 +4,7 @@
 #include <set>
 #include <sstream>
 
-#include "core/error.h"
+#include "core/format/error.h"
 #include "core/io/pc2.h"
 #include "fuzz/fuzz_support.h"
 

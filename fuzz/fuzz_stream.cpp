@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/stream_client.h"
-#include "core/cursor.h"
+#include "core/runtime/cursor.h"
 #include "proto/frame_decoder.h"
 #include "proto/stream.h"
 

@@ -7,14 +7,14 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
-#include "core/build.h"
-#include "core/cursor.h"
+#include "core/offline/build.h"
+#include "core/runtime/cursor.h"
 #include "core/io/gltf_morph.h"
 #include "core/io/obj_sequence.h"
 #include "core/io/pc2.h"
-#include "core/motion_texture.h"
-#include "core/mtex_file.h"
-#include "core/player.h"
+#include "core/runtime/motion_texture.h"
+#include "core/offline/mtex_file.h"
+#include "core/runtime/player.h"
 #include "fuzz/tiny_mesh.h"
 #include "proto/stream.h"
 #include "server/streaming.h"

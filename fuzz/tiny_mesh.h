@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "core/mesh_sequence.h"
+#include "core/offline/mesh_sequence.h"
 
 namespace motex::fuzz {
 

@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "core/draco_codec.h"
-#include "core/grid_codec.h"
+#include "core/format/draco_codec.h"
+#include "core/format/grid_codec.h"
 #include "proto/hello.h"
 #include "proto/stream.h"
 

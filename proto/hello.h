@@ -12,7 +12,7 @@
 #include <optional>
 #include <string>
 
-#include "core/grid_codec.h"
+#include "core/format/grid_codec.h"
 #include "proto/stream.h"
 
 namespace motex::proto {

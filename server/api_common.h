@@ -7,9 +7,9 @@
 #include <optional>
 #include <string>
 
-#include "core/cursor.h"
-#include "core/morph_cache.h"
-#include "core/player.h"
+#include "core/runtime/cursor.h"
+#include "core/runtime/morph_cache.h"
+#include "core/runtime/player.h"
 #include "proto/hello.h"
 #include "server/library.h"
 

@@ -36,7 +36,7 @@ struct Config {
     size_t threads = 1100;                  // HTTP worker pool: every stream holds one thread
                                             // (streams are capped below this so plain requests keep threads)
     size_t morph_cache_bytes = size_t(256) << 20;
-    size_t max_morph_computations = 4;      // transitions computed at once (core/morph_cache.h)
+    size_t max_morph_computations = 4;      // transitions computed at once (core/runtime/morph_cache.h)
     size_t response_cache_bytes = size_t(64) << 20;   // repeated frames responses (0: off)
     double read_timeout = 10;               // seconds
     double write_timeout = 10;              // seconds; a reader stalled this long is dropped

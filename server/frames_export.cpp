@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "core/io/pc2_stream.h"
-#include "core/player.h"
+#include "core/runtime/player.h"
 #include "server/ranged_body.h"
 #include "server/writer_gate.h"
 

@@ -5,9 +5,9 @@
 #include <cstdint>
 #include <memory>
 
-#include "core/cursor.h"
-#include "core/morph_cache.h"
-#include "core/motion_texture.h"
+#include "core/runtime/cursor.h"
+#include "core/runtime/morph_cache.h"
+#include "core/runtime/motion_texture.h"
 
 namespace httplib { struct Response; }
 

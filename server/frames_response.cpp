@@ -2,7 +2,7 @@
 
 #include <httplib.h>
 
-#include "core/cursor.h"
+#include "core/runtime/cursor.h"
 #include "server/api_common.h"
 #include "server/ranged_body.h"
 #include "server/request_head.h"

@@ -11,8 +11,8 @@
 #include <optional>
 #include <string>
 
-#include "core/morph_cache.h"
-#include "core/player.h"
+#include "core/runtime/morph_cache.h"
+#include "core/runtime/player.h"
 #include "proto/hello.h"
 #include "server/library.h"
 #include "server/metrics.h"

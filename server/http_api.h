@@ -13,7 +13,7 @@
 #include <optional>
 #include <string>
 
-#include "core/morph_cache.h"
+#include "core/runtime/morph_cache.h"
 #include "server/config.h"
 #include "server/frames_response.h"
 #include "server/jobs.h"

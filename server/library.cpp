@@ -4,10 +4,10 @@
 #include <csignal>
 #include <unistd.h>
 
-#include "core/build.h"
-#include "core/demo.h"
-#include "core/error.h"
-#include "core/plot.h"
+#include "core/offline/build.h"
+#include "core/tools/demo.h"
+#include "core/format/error.h"
+#include "core/tools/plot.h"
 #include "server/params.h"
 
 namespace fs = std::filesystem;

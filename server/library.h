@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "core/motion_texture.h"
-#include "core/mtex_file.h"
+#include "core/runtime/motion_texture.h"
+#include "core/offline/mtex_file.h"
 
 namespace motex::server {
 

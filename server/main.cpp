@@ -21,8 +21,8 @@
 #include <sys/socket.h>
 #include <thread>
 
-#include "core/cursor.h"
-#include "core/morph_cache.h"
+#include "core/runtime/cursor.h"
+#include "core/runtime/morph_cache.h"
 #include "server/config.h"
 #include "server/http_api.h"
 #include "server/http_server.h"

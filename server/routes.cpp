@@ -7,9 +7,9 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
-#include "core/cursor.h"
-#include "core/error.h"
-#include "core/morph_cache.h"
+#include "core/runtime/cursor.h"
+#include "core/format/error.h"
+#include "core/runtime/morph_cache.h"
 #include "server/api_common.h"
 #include "server/connection_context.h"
 #include "server/params.h"

@@ -14,7 +14,7 @@
 #include <thread>
 #include <utility>
 
-#include "core/player.h"
+#include "core/runtime/player.h"
 #include "server/library.h"
 #include "server/secure_random.h"
 

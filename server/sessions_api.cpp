@@ -3,8 +3,8 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
-#include "core/cursor.h"
-#include "core/error.h"
+#include "core/runtime/cursor.h"
+#include "core/format/error.h"
 #include "server/api_common.h"
 #include "server/http_api.h"
 #include "server/params.h"

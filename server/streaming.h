@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "core/player.h"
+#include "core/runtime/player.h"
 #include "proto/stream.h"
 
 namespace httplib { class DataSink; }

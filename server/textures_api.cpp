@@ -4,7 +4,7 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
-#include "core/cursor.h"
+#include "core/runtime/cursor.h"
 #include "core/io/gltf_morph.h"
 #include "server/api_common.h"
 #include "server/frames_export.h"

@@ -5,10 +5,10 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "core/build.h"
-#include "core/error.h"
+#include "core/offline/build.h"
+#include "core/format/error.h"
 #include "core/io/load_animation.h"
-#include "core/mtex_file.h"
+#include "core/offline/mtex_file.h"
 #include "server/secure_random.h"
 #include "server/tar_reader.h"
 

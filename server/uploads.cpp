@@ -5,7 +5,7 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
-#include "core/error.h"
+#include "core/format/error.h"
 #include "server/api_common.h"
 #include "server/http_api.h"
 #include "server/params.h"

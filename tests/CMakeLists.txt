@@ -39,6 +39,13 @@ foreach(src ${MOTEX_TEST_SOURCES})
     ENVIRONMENT "${MOTEX_TEST_ENV}")
 endforeach()
 
+# The runtime library plays a texture without the builder (core/CMakeLists.txt: layers).
+add_executable(runtime_link_check runtime_link_check.cpp)
+target_link_libraries(runtime_link_check PRIVATE motex_runtime)
+add_test(NAME runtime_link_check COMMAND bash -c
+  "set -e; d=$(mktemp -d); trap 'rm -rf $d' EXIT; \"$0\" demo flag -o $d/flag >/dev/null; \"$0\" build $d/flag -o $d/flag.mtex >/dev/null; \"$1\" $d/flag.mtex 3000"
+  $<TARGET_FILE:motex> $<TARGET_FILE:runtime_link_check>)
+
 # Browser tests: the stream parser under node, and the viewer in Debian's headless Chromium
 # against a real motexd.
 find_program(NODE_EXE node)

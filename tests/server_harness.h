@@ -25,10 +25,10 @@
 #include <unistd.h>
 #include <vector>
 
-#include "core/build.h"
-#include "core/cursor.h"
-#include "core/demo.h"
-#include "core/mtex_file.h"
+#include "core/offline/build.h"
+#include "core/runtime/cursor.h"
+#include "core/tools/demo.h"
+#include "core/offline/mtex_file.h"
 #include "proto/stream.h"
 #include "tests/test_support.h"
 

@@ -7,7 +7,7 @@
 
 #include "core/io/gltf_morph.h"
 #include "core/io/pc2.h"
-#include "core/motion_texture.h"
+#include "core/runtime/motion_texture.h"
 #include "tests/test_support.h"
 
 using namespace motex;

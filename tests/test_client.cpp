@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "core/io/pc2.h"
-#include "core/motion_texture.h"
+#include "core/runtime/motion_texture.h"
 #include "tests/server_harness.h"
 
 using namespace motex;

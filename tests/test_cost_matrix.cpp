@@ -1,5 +1,5 @@
 // Cost matrix: the optimized implementation against the reference oracle, and the
-// properties of the definition in core/cost_matrix.h.
+// properties of the definition in core/offline/cost_matrix.h.
 #include <catch2/catch.hpp>
 
 #include <atomic>
@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "core/cost_matrix.h"
+#include "core/offline/cost_matrix.h"
 #include "tests/test_support.h"
 
 using namespace motex;

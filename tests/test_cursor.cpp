@@ -3,7 +3,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "core/cursor.h"
+#include "core/runtime/cursor.h"
 #include "tests/test_support.h"
 
 using namespace motex;

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <cstring>
 
-#include "core/demo.h"
-#include "core/error.h"
+#include "core/tools/demo.h"
+#include "core/format/error.h"
 
 using namespace motex;
 

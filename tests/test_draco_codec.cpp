@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "core/draco_codec.h"
+#include "core/format/draco_codec.h"
 
 using namespace motex;
 

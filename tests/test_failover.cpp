@@ -22,9 +22,9 @@
 #include <thread>
 #include <vector>
 
-#include "core/build.h"
-#include "core/demo.h"
-#include "core/mtex_file.h"
+#include "core/offline/build.h"
+#include "core/tools/demo.h"
+#include "core/offline/mtex_file.h"
 #include "proto/stream.h"
 #include "tests/server_harness.h"
 #include "tests/test_support.h"

@@ -1,14 +1,14 @@
-// Delta frames (core/grid_codec.h): the grid, its Draco payloads, the .mtex sections, and
+// Delta frames (core/format/grid_codec.h): the grid, its Draco payloads, the .mtex sections, and
 // playback that reconstructs exactly across transitions and from any cursor.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <random>
 #include <vector>
 
-#include "core/build.h"
-#include "core/demo.h"
-#include "core/grid_codec.h"
-#include "core/player.h"
+#include "core/offline/build.h"
+#include "core/tools/demo.h"
+#include "core/format/grid_codec.h"
+#include "core/runtime/player.h"
 #include "tests/test_support.h"
 
 using namespace motex;

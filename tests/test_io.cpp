@@ -7,7 +7,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 
-#include "core/error.h"
+#include "core/format/error.h"
 #include "core/io/gltf_morph.h"
 #include "core/io/load_animation.h"
 #include "core/io/natural_sort.h"

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "core/error.h"
+#include "core/format/error.h"
 #include "core/io/gltf_morph.h"
 #include "core/io/load_animation.h"
 #include "core/io/obj_sequence.h"

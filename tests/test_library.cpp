@@ -3,10 +3,10 @@
 #include <catch2/catch.hpp>
 #include <fstream>
 
-#include "core/build.h"
-#include "core/demo.h"
-#include "core/error.h"
-#include "core/mtex_file.h"
+#include "core/offline/build.h"
+#include "core/tools/demo.h"
+#include "core/format/error.h"
+#include "core/offline/mtex_file.h"
 #include "server/library.h"
 #include "test_support.h"
 

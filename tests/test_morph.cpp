@@ -2,8 +2,8 @@
 #include <cmath>
 #include <vector>
 
-#include "core/morph.h"
-#include "core/motion_stats.h"
+#include "core/runtime/morph.h"
+#include "core/runtime/motion_stats.h"
 
 using namespace motex;
 

@@ -5,7 +5,7 @@
 #include <thread>
 #include <vector>
 
-#include "core/morph_cache.h"
+#include "core/runtime/morph_cache.h"
 #include "tests/test_support.h"
 
 using namespace motex;

@@ -7,12 +7,12 @@
 #include <string>
 #include <vector>
 
-#include "core/content_hash.h"
-#include "core/grid_codec.h"
-#include "core/draco_codec.h"
-#include "core/error.h"
-#include "core/motion_texture.h"
-#include "core/mtex_file.h"
+#include "core/format/content_hash.h"
+#include "core/format/grid_codec.h"
+#include "core/format/draco_codec.h"
+#include "core/format/error.h"
+#include "core/runtime/motion_texture.h"
+#include "core/offline/mtex_file.h"
 #include "tests/test_support.h"
 
 using namespace motex;

@@ -8,13 +8,13 @@
 #include <string>
 #include <vector>
 
-#include "core/draco_codec.h"
-#include "core/error.h"
-#include "core/morph_cache.h"
-#include "core/motion_texture.h"
-#include "core/mtex_file.h"
-#include "core/playback_params.h"
-#include "core/player.h"
+#include "core/format/draco_codec.h"
+#include "core/format/error.h"
+#include "core/runtime/morph_cache.h"
+#include "core/runtime/motion_texture.h"
+#include "core/offline/mtex_file.h"
+#include "core/runtime/playback_params.h"
+#include "core/runtime/player.h"
 
 using namespace motex;
 

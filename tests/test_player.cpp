@@ -2,9 +2,9 @@
 #include <cstring>
 #include <vector>
 
-#include "core/error.h"
-#include "core/playback_params.h"
-#include "core/player.h"
+#include "core/format/error.h"
+#include "core/runtime/playback_params.h"
+#include "core/runtime/player.h"
 #include "tests/test_support.h"
 
 using namespace motex;

@@ -9,8 +9,8 @@
 #include <cstring>
 #include <vector>
 
-#include "core/error.h"
-#include "core/plot.h"
+#include "core/format/error.h"
+#include "core/tools/plot.h"
 
 using namespace motex;
 

@@ -1,10 +1,10 @@
-// The engine's quality targets, measured the way `motex analyze` reports them (core/analysis.h,
+// The engine's quality targets, measured the way `motex analyze` reports them (core/tools/analysis.h,
 // the judge's definitions), on every demo and (when ../shared/data is present) on real
 // animations made by others. Default settings everywhere: nothing here is tuned per clip.
 #include <catch2/catch.hpp>
 
-#include "core/analysis.h"
-#include "core/demo.h"
+#include "core/tools/analysis.h"
+#include "core/tools/demo.h"
 #include "core/io/load_animation.h"
 #include "tests/test_support.h"
 

@@ -7,10 +7,10 @@
 #include <sys/socket.h>
 #include <thread>
 
-#include "core/cursor.h"
+#include "core/runtime/cursor.h"
 #include "core/io/gltf_morph.h"
 #include "core/io/load_animation.h"
-#include "core/motion_texture.h"
+#include "core/runtime/motion_texture.h"
 #include "tests/server_harness.h"
 
 using namespace motex;

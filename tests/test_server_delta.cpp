@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/draco_codec.h"
-#include "core/grid_codec.h"
-#include "core/motion_texture.h"
+#include "core/format/draco_codec.h"
+#include "core/format/grid_codec.h"
+#include "core/runtime/motion_texture.h"
 #include "proto/frame_decoder.h"
 #include "tests/server_harness.h"
 

@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/draco_codec.h"
-#include "core/motion_texture.h"
+#include "core/format/draco_codec.h"
+#include "core/runtime/motion_texture.h"
 #include "tests/server_harness.h"
 
 using namespace motex;

@@ -8,8 +8,8 @@
 #include <thread>
 
 #include "core/io/pc2.h"
-#include "core/morph_cache.h"
-#include "core/player.h"
+#include "core/runtime/morph_cache.h"
+#include "core/runtime/player.h"
 #include "tests/raw_http.h"
 #include "tests/server_harness.h"
 

@@ -4,7 +4,7 @@
 #include <atomic>
 #include <thread>
 
-#include "core/motion_texture.h"
+#include "core/runtime/motion_texture.h"
 #include "tests/server_harness.h"
 
 using namespace motex;

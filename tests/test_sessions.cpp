@@ -3,7 +3,7 @@
 #include <catch2/catch.hpp>
 #include <thread>
 
-#include "core/morph_cache.h"
+#include "core/runtime/morph_cache.h"
 #include "server/sessions.h"
 #include "test_support.h"
 

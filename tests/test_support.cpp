@@ -89,7 +89,7 @@ std::string read_text(const fs::path& p) {
 #include <map>
 #include <mutex>
 
-#include "core/demo.h"
+#include "core/tools/demo.h"
 
 namespace motex::test {
 

@@ -43,8 +43,8 @@ std::string read_text(const std::filesystem::path& p);
 
 #include <memory>
 
-#include "core/build.h"
-#include "core/motion_texture.h"
+#include "core/offline/build.h"
+#include "core/runtime/motion_texture.h"
 
 namespace motex::test {
 

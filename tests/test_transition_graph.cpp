@@ -1,6 +1,6 @@
 #include <catch2/catch.hpp>
 
-#include "core/transition_graph.h"
+#include "core/offline/transition_graph.h"
 #include "tests/test_support.h"
 
 using namespace motex;

@@ -16,10 +16,10 @@
 #include <span>
 #include <nlohmann/json.hpp>
 
-#include "core/error.h"
+#include "core/format/error.h"
 #include "core/io/gltf_files.h"
 #include "core/io/load_limits.h"
-#include "core/atomic_file.h"
+#include "core/offline/atomic_file.h"
 
 // libdraco.so exports its own, older tinygltf under the same symbol names and precedes
 // libtinygltf.so in the link, so calls into the shared library land in draco's copy, which

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "core/io/load_limits.h"
-#include "core/mesh_sequence.h"
+#include "core/offline/mesh_sequence.h"
 
 namespace motex {
 

@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "core/error.h"
+#include "core/format/error.h"
 #include "core/io/gltf_morph.h"
 #include "core/io/obj_sequence.h"
 #include "core/io/pc2.h"

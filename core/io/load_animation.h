@@ -3,7 +3,7 @@
 #include <string>
 
 #include "core/io/load_limits.h"
-#include "core/mesh_sequence.h"
+#include "core/offline/mesh_sequence.h"
 
 namespace motex {
 

@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <string>
 
+#include "core/format/value_limits.h"   // kMaxCoordinate
+
 namespace motex {
 
 struct LoadLimits {
@@ -13,9 +15,6 @@ struct LoadLimits {
     double max_seconds = 3600;                      // duration: frames / fps, or the last key time
     uint64_t max_output_bytes = uint64_t(16) << 30; // positions and cost matrix: F x V x 12 + F^2 x 4
 };
-
-// Largest |coordinate| accepted: keeps squared distances (the cost matrix) finite in float.
-inline constexpr double kMaxCoordinate = 1e15;
 
 // Throws InputError(source, where, ...) when a sequence of this shape exceeds `limits`.
 // Values are doubles so a caller can check a count before converting it to an integer.

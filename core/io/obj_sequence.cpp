@@ -16,7 +16,7 @@
 #include <thread>
 #include <tiny_obj_loader.h>
 
-#include "core/error.h"
+#include "core/format/error.h"
 #include "core/io/load_limits.h"
 #include "core/io/natural_sort.h"
 

@@ -2,7 +2,7 @@
 #pragma once
 #include <string>
 
-#include "core/mesh_sequence.h"
+#include "core/offline/mesh_sequence.h"
 
 namespace motex {
 

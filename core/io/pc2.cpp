@@ -7,9 +7,9 @@
 #include <filesystem>
 #include <fstream>
 
-#include "core/error.h"
+#include "core/format/error.h"
 #include "core/io/obj_sequence.h"
-#include "core/atomic_file.h"
+#include "core/offline/atomic_file.h"
 
 namespace motex {
 

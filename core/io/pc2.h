@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "core/mesh_sequence.h"
+#include "core/offline/mesh_sequence.h"
 
 namespace motex {
 

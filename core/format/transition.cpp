@@ -1,0 +1,14 @@
+#include "core/format/transition.h"
+
+namespace motex {
+
+const char* to_string(TransitionKind k) {
+    switch (k) {
+        case TransitionKind::Cut: return "cut";
+        case TransitionKind::Spline: return "spline";
+        case TransitionKind::Blend: return "blend";
+    }
+    return "unknown";
+}
+
+}  // namespace motex

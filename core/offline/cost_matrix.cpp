@@ -1,0 +1,474 @@
+// compute_cost_matrix: the optimized O(frames^2 x vertices) loop of a build.
+// Same definition as reference_cost_matrix (see the top of cost_matrix.h), organised for speed:
+//
+//  * Layout. The per-vertex inputs of a frame - position, unit velocity, acceleration
+//    (9 floats) - are stored structure-of-arrays, 64-byte aligned, the vertex count padded to a
+//    multiple of 16 with zeros (padding contributes nothing to any term). Vertices are cut into
+//    chunks of kChunk = 256: [chunk][frame][component][vertex in chunk], so the part of a block
+//    of frames that one chunk needs is one contiguous run.
+//    The velocity itself is not stored: for a moving vertex sign(dot(v, d)) == sign(dot(u, d)),
+//    and u == 0 for a vertex that does not move, so it is never counted as reversing.
+//  * Phases. The whole clip is never copied: work proceeds in phases of a few chunks (~8 MB of
+//    SoA for all frames, L3-sized). While the tiles of phase p run, phase p+1 is being built
+//    into the second of two buffers. Accumulators of every tile persist across phases.
+//  * Symmetry. Only pairs i < j are computed; P, U, A are mirrored and R_ij / R_ji both come
+//    from the same pass (dot(u_i, d) < 0 and dot(u_j, d) > 0 with d = x_j - x_i).
+//  * Tiling. Work unit = tile of kBlock x kBlock frames (upper triangle) x one phase. Within a
+//    tile the chunks are the outer loop, so both blocks' data for a chunk (2 x 32 x 9 KB) stays
+//    in L2 while all pairs of the tile use it. Inner kernel: four frames j (held in L1) against
+//    each frame i of the block, i's data loaded once per vector for the four pairs.
+//  * Vectorization: explicit AVX-512 (compare masks + popcount for the reversal counts), AVX2,
+//    or a scalar fallback, selected at compile time; full chunks have a compile-time length.
+//  * Precision. Each lane accumulates floats over one chunk; chunk sums are added into doubles
+//    per pair. Reversal counts are exact integers.
+//  * Threads. std::thread workers pull work items (frames to build, tiles) from an atomic
+//    counter; a std::barrier separates phases.
+#include <algorithm>
+#include <atomic>
+#include <barrier>
+#include <bit>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <exception>
+#include <memory>
+#include <mutex>
+#include <new>
+#include <thread>
+#include <utility>
+
+#include "core/offline/cost_matrix.h"
+#include "core/format/error.h"
+
+#if defined(__AVX512F__) || defined(__AVX2__)
+// GCC 12's AVX-512 intrinsics trip -Wmaybe-uninitialized (_mm512_undefined_* inside the headers).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+#include <immintrin.h>
+#endif
+
+namespace motex {
+
+namespace {
+
+constexpr uint32_t kPad = 16;      // vertex padding (one AVX-512 vector of floats)
+constexpr uint32_t kChunk = 256;   // vertices per chunk (multiple of kPad)
+constexpr uint32_t kBlock = 32;    // frames per tile side
+constexpr uint32_t kComp = 9;      // x y z ux uy uz ax ay az
+constexpr uint32_t kGroup = 4;     // frames j per kernel call
+
+struct FreeDeleter {
+    void operator()(float* p) const { std::free(p); }
+};
+
+// Geometry of the structure-of-arrays data. Vertices are padded to a multiple of kPad and cut
+// into chunks of kChunk (the last one may be shorter); a phase covers `per_phase` consecutive
+// chunks. A phase buffer holds, for those chunks, [chunk][frame][component][vertex in chunk].
+struct Layout {
+    uint32_t n = 0, vertices = 0, padded = 0, chunks = 0, per_phase = 1, phases = 0;
+    uint32_t chunk_len(uint32_t c) const { return std::min(kChunk, padded - c * kChunk); }
+    size_t chunk_floats() const { return size_t(n) * kComp * kChunk; }
+    uint32_t phase_begin(uint32_t p) const { return p * per_phase; }
+    uint32_t phase_end(uint32_t p) const { return std::min(chunks, (p + 1) * per_phase); }
+    // Real (unpadded) vertices of phase p.
+    uint32_t phase_vertices(uint32_t p) const {
+        return std::min(vertices, phase_end(p) * kChunk) - std::min(vertices, phase_begin(p) * kChunk);
+    }
+};
+
+struct PhaseBuffer {
+    const Layout* layout = nullptr;
+    float* data = nullptr;
+    uint32_t c0 = 0;   // first chunk held
+    const float* frame(uint32_t c, uint32_t f) const {
+        return data + size_t(c - c0) * layout->chunk_floats() + size_t(f) * kComp * layout->chunk_len(c);
+    }
+    float* frame(uint32_t c, uint32_t f) { return const_cast<float*>(std::as_const(*this).frame(c, f)); }
+};
+
+// Per-pair accumulators.
+struct PairAcc {
+    double p = 0, a = 0;
+    float u = 0;
+    uint32_t against_ij = 0, against_ji = 0;
+};
+
+// Fills frame f of a phase buffer: positions, unit velocities, accelerations of the phase's
+// vertices, zeros in the padding. Returns the number of moving vertices. vel/acc: scratch.
+uint32_t fill_frame(const MeshSequence& seq, const Layout& l, PhaseBuffer& buf, uint32_t c1, uint32_t f,
+                    float threshold, std::vector<float>& vel, std::vector<float>& acc) {
+    const uint32_t v0 = std::min(l.vertices, buf.c0 * kChunk), v1 = std::min(l.vertices, c1 * kChunk);
+    vel.resize(size_t(v1 - v0) * 3);
+    acc.resize(size_t(v1 - v0) * 3);
+    detail::frame_kinematics(seq, f, v0, v1, vel.data(), acc.data());
+    const float* x = seq.frame(f);
+    uint32_t moving = 0;
+    for (uint32_t c = buf.c0; c < c1; ++c) {
+        const uint32_t len = l.chunk_len(c);
+        float* dst = buf.frame(c, f);
+        float* px = dst;
+        float* pu = dst + 3 * len;
+        float* pa = dst + 6 * len;
+        uint32_t k = 0;
+        for (; k < len && c * kChunk + k < l.vertices; ++k) {
+            const uint32_t v = c * kChunk + k;
+            const float* xv = x + size_t(v) * 3;
+            const float* vv = &vel[size_t(v - v0) * 3];
+            const float* av = &acc[size_t(v - v0) * 3];
+            float u[3];
+            moving += detail::unit_velocity(vv, threshold, u) ? 1u : 0u;
+            for (uint32_t d = 0; d < 3; ++d) {
+                px[d * len + k] = xv[d];
+                pu[d * len + k] = u[d];
+                pa[d * len + k] = av[d];
+            }
+        }
+        for (; k < len; ++k)
+            for (uint32_t d = 0; d < kComp; ++d) dst[d * len + k] = 0.0f;
+    }
+    return moving;
+}
+
+// ---- SIMD flavours: AVX-512 (16 lanes, compare masks), AVX2 (8 lanes), scalar ----------------
+
+#if defined(__AVX512F__) || defined(__AVX2__)
+inline float hsum256(__m256 v) {
+    __m128 s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+    s = _mm_add_ps(s, _mm_movehl_ps(s, s));
+    s = _mm_add_ss(s, _mm_movehdup_ps(s));
+    return _mm_cvtss_f32(s);
+}
+inline float hmax256(__m256 v) {
+    __m128 s = _mm_max_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+    s = _mm_max_ps(s, _mm_movehl_ps(s, s));
+    s = _mm_max_ss(s, _mm_movehdup_ps(s));
+    return _mm_cvtss_f32(s);
+}
+#endif
+
+#if defined(__AVX512F__)
+struct Simd {
+    using F = __m512;
+    using M = __mmask16;
+    static constexpr uint32_t W = 16;
+    static F load(const float* p) { return _mm512_load_ps(p); }
+    static F set1(float x) { return _mm512_set1_ps(x); }
+    static F zero() { return _mm512_setzero_ps(); }
+    static F sub(F a, F b) { return _mm512_sub_ps(a, b); }
+    static F add(F a, F b) { return _mm512_add_ps(a, b); }
+    static F mul(F a, F b) { return _mm512_mul_ps(a, b); }
+    static F fmadd(F a, F b, F c) { return _mm512_fmadd_ps(a, b, c); }
+    static F max(F a, F b) { return _mm512_max_ps(a, b); }
+    static M gt(F a, F b) { return _mm512_cmp_ps_mask(a, b, _CMP_GT_OQ); }
+    static uint32_t count_lt0(M m, F a) { return uint32_t(std::popcount(uint32_t(_mm512_mask_cmp_ps_mask(m, a, zero(), _CMP_LT_OQ)))); }
+    static uint32_t count_gt0(M m, F a) { return uint32_t(std::popcount(uint32_t(_mm512_mask_cmp_ps_mask(m, a, zero(), _CMP_GT_OQ)))); }
+    // (Not _mm512_reduce_*_ps: GCC 12 warns about them with -Wmaybe-uninitialized.)
+    static __m256 high(F v) { return _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(v), 1)); }
+    static float hsum(F v) { return hsum256(_mm256_add_ps(_mm512_castps512_ps256(v), high(v))); }
+    static float hmax(F v) { return hmax256(_mm256_max_ps(_mm512_castps512_ps256(v), high(v))); }
+};
+#elif defined(__AVX2__)
+struct Simd {
+    using F = __m256;
+    using M = __m256;
+    static constexpr uint32_t W = 8;
+    static F load(const float* p) { return _mm256_load_ps(p); }
+    static F set1(float x) { return _mm256_set1_ps(x); }
+    static F zero() { return _mm256_setzero_ps(); }
+    static F sub(F a, F b) { return _mm256_sub_ps(a, b); }
+    static F add(F a, F b) { return _mm256_add_ps(a, b); }
+    static F mul(F a, F b) { return _mm256_mul_ps(a, b); }
+    static F fmadd(F a, F b, F c) { return _mm256_fmadd_ps(a, b, c); }
+    static F max(F a, F b) { return _mm256_max_ps(a, b); }
+    static M gt(F a, F b) { return _mm256_cmp_ps(a, b, _CMP_GT_OQ); }
+    static uint32_t count_lt0(M m, F a) {
+        return uint32_t(std::popcount(uint32_t(_mm256_movemask_ps(_mm256_and_ps(m, _mm256_cmp_ps(a, zero(), _CMP_LT_OQ))))));
+    }
+    static uint32_t count_gt0(M m, F a) {
+        return uint32_t(std::popcount(uint32_t(_mm256_movemask_ps(_mm256_and_ps(m, _mm256_cmp_ps(a, zero(), _CMP_GT_OQ))))));
+    }
+    static float hsum(F v) { return hsum256(v); }
+    static float hmax(F v) { return hmax256(v); }
+};
+#else
+// Portable fallback: one lane at a time (the compiler may vectorize the loops).
+struct Simd {
+    using F = float;
+    using M = bool;
+    static constexpr uint32_t W = 1;
+    static F load(const float* p) { return *p; }
+    static F set1(float x) { return x; }
+    static F zero() { return 0.0f; }
+    static F sub(F a, F b) { return a - b; }
+    static F add(F a, F b) { return a + b; }
+    static F mul(F a, F b) { return a * b; }
+    static F fmadd(F a, F b, F c) { return a * b + c; }
+    static F max(F a, F b) { return a > b ? a : b; }
+    static M gt(F a, F b) { return a > b; }
+    static uint32_t count_lt0(M m, F a) { return uint32_t(m && a < 0.0f); }
+    static uint32_t count_gt0(M m, F a) { return uint32_t(m && a > 0.0f); }
+    static float hsum(F v) { return v; }
+    static float hmax(F v) { return v; }
+};
+#endif
+
+// ---- kernel: frame i against G frames j over one chunk ----------------------------------------
+// LEN: chunk length known at compile time (full chunks: component offsets become immediates),
+// or 0 for the runtime `len` of the last chunk. Reversal counts are packed per chunk:
+// low 16 bits R_ij, high 16 bits R_ji (a chunk has <= 256 vertices).
+template <int G, uint32_t LEN>
+inline void kernel(const float* fi, const float* const* fj, uint32_t len_rt, float thr2, PairAcc* const* acc) {
+    using S = Simd;
+    using F = S::F;
+    const uint32_t len = LEN ? LEN : len_rt;
+    const F thr = S::set1(thr2);
+    F ps[G], as[G], um[G];
+    uint32_t cnt[G];
+    const float* q[G];
+    for (int g = 0; g < G; ++g) {
+        ps[g] = as[g] = um[g] = S::zero();
+        cnt[g] = 0;
+        q[g] = fj[g];
+    }
+    for (uint32_t v = 0; v < len; v += S::W) {
+        const float* a = fi + v;
+        const F xi = S::load(a), yi = S::load(a + len), zi = S::load(a + 2 * len);
+        const F uxi = S::load(a + 3 * len), uyi = S::load(a + 4 * len), uzi = S::load(a + 5 * len);
+        const F axi = S::load(a + 6 * len), ayi = S::load(a + 7 * len), azi = S::load(a + 8 * len);
+        for (int g = 0; g < G; ++g) {
+            const float* b = q[g] + v;
+            const F dx = S::sub(S::load(b), xi), dy = S::sub(S::load(b + len), yi), dz = S::sub(S::load(b + 2 * len), zi);
+            const F p = S::fmadd(dz, dz, S::fmadd(dy, dy, S::mul(dx, dx)));
+            ps[g] = S::add(ps[g], p);
+            const auto valid = S::gt(p, thr);
+            const F uxj = S::load(b + 3 * len), uyj = S::load(b + 4 * len), uzj = S::load(b + 5 * len);
+            const F di = S::fmadd(uzi, dz, S::fmadd(uyi, dy, S::mul(uxi, dx)));
+            const F dj = S::fmadd(uzj, dz, S::fmadd(uyj, dy, S::mul(uxj, dx)));
+            cnt[g] += S::count_lt0(valid, di) + (S::count_gt0(valid, dj) << 16);
+            const F ex = S::sub(uxi, uxj), ey = S::sub(uyi, uyj), ez = S::sub(uzi, uzj);
+            um[g] = S::max(um[g], S::fmadd(ez, ez, S::fmadd(ey, ey, S::mul(ex, ex))));
+            const F bx = S::sub(axi, S::load(b + 6 * len)), by = S::sub(ayi, S::load(b + 7 * len)),
+                    bz = S::sub(azi, S::load(b + 8 * len));
+            as[g] = S::add(as[g], S::fmadd(bz, bz, S::fmadd(by, by, S::mul(bx, bx))));
+        }
+    }
+    for (int g = 0; g < G; ++g) {
+        PairAcc& r = *acc[g];
+        r.p += double(S::hsum(ps[g]));
+        r.a += double(S::hsum(as[g]));
+        r.u = std::max(r.u, S::hmax(um[g]));
+        r.against_ij += cnt[g] & 0xffffu;
+        r.against_ji += cnt[g] >> 16;
+    }
+}
+
+template <uint32_t LEN>
+void chunk_pairs(const PhaseBuffer& s, uint32_t c, uint32_t i0, uint32_t i1, uint32_t j0, uint32_t j1, float thr2,
+                 PairAcc* acc) {
+    static_assert(kChunk <= 256, "packed reversal counts need <= 256 vertices per chunk");
+    const uint32_t len = s.layout->chunk_len(c);
+    const float* fj[kGroup];
+    PairAcc* pa[kGroup];
+    // Groups of kGroup frames j stay in L1 while the frames i stream past them.
+    uint32_t jg = j0;
+    for (; jg < j1; jg += kGroup) {
+        const uint32_t gn = std::min(kGroup, j1 - jg);
+        for (uint32_t g = 0; g < gn; ++g) fj[g] = s.frame(c, jg + g);
+        for (uint32_t i = i0; i < i1 && i + 1 < jg + gn; ++i) {
+            const float* fi = s.frame(c, i);
+            PairAcc* row = acc + size_t(i - i0) * kBlock + (jg - j0);
+            if (gn == kGroup && i < jg) {
+                for (uint32_t g = 0; g < kGroup; ++g) pa[g] = row + g;
+                kernel<int(kGroup), LEN>(fi, fj, len, thr2, pa);
+            } else {
+                for (uint32_t g = 0; g < gn; ++g)
+                    if (jg + g > i) {
+                        PairAcc* one = row + g;
+                        kernel<1, LEN>(fi, fj + g, len, thr2, &one);
+                    }
+            }
+        }
+    }
+}
+
+// All pairs i < j of tile (bi, bj) over the chunks [buf.c0, c1), accumulated into
+// acc[(i - i0) * kBlock + (j - j0)]. Chunks outermost: both blocks' data for one chunk
+// (2 x 32 frames x 9 KB) stays in L2 while every pair of the tile uses it.
+void process_tile(const PhaseBuffer& buf, uint32_t c1, uint32_t bi, uint32_t bj, float thr2, PairAcc* acc) {
+    const Layout& l = *buf.layout;
+    const uint32_t i0 = bi * kBlock, i1 = std::min(l.n, i0 + kBlock);
+    const uint32_t j0 = bj * kBlock, j1 = std::min(l.n, j0 + kBlock);
+    for (uint32_t c = buf.c0; c < c1; ++c) {
+        if (l.chunk_len(c) == kChunk)
+            chunk_pairs<kChunk>(buf, c, i0, i1, j0, j1, thr2, acc);
+        else
+            chunk_pairs<0>(buf, c, i0, i1, j0, j1, thr2, acc);
+    }
+}
+
+}  // namespace
+
+CostMatrix compute_cost_matrix(const MeshSequence& seq, const CostParams& params, int threads,
+                               const ProgressFn& progress) {
+    return detail::compute_cost_matrix(seq, params, threads, progress, size_t(8) << 20);
+}
+
+CostMatrix detail::compute_cost_matrix(const MeshSequence& seq, const CostParams& params, int threads,
+                                       const ProgressFn& progress, size_t phase_bytes) {
+    const uint32_t n = seq.frame_count;
+    if (seq.positions.size() != size_t(n) * seq.floats_per_frame())
+        throw InputError(seq.name, "", "position buffer size does not match frames x vertices");
+    CostMatrix out;
+    out.n = n;
+    out.values.assign(size_t(n) * n, 0.0f);
+    const double total_pairs = double(n) * (double(n) - 1) / 2;
+    if (progress && !progress("cost matrix", 0, total_pairs)) throw Cancelled();
+    if (n < 2 || seq.vertex_count == 0) {
+        if (progress && !progress("cost matrix", total_pairs, total_pairs)) throw Cancelled();
+        return out;
+    }
+    if (threads <= 0) threads = int(std::max(1u, std::thread::hardware_concurrency()));
+
+    // Tiles of the upper triangle, each with its accumulators (kept across phases).
+    const uint32_t blocks = (n + kBlock - 1) / kBlock;
+    std::vector<std::pair<uint32_t, uint32_t>> tiles;
+    tiles.reserve(size_t(blocks) * (blocks + 1) / 2);
+    for (uint32_t bi = 0; bi < blocks; ++bi)
+        for (uint32_t bj = bi; bj < blocks; ++bj) tiles.emplace_back(bi, bj);
+    threads = std::min<int>(threads, int(std::max<size_t>(1, std::min<size_t>(tiles.size() * 4, n))));
+    std::vector<PairAcc> accs(tiles.size() * kBlock * kBlock);
+    auto tile_pairs = [&](size_t t) {
+        const auto [bi, bj] = tiles[t];
+        const uint64_t rows = std::min(n, bi * kBlock + kBlock) - bi * kBlock;
+        const uint64_t cols = std::min(n, bj * kBlock + kBlock) - bj * kBlock;
+        return bi == bj ? rows * (rows - 1) / 2 : rows * cols;
+    };
+
+    // Work in phases of a few vertex chunks: only two phase buffers (~8 MB each) exist at a time,
+    // never the whole clip's structure-of-arrays (which would be 36 bytes per vertex and frame).
+    Layout l;
+    l.n = n;
+    l.vertices = seq.vertex_count;
+    l.padded = (seq.vertex_count + kPad - 1) / kPad * kPad;
+    l.chunks = (l.padded + kChunk - 1) / kChunk;
+    l.per_phase = uint32_t(std::clamp<size_t>(phase_bytes / (l.chunk_floats() * sizeof(float)), 1, l.chunks));
+    l.phases = (l.chunks + l.per_phase - 1) / l.per_phase;
+    const size_t buffer_floats = l.chunk_floats() * l.per_phase;
+    std::unique_ptr<float[], FreeDeleter> storage(
+        static_cast<float*>(std::aligned_alloc(64, 2 * buffer_floats * sizeof(float))));
+    if (!storage) throw std::bad_alloc();
+    PhaseBuffer buffers[2] = {{&l, storage.get(), 0}, {&l, storage.get() + buffer_floats, 0}};
+    std::vector<uint32_t> moving(n, 0);   // per frame, summed over phases
+
+    // The step: per-frame sums in parallel, added in frame order (same bits as kinematic_step).
+    std::vector<double> sums(n - 1);
+    float step = 1;   // set when the sums are in
+
+    std::atomic<size_t> next{0};
+    std::atomic<bool> stop{false};
+    bool cancelled = false;
+    std::exception_ptr error;
+    std::mutex mutex;   // error, progress
+    auto fail = [&](std::exception_ptr e) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!error) error = e;
+        stop = true;
+    };
+
+    // Phase k (0..phases+1): step 0: step sums; then phase k builds chunk phase k-1 (if any)
+    // into buffers[(k-1) % 2] while the tiles of phase k-2 run on buffers[k % 2]. Work items
+    // come from one atomic counter; a barrier separates the steps.
+    constexpr uint32_t kFramesPerItem = 4;
+    const size_t build_items = (n + kFramesPerItem - 1) / kFramesPerItem;
+    const uint64_t total_units = uint64_t(total_pairs) * l.vertices;
+    uint64_t done_units = 0, reported_units = 0;
+    const uint64_t report_every = std::max<uint64_t>(1, total_units / 400);
+    float threshold = 0, thr2 = 0;
+    double s2 = 1;
+    const double nv = double(seq.vertex_count);
+    const double wp = params.position_weight, wu = params.velocity_weight, wa = params.acceleration_weight,
+                 wr = params.reversal_weight, share = params.reversal_share;
+    auto reversal = [&](uint32_t against, uint32_t f) {
+        const double r = moving[f] ? double(against) / double(moving[f]) : 0.0;
+        return r > share ? wr * r : 0.0;
+    };
+    uint32_t step_index = 0;   // advanced by the barrier's completion
+    const uint32_t steps = l.phases + 2;
+    auto on_step_done = [&]() noexcept {
+        if (step_index == 0) {
+            double sum = 0;
+            for (double x : sums) sum += x;
+            step = detail::step_from_sum(seq, sum);
+            threshold = params.moving_threshold * step;
+            thr2 = threshold * threshold;
+            s2 = double(step) * double(step);
+        }
+        if (step_index < l.phases) buffers[step_index % 2].c0 = l.phase_begin(step_index);   // built next
+        ++step_index;
+        next = 0;
+    };
+    std::barrier sync(threads, on_step_done);
+
+    auto worker = [&](int) {
+        std::vector<float> vel, acc;
+        for (uint32_t k = 0; k < steps; ++k) {
+            const bool build = k >= 1 && k <= l.phases, compute = k >= 2;
+            const size_t builds = k == 0 ? size_t(n - 1) : (build ? build_items : 0);
+            const size_t items = builds + (compute ? tiles.size() : 0);
+            for (size_t item; !stop.load(std::memory_order_relaxed) && (item = next.fetch_add(1)) < items;) {
+                try {
+                    if (k == 0) {
+                        sums[item] = detail::step_sum(seq, uint32_t(item));
+                    } else if (item < builds) {
+                        const uint32_t p = k - 1;
+                        PhaseBuffer& buf = buffers[p % 2];
+                        for (uint32_t f = uint32_t(item) * kFramesPerItem; f < std::min(n, uint32_t(item + 1) * kFramesPerItem); ++f)
+                            moving[f] += fill_frame(seq, l, buf, l.phase_end(p), f, threshold, vel, acc);
+                    } else {
+                        const uint32_t p = k - 2;
+                        const size_t t = item - builds;
+                        PairAcc* a = accs.data() + t * kBlock * kBlock;
+                        process_tile(buffers[p % 2], l.phase_end(p), tiles[t].first, tiles[t].second, thr2, a);
+                        if (p + 1 == l.phases) {   // last phase: write the costs
+                            const auto [bi, bj] = tiles[t];
+                            const uint32_t i0 = bi * kBlock, i1 = std::min(n, i0 + kBlock);
+                            const uint32_t j0 = bj * kBlock, j1 = std::min(n, j0 + kBlock);
+                            for (uint32_t i = i0; i < i1; ++i)
+                                for (uint32_t j = std::max(j0, i + 1); j < j1; ++j) {
+                                    const PairAcc& r = a[size_t(i - i0) * kBlock + (j - j0)];
+                                    const double base = wp * (r.p / nv / s2) + wu * double(r.u) + wa * (r.a / nv / s2);
+                                    out.values[size_t(i) * n + j] = float(base + reversal(r.against_ij, i));
+                                    out.values[size_t(j) * n + i] = float(base + reversal(r.against_ji, j));
+                                }
+                        }
+                        if (progress) {
+                            std::lock_guard<std::mutex> lock(mutex);
+                            done_units += tile_pairs(t) * l.phase_vertices(p);
+                            if (!stop && (done_units - reported_units >= report_every || done_units == total_units)) {
+                                reported_units = done_units;
+                                const double done = done_units == total_units ? total_pairs : double(done_units) / nv;
+                                if (!progress("cost matrix", done, total_pairs)) {
+                                    cancelled = true;
+                                    stop = true;
+                                }
+                            }
+                        }
+                    }
+                } catch (...) {
+                    fail(std::current_exception());
+                }
+            }
+            sync.arrive_and_wait();
+        }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(worker, t);
+    worker(0);
+    for (auto& th : pool) th.join();
+    if (error) std::rethrow_exception(error);
+    if (cancelled) throw Cancelled();
+    return out;
+}
+
+}  // namespace motex
