@@ -11,6 +11,9 @@
 #include <array>
 #include <cstdint>
 
+#include "core/frame_view.h"
+#include "core/transition.h"
+
 namespace motex {
 
 struct FrameTerm {
@@ -39,5 +42,21 @@ struct FrameTerms {
         return true;
     }
 };
+
+// The terms of step `step` of `t` on a clip of `frame_count` source frames: step 0 is `from`,
+// step `steps` is `landing` (a cut's only step), 1 .. steps-1 are its synthesized frames:
+//   blend k of T:  (from + k, 1 - w), (landing - T + k, w) with w = smoothstep(k / T);
+//   spline k of T: h00 p[from] + h10 v0 + h01 p[landing] + h11 v1 (cubic Hermite), the end
+//     tangents v0 = p[from] - p[from-1] (from == 0: p[1] - p[0]) and v1 = p[landing+1] -
+//     p[landing] (landing == last: p[landing] - p[landing-1]) expanded into frame weights.
+// Equal frames merged, zero weights dropped, sorted by frame. O(1). The transition must be one
+// that feasible() accepts on such a clip (frame_count >= 2); throws std::out_of_range when
+// `step` > t.steps.
+FrameTerms terms_of(uint32_t frame_count, const Transition& t, uint16_t step);
+
+// out[i] = sum of weight * src.frame(frame)[i] over the terms in order, each product and the
+// sum in double (a float times a float is exact in double, so fused or not, every build gives
+// the same bits), rounded once to float. The one weighted sum: synthesize() uses it.
+void apply(const FrameView& src, const FrameTerms& terms, float* out);
 
 }  // namespace motex

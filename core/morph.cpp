@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "core/frame_terms.h"
+
 namespace motex {
 
 const char* to_string(TransitionMode m) {
@@ -40,49 +42,11 @@ bool feasible(const FrameView& src, const Transition& t) {
     return false;
 }
 
-namespace {
-
-// Per-step velocity leaving `f` as the viewer saw it arrive (backward difference).
-inline float velocity_in(const FrameView& src, uint32_t f, uint32_t i) {
-    if (f == 0) return src.frame(1)[i] - src.frame(0)[i];
-    return src.frame(f)[i] - src.frame(f - 1)[i];
-}
-// Per-step velocity the animation continues with after `f` (forward difference).
-inline float velocity_out(const FrameView& src, uint32_t f, uint32_t i) {
-    if (f + 1 >= src.frame_count) return src.frame(f)[i] - src.frame(f - 1)[i];
-    return src.frame(f + 1)[i] - src.frame(f)[i];
-}
-
-}  // namespace
-
+// Every synthesized frame is its terms' weighted sum (core/frame_terms.h), so what the player
+// returns and what a client rebuilds from the terms are the same sum of the same float weights.
 void synthesize(const FrameView& src, const Transition& t, float* out) {
     const size_t m = src.floats_per_frame();
-    const uint32_t T = t.steps;
-    if (t.kind == TransitionKind::Spline) {
-        const float* p0 = src.frame(t.from);
-        const float* p1 = src.frame(t.landing);
-        // End tangents once per transition, not once per synthesized frame.
-        std::vector<float> v0(m), v1(m);
-        for (size_t i = 0; i < m; ++i) {
-            v0[i] = velocity_in(src, t.from, uint32_t(i));
-            v1[i] = velocity_out(src, t.landing, uint32_t(i));
-        }
-        for (uint32_t k = 1; k < T; ++k) {
-            const float u = float(k) / float(T), u2 = u * u, u3 = u2 * u;
-            const float h00 = 2 * u3 - 3 * u2 + 1, h10 = (u3 - 2 * u2 + u) * float(T);
-            const float h01 = -2 * u3 + 3 * u2, h11 = (u3 - u2) * float(T);
-            float* o = out + (k - 1) * m;
-            for (size_t i = 0; i < m; ++i) o[i] = h00 * p0[i] + h10 * v0[i] + h01 * p1[i] + h11 * v1[i];
-        }
-    } else if (t.kind == TransitionKind::Blend) {
-        for (uint32_t k = 1; k < T; ++k) {
-            const float s = float(k) / float(T), w = s * s * (3 - 2 * s);   // smoothstep
-            const float* a = src.frame(t.from + k);
-            const float* b = src.frame(t.landing - T + k);
-            float* o = out + (k - 1) * m;
-            for (size_t i = 0; i < m; ++i) o[i] = (1 - w) * a[i] + w * b[i];
-        }
-    }
+    for (uint32_t k = 1; k < t.steps; ++k) apply(src, terms_of(src.frame_count, t, uint16_t(k)), out + (k - 1) * m);
 }
 
 std::vector<float> synthesize(const FrameView& src, const Transition& t) {

@@ -34,7 +34,8 @@ MorphLimits morph_limits(const MotionStats& stats, float accel_budget, float fli
 
 // Whether frames of `t` can be formed from `src` (ranges; blends need both windows).
 bool feasible(const FrameView& src, const Transition& t);
-// Frames 1 .. t.steps-1, frame-major xyz, written to out (size (steps-1) * vertices * 3).
+// Frames 1 .. t.steps-1, frame-major xyz, written to out (size (steps-1) * vertices * 3):
+// frame k is apply(src, terms_of(src.frame_count, t, k)) (core/frame_terms.h).
 void synthesize(const FrameView& src, const Transition& t, float* out);
 std::vector<float> synthesize(const FrameView& src, const Transition& t);
 
