@@ -87,7 +87,10 @@ Player::Player(std::shared_ptr<const MotionTexture> texture, std::shared_ptr<Mor
     const Transition& t = c.transition;
     // Its frames are synthesized on resume: only what this texture could have planned itself
     // (graph transitions exist in TRNS, below; on-demand ones within the planning cap).
-    const uint16_t max_steps = (c.flags & kCursorOnDemand) ? on_demand_max_steps(tex, params_) : params_.limits.max_steps;
+    // Graph transitions: the bound open() checks TRNS with (a one-shot's way back may be longer
+    // than max_steps); the record itself is looked up below.
+    const uint16_t max_steps = (c.flags & kCursorOnDemand) ? on_demand_max_steps(tex, params_)
+                                                           : max_record_steps(params_.limits.max_steps, n);
     if (const std::string why = transition_problem(t, n, max_steps); !why.empty())
         throw CursorError("cursor names an invalid transition: " + why);
     if (c.step >= t.steps) throw CursorError("cursor step out of range");
