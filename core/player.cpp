@@ -55,7 +55,15 @@ Transition plan_on_demand(const MotionTexture& texture, const PlaybackParams& p,
     FrameView src{texture.positions().data(), texture.frame_count(), texture.vertex_count()};
     MorphLimits limits = p.limits;
     limits.max_steps = on_demand_max_steps(texture, p);
-    return plan_to(src, from, target, p.mode, limits).transition;
+    Transition t = plan_to(src, from, target, p.mode, limits).transition;
+    if (t.landing != target) {
+        // Every length was too fast for the source's tempo (a far target on a slow clip), so
+        // nothing was measured and the plan is no transition at all: planned as it was, that
+        // replayed `from` and dropped the request. The least bad length by the other measures.
+        limits.speed_band = 0;
+        t = plan_to(src, from, target, p.mode, limits).transition;
+    }
+    return t;
 }
 }  // namespace
 
