@@ -132,6 +132,8 @@ const PlayedFrame& Player::next() {
         const MorphFrames& m = morph(t, delta_frames_);
         const size_t per = size_t(tex.vertex_count()) * 3;
         out_.positions = m.positions.data() + (state_.step - 1) * per;
+        // The same terms synthesize() summed into these positions (O(1): a few multiplies).
+        out_.terms = terms_of(tex.frame_count(), t, state_.step);
         out_.encoded = m.encoded[state_.step - 1];
         if (delta_frames_) {
             out_.grid_key = m.grid()->keys[state_.step - 1];
@@ -154,6 +156,7 @@ const PlayedFrame& Player::next() {
     const uint32_t f = state_.frame;
     out_.source_frame = f;
     out_.positions = tex.frame(f);
+    out_.terms = FrameTerms::source(f);   // cut landings, way-back landings and normal steps alike
     out_.encoded = tex.encoded_frame(f);
     const bool landing = (state_.flags & (kCursorCutLanding | kCursorLanding)) != 0;
     if (landing) {

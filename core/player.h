@@ -21,7 +21,10 @@ struct PlayedFrame {
     Transition transition;            // the transition this frame belongs to, if any
     uint16_t step = 0;                // 1 .. steps-1 for synthesized frames
     const float* positions = nullptr; // vertex_count xyz; valid until the next call to next()
-    FrameTerms terms;                 // positions as a weighted sum of source frames (core/frame_terms.h)
+    // positions as a weighted sum of source frames (core/frame_terms.h): {(source_frame, 1)}, or
+    // terms_of(frame_count, transition, step) for a synthesized frame; positions are computed
+    // from exactly these float weights. Part of the determinism contract.
+    FrameTerms terms;
     std::span<const uint8_t> encoded; // Draco point cloud; valid until the next call to next()
     // Delta frames (with set_delta_frames(true), else empty): this frame as a key, and the
     // difference from the frame this player returned before it (empty for the first frame).
