@@ -23,6 +23,9 @@ target_link_libraries(motex_format PUBLIC nlohmann_json::nlohmann_json PRIVATE d
 motex_layer(motex_runtime runtime)
 target_link_libraries(motex_runtime PUBLIC motex_format Threads::Threads PRIVATE OpenSSL::Crypto)
 
+# Frame weights are part of the determinism contract: no build fuses their arithmetic differently.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/runtime/frame_terms.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+
 motex_layer(motex_offline offline)
 target_link_libraries(motex_offline PUBLIC motex_runtime)
 

@@ -55,7 +55,15 @@ Transition plan_on_demand(const MotionTexture& texture, const PlaybackParams& p,
     FrameView src{texture.positions().data(), texture.frame_count(), texture.vertex_count()};
     MorphLimits limits = p.limits;
     limits.max_steps = on_demand_max_steps(texture, p);
-    return plan_to(src, from, target, p.mode, limits).transition;
+    Transition t = plan_to(src, from, target, p.mode, limits).transition;
+    if (t.landing != target) {
+        // Every length was too fast for the source's tempo (a far target on a slow clip), so
+        // nothing was measured and the plan is no transition at all: planned as it was, that
+        // replayed `from` and dropped the request. The least bad length by the other measures.
+        limits.speed_band = 0;
+        t = plan_to(src, from, target, p.mode, limits).transition;
+    }
+    return t;
 }
 }  // namespace
 
@@ -87,7 +95,10 @@ Player::Player(std::shared_ptr<const MotionTexture> texture, std::shared_ptr<Mor
     const Transition& t = c.transition;
     // Its frames are synthesized on resume: only what this texture could have planned itself
     // (graph transitions exist in TRNS, below; on-demand ones within the planning cap).
-    const uint16_t max_steps = (c.flags & kCursorOnDemand) ? on_demand_max_steps(tex, params_) : params_.limits.max_steps;
+    // Graph transitions: the bound open() checks TRNS with (a one-shot's way back may be longer
+    // than max_steps); the record itself is looked up below.
+    const uint16_t max_steps = (c.flags & kCursorOnDemand) ? on_demand_max_steps(tex, params_)
+                                                           : max_record_steps(params_.limits.max_steps, n);
     if (const std::string why = transition_problem(t, n, max_steps); !why.empty())
         throw CursorError("cursor names an invalid transition: " + why);
     if (c.step >= t.steps) throw CursorError("cursor step out of range");
@@ -121,6 +132,8 @@ const PlayedFrame& Player::next() {
         const MorphFrames& m = morph(t, delta_frames_);
         const size_t per = size_t(tex.vertex_count()) * 3;
         out_.positions = m.positions.data() + (state_.step - 1) * per;
+        // The same terms synthesize() summed into these positions (O(1): a few multiplies).
+        out_.terms = terms_of(tex.frame_count(), t, state_.step);
         out_.encoded = m.encoded[state_.step - 1];
         if (delta_frames_) {
             out_.grid_key = m.grid()->keys[state_.step - 1];
@@ -143,6 +156,7 @@ const PlayedFrame& Player::next() {
     const uint32_t f = state_.frame;
     out_.source_frame = f;
     out_.positions = tex.frame(f);
+    out_.terms = FrameTerms::source(f);   // cut landings, way-back landings and normal steps alike
     out_.encoded = tex.encoded_frame(f);
     const bool landing = (state_.flags & (kCursorCutLanding | kCursorLanding)) != 0;
     if (landing) {
