@@ -119,6 +119,7 @@ void run_fetch(const FetchOpts& o) {
         } else if (h.vertices != seq.vertex_count) {
             throw proto::StreamError("motex stream: vertex count changed on reconnect");
         }
+        ensure_basis(decoder, h, first);   // encoding=weights: the source frames, once per version
         decoder.hello(h);
     };
     cb.on_frame = [&](const proto::FrameHeader& h, std::span<const uint8_t> draco, size_t msg_bytes) {
@@ -203,8 +204,9 @@ void add_fetch(CLI::App& app) {
     cmd->add_option("-o,--output", o->output, "x.pc2, x.glb, or a folder for OBJ frames")->required();
     cmd->add_option("--seed", o->seed, "random seed (decimal u64; default: the server's, 0)");
     cmd->add_option("--cursor", o->cursor, "continue from a cursor instead of starting fresh");
-    cmd->add_option("--encoding", o->encoding, "frame encoding on the wire: draco (absolute) or delta (grid deltas)")
-        ->check(CLI::IsMember({"draco", "delta"}));
+    cmd->add_option("--encoding", o->encoding, "frame encoding on the wire: draco (absolute), delta (grid deltas) or weights "
+                                         "(terms of the source frames, fetched once from the texture's basis)")
+        ->check(CLI::IsMember({"draco", "delta", "weights"}));
     cmd->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
     cmd->callback([o] {
         try {

@@ -159,6 +159,7 @@ void run_play(const PlayOpts& o) {
     proto::FrameDecoder decoder;
     StreamCallbacks cb;
     cb.on_hello = [&](const proto::Hello& h) {
+        ensure_basis(decoder, h, first);   // encoding=weights: the source frames, once per version
         decoder.hello(h);
         ++connections;
         new_connection = true;
@@ -260,8 +261,9 @@ void add_play(CLI::App& app) {
     cmd->add_option("--seconds", o->seconds, "stop after this many seconds (default: until Ctrl-C)")
         ->check(CLI::PositiveNumber);
     cmd->add_option("--seed", o->seed, "random seed (decimal u64)");
-    cmd->add_option("--encoding", o->encoding, "frame encoding on the wire: draco (absolute) or delta (grid deltas)")
-        ->check(CLI::IsMember({"draco", "delta"}));
+    cmd->add_option("--encoding", o->encoding, "frame encoding on the wire: draco (absolute), delta (grid deltas) or weights "
+                                         "(terms of the source frames, fetched once from the texture's basis)")
+        ->check(CLI::IsMember({"draco", "delta", "weights"}));
     cmd->add_flag("-q,--quiet", o->quiet, "no per-second lines");
     cmd->callback([o] { run_play(*o); });
 }

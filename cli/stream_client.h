@@ -18,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include "proto/frame_decoder.h"
 #include "proto/hello.h"
 #include "proto/stream.h"
 
@@ -100,6 +101,13 @@ struct Topology {
     std::string version;   // X-Motex-Version
 };
 Topology fetch_topology(const Url& any_url_on_server, const std::string& texture_id);
+
+// The basis a weights stream's HELLO names (its url on the server of `any_url_on_server`),
+// at `precision` ("exact": lossless, what reconstructs the server's frames; "stored": the
+// texture's Draco). Throws HttpError / ConnectError / StreamError.
+proto::Basis fetch_basis(const Url& any_url_on_server, const proto::BasisRef& ref, const std::string& precision = "exact");
+// For decoders of weights streams: fetches the basis when `hello` needs one `dec` lacks.
+void ensure_basis(proto::FrameDecoder& dec, const proto::Hello& hello, const Url& any_url_on_server);
 
 // ---- one streamed GET ---------------------------------------------------------------------
 

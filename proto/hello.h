@@ -5,7 +5,7 @@
 // The JSON is the wire form. to_json() writes the same fields with the same types as the
 // hand-built objects it replaced (nlohmann orders keys, so the bytes are identical); from_json()
 // ignores fields it does not know, so a newer server's HELLO still reads, and missing fields keep
-// their defaults (a HELLO is informative except for the encoding and its grid).
+// their defaults (a HELLO is informative except for the encoding and its grid or basis).
 #pragma once
 #include <cstdint>
 #include <nlohmann/json.hpp>
@@ -16,6 +16,15 @@
 #include "proto/stream.h"
 
 namespace motex::proto {
+
+// Where a weights stream's basis is (GET /v1/textures/{id}/basis): the source frames that its
+// FRAMEs' terms weigh. A client fetches it once per version and keeps it.
+struct BasisRef {
+    std::string url;       // "/v1/textures/ID/basis?version=V" (on the same server)
+    std::string version;   // texture version; the basis is immutable for it
+    uint32_t frames = 0;   // basis frames (= source frames)
+    bool operator==(const BasisRef&) const = default;
+};
 
 struct Hello {
     uint32_t proto = kVersion;
@@ -31,8 +40,12 @@ struct Hello {
     std::optional<int64_t> count;       // frames?n=N only: N
     std::string encoding = kEncodingDraco;
     std::optional<Grid> grid;           // encoding=delta only
+    std::optional<BasisRef> basis;      // encoding=weights only
+    bool basis_stream = false;          // the basis resource itself ("basis": true)
+    std::optional<std::string> precision;   // basis resource: "stored" | "exact"
 
     bool delta() const { return encoding == kEncodingDelta; }
+    bool weights() const { return encoding == kEncodingWeights; }
 
     nlohmann::json to_json() const {
         nlohmann::json j = {{"proto", proto},
@@ -48,6 +61,9 @@ struct Hello {
         if (session) j["session"] = *session;
         if (count) j["count"] = *count;
         if (grid) j["grid"] = grid->to_json();
+        if (basis) j["basis"] = {{"url", basis->url}, {"version", basis->version}, {"frames", basis->frames}};
+        else if (basis_stream) j["basis"] = true;
+        if (precision) j["precision"] = *precision;
         return j;
     }
 
@@ -76,6 +92,8 @@ struct Hello {
             if (j.contains("session") && j["session"].is_string()) h.session = j["session"].get<std::string>();
             if (j.contains("count") && j["count"].is_number_integer()) h.count = j["count"].get<int64_t>();
             h.encoding = j.value("encoding", std::string(kEncodingDraco));
+            if (j.contains("basis") && j["basis"].is_boolean()) h.basis_stream = j["basis"].get<bool>();
+            if (j.contains("precision") && j["precision"].is_string()) h.precision = j["precision"].get<std::string>();
         } catch (const std::exception& e) {
             throw StreamError(std::string("motex stream: HELLO has a malformed field: ") + e.what());
         }
@@ -84,6 +102,19 @@ struct Hello {
                 h.grid = Grid::from_json(j.at("grid"));
             } catch (const std::exception& e) {
                 throw StreamError(std::string("motex stream: HELLO has no valid grid for encoding=delta: ") + e.what());
+            }
+        }
+        if (h.weights()) {
+            try {
+                const auto& b = j.at("basis");
+                BasisRef r;
+                r.url = b.at("url").get<std::string>();
+                r.version = b.at("version").get<std::string>();
+                r.frames = b.at("frames").get<uint32_t>();
+                if (r.frames == 0) throw std::runtime_error("basis has 0 frames");
+                h.basis = std::move(r);
+            } catch (const std::exception& e) {
+                throw StreamError(std::string("motex stream: HELLO has no valid basis for encoding=weights: ") + e.what());
             }
         }
         return h;

@@ -69,11 +69,14 @@ components:
       name: encoding
       in: query
       description: >-
-        FRAME payloads: `draco` (absolute quantized float positions) or `delta` (a key frame of
-        int32 grid coordinates, then grid differences; about a third of the bytes; see STREAM.md
-        "Frame encodings"). `delta` needs a texture built with a grid (`encodings` lists it) and
-        format=stream; otherwise 400 naming `encoding`.
-      schema: {type: string, enum: [draco, delta], default: draco}
+        FRAME payloads: `draco` (absolute quantized float positions), `delta` (a key frame of
+        int32 grid coordinates, then grid differences; about a third of the bytes) or `weights`
+        (each frame as at most 4 (source frame, weight) terms, <= 36 bytes whatever the vertex
+        count; HELLO `basis` names the source frames to weigh, GET .../basis); see STREAM.md
+        "Frame encodings". `delta` needs a texture built with a grid (`encodings` lists it);
+        `delta` and `weights` need format=stream; otherwise 400 naming `encoding`. A new
+        encoding is not a new stream version: a client that does not ask never gets it.
+      schema: {type: string, enum: [draco, delta, weights], default: draco}
   headers:
     Cursor:
       description: Final cursor of a frames response (the start cursor for live streams).
@@ -114,7 +117,7 @@ components:
         transitions: {type: integer, description: number of transitions}
         version: {type: string}
         bytes: {type: integer}
-        encodings: {type: array, items: {type: string, enum: [draco, delta]}, description: frame encodings this texture can stream}
+        encodings: {type: array, items: {type: string, enum: [draco, delta, weights]}, description: frame encodings this texture can stream}
     TransitionRecord:
       type: object
       properties:
@@ -271,6 +274,45 @@ paths:
           headers: {X-Motex-Version: {$ref: "#/components/headers/Version"}}
           content: {application/octet-stream: {schema: {type: string, format: binary}}}
         "404": {$ref: "#/components/responses/NotFound"}
+  /v1/textures/{id}/basis:
+    parameters: [{$ref: "#/components/parameters/TextureId"}]
+    get:
+      summary: Every source frame, for clients of encoding=weights (stream format)
+      description: >-
+        A stream (STREAM.md "The basis"): preamble, HELLO with `"basis": true`, `"count"` (the
+        source frames F), `"encoding": "draco"` and `"precision"`, then F FRAMEs, FRAME f with
+        index f and source_frame f and a Draco point cloud of source frame f as its payload, then
+        END `complete`. Immutable per texture version: strong `ETag: "<version>"`
+        (`"<version>-exact"` for precision=exact); `Cache-Control: public, max-age=31536000,
+        immutable` when `version` is given (and matches), else `no-cache`; 304 on a matching
+        `If-None-Match`; Range as for frames. A weights stream's HELLO gives this URL with its
+        version. 404 once the texture is deleted.
+      parameters:
+        - name: version
+          in: query
+          description: The texture version (HELLO `basis.version`). Another version than the one served is 404 `version_not_found` naming `version`.
+          schema: {type: string}
+        - name: precision
+          in: query
+          description: >-
+            `stored` - the texture's own Draco frames (quantized as built, e.g. 14 bits);
+            `exact` - lossless float32 Draco (no quantization), computed once per version and kept:
+            weighing the terms on it reproduces the player's frames (`motex synth`, format=pc2)
+            within 1e-6 of the bounding-box diagonal.
+          schema: {type: string, enum: [stored, exact], default: stored}
+      responses:
+        "200":
+          description: The basis stream
+          headers:
+            ETag: {schema: {type: string}, description: '"<version>" or "<version>-exact"'}
+            Cache-Control: {schema: {type: string}}
+            X-Motex-Version: {$ref: "#/components/headers/Version"}
+          content: {application/vnd.motex.stream: {schema: {type: string, format: binary}}}
+        "206": {description: "The ranges asked for (single, or multipart/byteranges)"}
+        "304": {description: "If-None-Match matched the ETag"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "416": {description: "No range inside the body", content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}}
   /v1/textures/{id}/heatmap.png:
     parameters: [{$ref: "#/components/parameters/TextureId"}]
     get:

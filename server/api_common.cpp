@@ -22,18 +22,20 @@ json texture_summary(const Entry& e) {
             {"transitions", t.transitions().size()},
             {"version", t.version()},
             {"bytes", t.size_bytes()},
-            {"encodings", t.has_grid() ? json{proto::kEncodingDraco, proto::kEncodingDelta} : json{proto::kEncodingDraco}}};
+            {"encodings", t.has_grid() ? json{proto::kEncodingDraco, proto::kEncodingDelta, proto::kEncodingWeights}
+                                       : json{proto::kEncodingDraco, proto::kEncodingWeights}}};
 }
 
-bool delta_param(const httplib::Request& req, const Entry& e) {
+proto::FrameEncoding encoding_param(const httplib::Request& req, const Entry& e) {
     const std::string v = query(req, "encoding").value_or(proto::kEncodingDraco);
-    if (v == proto::kEncodingDraco) return false;
-    if (v != proto::kEncodingDelta) throw bad_parameter("encoding", "encoding must be draco or delta");
+    const auto enc = proto::parse_encoding(v);
+    if (!enc) throw bad_parameter("encoding", "encoding must be draco, delta or weights");
+    if (*enc != proto::FrameEncoding::Delta) return *enc;
     if (!e.texture->has_grid())
         throw bad_parameter("encoding", "texture " + e.id +
                                             " has no delta frames (built with --grid-error 0 or by an older motex): "
                                             "rebuild it to stream encoding=delta");
-    return true;
+    return *enc;
 }
 
 std::optional<Cursor> cursor_param(const httplib::Request& req, const MotionTexture& tex) {
@@ -87,7 +89,12 @@ uint64_t json_u64(const json& j, const std::string& name, uint64_t fallback) {
     throw bad_parameter(name, name + " must be an unsigned 64-bit integer (a number or a decimal string)");
 }
 
-proto::Hello stream_hello(const Entry& e, const Cursor& start, uint64_t seed, double fps, bool delta) {
+proto::BasisRef basis_ref(const Entry& e) {
+    const MotionTexture& tex = *e.texture;
+    return {"/v1/textures/" + e.id + "/basis?version=" + tex.version(), tex.version(), tex.frame_count()};
+}
+
+proto::Hello stream_hello(const Entry& e, const Cursor& start, uint64_t seed, double fps, proto::FrameEncoding encoding) {
     const MotionTexture& tex = *e.texture;
     proto::Hello h;
     h.texture = e.id;
@@ -98,8 +105,9 @@ proto::Hello stream_hello(const Entry& e, const Cursor& start, uint64_t seed, do
     h.fps = fps;
     h.seed = seed;
     h.start_index = start.index;
-    h.encoding = delta ? proto::kEncodingDelta : proto::kEncodingDraco;
-    if (delta) h.grid = tex.grid();
+    h.encoding = proto::to_string(encoding);
+    if (encoding == proto::FrameEncoding::Delta) h.grid = tex.grid();
+    if (encoding == proto::FrameEncoding::Weights) h.basis = basis_ref(e);
     return h;
 }
 

@@ -22,8 +22,8 @@ std::string dump(const nlohmann::json& j);
 // The texture fields of GET /v1/textures and its items.
 nlohmann::json texture_summary(const Entry& e);
 
-// encoding=draco (default) | delta. Delta frames need a texture built with a grid.
-bool delta_param(const httplib::Request& req, const Entry& e);
+// encoding=draco (default) | delta | weights. Delta frames need a texture built with a grid.
+proto::FrameEncoding encoding_param(const httplib::Request& req, const Entry& e);
 // cursor= parameter -> Cursor checked against the texture version.
 std::optional<Cursor> cursor_param(const httplib::Request& req, const MotionTexture& tex);
 // seed= parameter; without one, a seed from the kernel's CSPRNG (reported in HELLO and
@@ -42,6 +42,8 @@ nlohmann::json parse_body(const httplib::Request& req);
 uint64_t json_u64(const nlohmann::json& j, const std::string& name, uint64_t fallback);
 
 // The HELLO of a stream of `e` from `start` (proto/hello.h); the caller adds session/count.
-proto::Hello stream_hello(const Entry& e, const Cursor& start, uint64_t seed, double fps, bool delta);
+proto::Hello stream_hello(const Entry& e, const Cursor& start, uint64_t seed, double fps, proto::FrameEncoding encoding);
+// The basis a weights stream of `e` names (GET /v1/textures/{id}/basis?version=V).
+proto::BasisRef basis_ref(const Entry& e);
 
 }  // namespace motex::server

@@ -22,7 +22,7 @@ namespace {
 
 // A finite plan over its own player.
 std::shared_ptr<StreamPlan> player_plan(std::shared_ptr<Player> player, const std::string& hello_json, uint64_t count,
-                                        double fps, double cursor_fps, bool delta) {
+                                        double fps, double cursor_fps, proto::FrameEncoding encoding) {
     auto plan = std::make_shared<StreamPlan>();
     plan->next = [player]() -> const PlayedFrame& { return player->next(); };
     plan->cursor = [player] { return player->cursor(); };
@@ -30,7 +30,8 @@ std::shared_ptr<StreamPlan> player_plan(std::shared_ptr<Player> player, const st
     plan->count = count;
     plan->fps = fps;
     plan->cursor_every = frames_per_second(cursor_fps);
-    plan->delta = delta;
+    plan->encoding = encoding;
+    plan->frame_count = player->texture().frame_count();
     return plan;
 }
 
@@ -61,7 +62,7 @@ bool FramesResponder::run_logged(httplib::DataSink& sink, const StreamPlan& plan
 void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const MotionTexture> tex, const Cursor& start,
                              int64_t n, const proto::Hello& hello, std::shared_ptr<StreamSlot> slot) {
     const std::string hello_json = hello.dump();
-    const bool delta = hello.delta();
+    const proto::FrameEncoding encoding = *proto::parse_encoding(hello.encoding);
     ResponseCache* cache = d_.responses && d_.responses->enabled() ? d_.responses : nullptr;
     std::string key;
     if (cache) {
@@ -79,10 +80,10 @@ void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const Motio
     }
     // Plays the frames from `start`: once to measure the body, then once per provider call
     // (httplib calls it once, or once per range of a Range request).
-    auto new_plan = [this, tex, start, n, hello_json, delta] {
+    auto new_plan = [this, tex, start, n, hello_json, encoding] {
         auto player = make_player(tex, d_.morph_cache, start, 0);
-        player->set_delta_frames(delta);
-        return player_plan(player, hello_json, uint64_t(n), 0, tex->fps(), delta);
+        player->set_delta_frames(encoding == proto::FrameEncoding::Delta);
+        return player_plan(player, hello_json, uint64_t(n), 0, tex->fps(), encoding);
     };
     auto counter = new_plan();
     const uint64_t length = measure_stream(*counter);
@@ -134,7 +135,7 @@ void FramesResponder::live(httplib::Response& res, std::shared_ptr<Player> playe
                            const proto::Hello& hello, std::shared_ptr<StreamSlot> slot) {
     const Cursor start = player->cursor();
     set_stream_headers(res, StreamHeaders::live_stream(encode_cursor(start), start.index, hello.version, start.seed));
-    auto plan = player_plan(player, hello.dump(), 0, hello.fps, hello.fps, hello.delta());
+    auto plan = player_plan(player, hello.dump(), 0, hello.fps, hello.fps, *proto::parse_encoding(hello.encoding));
     plan->stop_reason = [entry]() -> const char* { return entry->removed ? proto::kEndTextureRemoved : nullptr; };
     res.set_chunked_content_provider(proto::kContentType, [this, plan, slot](size_t, httplib::DataSink& sink) {
         return run_logged(sink, *plan);
@@ -157,7 +158,8 @@ void FramesResponder::live(httplib::Response& res, std::shared_ptr<SessionClaim>
     plan->hello_json = hello.dump();
     plan->fps = hello.fps;
     plan->cursor_every = frames_per_second(hello.fps);
-    plan->delta = hello.delta();
+    plan->encoding = *proto::parse_encoding(hello.encoding);
+    plan->frame_count = s->entry->texture->frame_count();
     res.set_chunked_content_provider(proto::kContentType, [this, plan, slot, claim](size_t, httplib::DataSink& sink) {
         return run_logged(sink, *plan);
     });

@@ -1,6 +1,7 @@
 // The HTTP API of motexd (proto/openapi.yaml). One class, its handlers split by resource:
 //   routes.cpp           install (routes, request ids, logging, error mapping), auth, /metrics
 //   textures_api.cpp     /v1/textures/*, /v1/library/reload, /v1/jobs/*
+//   basis_api.cpp        /v1/textures/{id}/basis (the source frames weights streams weigh)
 //   sessions_api.cpp     /v1/sessions/*
 //   uploads.cpp          PUT /v1/textures/{id} (the build job itself: server/upload_build.h)
 //   frames_response.cpp  stream bodies and their X-Motex-* headers
@@ -66,6 +67,8 @@ private:
     void get_texture(const httplib::Request&, httplib::Response&);
     void get_topology(const httplib::Request&, httplib::Response&);
     void get_heatmap(const httplib::Request&, httplib::Response&);
+    // basis_api.cpp
+    void get_basis(const httplib::Request&, httplib::Response&);
     void texture_frames(const httplib::Request&, httplib::Response&);
     void texture_export(const httplib::Request&, httplib::Response&, const std::string& format,
                         std::shared_ptr<Entry> e, std::shared_ptr<Player> player, int64_t n);

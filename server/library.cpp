@@ -23,6 +23,12 @@ std::shared_ptr<const std::vector<uint8_t>> Entry::heatmap_png() const {
     return heatmap_;
 }
 
+std::shared_ptr<const ExactBasis> Entry::exact_basis() const {
+    std::lock_guard lock(exact_mutex_);   // one computation per version; later requests wait for it
+    if (!exact_) exact_ = std::make_shared<const ExactBasis>(encode_exact_basis(*texture));
+    return exact_;
+}
+
 Library::Library(fs::path dir, Logger log) : dir_(std::move(dir)), log_(std::move(log)) {}
 
 static std::shared_ptr<Entry> make_entry(const std::string& id, std::shared_ptr<const MotionTexture> t) {

@@ -16,6 +16,7 @@
 
 #include "core/motion_texture.h"
 #include "core/mtex_file.h"
+#include "server/basis_body.h"
 
 namespace motex::server {
 
@@ -26,8 +27,13 @@ struct Entry {
 
     // heatmap.png of this version, computed on first request.
     std::shared_ptr<const std::vector<uint8_t>> heatmap_png() const;
+    // The lossless basis of this version (GET .../basis?precision=exact), computed on first
+    // request and kept while the entry lives (about the size of the texture's positions).
+    std::shared_ptr<const ExactBasis> exact_basis() const;
 
 private:
+    mutable std::mutex exact_mutex_;
+    mutable std::shared_ptr<const ExactBasis> exact_;
     mutable std::mutex heatmap_mutex_;
     mutable std::shared_ptr<const std::vector<uint8_t>> heatmap_;
 };

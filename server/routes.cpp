@@ -236,6 +236,7 @@ void HttpApi::install(httplib::Server& svr) {
     svr.Get("/v1/textures", bind(&HttpApi::list_textures));
     svr.Get("/v1/textures/" + id + "/topology", bind(&HttpApi::get_topology));
     svr.Get("/v1/textures/" + id + "/heatmap\\.png", bind(&HttpApi::get_heatmap));
+    svr.Get("/v1/textures/" + id + "/basis", bind(&HttpApi::get_basis));
     svr.Get("/v1/textures/" + id + "/frames", bind(&HttpApi::texture_frames));
     svr.Get("/v1/textures/" + id + "/stream", bind(&HttpApi::texture_stream));
     svr.Get("/v1/textures/(.*)", bind(&HttpApi::get_texture));   // also catches ids with '/': 400

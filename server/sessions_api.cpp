@@ -80,7 +80,7 @@ void HttpApi::session_frames(const Request& req, Response& res) {
     auto s = session(req.matches[1]);
     if (!req.has_param("n")) throw bad_parameter("n", "n (number of frames) is required");
     int64_t n = query_int_range(req, "n", 0, 1, d_.config.max_frames);
-    const bool delta = delta_param(req, *s->entry);
+    const proto::FrameEncoding encoding = encoding_param(req, *s->entry);
     auto slot = acquire_stream_slot();
     Cursor start;
     {
@@ -88,7 +88,7 @@ void HttpApi::session_frames(const Request& req, Response& res) {
         start = s->advance(n).first;
     }
     auto tex = s->entry->texture;
-    proto::Hello hello = stream_hello(*s->entry, start, start.seed, tex->fps(), delta);
+    proto::Hello hello = stream_hello(*s->entry, start, start.seed, tex->fps(), encoding);
     hello.session = s->id;
     hello.count = n;
     res.set_header("X-Motex-Seed", std::to_string(s->seed));
@@ -100,11 +100,11 @@ void HttpApi::session_stream(const Request& req, Response& res) {
     auto tex = s->entry->texture;
     double fps = query_number_range(req, "fps", std::clamp<double>(tex->fps(), d_.config.min_fps, d_.config.max_fps),
                                     d_.config.min_fps, d_.config.max_fps);
-    const bool delta = delta_param(req, *s->entry);
+    const proto::FrameEncoding encoding = encoding_param(req, *s->entry);
     auto claim = std::make_shared<SessionClaim>(s);   // 409 if already streamed
     auto slot = acquire_stream_slot();
-    const Cursor start = s->start_stream(delta);
-    proto::Hello hello = stream_hello(*s->entry, start, s->seed, fps, delta);
+    const Cursor start = s->start_stream(encoding == proto::FrameEncoding::Delta);
+    proto::Hello hello = stream_hello(*s->entry, start, s->seed, fps, encoding);
     hello.session = s->id;
     frames_.live(res, std::move(claim), start, hello, std::move(slot));
 }

@@ -8,6 +8,7 @@
 #include <thread>
 #include <httplib.h>
 
+#include "server/frame_weights.h"
 #include "server/metrics.h"
 
 namespace motex::server {
@@ -61,7 +62,11 @@ void StreamWriter::preamble_and_hello(const std::string& hello_json) {
 void StreamWriter::frame(const PlayedFrame& f) {
     std::span<const uint8_t> payload = f.encoded;
     proto::FrameHeader h = frame_header(f);
-    if (delta_) {
+    uint8_t weights[proto::kMaxWeightsPayload];
+    if (encoding_ == proto::FrameEncoding::Weights) {
+        payload = {weights, proto::write_weights_payload(weights, wire_terms(f, frame_count_))};
+        h.flags |= proto::kFlagWeights;
+    } else if (encoding_ == proto::FrameEncoding::Delta) {
         // A stream's first frame is a key even when the player has a delta for it: the player
         // may have played frames this client never received (a session streamed before).
         const bool key = !sent_frame_ || f.grid_delta.empty();
@@ -116,7 +121,7 @@ namespace {
 // The stream loop, shared by writing and measuring. Returns false if a write failed.
 bool play_stream(StreamWriter& w, const StreamPlan& plan, Shutdown& shutdown) {
     using clock = std::chrono::steady_clock;
-    w.set_delta(plan.delta);
+    w.set_encoding(plan.encoding, plan.frame_count);
     w.preamble_and_hello(plan.hello_json);
     if (!w.flush()) return false;
 

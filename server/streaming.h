@@ -2,7 +2,8 @@
 // endless, paced live stream.
 //
 // Serving a frame costs one memcpy of its pre-encoded Draco bytes (PlayedFrame.encoded points
-// into the texture's mmap or the shared MorphCache) behind a 36-byte prefix, into a per-stream
+// into the texture's mmap or the shared MorphCache; encoding=weights: its <= 36-byte terms)
+// behind a 36-byte prefix, into a per-stream
 // buffer that is reused (no per-frame allocation in this code), then one sink write straight to
 // the socket. Live streams write each frame as it is due, so at most one frame is buffered; a
 // write that fails (client gone) ends the stream and frees its thread at once.
@@ -51,8 +52,13 @@ public:
 
     // Queue messages into the buffer; flush() writes it. Each returns false once a write failed.
     void preamble_and_hello(const std::string& hello_json);
-    // Delta encoding: the first frame as a key, every later one as the delta from the previous.
-    void set_delta(bool delta) { delta_ = delta; }
+    // Delta: the first frame as a key, every later one as the delta from the previous.
+    // Weights: the frame's terms (<= 36 bytes), never its positions; `frame_count` is the
+    // texture's source frames.
+    void set_encoding(proto::FrameEncoding e, uint32_t frame_count = 0) {
+        encoding_ = e;
+        frame_count_ = frame_count;
+    }
     void frame(const PlayedFrame& f);
     void cursor(const Cursor& c);
     // CURSOR (unless one was just sent for the same position) then END.
@@ -68,7 +74,8 @@ private:
     std::vector<uint8_t> buf_;
     uint64_t measured_ = 0;
     bool ok_ = true;
-    bool delta_ = false;
+    proto::FrameEncoding encoding_ = proto::FrameEncoding::Draco;
+    uint32_t frame_count_ = 0;
     bool sent_frame_ = false;   // a key went out: deltas may follow
 };
 
@@ -81,7 +88,8 @@ struct StreamPlan {
     uint64_t count = 0;                         // frames to send; 0 = endless (live)
     double fps = 0;                             // pacing; 0 = as fast as the socket takes it
     uint32_t cursor_every = 30;                 // frames between CURSOR messages
-    bool delta = false;                         // encoding=delta (the texture has a grid)
+    proto::FrameEncoding encoding = proto::FrameEncoding::Draco;   // delta: the texture has a grid
+    uint32_t frame_count = 0;                   // the texture's source frames (weights)
 };
 
 // Runs a whole stream on `sink`; calls sink.done() when it ends cleanly. Returns false if the

@@ -70,8 +70,9 @@ void HttpApi::texture_frames(const Request& req, Response& res) {
     std::string format = query(req, "format").value_or("stream");
     if (format != "stream" && format != "pc2" && format != "glb")
         throw bad_parameter("format", "format must be stream, pc2 or glb");
-    const bool delta = delta_param(req, *e);
-    if (delta && format != "stream") throw bad_parameter("encoding", "encoding=delta is for format=stream only");
+    const proto::FrameEncoding encoding = encoding_param(req, *e);
+    if (encoding != proto::FrameEncoding::Draco && format != "stream")
+        throw bad_parameter("encoding", std::string("encoding=") + proto::to_string(encoding) + " is for format=stream only");
     auto cursor = cursor_param(req, *tex);
     auto player = make_player(tex, d_.morph_cache, cursor, seed);
     const Cursor start = player->cursor();
@@ -79,7 +80,7 @@ void HttpApi::texture_frames(const Request& req, Response& res) {
     res.set_header("X-Motex-Seed", std::to_string(start.seed));
     if (format != "stream") return texture_export(req, res, format, e, player, n);
 
-    proto::Hello hello = stream_hello(*e, start, start.seed, tex->fps(), delta);
+    proto::Hello hello = stream_hello(*e, start, start.seed, tex->fps(), encoding);
     hello.count = n;
     frames_.frames(res, tex, start, n, hello, acquire_stream_slot());
 }
@@ -132,13 +133,13 @@ void HttpApi::texture_stream(const Request& req, Response& res) {
     double fps = query_number_range(req, "fps", std::clamp<double>(tex->fps(), d_.config.min_fps, d_.config.max_fps),
                                     d_.config.min_fps, d_.config.max_fps);
     const uint64_t seed = seed_param(req);
-    const bool delta = delta_param(req, *e);
+    const proto::FrameEncoding encoding = encoding_param(req, *e);
     auto cursor = cursor_param(req, *tex);
     auto player = make_player(tex, d_.morph_cache, cursor, seed);
-    player->set_delta_frames(delta);
+    player->set_delta_frames(encoding == proto::FrameEncoding::Delta);
     const Cursor start = player->cursor();
     auto slot = acquire_stream_slot();
-    frames_.live(res, player, e, stream_hello(*e, start, start.seed, fps, delta), std::move(slot));
+    frames_.live(res, player, e, stream_hello(*e, start, start.seed, fps, encoding), std::move(slot));
 }
 
 void HttpApi::delete_texture(const Request& req, Response& res) {
