@@ -1,6 +1,9 @@
 // proto/stream.h: the stream format encoder and incremental decoder.
 #include <catch2/catch.hpp>
 
+#include <cstring>
+#include <limits>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -307,4 +310,118 @@ TEST_CASE("HELLO: wrong types and a delta HELLO without its grid are StreamError
     CHECK_THROWS_WITH(Hello::from_json(nlohmann::json::parse(R"({"encoding":"delta"})")), Catch::Contains("grid"));
     FrameDecoder dec;
     CHECK_THROWS_WITH(dec.hello(nlohmann::json::parse(R"({"encoding":"zstd"})")), Catch::Contains("unknown encoding"));
+}
+
+// ---- encoding=weights (issue 12) ----------------------------------------------------------
+
+TEST_CASE("weights FRAME: count, reserved bytes and terms little-endian, as STREAM.md says", "[proto][weights]") {
+    WeightTerms t;
+    t.count = 3;
+    t.term[0] = {2, -0.5f};
+    t.term[1] = {3, 1.25f};
+    t.term[2] = {70000, 0.25f};
+    FrameHeader h;
+    h.index = 9;
+    h.source_frame = kNone;
+    h.flags = kFlagSynthesized;
+    std::string s;
+    append_weights_frame(s, h, t);
+    REQUIRE(s.size() == kFramePrefixSize + 4 + 3 * 8);
+    const auto* p = reinterpret_cast<const uint8_t*>(s.data());
+    CHECK(le::get32(p) == kFrameHeaderSize + 28);   // message length
+    const FrameHeader back = FrameHeader::read(p + kHeaderSize);
+    CHECK(back.flags == (kFlagSynthesized | kFlagWeights));
+    CHECK(back.weights());
+    CHECK(kFlagWeights == 32u);
+    const uint8_t* w = p + kFramePrefixSize;
+    CHECK(w[0] == 3);
+    CHECK((w[1] | w[2] | w[3]) == 0);
+    CHECK(le::get32(w + 4 + 16) == 70000u);
+    const uint32_t bits = le::get32(w + 4 + 8 + 4);   // term 1's weight
+    float f;
+    std::memcpy(&f, &bits, 4);
+    CHECK(f == 1.25f);
+    CHECK(parse_weights({w, 28}) == t);
+    CHECK(kMaxWeightsPayload == 36);
+}
+
+TEST_CASE("weights FRAME: a bad payload is a StreamError", "[proto][weights]") {
+    uint8_t buf[40] = {};
+    CHECK_THROWS_WITH(parse_weights({buf, 3}), Catch::Contains("shorter than 4"));
+    CHECK_THROWS_WITH(parse_weights({buf, 12}), Catch::Contains("0 terms"));
+    buf[0] = 5;
+    CHECK_THROWS_WITH(parse_weights({buf, 40}), Catch::Contains("5 terms"));
+    buf[0] = 2;
+    CHECK_THROWS_WITH(parse_weights({buf, 12}), Catch::Contains("12 bytes for 2 terms"));
+    const float inf = std::numeric_limits<float>::infinity();
+    std::memcpy(buf + 8, &inf, 4);
+    CHECK_THROWS_WITH(parse_weights({buf, 20}), Catch::Contains("non-finite"));
+    WeightTerms none;
+    std::string s;
+    CHECK_THROWS_AS(append_weights_frame(s, FrameHeader{}, none), StreamError);
+}
+
+TEST_CASE("HELLO basis: a weights HELLO names its basis; a basis stream says basis: true", "[proto][hello][weights]") {
+    Hello h;
+    h.texture = "flag";
+    h.version = "v9";
+    h.frames = 3;
+    h.vertices = 2;
+    h.encoding = kEncodingWeights;
+    h.basis = BasisRef{"/v1/textures/flag/basis?version=v9", "v9", 3};
+    const auto j = nlohmann::json::parse(h.dump());
+    CHECK(j["basis"]["url"] == "/v1/textures/flag/basis?version=v9");
+    CHECK(j["basis"]["frames"] == 3);
+    const Hello back = Hello::from_json(j);
+    REQUIRE(back.basis);
+    CHECK(*back.basis == *h.basis);
+    CHECK(back.weights());
+    CHECK_THROWS_WITH(Hello::from_json(nlohmann::json::parse(R"({"encoding":"weights"})")), Catch::Contains("basis"));
+    CHECK_THROWS_WITH(Hello::from_json(nlohmann::json::parse(R"({"encoding":"weights","basis":true})")),
+                      Catch::Contains("basis"));
+    const Hello b = Hello::from_json(nlohmann::json::parse(R"({"basis":true,"precision":"exact","count":3})"));
+    CHECK(b.basis_stream);
+    CHECK(b.precision == "exact");
+    CHECK_FALSE(b.basis);
+    // A draco HELLO carries neither.
+    CHECK(Hello{}.dump().find("basis") == std::string::npos);
+}
+
+TEST_CASE("FrameDecoder: weights frames are the weighted sum of the basis frames", "[proto][weights]") {
+    auto basis = std::make_shared<Basis>();
+    basis->version = "v9";
+    basis->frames = 3;
+    basis->vertices = 2;
+    basis->positions = {0, 0, 0, 1, 1, 1, /**/ 2, 0, 0, 3, 1, 1, /**/ 4, 4, 4, 5, 5, 5};
+    Hello h;
+    h.vertices = 2;
+    h.encoding = kEncodingWeights;
+    h.basis = BasisRef{"/b", "v9", 3};
+    FrameDecoder dec;
+    CHECK(dec.needs_basis(h));
+    CHECK_THROWS_WITH(dec.hello(h), Catch::Contains("no basis for version v9"));
+    dec.set_basis(basis);
+    CHECK_FALSE(dec.needs_basis(h));
+    dec.hello(h);
+    WeightTerms t;
+    t.count = 2;
+    t.term[0] = {0, 0.25f};
+    t.term[1] = {2, 0.75f};
+    uint8_t payload[kMaxWeightsPayload];
+    const size_t n = write_weights_payload(payload, t);
+    FrameHeader fh;
+    fh.flags = kFlagWeights;
+    const std::vector<float> want = {3, 3, 3, 0.25f * 1 + 0.75f * 5, 0.25f * 1 + 0.75f * 5, 0.25f * 1 + 0.75f * 5};
+    CHECK(dec.frame(fh, {payload, n}) == want);
+    // A term past the basis, a positions frame in a weights stream, a weights frame elsewhere.
+    t.term[1].frame = 3;
+    write_weights_payload(payload, t);
+    CHECK_THROWS_WITH(dec.frame(fh, {payload, n}), Catch::Contains("source frame 3 of 3"));
+    CHECK_THROWS_WITH(dec.frame(FrameHeader{}, {payload, n}), Catch::Contains("positions frame"));
+    FrameDecoder plain;
+    plain.hello(Hello{});
+    CHECK_THROWS_WITH(plain.frame(fh, {payload, n}), Catch::Contains("not encoding=weights"));
+    // Another version's HELLO needs its own basis.
+    h.basis->version = "v10";
+    CHECK(dec.needs_basis(h));
 }
