@@ -4,3 +4,7 @@ foreach(src ${MOTEX_BENCH_SOURCES})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE motex_core motex_proto PkgConfig::HTTPLIB)
 endforeach()
+# --streams measures the weights payloads and the basis body exactly as motexd makes them.
+if(TARGET motexd_lib AND TARGET bench_compression)
+  target_link_libraries(bench_compression PRIVATE motexd_lib)
+endif()

@@ -2,6 +2,10 @@
 //
 //   bench_compression [DATA_DIR]      (default: $MOTEX_SHARED_DATA, else ../shared/data
 //                                      next to the source tree; real data is skipped if absent)
+//   bench_compression --streams [DATA_DIR]
+//                                     FRAME bytes on the wire per encoding (draco / delta /
+//                                     weights) over 2000 played frames of every demo and shared
+//                                     clip, the basis bytes and the break-even frame count
 //
 // For a synthetic 5000-vertex mesh and, when present, the real OBJ sequences, prints a markdown
 // table: bytes per frame, bits per vertex per frame, max coordinate error relative to the
@@ -40,6 +44,9 @@
 #include "core/demo.h"
 #include "core/io/load_animation.h"
 #include "core/mesh_sequence.h"
+#include "proto/stream.h"
+#include "server/basis_body.h"
+#include "server/frame_weights.h"
 
 namespace fs = std::filesystem;
 using namespace motex;
@@ -268,9 +275,73 @@ void print(const MeshSequence& seq, const std::vector<Row>& rows) {
     }
 }
 
+// --streams: whole FRAME messages (8-byte header + 28-byte FRAME header + payload) as motexd
+// writes them for one stream of 2000 frames (seed 1), per encoding; the basis as GET .../basis
+// sends it (stored and exact), and after how many frames basis + weights costs less than draco
+// and than delta.
+void measure_streams(const MeshSequence& seq) {
+    constexpr int kPlayed = 2000;
+    const auto t0 = Clock::now();
+    auto tex = MotionTexture::from_bytes(serialize_mtex(build_texture(seq, BuildParams{})), seq.name);
+    const double build_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    Player player(tex, std::make_shared<MorphCache>(), 1);
+    player.set_delta_frames(tex->has_grid());
+    double draco = 0, delta = 0, weights = 0;
+    int terms[5] = {};
+    for (int i = 0; i < kPlayed; ++i) {
+        const PlayedFrame& f = player.next();
+        draco += double(proto::kFramePrefixSize + f.encoded.size());
+        delta += double(proto::kFramePrefixSize + (i == 0 ? f.grid_key.size() : f.grid_delta.size()));
+        const proto::WeightTerms t = server::wire_terms(f, tex->frame_count());
+        weights += double(proto::kFramePrefixSize + proto::weights_payload_size(t));
+        ++terms[t.count];
+    }
+    draco /= kPlayed, delta /= kPlayed, weights /= kPlayed;
+    const double stored =
+        double(server::BasisBody("{}", tex->frame_count(), [&](uint32_t f) { return tex->encoded_frame(f); }, nullptr).size());
+    const server::ExactBasis ex = server::encode_exact_basis(*tex);
+    const double exact =
+        double(server::BasisBody("{}", tex->frame_count(), [&](uint32_t f) { return std::span<const uint8_t>(ex.frames[f]); },
+                                 nullptr).size());
+    const double v = seq.vertex_count;
+    std::printf("| %s | %u x %u | %.0f (%.2f) | %.0f (%.2f) | %.1f (%.3f) | %.0f | %.0f | %.0f / %.0f | %.0f / %.0f | "
+                "%d/%d/%d/%d | %.1f |\n",
+                seq.name.c_str(), tex->frame_count(), tex->vertex_count(), draco, (draco - 36) * 8 / v, delta,
+                (delta - 36) * 8 / v, weights, (weights - 36) * 8 / v, stored, exact, std::ceil(stored / (draco - weights)),
+                std::ceil(exact / (draco - weights)), std::ceil(stored / (delta - weights)),
+                std::ceil(exact / (delta - weights)), terms[1], terms[2], terms[3], terms[4], build_s);
+    std::fflush(stdout);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+    if (argc > 1 && std::string(argv[1]) == "--streams") {
+        fs::path data = argc > 2 ? fs::path(argv[2])
+                        : std::getenv("MOTEX_SHARED_DATA") ? fs::path(std::getenv("MOTEX_SHARED_DATA"))
+                                                           : fs::path(__FILE__).parent_path().parent_path() / ".." / "shared" / "data";
+        std::printf("| clip | frames x verts | draco B/frame (bits/vertex) | delta B/frame (bits/vertex) | weights B/frame "
+                    "(bits/vertex) | basis stored B | basis exact B | break-even vs draco, stored / exact basis (frames) | "
+                    "vs delta, stored / exact | "
+                    "terms 1/2/3/4 | build s |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---|---:|\n");
+        for (const char* name : {"flag", "tree", "collapse", "performer", "drape"}) {
+            MeshSequence seq = make_demo(name);
+            seq.name = std::string("demo ") + name;
+            measure_streams(seq);
+        }
+        for (const auto& [name, sub] : {std::pair{"horse-gallop", "horse-gallop"}, std::pair{"pdance", "pdance"},
+                                        std::pair{"morph-sphere", "morph-sphere/gltf/AnimatedMorphSphere.gltf"},
+                                        std::pair{"morph-cube", "morph-cube/gltf/AnimatedMorphCube.gltf"}}) {
+            if (!fs::exists(data / sub)) {
+                std::printf("| %s | absent (%s) | | | | | | | | | |\n", name, (data / sub).string().c_str());
+                continue;
+            }
+            MeshSequence seq = load_animation((data / sub).string(), LoadOptions{});
+            seq.name = name;
+            measure_streams(seq);
+        }
+        return 0;
+    }
     fs::path data;
     if (argc > 1) data = argv[1];
     else if (const char* env = std::getenv("MOTEX_SHARED_DATA")) data = env;

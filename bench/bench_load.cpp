@@ -2,7 +2,7 @@
 //
 //   bench_load [--streams N] [--fps F] [--duration S] [--warmup S] [--client-threads T]
 //              [--url http://HOST:PORT] [--server-pid PID] [--texture ID] [--sweep [--sweep-list A,B,..]]
-//              [--motexd PATH] [--motex PATH] [--source DIR] [--p99-limit MS] [--encoding draco|delta]
+//              [--motexd PATH] [--motex PATH] [--source DIR] [--p99-limit MS] [--encoding draco|delta|weights]
 //
 // Without --url it starts its own motexd (next to this binary: ../server/motexd) on a loopback
 // ephemeral port, over a temp library holding `pdance` (built once from ../shared/data/pdance
@@ -81,7 +81,7 @@ struct Options {
     double p99_limit = 33;     // ms, for --sweep
     std::string motexd, motex, source;
     double connect_rate = 2000;   // new connections per second (all threads)
-    std::string encoding = "draco";   // FRAME payloads: draco (absolute) or delta (key + grid deltas)
+    std::string encoding = "draco";   // FRAME payloads: draco (absolute), delta (key + grid deltas), weights (terms)
 };
 
 void usage() {
@@ -90,7 +90,7 @@ void usage() {
         "                  [--url http://HOST:PORT] [--server-pid PID] [--texture ID]\n"
         "                  [--sweep] [--sweep-list 250,500,...] [--p99-limit MS]\n"
         "                  [--motexd PATH] [--motex PATH] [--source DIR] [--connect-rate PER_SEC]\n"
-        "                  [--encoding draco|delta]\n"
+        "                  [--encoding draco|delta|weights]\n"
         "Opens N concurrent live streams at F fps against motexd and prints a markdown table of\n"
         "delivered frames, lateness percentiles and CPU. --sweep runs increasing N and reports the\n"
         "largest with p99 lateness under --p99-limit (default 33 ms).");
@@ -130,8 +130,8 @@ Options parse_args(int argc, char** argv) {
         else if (a == "--encoding") o.encoding = need(i);
         else die("unknown option " + a + " (see --help)");
     }
-    if (o.encoding != "draco" && o.encoding != "delta") {
-        std::fprintf(stderr, "bench_load: --encoding must be draco or delta\n");
+    if (o.encoding != "draco" && o.encoding != "delta" && o.encoding != "weights") {
+        std::fprintf(stderr, "bench_load: --encoding must be draco, delta or weights\n");
         std::exit(2);
     }
     if (o.streams < 1 || o.fps <= 0 || o.duration <= 0 || o.warmup < 0 || o.client_threads < 1)
