@@ -175,7 +175,7 @@ TEST_CASE("delta: sessions, live streams and bad requests") {
     CHECK(read_stream(c, "/v1/textures/plain/frames?n=10").status == 200);
     auto list = json_of(c.Get("/v1/textures"));
     for (auto& t : list["textures"]) {
-        if (t["id"] == "plain") CHECK(t["encodings"] == json{"draco"});
-        if (t["id"] == "flag") CHECK(t["encodings"] == json{"draco", "delta"});
+        if (t["id"] == "plain") CHECK(t["encodings"] == json{"draco", "weights"});
+        if (t["id"] == "flag") CHECK(t["encodings"] == json{"draco", "delta", "weights"});
     }
 }

@@ -9,6 +9,7 @@
 #include <cstring>
 
 #include "core/draco_codec.h"
+#include "core/io/load_animation.h"
 #include "core/io/pc2.h"
 #include "core/motion_texture.h"
 #include "proto/frame_decoder.h"
@@ -157,6 +158,40 @@ TEST_CASE("weights: frames weighed on the exact basis are the pc2 frames, and th
     CHECK(w.raw.size() * 20 < plain.raw.size());
     // Deterministic: same request, same bytes.
     CHECK(read_stream(c, "/v1/textures/flag/frames?n=" + std::to_string(n) + "&seed=7&encoding=weights").raw == w.raw);
+}
+
+TEST_CASE("weights: the shared clips weigh to their pc2 frames within 1e-6 of the diagonal, long splines included") {
+    TempDir dir("server-weights-shared");
+    const fs::path lib = dir / "lib";
+    fs::create_directories(lib);
+    std::vector<std::string> ids;
+    for (const char* name : {"pdance", "horse-gallop"}) {
+        auto src = shared_data(name);
+        if (!src) continue;
+        write_bytes(lib / (std::string(name) + ".mtex"),
+                    serialize_mtex(build_texture(load_animation(src->string(), LoadOptions{}), BuildParams{})));
+        ids.push_back(name);
+    }
+    if (ids.empty()) skip_missing(fs::path(MOTEX_SHARED_DATA) / "pdance");
+    Motexd d(lib);
+    auto c = d.client();
+    for (const std::string& id : ids) {
+        INFO(id);
+        auto tex = MotionTexture::open((lib / (id + ".mtex")).string());
+        const double diag = tex->metadata()["stats"]["diagonal"].get<double>();
+        const std::string q = "/v1/textures/" + id + "/frames?n=400&seed=2";
+        auto w = read_stream(c, q + "&encoding=weights");
+        REQUIRE(w.status == 200);
+        proto::FrameDecoder dec;
+        auto weighed = decode_weights(c, w, dec);
+        float largest = 0;
+        for (auto* m : w.frames())
+            for (const auto& t : m->weights()) largest = std::max(largest, std::fabs(t.weight));
+        INFO("largest |weight| " << largest);
+        const double e = max_diff(weighed, pc2_frames(c, q + "&format=pc2", tex->vertex_count()));
+        INFO("weights vs pc2: " << e / diag << " of the diagonal");
+        CHECK(e <= 1e-6 * diag);
+    }
 }
 
 TEST_CASE("weights: live and session streams with on-demand transitions, resumed from a cursor in another encoding") {
