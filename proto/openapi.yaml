@@ -141,6 +141,7 @@ components:
             playable_frames: {type: integer}
             topology: {type: string, example: /v1/textures/flag/topology}
             heatmap: {type: string, example: /v1/textures/flag/heatmap.png}
+            basis: {type: string, example: "/v1/textures/flag/basis?version=3f2a...", description: "the source frames of encoding=weights, versioned URL"}
     Job:
       type: object
       properties:

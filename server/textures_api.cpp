@@ -41,6 +41,7 @@ void HttpApi::get_texture(const Request& req, Response& res) {
     j["playable_frames"] = playable;
     j["topology"] = "/v1/textures/" + e->id + "/topology";
     j["heatmap"] = "/v1/textures/" + e->id + "/heatmap.png";
+    j["basis"] = basis_ref(*e).url;   // the source frames of encoding=weights, for this version
     send_json(res, 200, dump(j));
 }
 

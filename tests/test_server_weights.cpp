@@ -258,6 +258,7 @@ TEST_CASE("weights: the basis resource: exact and stored frames, ETag, Cache-Con
     const std::string V = fx.flag->version();
     const std::string path = "/v1/textures/flag/basis";
 
+    CHECK(json_of(c.Get("/v1/textures/flag"))["basis"] == path + "?version=" + V);
     auto stored = read_stream(c, path);
     REQUIRE(stored.status == 200);
     const json h = stored.hello();
@@ -316,6 +317,22 @@ TEST_CASE("weights: the basis resource: exact and stored frames, ETag, Cache-Con
     httplib::Headers auth = {{"Authorization", "Bearer " + kToken}};
     REQUIRE(c.Delete("/v1/textures/flag", auth)->status == 200);
     check_error(c.Get(path + "?version=" + V), 404);
+}
+
+// Issue 12: a weights frame is O(1) terms, so a weights stream should never synthesize. Not met
+// yet: Player::next() computes every synthesized frame through the MorphCache whatever the
+// encoding; a terms-only player mode is core work (w-core / the integrator). [!mayfail] until then.
+TEST_CASE("weights: a weights stream computes no morph frames", "[!mayfail]") {
+    Fixture fx;
+    Motexd d(fx.lib);
+    auto c = d.client();
+    auto w = read_stream(c, "/v1/textures/flag/frames?n=600&seed=7&encoding=weights");
+    REQUIRE(w.status == 200);
+    size_t synthesized = 0;
+    for (auto* m : w.frames()) synthesized += m->frame_header().synthesized() ? 1 : 0;
+    REQUIRE(synthesized > 0);
+    CHECK(d.metric("motexd_morph_cache_misses_total") == 0);
+    CHECK(d.metric("motexd_morph_cache_entries") == 0);
 }
 
 TEST_CASE("weights: bad encodings and the texture list") {
