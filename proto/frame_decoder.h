@@ -18,6 +18,7 @@
 #include "core/grid_codec.h"
 #include "proto/hello.h"
 #include "proto/stream.h"
+#include "proto/weights.h"
 
 namespace motex::proto {
 

@@ -14,7 +14,6 @@
 #pragma once
 #include <cstdint>
 #include <algorithm>
-#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <optional>
@@ -59,7 +58,8 @@ inline constexpr uint32_t kFlagOnDemand = 1u << 2;
 inline constexpr uint32_t kFlagGridKey = 1u << 3;
 inline constexpr uint32_t kFlagGridDelta = 1u << 4;
 // Weights encoding (`encoding=weights`): the payload is the frame's terms, a weighted sum of at
-// most 4 source frames of the basis (GET /v1/textures/{id}/basis), not positions.
+// most 4 source frames of the basis (GET /v1/textures/{id}/basis), not positions
+// (proto/weights.h).
 inline constexpr uint32_t kFlagWeights = 1u << 5;
 
 // Frame encodings a client can ask for (query parameter `encoding`).
@@ -149,70 +149,6 @@ struct FrameHeader {
     bool operator==(const FrameHeader&) const = default;
 };
 
-// ---- weights payload (encoding=weights) ---------------------------------------------------
-//   u8 count (1..4), u8[3] reserved 0, count x {u32 source_frame, f32 weight}
-
-struct WeightTerm {
-    uint32_t frame = 0;   // source frame (basis frame)
-    float weight = 0;
-    bool operator==(const WeightTerm&) const = default;
-};
-struct WeightTerms {
-    static constexpr int kMax = 4;
-    WeightTerm term[kMax]{};
-    uint8_t count = 0;
-    const WeightTerm* begin() const { return term; }
-    const WeightTerm* end() const { return term + count; }
-    bool operator==(const WeightTerms& o) const {
-        if (count != o.count) return false;
-        for (int i = 0; i < count; ++i)
-            if (!(term[i] == o.term[i])) return false;
-        return true;
-    }
-};
-inline constexpr size_t kWeightsHeaderSize = 4;
-inline constexpr size_t kWeightTermSize = 8;
-inline constexpr size_t kMaxWeightsPayload = kWeightsHeaderSize + WeightTerms::kMax * kWeightTermSize;   // 36
-
-inline size_t weights_payload_size(const WeightTerms& t) { return kWeightsHeaderSize + t.count * kWeightTermSize; }
-
-// Writes the payload (weights_payload_size(t) bytes, at most kMaxWeightsPayload); returns its size.
-inline size_t write_weights_payload(uint8_t* out, const WeightTerms& t) {
-    if (t.count < 1 || t.count > WeightTerms::kMax) throw StreamError("motex stream: a weights frame has 1..4 terms");
-    out[0] = t.count;
-    out[1] = out[2] = out[3] = 0;
-    for (int i = 0; i < t.count; ++i) {
-        uint8_t* p = out + kWeightsHeaderSize + size_t(i) * kWeightTermSize;
-        uint32_t bits;
-        std::memcpy(&bits, &t.term[i].weight, 4);
-        le::put32(p, t.term[i].frame);
-        le::put32(p + 4, bits);
-    }
-    return weights_payload_size(t);
-}
-
-// The FRAME payload after the 28-byte header. Throws StreamError if its length does not match
-// its count, the count is not 1..4 or a weight is not finite.
-inline WeightTerms parse_weights(std::span<const uint8_t> payload) {
-    if (payload.size() < kWeightsHeaderSize) throw StreamError("motex stream: weights payload shorter than 4 bytes");
-    WeightTerms t;
-    const uint8_t n = payload[0];
-    if (n < 1 || n > WeightTerms::kMax)
-        throw StreamError("motex stream: weights payload has " + std::to_string(n) + " terms (1..4)");
-    if (payload.size() != kWeightsHeaderSize + n * kWeightTermSize)
-        throw StreamError("motex stream: weights payload of " + std::to_string(payload.size()) + " bytes for " +
-                          std::to_string(n) + " terms");
-    t.count = n;
-    for (int i = 0; i < n; ++i) {
-        const uint8_t* p = payload.data() + kWeightsHeaderSize + size_t(i) * kWeightTermSize;
-        t.term[i].frame = le::get32(p);
-        const uint32_t bits = le::get32(p + 4);
-        std::memcpy(&t.term[i].weight, &bits, 4);
-        if (!std::isfinite(t.term[i].weight)) throw StreamError("motex stream: weights payload has a non-finite weight");
-    }
-    return t;
-}
-
 // ---- encoding -----------------------------------------------------------------------------
 
 template <class Buf>
@@ -290,16 +226,6 @@ inline void append_frame(Buf& buf, const FrameHeader& h, std::span<const uint8_t
     detail::append_bytes(buf, draco.data(), draco.size());
 }
 
-// A FRAME whose payload is the frame's terms (sets kFlagWeights).
-template <ByteBuffer Buf>
-inline void append_weights_frame(Buf& buf, FrameHeader h, const WeightTerms& t) {
-    h.flags |= kFlagWeights;
-    uint8_t payload[kMaxWeightsPayload];
-    const size_t n = write_weights_payload(payload, t);
-    write_frame_prefix(detail::grow(buf, kFramePrefixSize), h, n);
-    detail::append_bytes(buf, payload, n);
-}
-
 template <ByteBuffer Buf>
 inline void append_cursor(Buf& buf, uint64_t next_index, std::string_view cursor) {
     uint8_t* p = detail::grow(buf, kHeaderSize + 8);
@@ -363,8 +289,6 @@ struct Message {
         if (payload.size() < kFrameHeaderSize) throw StreamError("motex stream: FRAME payload shorter than 28 bytes");
         return std::span<const uint8_t>(payload).subspan(kFrameHeaderSize);
     }
-    // FRAME with kFlagWeights: its terms (StreamError if malformed).
-    WeightTerms weights() const { return parse_weights(draco()); }
     // CURSOR.
     uint64_t cursor_next_index() const {
         if (!is(MsgType::Cursor) || payload.size() < 8) throw StreamError("motex stream: CURSOR payload shorter than 8 bytes");

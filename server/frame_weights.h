@@ -4,7 +4,7 @@
 #include <cstdint>
 
 #include "core/player.h"
-#include "proto/stream.h"
+#include "proto/weights.h"
 
 namespace motex::server {
 

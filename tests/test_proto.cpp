@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "proto/stream.h"
+#include "proto/weights.h"
 
 using namespace motex::proto;
 

@@ -136,7 +136,7 @@ TEST_CASE("weights: frames weighed on the exact basis are the pc2 frames, and th
         CHECK((a.flags | proto::kFlagWeights) == b.flags);
         CHECK(a.transition_from == b.transition_from);
         CHECK(a.step == b.step);
-        if (wf[i]->weights().count > 1) ++multi;
+        if (proto::parse_weights(wf[i]->draco()).count > 1) ++multi;
     }
     CHECK(multi > 0);   // the walk went through synthesized frames
 
@@ -186,7 +186,7 @@ TEST_CASE("weights: the shared clips weigh to their pc2 frames within 1e-6 of th
         auto weighed = decode_weights(c, w, dec);
         float largest = 0;
         for (auto* m : w.frames())
-            for (const auto& t : m->weights()) largest = std::max(largest, std::fabs(t.weight));
+            for (const auto& t : proto::parse_weights(m->draco())) largest = std::max(largest, std::fabs(t.weight));
         INFO("largest |weight| " << largest);
         const double e = max_diff(weighed, pc2_frames(c, q + "&format=pc2", tex->vertex_count()));
         INFO("weights vs pc2: " << e / diag << " of the diagonal");
