@@ -57,10 +57,31 @@ inline constexpr uint32_t kFlagOnDemand = 1u << 2;
 // their difference from the previous FRAME of this stream (GRID_DELTA); HELLO carries the grid.
 inline constexpr uint32_t kFlagGridKey = 1u << 3;
 inline constexpr uint32_t kFlagGridDelta = 1u << 4;
+// Weights encoding (`encoding=weights`): the payload is the frame's terms, a weighted sum of at
+// most 4 source frames of the basis (GET /v1/textures/{id}/basis), not positions
+// (proto/weights.h).
+inline constexpr uint32_t kFlagWeights = 1u << 5;
 
 // Frame encodings a client can ask for (query parameter `encoding`).
 inline constexpr const char* kEncodingDraco = "draco";   // absolute float positions (default)
 inline constexpr const char* kEncodingDelta = "delta";   // key frame, then grid deltas
+inline constexpr const char* kEncodingWeights = "weights";   // <= 4 (source frame, weight) terms
+
+enum class FrameEncoding : uint8_t { Draco, Delta, Weights };
+inline const char* to_string(FrameEncoding e) {
+    switch (e) {
+        case FrameEncoding::Draco: return kEncodingDraco;
+        case FrameEncoding::Delta: return kEncodingDelta;
+        case FrameEncoding::Weights: return kEncodingWeights;
+    }
+    return kEncodingDraco;
+}
+inline std::optional<FrameEncoding> parse_encoding(std::string_view s) {
+    if (s == kEncodingDraco) return FrameEncoding::Draco;
+    if (s == kEncodingDelta) return FrameEncoding::Delta;
+    if (s == kEncodingWeights) return FrameEncoding::Weights;
+    return std::nullopt;
+}
 
 // END reasons.
 inline constexpr const char* kEndComplete = "complete";
@@ -103,6 +124,7 @@ struct FrameHeader {
     bool on_demand() const { return flags & kFlagOnDemand; }
     bool grid_key() const { return flags & kFlagGridKey; }
     bool grid_delta() const { return flags & kFlagGridDelta; }
+    bool weights() const { return flags & kFlagWeights; }
 
     void write(uint8_t* out) const {   // exactly kFrameHeaderSize bytes
         le::put64(out + 0, index);

@@ -25,8 +25,9 @@ const PlayedFrame& Session::next() {
     return player_->next();
 }
 
-Cursor Session::start_stream(bool delta_frames) {
+Cursor Session::start_stream(bool delta_frames, bool frame_data) {
     std::lock_guard lock(mutex_);
+    player_->set_frame_data(frame_data);
     player_->set_delta_frames(delta_frames);
     return player_->cursor();
 }

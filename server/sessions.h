@@ -57,7 +57,8 @@ public:
     // The next frame; it stays valid until the next call. Only the claim holder calls it.
     const PlayedFrame& next();
     // Sets the encoding for the frames that follow; returns the cursor they start at.
-    Cursor start_stream(bool delta_frames);
+    // delta_frames: fill grid keys/deltas; frame_data false: terms only (encoding=weights).
+    Cursor start_stream(bool delta_frames, bool frame_data = true);
     void request_transition(uint32_t to);     // UsageError from Player when `to` cannot be reached
 
 private:

@@ -129,15 +129,17 @@ const PlayedFrame& Player::next() {
     if (state_.step > 0) {
         // A synthesized frame of the active transition.
         const Transition& t = state_.transition;
-        const MorphFrames& m = morph(t, delta_frames_);
-        const size_t per = size_t(tex.vertex_count()) * 3;
-        out_.positions = m.positions.data() + (state_.step - 1) * per;
-        // The same terms synthesize() summed into these positions (O(1): a few multiplies).
+        // The same terms synthesize() summed into the positions (O(1): a few multiplies).
         out_.terms = terms_of(tex.frame_count(), t, state_.step);
-        out_.encoded = m.encoded[state_.step - 1];
-        if (delta_frames_) {
-            out_.grid_key = m.grid()->keys[state_.step - 1];
-            if (!first_) out_.grid_delta = m.grid()->deltas[state_.step - 1];
+        if (frame_data_) {
+            const MorphFrames& m = morph(t, delta_frames_);
+            const size_t per = size_t(tex.vertex_count()) * 3;
+            out_.positions = m.positions.data() + (state_.step - 1) * per;
+            out_.encoded = m.encoded[state_.step - 1];
+            if (delta_frames_) {
+                out_.grid_key = m.grid()->keys[state_.step - 1];
+                if (!first_) out_.grid_delta = m.grid()->deltas[state_.step - 1];
+            }
         }
         first_ = false;
         out_.transition = t;

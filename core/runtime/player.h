@@ -50,6 +50,13 @@ public:
     // Fill PlayedFrame's grid_key / grid_delta (textures with a grid; off by default, so that the
     // MorphCache computes delta frames only for transitions a delta stream plays).
     void set_delta_frames(bool on) { delta_frames_ = on && texture_->has_grid(); }
+    // Terms only (encoding=weights): synthesized frames get their terms but no positions,
+    // Draco or delta buffers, so the MorphCache never computes a transition for this player.
+    // Source frames keep their (mmapped, free) data. Turning it off also turns delta frames off.
+    void set_frame_data(bool on) {
+        frame_data_ = on;
+        if (!on) delta_frames_ = false;
+    }
 
 private:
     void decide_after(uint32_t frame);
@@ -63,6 +70,7 @@ private:
     PlayedFrame out_;
     bool first_ = true;   // no frame returned yet: no delta for the next one
     bool delta_frames_ = false;
+    bool frame_data_ = true;
 };
 
 // Plans an on-demand transition the way Player does (for tests and the daemon).
