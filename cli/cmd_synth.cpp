@@ -1,18 +1,109 @@
 // motex synth FILE.mtex --frames N --seed S -o OUT (.pc2, .glb, or a folder of OBJ frames)
+//
+// .glb: the texture's source frames as morph targets and the output as a weights animation
+// (core/io/gltf_weights_writer.h), so its size grows with the clip, not with N.
+// --loop: the output ends on a transition into its own first frame (below).
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <deque>
+#include <filesystem>
 
 #include "cli/commands.h"
+#include "core/error.h"
+#include "core/io/gltf_weights_writer.h"
 #include "core/io/load_animation.h"
+#include "core/io/terms_of_interim.h"   // INTERIM: core/frame_terms.h once w-core's terms_of lands
+#include "core/playback_params.h"
 #include "core/player.h"
 
 namespace motex::cli {
+
+namespace {
+
+// The played frame's terms. (Until the player fills PlayedFrame::terms everywhere, derive them
+// from its transition and step, as core/frame_terms.h specifies.)
+FrameTerms terms_of_played(const PlayedFrame& p, uint32_t frame_count) {
+    if (p.terms.count > 0) return p.terms;
+    if (p.source_frame != kNoFrame) return FrameTerms::source(p.source_frame);
+    return terms_of(frame_count, p.transition, p.step);
+}
+
+// The frames written: terms always (GLB), positions when the output needs them.
+struct Output {
+    uint32_t frame_count = 0;
+    size_t per = 0;
+    bool positions_needed = false;
+    std::vector<FrameTerms> terms;
+    std::vector<uint32_t> source;   // source frame or kNoFrame, per output frame
+    std::vector<float> positions;
+
+    void put(size_t k, const PlayedFrame& p) {
+        if (terms.size() <= k) terms.resize(k + 1), source.resize(k + 1);
+        terms[k] = terms_of_played(p, frame_count);
+        source[k] = p.source_frame;
+        if (positions_needed) {
+            if (positions.size() < (k + 1) * per) positions.resize((k + 1) * per);
+            std::memcpy(positions.data() + k * per, p.positions, per * sizeof(float));
+        }
+    }
+    void resize(size_t n) {
+        terms.resize(n), source.resize(n);
+        if (positions_needed) positions.resize(n * per);
+    }
+};
+
+// --loop. Output frame 0 is source frame s0. A loop point is a source frame o[i] of the walk
+// near the end (latest first): there an on-demand transition to s0 is requested, planned as Player
+// plans it. Playing it replaces the frames after o[i], so the frame after the last output frame is
+// s0 = output frame 0, reached the way playback reaches an on-demand landing (the returned
+// cursor plays it next). The planner picks the shortest length that fits, so landings cluster:
+// the loop point whose landing is nearest to N wins (exactly N when one lands there) and the
+// output has that many frames (said on stderr when it is not N).
+Cursor close_loop(const std::shared_ptr<const MotionTexture>& tex, const std::shared_ptr<MorphCache>& cache,
+                  const std::deque<std::pair<size_t, Cursor>>& before, Output& out, size_t n) {
+    if (out.source[0] == kNoFrame)
+        throw UsageError("--loop: the output starts inside a transition (a --cursor mid-transition); start at a source frame");
+    const uint32_t s0 = out.source[0];
+    if (!tex->playable(s0)) throw UsageError("--loop: the first frame is not playable, nothing can land on it");
+    const size_t max_steps = playback_params(*tex).limits.max_steps;   // on-demand plans are no longer
+    struct Point { size_t i = 0, land = 0; } best;
+    const auto miss = [&](size_t l) { return l > n ? l - n : n - l; };
+    for (auto it = before.rbegin(); it != before.rend(); ++it) {
+        const size_t i = it->first;
+        if (best.land != 0 && (best.land == n || i + max_steps + miss(best.land) < n)) break;   // none nearer
+        if (i == 0 || out.source[i] == kNoFrame) continue;
+        const size_t land = i + plan_on_demand(*tex, out.source[i], s0).steps;
+        if (best.land == 0 || miss(land) < miss(best.land)) best = {i, land};
+    }
+    if (best.land == 0) throw UsageError("--loop needs at least 2 output frames");
+    const Cursor at = std::find_if(before.begin(), before.end(), [&](const auto& c) { return c.first == best.i; })->second;
+    Player p(tex, cache, at);
+    out.resize(best.land);
+    p.request_transition(s0);
+    for (size_t k = best.i; k < best.land; ++k) out.put(k, p.next());
+    if (Player(tex, cache, p.cursor()).next().source_frame != s0)
+        throw std::logic_error("--loop: the transition did not land on the first frame");
+    if (best.land != n)
+        std::fprintf(stderr, "motex synth --loop: %zu frames (no transition into frame 0 ends at exactly %zu)\n", best.land, n);
+    return p.cursor();
+}
+
+bool is_glb(const std::string& path) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    return ext == ".glb";
+}
+
+}  // namespace
 
 void add_synth(CLI::App& app) {
     struct Opts {
         std::string file, output, seed = "0", cursor;
         uint64_t frames = 0;
-        bool print_cursor = false;
+        bool print_cursor = false, loop = false, no_normals = false;
     };
     auto o = std::make_shared<Opts>();
     auto* cmd = app.add_subcommand("synth", "Synthesize N frames of new animation");
@@ -20,25 +111,49 @@ void add_synth(CLI::App& app) {
     cmd->add_option("-n,--frames", o->frames, "frames to synthesize")->required()->check(CLI::Range(1, 10000000));
     cmd->add_option("--seed", o->seed, "random seed (same seed, same frames)")->capture_default_str();
     cmd->add_option("--cursor", o->cursor, "resume from a cursor instead of starting fresh");
-    cmd->add_option("-o,--output", o->output, "x.pc2, x.glb, or a folder for OBJ frames")->required();
+    cmd->add_option("-o,--output", o->output, "x.pc2, x.glb (morph targets + weights animation), or a folder for OBJ frames")->required();
     cmd->add_flag("--print-cursor", o->print_cursor, "print the cursor that continues after the last frame");
+    cmd->add_flag("--loop", o->loop,
+                  "end on a transition into the first frame, so the output can repeat (the frame after the last is the first)");
+    cmd->add_flag("--no-normals", o->no_normals, ".glb: leave out vertex normals (about half the size; viewers shade flat)");
     cmd->callback([o] {
         auto tex = MotionTexture::open(o->file);
         auto cache = std::make_shared<MorphCache>();
         std::unique_ptr<Player> player =
             o->cursor.empty() ? std::make_unique<Player>(tex, cache, parse_seed(o->seed, "--seed"))
                               : std::make_unique<Player>(tex, cache, decode_cursor(o->cursor));
-        MeshSequence out;
-        out.name = tex->name();
-        out.fps = tex->fps();
-        out.vertex_count = tex->vertex_count();
-        out.frame_count = uint32_t(o->frames);
-        out.triangles.assign(tex->triangles().begin(), tex->triangles().end());
-        out.positions.resize(size_t(o->frames) * out.floats_per_frame());
-        for (uint64_t i = 0; i < o->frames; ++i)
-            std::memcpy(out.frame(uint32_t(i)), player->next().positions, out.floats_per_frame() * sizeof(float));
-        save_animation(out, o->output);
-        if (o->print_cursor) std::printf("%s\n", encode_cursor(player->cursor()).c_str());
+        const bool glb = is_glb(o->output);
+        const size_t n = size_t(o->frames);
+        Output out;
+        out.frame_count = tex->frame_count();
+        out.per = size_t(tex->vertex_count()) * 3;
+        out.positions_needed = !glb;
+        out.terms.reserve(n), out.source.reserve(n);
+        if (!glb) out.positions.reserve(n * out.per);
+        // --loop may replace the last frames from a request point: keep the cursors before them.
+        const size_t window = size_t(playback_params(*tex).limits.max_steps) + 1;
+        std::deque<std::pair<size_t, Cursor>> before;
+        for (size_t i = 0; i < n; ++i) {
+            if (o->loop && i + window >= n) before.emplace_back(i, player->cursor());
+            out.put(i, player->next());
+        }
+        const Cursor end = o->loop ? close_loop(tex, cache, before, out, n) : player->cursor();
+
+        if (glb) {
+            GlbOptions options;
+            options.normals = !o->no_normals;
+            write_weights_glb(o->output, *tex, out.terms, options);
+        } else {
+            MeshSequence seq;
+            seq.name = tex->name();
+            seq.fps = tex->fps();
+            seq.vertex_count = tex->vertex_count();
+            seq.frame_count = uint32_t(out.terms.size());
+            seq.triangles.assign(tex->triangles().begin(), tex->triangles().end());
+            seq.positions = std::move(out.positions);
+            save_animation(seq, o->output);
+        }
+        if (o->print_cursor) std::printf("%s\n", encode_cursor(end).c_str());
     });
 }
 

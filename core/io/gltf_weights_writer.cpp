@@ -1,0 +1,258 @@
+#include "core/io/gltf_weights_writer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <nlohmann/json.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace motex {
+
+namespace {
+
+constexpr int kFloat = 5126, kUnsignedShort = 5123, kUnsignedInt = 5125;
+constexpr int kArrayBuffer = 34962, kElementArrayBuffer = 34963;
+
+// The BIN chunk and the JSON describing its views and accessors, built together.
+struct Bin {
+    std::vector<uint8_t> bytes;
+    nlohmann::json views = nlohmann::json::array();
+    nlohmann::json accessors = nlohmann::json::array();
+
+    // A view of `size` bytes at a 4-aligned offset (every accessor's component fits it).
+    int view(const void* data, size_t size, int target = 0, int stride = 0) {
+        bytes.resize((bytes.size() + 3) / 4 * 4, 0);
+        nlohmann::json v = {{"buffer", 0}, {"byteOffset", bytes.size()}, {"byteLength", size}};
+        if (target) v["target"] = target;
+        if (stride) v["byteStride"] = stride;
+        const auto* p = static_cast<const uint8_t*>(data);
+        bytes.insert(bytes.end(), p, p + size);
+        views.push_back(std::move(v));
+        return int(views.size()) - 1;
+    }
+    int accessor(nlohmann::json a) {
+        accessors.push_back(std::move(a));
+        return int(accessors.size()) - 1;
+    }
+    int accessor(int view, size_t offset, int component, size_t count, const char* type) {
+        return accessor({{"bufferView", view}, {"byteOffset", offset}, {"componentType", component},
+                         {"count", count}, {"type", type}});
+    }
+};
+
+// Per-axis bounds of xyz triples (glTF requires them on every POSITION accessor, targets too).
+void set_bounds(nlohmann::json& accessor, const float* xyz, size_t vertices) {
+    float lo[3], hi[3];
+    for (int k = 0; k < 3; ++k) lo[k] = hi[k] = xyz[k];
+    for (size_t v = 0; v < vertices; ++v)
+        for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], xyz[3 * v + k]), hi[k] = std::max(hi[k], xyz[3 * v + k]);
+    accessor["min"] = {lo[0], lo[1], lo[2]};
+    accessor["max"] = {hi[0], hi[1], hi[2]};
+}
+
+// Smooth vertex normals of one frame: area-weighted face normals, unit length. A vertex with
+// none (unreferenced, or only degenerate faces) takes `fallback`'s, or +z without one.
+void vertex_normals(const float* p, size_t vertices, std::span<const uint32_t> tris, const float* fallback, float* out) {
+    std::vector<double> acc(vertices * 3, 0.0);
+    for (size_t t = 0; t + 2 < tris.size(); t += 3) {
+        const float *a = p + 3 * size_t(tris[t]), *b = p + 3 * size_t(tris[t + 1]), *c = p + 3 * size_t(tris[t + 2]);
+        const double e1[3] = {double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]};
+        const double e2[3] = {double(c[0]) - a[0], double(c[1]) - a[1], double(c[2]) - a[2]};
+        const double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+        for (int j = 0; j < 3; ++j)
+            for (int k = 0; k < 3; ++k) acc[3 * size_t(tris[t + size_t(j)]) + size_t(k)] += n[k];
+    }
+    for (size_t v = 0; v < vertices; ++v) {
+        const double* n = &acc[3 * v];
+        const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        if (len > 0 && std::isfinite(len)) {
+            for (int k = 0; k < 3; ++k) out[3 * v + size_t(k)] = float(n[k] / len);
+        } else if (fallback) {
+            std::memcpy(out + 3 * v, fallback + 3 * v, 12);
+        } else {
+            out[3 * v] = 0, out[3 * v + 1] = 0, out[3 * v + 2] = 1;
+        }
+    }
+}
+
+void check_terms(std::span<const FrameTerms> frames, uint32_t basis_frames) {
+    for (size_t k = 0; k < frames.size(); ++k) {
+        const FrameTerms& t = frames[k];
+        auto bad = [&](const std::string& why) {
+            return UsageError("GLB output frame " + std::to_string(k) + ": " + why);
+        };
+        if (t.count < 1 || t.count > FrameTerms::kMax) throw bad("has " + std::to_string(t.count) + " terms (1..4)");
+        for (int i = 0; i < t.count; ++i) {
+            const FrameTerm& x = t.term[size_t(i)];
+            if (x.frame >= basis_frames) throw bad("source frame " + std::to_string(x.frame) + " is out of range");
+            if (i > 0 && x.frame <= t.term[size_t(i) - 1].frame) throw bad("source frames are not distinct and ascending");
+            if (!std::isfinite(x.weight)) throw bad("weight is not finite");
+        }
+    }
+}
+
+void append_u32(std::vector<uint8_t>& out, uint32_t v) {
+    for (int i = 0; i < 4; ++i) out.push_back(uint8_t(v >> (8 * i)));
+}
+
+std::vector<uint8_t> glb_container(const nlohmann::json& gltf, const std::vector<uint8_t>& bin) {
+    std::string json = gltf.dump();
+    json.resize((json.size() + 3) / 4 * 4, ' ');   // chunks are 4-aligned; JSON pads with spaces
+    const size_t bin_size = (bin.size() + 3) / 4 * 4;
+    const uint64_t total = 12 + 8 + uint64_t(json.size()) + 8 + bin_size;
+    if (total > 0xFFFFFFFFu) throw UsageError("GLB would be " + std::to_string(total) + " bytes, over glTF's 4 GiB");
+    std::vector<uint8_t> out;
+    out.reserve(size_t(total));
+    append_u32(out, 0x46546C67);   // "glTF"
+    append_u32(out, 2);
+    append_u32(out, uint32_t(total));
+    append_u32(out, uint32_t(json.size()));
+    append_u32(out, 0x4E4F534A);   // "JSON"
+    out.insert(out.end(), json.begin(), json.end());
+    append_u32(out, uint32_t(bin_size));
+    append_u32(out, 0x004E4942);   // "BIN\0"
+    out.insert(out.end(), bin.begin(), bin.end());
+    out.resize(size_t(total), 0);
+    return out;
+}
+
+}  // namespace
+
+std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTerms> frames, const GlbOptions& options) {
+    const uint32_t F = basis.frame_count;
+    const size_t V = basis.vertex_count, per = V * 3;
+    const std::string name = options.name.empty() ? basis.name : options.name;
+    const float fps = options.fps > 0 ? options.fps : basis.fps;
+    if (frames.empty()) throw UsageError("a GLB needs at least one output frame");
+    if (basis.triangles.empty()) throw UsageError("a GLB needs faces: " + name + " has none");
+    if (F < 1 || V < 1) throw UsageError("a GLB needs frames and vertices: " + name + " has none");
+    if (F > kMaxGlbSourceFrames)
+        throw UsageError(name + " has " + std::to_string(F) + " source frames: a GLB of it would need " +
+                         std::to_string(F - 1) + " morph targets, over the " + std::to_string(kMaxGlbSourceFrames) +
+                         " source frames three.js can draw (one WebGL2 texture layer per target)");
+    if (!(fps > 0) || !std::isfinite(fps)) throw UsageError("GLB fps must be a positive number");
+    check_terms(frames, F);
+    const size_t targets = F - 1;
+    Bin b;
+
+    // Topology: u16 indices when every vertex fits.
+    int indices;
+    if (V <= 0xFFFF) {
+        std::vector<uint16_t> idx(basis.triangles.begin(), basis.triangles.end());
+        indices = b.accessor(b.view(idx.data(), idx.size() * 2, kElementArrayBuffer), 0, kUnsignedShort, idx.size(), "SCALAR");
+    } else {
+        indices = b.accessor(b.view(basis.triangles.data(), basis.triangles.size() * 4, kElementArrayBuffer), 0,
+                             kUnsignedInt, basis.triangles.size(), "SCALAR");
+    }
+    const float* p0 = basis.positions;
+    nlohmann::json pos = {{"bufferView", b.view(p0, per * 4, kArrayBuffer)}, {"componentType", kFloat}, {"count", V}, {"type", "VEC3"}};
+    set_bounds(pos, p0, V);
+    nlohmann::json attributes = {{"POSITION", b.accessor(pos)}};
+
+    std::vector<float> n0;
+    if (options.normals) {
+        n0.resize(per);
+        vertex_normals(p0, V, basis.triangles, nullptr, n0.data());
+        attributes["NORMAL"] = b.accessor(b.view(n0.data(), per * 4, kArrayBuffer), 0, kFloat, V, "VEC3");
+    }
+    nlohmann::json primitive = {{"attributes", attributes}, {"indices", indices}, {"mode", 4}};
+    nlohmann::json mesh = {{"name", name}};
+    nlohmann::json gltf = {{"asset", {{"version", "2.0"}, {"generator", "motex"}}},
+                           {"scene", 0},
+                           {"scenes", {{{"nodes", {0}}}}},
+                           {"nodes", {{{"mesh", 0}, {"name", name}}}}};
+    gltf["asset"]["extras"]["motex"] = {{"base_frame", 0}, {"source_frames", F}, {"output_frames", frames.size()}};
+    if (!basis.version.empty()) gltf["asset"]["extras"]["motex"]["texture_version"] = basis.version;
+
+    if (targets > 0) {
+        // Target t moves frame 0 onto frame t + 1; one view per attribute holds every target.
+        std::vector<float> d(targets * per);
+        for (size_t t = 0; t < targets; ++t)
+            for (size_t i = 0; i < per; ++i) d[t * per + i] = basis.positions[(t + 1) * per + i] - p0[i];
+        const int dview = b.view(d.data(), d.size() * 4, kArrayBuffer, 12);
+        std::vector<nlohmann::json> moved(targets);
+        for (size_t t = 0; t < targets; ++t) {
+            moved[t] = {{"bufferView", dview}, {"byteOffset", t * per * 4}, {"componentType", kFloat}, {"count", V}, {"type", "VEC3"}};
+            set_bounds(moved[t], d.data() + t * per, V);
+        }
+        int nview = -1;
+        if (options.normals) {
+            std::vector<float> n(per);
+            for (size_t t = 0; t < targets; ++t) {
+                vertex_normals(basis.positions + (t + 1) * per, V, basis.triangles, n0.data(), n.data());
+                for (size_t i = 0; i < per; ++i) d[t * per + i] = n[i] - n0[i];   // positions are in the BIN already
+            }
+            nview = b.view(d.data(), d.size() * 4, kArrayBuffer, 12);
+        }
+        nlohmann::json list = nlohmann::json::array(), names = nlohmann::json::array();
+        for (size_t t = 0; t < targets; ++t) {
+            nlohmann::json target = {{"POSITION", b.accessor(std::move(moved[t]))}};
+            if (nview >= 0) target["NORMAL"] = b.accessor(nview, t * per * 4, kFloat, V, "VEC3");
+            list.push_back(std::move(target));
+            names.push_back("frame_" + std::to_string(t + 1));
+        }
+        primitive["targets"] = std::move(list);
+        mesh["weights"] = std::vector<float>(targets, 0.0f);
+        mesh["extras"] = {{"targetNames", std::move(names)}};
+
+        // Keys: frame k at k / fps; its terms on frames > 0 are its non-zero target weights.
+        std::vector<float> times(frames.size());
+        for (size_t k = 0; k < frames.size(); ++k) times[k] = float(double(k) / double(fps));
+        nlohmann::json in = {{"bufferView", b.view(times.data(), times.size() * 4)}, {"componentType", kFloat},
+                             {"count", times.size()}, {"type", "SCALAR"}, {"min", {times.front()}}, {"max", {times.back()}}};
+        const int input = b.accessor(in);
+        const size_t values = frames.size() * targets;
+        int output;
+        if (options.sparse_weights) {
+            std::vector<uint32_t> at;
+            std::vector<float> w;
+            for (size_t k = 0; k < frames.size(); ++k)
+                for (const FrameTerm& x : frames[k])
+                    if (x.frame > 0 && x.weight != 0) at.push_back(uint32_t(k * targets + x.frame - 1)), w.push_back(x.weight);
+            if (values > 0xFFFFFFFFu) throw UsageError("GLB weights: too many keys x targets for u32 sparse indices");
+            nlohmann::json out = {{"componentType", kFloat}, {"count", values}, {"type", "SCALAR"}};
+            if (!at.empty()) {   // none: an accessor without a view is all zeros
+                out["sparse"] = {{"count", at.size()},
+                                 {"indices", {{"bufferView", b.view(at.data(), at.size() * 4)}, {"componentType", kUnsignedInt}}},
+                                 {"values", {{"bufferView", b.view(w.data(), w.size() * 4)}}}};
+            }
+            output = b.accessor(out);
+        } else {
+            std::vector<float> w(values, 0.0f);
+            for (size_t k = 0; k < frames.size(); ++k)
+                for (const FrameTerm& x : frames[k])
+                    if (x.frame > 0) w[k * targets + x.frame - 1] = x.weight;
+            output = b.accessor(b.view(w.data(), w.size() * 4), 0, kFloat, values, "SCALAR");
+        }
+        gltf["animations"] = {{{"name", "frames"},
+                               {"channels", {{{"sampler", 0}, {"target", {{"node", 0}, {"path", "weights"}}}}}},
+                               {"samplers", {{{"input", input}, {"interpolation", "LINEAR"}, {"output", output}}}}}};
+    }
+    mesh["primitives"] = nlohmann::json::array({primitive});
+    gltf["meshes"] = nlohmann::json::array({mesh});
+    gltf["accessors"] = b.accessors;
+    gltf["bufferViews"] = b.views;
+    gltf["buffers"] = {{{"byteLength", (b.bytes.size() + 3) / 4 * 4}}};
+    return glb_container(gltf, b.bytes);
+}
+
+std::vector<uint8_t> weights_glb(const MotionTexture& tex, std::span<const FrameTerms> frames, const GlbOptions& options) {
+    GlbBasis basis;
+    basis.positions = tex.positions().data();
+    basis.frame_count = tex.frame_count();
+    basis.vertex_count = tex.vertex_count();
+    basis.triangles = tex.triangles();
+    basis.name = tex.name();
+    basis.fps = tex.fps();
+    basis.version = tex.version();
+    return weights_glb(basis, frames, options);
+}
+
+void write_weights_glb(const std::string& path, const MotionTexture& tex, std::span<const FrameTerms> frames,
+                       const GlbOptions& options) {
+    write_file_atomic(path, weights_glb(tex, frames, options));
+}
+
+}  // namespace motex

@@ -1,0 +1,61 @@
+// GLB export that scales with the clip, not with the output (issue 12): the source frames (the
+// basis) are morph targets, the output is an animation of their weights.
+//
+//   mesh:      POSITION = source frame 0 (the base), indices = the topology (u16 when it fits);
+//              morph target t = source frame t + 1, as POSITION displacement p[t+1] - p[0]
+//              (and NORMAL displacement, below); every source frame but the base has a target,
+//              none is skipped, so target index = source frame - 1 always. mesh.weights all 0,
+//              mesh.extras.targetNames "frame_1" ... (three.js' morphTargetDictionary).
+//   animation: one weights channel, LINEAR, key k at float(k) / fps = output frame k; key k's
+//              weights are frame k's terms (core/frame_terms.h) without the base frame's (implicit:
+//              the weights sum to 1, so frame = p[0] + sum w_f (p[f] - p[0])). At most 4 non-zero
+//              weights per key; the output accessor is sparse (only those) unless told dense.
+//   normals:   the .mtex stores positions only, so smooth vertex normals (area-weighted face
+//              normals) are computed per source frame: NORMAL = frame 0's, targets hold the
+//              differences. A blend of normals is not exactly the blended shape's normal (three.js
+//              renormalizes); GlbOptions::normals = false leaves them out (about half the size; three.js
+//              then shades flat, from the morphed positions).
+// Not carried: UVs and materials (the .mtex has none).
+#pragma once
+#include <cstddef>   // before core/frame_terms.h, which uses size_t without including it
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/frame_terms.h"
+#include "core/mesh_sequence.h"
+#include "core/motion_texture.h"
+
+namespace motex {
+
+// three.js (r15x+) keeps morph targets in one WebGL2 texture array: 2,048 layers on common GPUs
+// (past that it draws nothing, silently). A basis larger than this is refused, not written.
+inline constexpr uint32_t kMaxGlbSourceFrames = 2048;
+
+struct GlbOptions {
+    std::string name;             // mesh and node name ("": the texture's or sequence's)
+    float fps = 0;                // key k at k / fps (0: the texture's or sequence's)
+    bool normals = true;          // NORMAL on the base and in every target
+    bool sparse_weights = true;   // weights output as a sparse accessor (false: dense keys x targets)
+};
+
+// A basis: frame_count frames of vertex_count xyz floats, frame-major, and its faces.
+struct GlbBasis {
+    const float* positions = nullptr;
+    uint32_t frame_count = 0, vertex_count = 0;
+    std::span<const uint32_t> triangles;
+    std::string name;
+    float fps = 30;
+    std::string version;          // written to asset.extras.motex ("" : none)
+};
+
+// One key per element of `frames`. Throws UsageError for: no frames, no faces, more than
+// kMaxGlbSourceFrames source frames, terms that are not 1..4 distinct ascending frames of the
+// basis with finite weights, a file over 4 GiB.
+std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTerms> frames, const GlbOptions& options = {});
+std::vector<uint8_t> weights_glb(const MotionTexture& tex, std::span<const FrameTerms> frames, const GlbOptions& options = {});
+void write_weights_glb(const std::string& path, const MotionTexture& tex, std::span<const FrameTerms> frames,
+                       const GlbOptions& options = {});
+
+}  // namespace motex
