@@ -1,0 +1,132 @@
+// bench_glb: GLB size and three.js GLTFLoader parse time (under Node, no browser) of
+// `motex synth -o x.glb` output, for 300 / 2,000 / 20,000 played frames (seed 1).
+//
+//   bench_glb [DATA_DIR]     (default: $MOTEX_SHARED_DATA, else ../shared/data next to the
+//                             source tree; pdance is skipped when absent)
+//
+// Clips: the demo flag and, when present, pdance. Columns:
+//   per-frame targets: the writer before issue 12 (one morph target per output frame, dense STEP
+//                      weights; only while it exists, and only written up to 2,000 frames: at
+//                      20,000 its size is computed, the file would not fit in memory 4 times over);
+//   weights:           core/io/gltf_weights_writer.h (source frames as targets, sparse LINEAR
+//                      weights), with normals (the default) and without; and the dense-weights size.
+// Parse: median of 3 GLTFLoader.parse calls in one Node process (tests/node/three_glb.mjs; needs
+// `npm ci` in tests/node). Reading the file is not counted.
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "core/build.h"
+#include "core/demo.h"
+#include "core/io/gltf_morph.h"
+#include "core/io/gltf_weights_writer.h"
+#include "core/io/load_animation.h"
+#include "core/io/terms_of_interim.h"   // INTERIM: core/frame_terms.h once w-core's terms_of lands
+#include "core/motion_texture.h"
+#include "core/mtex_file.h"
+#include "core/player.h"
+
+namespace fs = std::filesystem;
+using namespace motex;
+
+namespace {
+
+// The source tree (tests/node): $MOTEX_SOURCE_DIR, else where this file was compiled from.
+const fs::path kSource = std::getenv("MOTEX_SOURCE_DIR") ? fs::path(std::getenv("MOTEX_SOURCE_DIR"))
+                                                          : fs::path(__FILE__).parent_path().parent_path();
+
+std::string mb(double bytes) {
+    char s[32];
+    std::snprintf(s, sizeof s, "%.2f MB", bytes / 1e6);
+    return s;
+}
+
+// Writes `bytes` and parses it with three.js under Node: median parse ms, or "n/a".
+std::string three_parse(const std::vector<uint8_t>& bytes, const fs::path& tmp) {
+    const fs::path f = tmp / "bench.glb";
+    std::ofstream(f, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    const std::string cmd = "node --max-old-space-size=8192 '" + (kSource / "tests/node/three_glb.mjs").string() + "' '" +
+                            f.string() + "' --repeat 3 2>&1";
+    std::string out;
+    if (FILE* p = popen(cmd.c_str(), "r")) {
+        char buf[4096];
+        while (size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+        if (pclose(p) != 0) return "failed";
+    }
+    try {
+        const auto j = nlohmann::json::parse(out.substr(0, out.find('\n')));
+        char s[32];
+        std::snprintf(s, sizeof s, "%.0f ms", double(j["parse_ms"]));
+        return s;
+    } catch (...) {
+        return "n/a";
+    }
+}
+
+// Size of the old per-frame-target GLB without building it (its layout: u32 indices, base,
+// N - 1 targets, N times, N x (N - 1) dense weights, plus about 120 bytes of JSON per target).
+double old_size(uint64_t n, uint64_t v, uint64_t tris) {
+    return double(tris * 4 + v * 12 * n + n * 4 + n * (n - 1) * 4 + 120 * n);
+}
+
+void bench_clip(const std::string& label, const MeshSequence& seq, const fs::path& tmp) {
+    auto tex = MotionTexture::from_bytes(serialize_mtex(build_texture(seq, BuildParams{})), seq.name);
+    std::printf("\n#### %s: %u source frames x %u vertices\n\n", label.c_str(), tex->frame_count(), tex->vertex_count());
+    std::printf("| frames | per-frame targets (before) | parse | weights + normals | parse | weights, no normals | parse | dense weights + normals |\n");
+    std::printf("|---|---|---|---|---|---|---|---|\n");
+    for (uint32_t n : {300u, 2000u, 20000u}) {
+        auto cache = std::make_shared<MorphCache>();
+        Player player(tex, cache, 1);
+        std::vector<FrameTerms> terms;
+        const bool old_written = n <= 2000;
+        MeshSequence out;
+        out.name = seq.name, out.fps = tex->fps(), out.vertex_count = tex->vertex_count(), out.frame_count = n;
+        out.triangles.assign(tex->triangles().begin(), tex->triangles().end());
+        if (old_written) out.positions.resize(size_t(n) * out.floats_per_frame());
+        for (uint32_t i = 0; i < n; ++i) {
+            const PlayedFrame& p = player.next();
+            terms.push_back(p.terms.count ? p.terms
+                            : p.source_frame != kNoFrame ? FrameTerms::source(p.source_frame)
+                                                         : terms_of(tex->frame_count(), p.transition, p.step));
+            if (old_written) std::copy_n(p.positions, out.floats_per_frame(), out.frame(i));
+        }
+        std::string before = mb(old_size(n, tex->vertex_count(), tex->triangles().size())) + " (not written)", before_parse = "-";
+        if (old_written) {
+            const std::vector<uint8_t> old = glb_bytes(out);
+            before = mb(double(old.size()));
+            before_parse = three_parse(old, tmp);
+        }
+        out = MeshSequence();
+        GlbOptions no_normals, dense;
+        no_normals.normals = false;
+        dense.sparse_weights = false;
+        const auto with = weights_glb(*tex, terms), without = weights_glb(*tex, terms, no_normals);
+        const size_t dense_size = weights_glb(*tex, terms, dense).size();
+        std::printf("| %u | %s | %s | %s | %s | %s | %s | %s |\n", n, before.c_str(), before_parse.c_str(), mb(double(with.size())).c_str(),
+                    three_parse(with, tmp).c_str(), mb(double(without.size())).c_str(), three_parse(without, tmp).c_str(),
+                    mb(double(dense_size)).c_str());
+        std::fflush(stdout);
+    }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    fs::path data = argc > 1 ? fs::path(argv[1])
+                    : std::getenv("MOTEX_SHARED_DATA") ? fs::path(std::getenv("MOTEX_SHARED_DATA"))
+                                                       : kSource / ".." / "shared" / "data";
+    const fs::path tmp = fs::temp_directory_path() / ("bench_glb_" + std::to_string(::getpid()));
+    fs::create_directories(tmp);
+    std::printf("## GLB export: `build/bench/bench_glb`\n");
+    bench_clip("demo flag", make_demo("flag"), tmp);
+    if (fs::exists(data / "pdance")) bench_clip("pdance", load_animation((data / "pdance").string(), LoadOptions{}), tmp);
+    else std::printf("\n(pdance skipped: %s not found)\n", (data / "pdance").string().c_str());
+    fs::remove_all(tmp);
+}
