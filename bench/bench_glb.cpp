@@ -6,8 +6,9 @@
 //
 // Clips: the demo flag and, when present, pdance. Columns:
 //   per-frame targets: the writer before issue 12 (one morph target per output frame, dense STEP
-//                      weights; only while it exists, and only written up to 2,000 frames: at
-//                      20,000 its size is computed, the file would not fit in memory 4 times over);
+//                      weights), removed since: its size as computed from its layout. Its measured
+//                      sizes and parse times (BENCHMARKS.md) come from this bench at commit 8740e72,
+//                      which still had it (written up to 2,000 frames).
 //   weights:           core/io/gltf_weights_writer.h (source frames as targets, sparse LINEAR
 //                      weights), with normals (the default) and without; and the dense-weights size.
 // Parse: median of 3 GLTFLoader.parse calls in one Node process (tests/node/three_glb.mjs; needs
@@ -25,7 +26,6 @@
 
 #include "core/build.h"
 #include "core/demo.h"
-#include "core/io/gltf_morph.h"
 #include "core/io/gltf_weights_writer.h"
 #include "core/io/load_animation.h"
 #include "core/io/terms_of_interim.h"   // INTERIM: core/frame_terms.h once w-core's terms_of lands
@@ -85,25 +85,13 @@ void bench_clip(const std::string& label, const MeshSequence& seq, const fs::pat
         auto cache = std::make_shared<MorphCache>();
         Player player(tex, cache, 1);
         std::vector<FrameTerms> terms;
-        const bool old_written = n <= 2000;
-        MeshSequence out;
-        out.name = seq.name, out.fps = tex->fps(), out.vertex_count = tex->vertex_count(), out.frame_count = n;
-        out.triangles.assign(tex->triangles().begin(), tex->triangles().end());
-        if (old_written) out.positions.resize(size_t(n) * out.floats_per_frame());
         for (uint32_t i = 0; i < n; ++i) {
             const PlayedFrame& p = player.next();
             terms.push_back(p.terms.count ? p.terms
                             : p.source_frame != kNoFrame ? FrameTerms::source(p.source_frame)
                                                          : terms_of(tex->frame_count(), p.transition, p.step));
-            if (old_written) std::copy_n(p.positions, out.floats_per_frame(), out.frame(i));
         }
-        std::string before = mb(old_size(n, tex->vertex_count(), tex->triangles().size())) + " (not written)", before_parse = "-";
-        if (old_written) {
-            const std::vector<uint8_t> old = glb_bytes(out);
-            before = mb(double(old.size()));
-            before_parse = three_parse(old, tmp);
-        }
-        out = MeshSequence();
+        const std::string before = "~" + mb(old_size(n, tex->vertex_count(), tex->triangles().size())), before_parse = "-";
         GlbOptions no_normals, dense;
         no_normals.normals = false;
         dense.sparse_weights = false;

@@ -441,7 +441,7 @@ TEST_CASE("GLB written by write_glb plays back the frames", "[io][gltf]") {
     CHECK(g["asset"]["version"] == "2.0");
     CHECK(g["asset"]["generator"] == "motex");
     CHECK(g["meshes"][0]["primitives"][0]["targets"].size() == 19);
-    CHECK(g["animations"][0]["samplers"][0]["interpolation"] == "STEP");
+    CHECK(g["animations"][0]["samplers"][0]["interpolation"] == "LINEAR");   // core/io/gltf_weights_writer.h
     CHECK(u32(20 + json_len) == g["buffers"][0]["byteLength"]);
 
     write_glb(seq, (tmp / "small.glb").string());

@@ -19,7 +19,6 @@
 #include "core/error.h"
 #include "core/io/gltf_files.h"
 #include "core/io/load_limits.h"
-#include "core/atomic_file.h"
 
 // libdraco.so exports its own, older tinygltf under the same symbol names and precedes
 // libtinygltf.so in the link, so calls into the shared library land in draco's copy, which
@@ -327,7 +326,7 @@ MorphSource load_morph_source(std::span<const uint8_t> bytes, const std::string&
     else if (sampler->interpolation == "STEP") track.kind = WeightTrack::Kind::Step;
     else if (sampler->interpolation == "CUBICSPLINE") track.kind = WeightTrack::Kind::Cubic;
     else throw InputError(file, sampler_where, "unknown interpolation " + sampler->interpolation);
-    // Keys: at most one per output frame and target (what write_glb writes) plus slack.
+    // Keys: at most one per output frame and target plus slack.
     const uint64_t max_keys = limits.max_frames * 4 + limits.max_vertices;
     track.times = read_accessor<float>(m, sampler->input, 1, file, max_keys);
     track.values = read_accessor<float>(m, sampler->output, 1, file,
@@ -369,50 +368,6 @@ MeshSequence sample(const MorphSource& src, const std::vector<double>& times, fl
     return seq;
 }
 
-// ---------------------------------------------------------------- writing
-
-constexpr int kFloat = TINYGLTF_COMPONENT_TYPE_FLOAT;
-constexpr int kUnsignedInt = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
-
-// The BIN chunk and the JSON describing its views and accessors, built together.
-struct GlbBuilder {
-    std::vector<uint8_t> bin;
-    nlohmann::json views = nlohmann::json::array();
-    nlohmann::json accessors = nlohmann::json::array();
-
-    // Appends a buffer view of `bytes` (4-aligned, as every element here is 4 bytes). Returns its index.
-    int add_view(const void* data, size_t bytes, int target = 0, int stride = 0) {
-        nlohmann::json v = {{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", bytes}};
-        if (target) v["target"] = target;
-        if (stride) v["byteStride"] = stride;
-        bin.insert(bin.end(), static_cast<const uint8_t*>(data), static_cast<const uint8_t*>(data) + bytes);
-        views.push_back(v);
-        return int(views.size()) - 1;
-    }
-
-    int add_accessor(int view, size_t byte_offset, int component_type, size_t count, const char* type,
-                     nlohmann::json min = nullptr, nlohmann::json max = nullptr) {
-        nlohmann::json a = {{"bufferView", view}, {"byteOffset", byte_offset}, {"componentType", component_type},
-                            {"count", count}, {"type", type}};
-        if (!min.is_null()) a["min"] = std::move(min), a["max"] = std::move(max);
-        accessors.push_back(a);
-        return int(accessors.size()) - 1;
-    }
-};
-
-// Per-axis bounds of xyz triples, as JSON arrays (glTF requires them on POSITION accessors).
-std::pair<nlohmann::json, nlohmann::json> vec3_bounds(const float* xyz, size_t vertices) {
-    float lo[3], hi[3];
-    for (int k = 0; k < 3; ++k) lo[k] = hi[k] = xyz[k];
-    for (size_t v = 0; v < vertices; ++v)
-        for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], xyz[3 * v + k]), hi[k] = std::max(hi[k], xyz[3 * v + k]);
-    return {{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}};
-}
-
-void append_u32(std::vector<uint8_t>& out, uint32_t v) {
-    for (int i = 0; i < 4; ++i) out.push_back(uint8_t(v >> (8 * i)));
-}
-
 }  // namespace
 
 MeshSequence read_gltf_morph_bytes(std::span<const uint8_t> bytes, const std::string& name, const std::string& folder,
@@ -446,77 +401,6 @@ MeshSequence read_gltf_morph(const std::string& path, const std::vector<double>&
     const std::vector<uint8_t> bytes = read_file_bytes(path);
     const auto folder = std::filesystem::path(path).parent_path();
     return sample(load_morph_source(bytes, path, folder.empty() ? "." : folder.string(), limits), times, fps);
-}
-
-std::vector<uint8_t> glb_bytes(const MeshSequence& seq) {
-    if (seq.triangles.empty()) throw UsageError("a GLB needs faces: " + seq.name + " has none");
-    const size_t vertices = seq.vertex_count, targets = seq.frame_count - 1;
-    GlbBuilder b;
-
-    const int indices_view = b.add_view(seq.triangles.data(), seq.triangles.size() * 4, 34963);   // ELEMENT_ARRAY_BUFFER
-    const int indices = b.add_accessor(indices_view, 0, kUnsignedInt, seq.triangles.size(), "SCALAR");
-    auto [lo, hi] = vec3_bounds(seq.frame(0), vertices);
-    const int base_view = b.add_view(seq.frame(0), vertices * 12, 34962);   // ARRAY_BUFFER
-    const int position = b.add_accessor(base_view, 0, kFloat, vertices, "VEC3", lo, hi);
-
-    nlohmann::json primitive = {{"attributes", {{"POSITION", position}}}, {"indices", indices}, {"mode", 4}};
-    nlohmann::json mesh = {{"name", seq.name}};
-    nlohmann::json gltf = {{"asset", {{"version", "2.0"}, {"generator", "motex"}}},
-                           {"scene", 0},
-                           {"scenes", {{{"nodes", {0}}}}},
-                           {"nodes", {{{"mesh", 0}, {"name", seq.name}}}}};
-    if (targets > 0) {
-        // Target k - 1 moves frame 0 onto frame k. One view holds them all, hence the explicit stride.
-        std::vector<float> deltas(targets * vertices * 3);
-        for (size_t t = 0; t < targets; ++t)
-            for (size_t i = 0; i < vertices * 3; ++i)
-                deltas[t * vertices * 3 + i] = seq.frame(uint32_t(t + 1))[i] - seq.frame(0)[i];
-        const int deltas_view = b.add_view(deltas.data(), deltas.size() * 4, 34962, 12);
-        nlohmann::json target_list = nlohmann::json::array();
-        for (size_t t = 0; t < targets; ++t) {
-            auto [tlo, thi] = vec3_bounds(deltas.data() + t * vertices * 3, vertices);
-            target_list.push_back({{"POSITION", b.add_accessor(deltas_view, t * vertices * 12, kFloat, vertices, "VEC3", tlo, thi)}});
-        }
-        primitive["targets"] = target_list;
-        mesh["weights"] = std::vector<float>(targets, 0.0f);
-
-        // Key k at k / fps sets target k - 1 to 1 and every other to 0 (frame 0: all zero).
-        std::vector<float> times(seq.frame_count), weights(seq.frame_count * targets, 0.0f);
-        for (uint32_t k = 0; k < seq.frame_count; ++k) times[k] = float(k) / seq.fps;
-        for (size_t k = 1; k < seq.frame_count; ++k) weights[k * targets + (k - 1)] = 1.0f;
-        const int input = b.add_accessor(b.add_view(times.data(), times.size() * 4), 0, kFloat, times.size(), "SCALAR",
-                                         {times.front()}, {times.back()});
-        const int output = b.add_accessor(b.add_view(weights.data(), weights.size() * 4), 0, kFloat, weights.size(), "SCALAR");
-        gltf["animations"] = {{{"name", "frames"},
-                               {"channels", {{{"sampler", 0}, {"target", {{"node", 0}, {"path", "weights"}}}}}},
-                               {"samplers", {{{"input", input}, {"interpolation", "STEP"}, {"output", output}}}}}};
-    }
-    mesh["primitives"] = nlohmann::json::array({primitive});
-    gltf["meshes"] = nlohmann::json::array({mesh});
-    gltf["accessors"] = b.accessors;
-    gltf["bufferViews"] = b.views;
-    gltf["buffers"] = {{{"byteLength", b.bin.size()}}};
-
-    std::string json = gltf.dump();
-    json.resize((json.size() + 3) / 4 * 4, ' ');   // chunks are 4-aligned; JSON pads with spaces
-    const uint64_t total = 12 + 8 + json.size() + 8 + b.bin.size();
-    if (total > 0xFFFFFFFFu) throw UsageError("sequence too large for a GLB (over 4 GiB)");
-    std::vector<uint8_t> out;
-    out.reserve(total);
-    append_u32(out, 0x46546C67);   // "glTF"
-    append_u32(out, 2);
-    append_u32(out, uint32_t(total));
-    append_u32(out, uint32_t(json.size()));
-    append_u32(out, 0x4E4F534A);   // "JSON"
-    out.insert(out.end(), json.begin(), json.end());
-    append_u32(out, uint32_t(b.bin.size()));
-    append_u32(out, 0x004E4942);   // "BIN\0"
-    out.insert(out.end(), b.bin.begin(), b.bin.end());
-    return out;
-}
-
-void write_glb(const MeshSequence& seq, const std::string& path) {
-    write_file_atomic(path, glb_bytes(seq));
 }
 
 }  // namespace motex

@@ -1,11 +1,13 @@
 // glTF 2.0 morph-target animation (.gltf / .glb): the first mesh with morph targets and an
 // animation of its node's weights, sampled at `fps`, with the node's world transform applied.
+// Writing GLB: core/io/gltf_weights_writer.h (included here for write_glb / glb_bytes).
 #pragma once
 #include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "core/io/gltf_weights_writer.h"
 #include "core/io/load_limits.h"
 #include "core/mesh_sequence.h"
 
@@ -28,12 +30,5 @@ MeshSequence read_gltf_morph_bytes(std::span<const uint8_t> bytes, const std::st
                                    float fps = 30.0f, const LoadLimits& limits = {});
 // Same, sampled at the given times (seconds); `fps` is stored in the result.
 MeshSequence read_gltf_morph(const std::string& path, const std::vector<double>& times, float fps);
-
-// Writes a GLB that plays the sequence: one mesh, one morph target per frame, and an
-// animation that steps the weights (STEP interpolation) at seq.fps. Passes glTF-Validator.
-// The weights output holds frames x (frames - 1) floats (4 MB at 1000 frames): glTF has no
-// sparser way to say "target k only". Throws UsageError for a sequence without faces.
-void write_glb(const MeshSequence& seq, const std::string& path);
-std::vector<uint8_t> glb_bytes(const MeshSequence& seq);
 
 }  // namespace motex

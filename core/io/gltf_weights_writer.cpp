@@ -255,4 +255,21 @@ void write_weights_glb(const std::string& path, const MotionTexture& tex, std::s
     write_file_atomic(path, weights_glb(tex, frames, options));
 }
 
+std::vector<uint8_t> glb_bytes(const MeshSequence& seq, const GlbOptions& options) {
+    GlbBasis basis;
+    basis.positions = seq.positions.data();
+    basis.frame_count = seq.frame_count;
+    basis.vertex_count = seq.vertex_count;
+    basis.triangles = seq.triangles;
+    basis.name = seq.name;
+    basis.fps = seq.fps;
+    std::vector<FrameTerms> frames(seq.frame_count);
+    for (uint32_t k = 0; k < seq.frame_count; ++k) frames[k] = FrameTerms::source(k);
+    return weights_glb(basis, frames, options);
+}
+
+void write_glb(const MeshSequence& seq, const std::string& path, const GlbOptions& options) {
+    write_file_atomic(path, glb_bytes(seq, options));
+}
+
 }  // namespace motex

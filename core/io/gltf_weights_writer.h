@@ -58,4 +58,9 @@ std::vector<uint8_t> weights_glb(const MotionTexture& tex, std::span<const Frame
 void write_weights_glb(const std::string& path, const MotionTexture& tex, std::span<const FrameTerms> frames,
                        const GlbOptions& options = {});
 
+// A plain sequence (no basis known): its own frames are the basis and key k plays frame k
+// (one target per frame, so at most kMaxGlbSourceFrames frames). What save_animation writes.
+std::vector<uint8_t> glb_bytes(const MeshSequence& seq, const GlbOptions& options = {});
+void write_glb(const MeshSequence& seq, const std::string& path, const GlbOptions& options = {});
+
 }  // namespace motex
