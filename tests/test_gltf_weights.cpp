@@ -10,6 +10,9 @@
 #include "core/error.h"
 #include "core/io/gltf_morph.h"
 #include "core/io/gltf_weights_writer.h"
+#include "core/io/load_animation.h"
+#include "core/io/terms_of_interim.h"   // INTERIM: core/frame_terms.h once w-core's terms_of lands
+#include "core/player.h"
 #include "core/mesh_sequence.h"
 #include "core/motion_texture.h"
 #include "tests/test_support.h"
@@ -294,4 +297,31 @@ TEST_CASE("weights_glb: sparse and dense weights decode to the same frames; a bl
         d = std::max(d, float(std::fabs(sa.frame(10)[i] - want)));
     }
     CHECK(d <= 4 * tolerance);
+}
+
+TEST_CASE("weights GLB of shared clips: every played frame read back equals the player's", "[gltf_weights][shared]") {
+    for (const char* clip : {"pdance", "horse-gallop"}) {
+        INFO(clip);
+        const auto dir = test::shared_data(clip);
+        if (!dir) continue;   // the demos above run regardless; absent shared data is only a WARN here
+        auto tex = test::build_in_memory(load_animation(dir->string(), LoadOptions{}));
+        Player player(tex, std::make_shared<MorphCache>(), 5);
+        const size_t n = 600, per = size_t(tex->vertex_count()) * 3;
+        std::vector<FrameTerms> terms;
+        std::vector<float> played(n * per);
+        for (size_t k = 0; k < n; ++k) {
+            const PlayedFrame& p = player.next();
+            terms.push_back(p.terms.count ? p.terms
+                            : p.source_frame != kNoFrame ? FrameTerms::source(p.source_frame)
+                                                         : terms_of(tex->frame_count(), p.transition, p.step));
+            std::memcpy(played.data() + k * per, p.positions, per * sizeof(float));
+        }
+        test::TempDir tmp("glb-weights-shared");
+        write_weights_glb((tmp / "x.glb").string(), *tex, terms);
+        const MeshSequence back = read_gltf_morph((tmp / "x.glb").string(), tex->fps());
+        REQUIRE(back.frame_count == n);
+        float worst = 0;
+        for (size_t i = 0; i < n * per; ++i) worst = std::max(worst, std::fabs(back.positions[i] - played[i]));
+        CHECK(worst <= 1e-6f * diagonal_of(*tex));
+    }
 }
