@@ -89,7 +89,7 @@ void add_options(CLI::App& app, Config& c) {
     app.add_option("--max-sessions-per-client", c.max_sessions_per_client,
                    "Max live sessions per client address (0: no limit)")
         ->envname("MOTEXD_MAX_SESSIONS_PER_CLIENT")->capture_default_str();
-    app.add_option("--max-glb-bytes", c.max_glb_bytes, "Max vertex-position bytes of a frames?format=glb answer")
+    app.add_option("--max-glb-bytes", c.max_glb_bytes, "Max bytes of a frames?format=glb answer (source frames as morph targets + weights per frame)")
         ->envname("MOTEXD_MAX_GLB_BYTES")->check(CLI::PositiveNumber)->capture_default_str();
 }
 

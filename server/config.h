@@ -58,8 +58,8 @@ struct Config {
                                             // closed after 1 s (0: threads / 2)
     size_t max_ranges = 16;                 // range-specs in one Range header (more: ignored, 200)
     size_t max_sessions_per_client = 1000;  // live sessions per client address (0: no limit)
-    size_t max_glb_bytes = size_t(12) << 20;   // positions of a frames?format=glb answer (over: 413);
-                                               // the GLB writer holds ~4x this at its peak
+    size_t max_glb_bytes = size_t(16) << 20;   // estimated size of a frames?format=glb answer (over: 413);
+                                               // built in memory: a few times this at its peak
 };
 
 // Registers every option on `app` (with its MOTEXD_* environment variable).

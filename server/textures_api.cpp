@@ -5,7 +5,8 @@
 #include <nlohmann/json.hpp>
 
 #include "core/runtime/cursor.h"
-#include "core/io/gltf_morph.h"
+#include "core/format/error.h"
+#include "core/io/gltf_weights_writer.h"
 #include "server/api_common.h"
 #include "server/frames_export.h"
 #include "server/http_api.h"
@@ -91,13 +92,17 @@ void HttpApi::texture_export(const Request&, Response& res, const std::string& f
                              std::shared_ptr<Player> player, int64_t n) {
     auto tex = e->texture;
     const Cursor start = player->cursor();
-    const uint64_t position_bytes = uint64_t(tex->vertex_count()) * 12 * uint64_t(n);
-    if (format == "glb" && position_bytes > d_.config.max_glb_bytes)
+    // A glb holds the source frames once (positions and normals: 24 bytes per vertex each) and
+    // <= 4 sparse weights per output frame (8 bytes each, plus key time and index): bound that.
+    const uint64_t glb_estimate = uint64_t(tex->frame_count()) * tex->vertex_count() * 24 +
+                                  uint64_t(tex->triangles().size()) * 4 + uint64_t(n) * 52;
+    if (format == "glb" && glb_estimate > d_.config.max_glb_bytes)
         throw ApiError(413, "too_large",
-                       "a glb of " + std::to_string(n) + " frames would hold " + std::to_string(position_bytes) +
-                           " bytes of positions, over --max-glb-bytes " + std::to_string(d_.config.max_glb_bytes) +
+                       "a glb of " + std::to_string(n) + " frames would be about " + std::to_string(glb_estimate) +
+                           " bytes, over --max-glb-bytes " + std::to_string(d_.config.max_glb_bytes) +
                            ": ask for fewer frames, or format=pc2 or stream",
                        "n");
+    player->set_frame_data(false);   // the measuring pass needs only the end cursor
     auto slot = acquire_stream_slot();
     // The end cursor goes in the headers: play once to find it (no copies), then the body
     // plays again from the start as it is written.
@@ -107,20 +112,20 @@ void HttpApi::texture_export(const Request&, Response& res, const std::string& f
     res.set_header("Content-Disposition", "attachment; filename=\"" + e->id + "." + format + "\"");
     if (format == "pc2")
         return set_pc2_body(res, tex, d_.morph_cache, start, uint32_t(n), d_.config.max_ranges, d_.writers, slot);
-    // glb: built in memory, bounded by --max-glb-bytes.
-    MeshSequence seq;
-    seq.vertex_count = tex->vertex_count();
-    seq.frame_count = uint32_t(n);
-    seq.fps = tex->fps();
-    seq.name = e->id;
-    seq.triangles.assign(tex->triangles().begin(), tex->triangles().end());
-    const size_t per = size_t(tex->vertex_count()) * 3;
-    seq.positions.resize(per * size_t(n));
+    // glb: the source frames as morph targets and the played frames as a weights animation
+    // (core/io/gltf_weights_writer.h), built in memory, bounded by --max-glb-bytes.
+    std::vector<FrameTerms> terms(static_cast<size_t>(n));
     Player replay(tex, d_.morph_cache, start);
-    for (int64_t i = 0; i < n; ++i)
-        std::memcpy(seq.positions.data() + per * size_t(i), replay.next().positions, per * sizeof(float));
-    auto bytes = std::make_shared<const std::vector<uint8_t>>(glb_bytes(seq));
-    seq = MeshSequence();
+    replay.set_frame_data(false);   // terms only: no morph synthesis
+    for (auto& t : terms) t = replay.next().terms;
+    GlbOptions options;
+    options.name = e->id;
+    std::shared_ptr<const std::vector<uint8_t>> bytes;
+    try {
+        bytes = std::make_shared<const std::vector<uint8_t>>(weights_glb(*tex, terms, options));
+    } catch (const UsageError& err) {   // e.g. more source frames than three.js can draw as targets
+        throw ApiError(422, "unsupported", std::string("format=glb: ") + err.what() + " (use format=pc2 or stream)", "format");
+    }
     set_ranged_body(res, bytes->size(), "model/gltf-binary",
                     [bytes, slot](uint64_t off, uint64_t len, httplib::DataSink& sink) {
                         return sink.write(reinterpret_cast<const char*>(bytes->data() + off), size_t(len));
