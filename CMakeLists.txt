@@ -48,7 +48,12 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
-add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+add_compile_options(-Wall -Wextra)
+# CI builds its clang configurations (CMakePresets.json: debug-asan, tsan) with warnings as errors.
+option(MOTEX_WERROR "Treat compiler warnings as errors" OFF)
+if(MOTEX_WERROR)
+  add_compile_options(-Werror)
+endif()
 
 add_subdirectory(core)
 add_subdirectory(proto)

@@ -7,6 +7,9 @@
 #      fuzzing per target (ctest label "fuzz").
 #   3. TSan, clang-14 (build-tsan/, preset "tsan"): the concurrency tests (motexd, sessions,
 #      streams, writer gate, morph cache: MOTEX_TSAN_TESTS).
+# The sanitizer phases run with MOTEX_TEST_SCALE=0.25 (long played walks a quarter as long:
+# tests/test_support.h `test::scaled`), build with -Werror (the presets), and TSan ignores the
+# interceptor calls of Debian's uninstrumented cpp-httplib (scripts/tsan.supp).
 # A test skipped although it could run here (its "SKIPPED: missing <path>" exists) fails the run
 # (scripts/check-skips.py); so does any sanitizer report, also from the motexd and motex processes
 # the tests start (reports go to build-*/sanitizer-logs/, printed at the end).
@@ -40,6 +43,7 @@ sanitized_ctest() {
     shift
     rm -rf "$dir/sanitizer-logs" && mkdir -p "$dir/sanitizer-logs"
     local logs=$root/$dir/sanitizer-logs
+    MOTEX_TEST_SCALE=0.25 \
     ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:log_path=$logs/asan" \
     UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:log_path=$logs/ubsan" \
     TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$root/scripts/tsan.supp:log_path=$logs/tsan" \

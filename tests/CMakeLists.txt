@@ -1,6 +1,12 @@
 find_package(Catch2 REQUIRED)
 include(Catch)
 
+# MOTEX_WERROR covers the shipped code (core, proto, server, cli, fuzz); the tests are not yet
+# held to it (Catch2 macros under clang have not been swept).
+if(MOTEX_WERROR)
+  add_compile_options(-Wno-error)
+endif()
+
 # Tests find the source tree (scripts, tests/node's third-party checkers) through this.
 # One variable only: catch_discover_tests splits a list given to ENVIRONMENT.
 set(MOTEX_TEST_ENV "MOTEX_SOURCE_DIR=${PROJECT_SOURCE_DIR}")

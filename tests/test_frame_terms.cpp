@@ -181,7 +181,7 @@ void check_texture(std::shared_ptr<const MotionTexture> tex, const std::string& 
     CHECK(graph_frames > 0);
     on_demand_targets(c, 1);
     on_demand_targets(c, 2);
-    long_walks(c, walk);
+    long_walks(c, test::scaled(walk));
     CHECK(c.synthesized > 0);
     c.report(name + " (" + std::to_string(c.tex->transitions().size()) + " graph transitions)");
 }

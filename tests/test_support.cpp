@@ -4,6 +4,7 @@
 #include <array>
 #include <atomic>
 #include <cstdio>
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -75,6 +76,13 @@ RunResult run(const std::string& command) {
     while ((n = fread(buf.data(), 1, buf.size(), f)) > 0) out.append(buf.data(), n);
     int st = ::pclose(f);
     return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+int scaled(int n) {
+    const char* env = std::getenv("MOTEX_TEST_SCALE");
+    double f = env ? std::atof(env) : 1.0;
+    if (!(f > 0) || f > 1) f = 1.0;
+    return std::max(1, int(n * f));
 }
 
 std::string read_text(const fs::path& p) {

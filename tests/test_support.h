@@ -39,6 +39,10 @@ RunResult run(const std::string& command);
 
 std::string read_text(const std::filesystem::path& p);
 
+// Lengths of long checks (played walks, sweeps) scaled by MOTEX_TEST_SCALE (0 < scale <= 1,
+// default 1). CI's sanitizer phases set 0.25: the same code paths, fewer repetitions.
+int scaled(int n);
+
 }  // namespace motex::test
 
 #include <memory>
