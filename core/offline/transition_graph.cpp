@@ -5,6 +5,8 @@
 #include <functional>
 #include <map>
 
+#include "core/offline/walk_tuning.h"
+
 namespace motex {
 
 namespace {
@@ -13,200 +15,6 @@ struct Candidate {
     float cost;
     uint32_t from, match;
 };
-
-// Iterative Tarjan over frames with edges f -> f + 1 and the transitions.
-std::vector<int> strongly_connected_components(uint32_t n, const std::vector<std::vector<uint32_t>>& out) {
-    std::vector<int> index(n, -1), low(n, 0), comp(n, -1);
-    std::vector<uint8_t> on_stack(n, 0);
-    std::vector<uint32_t> stack;
-    int next_index = 0, next_comp = 0;
-    struct Frame { uint32_t v; size_t edge; };
-    std::vector<Frame> call;
-    for (uint32_t root = 0; root < n; ++root) {
-        if (index[root] >= 0) continue;
-        call.push_back({root, 0});
-        index[root] = low[root] = next_index++;
-        stack.push_back(root);
-        on_stack[root] = 1;
-        while (!call.empty()) {
-            Frame& fr = call.back();
-            if (fr.edge < out[fr.v].size()) {
-                uint32_t w = out[fr.v][fr.edge++];
-                if (index[w] < 0) {
-                    index[w] = low[w] = next_index++;
-                    stack.push_back(w);
-                    on_stack[w] = 1;
-                    call.push_back({w, 0});
-                } else if (on_stack[w]) {
-                    low[fr.v] = std::min(low[fr.v], index[w]);
-                }
-                continue;
-            }
-            uint32_t v = fr.v;
-            call.pop_back();
-            if (!call.empty()) low[call.back().v] = std::min(low[call.back().v], low[v]);
-            if (low[v] == index[v]) {
-                uint32_t w;
-                do {
-                    w = stack.back();
-                    stack.pop_back();
-                    on_stack[w] = 0;
-                    comp[w] = next_comp;
-                } while (w != v);
-                ++next_comp;
-            }
-        }
-    }
-    return comp;
-}
-
-}  // namespace
-
-void restrict_to_strongly_connected(uint32_t n, std::vector<Transition>& transitions, std::vector<uint8_t>& playable) {
-    std::vector<std::vector<uint32_t>> out(n);
-    for (uint32_t f = 0; f + 1 < n; ++f) out[f].push_back(f + 1);
-    for (const Transition& t : transitions) out[t.from].push_back(t.landing);
-    std::vector<int> comp = strongly_connected_components(n, out);
-    std::map<int, uint32_t> sizes;
-    for (int c : comp) ++sizes[c];
-    int best = comp.empty() ? 0 : comp[0];
-    for (auto [c, size] : sizes)
-        if (size > sizes[best]) best = c;
-    playable.assign(n, 0);
-    for (uint32_t f = 0; f < n; ++f) playable[f] = comp[f] == best && sizes[best] > 1;
-    std::erase_if(transitions, [&](const Transition& t) { return !playable[t.from] || !playable[t.landing]; });
-}
-
-void balance_weights(uint32_t n, std::vector<Transition>& ts, const std::vector<uint8_t>& playable,
-                     float leave_probability) {
-    if (ts.empty() || n < 2) return;
-    std::sort(ts.begin(), ts.end(), [](const Transition& a, const Transition& b) {
-        return a.from != b.from ? a.from < b.from : a.landing < b.landing;
-    });
-    std::vector<std::pair<size_t, size_t>> at(n, {0, 0});   // choices of each frame: [first, last)
-    for (size_t i = 0; i < ts.size();) {
-        size_t j = i;
-        while (j < ts.size() && ts[j].from == ts[i].from) ++j;
-        at[ts[i].from] = {i, j};
-        i = j;
-    }
-    std::vector<double> pi(n), next(n);
-    uint32_t count = 0;
-    for (uint32_t f = 0; f < n; ++f) count += playable[f];
-    if (count == 0) return;
-    for (int round = 0; round < 12; ++round) {
-        // Stationary distribution of the lazy chain (same fixed point, converges on loops too).
-        for (uint32_t f = 0; f < n; ++f) pi[f] = playable[f] ? 1.0 / count : 0.0;
-        for (int it = 0; it < 400; ++it) {
-            std::fill(next.begin(), next.end(), 0.0);
-            for (uint32_t f = 0; f < n; ++f) {
-                if (pi[f] == 0) continue;
-                next[f] += 0.5 * pi[f];
-                const double m = 0.5 * pi[f];
-                const auto [b, e] = at[f];
-                const bool dead_end = f + 1 >= n || !playable[f + 1];
-                const double leave = b == e ? 0.0 : dead_end ? 1.0 : leave_probability;
-                if (leave < 1.0) next[f + 1] += m * (1.0 - leave);
-                double total = 0;
-                for (size_t k = b; k < e; ++k) total += ts[k].weight;
-                for (size_t k = b; k < e; ++k) next[ts[k].landing] += m * leave * ts[k].weight / total;
-            }
-            pi.swap(next);
-        }
-        // Choices that land on rarely visited frames gain weight, within 20x of each other.
-        const double mean = 1.0 / count;
-        for (uint32_t f = 0; f < n; ++f) {
-            const auto [b, e] = at[f];
-            if (e - b < 2) continue;
-            double hi = 0;
-            for (size_t k = b; k < e; ++k) {
-                ts[k].weight = float(ts[k].weight * std::sqrt(mean / std::max(pi[ts[k].landing], 1e-12)));
-                hi = std::max<double>(hi, ts[k].weight);
-            }
-            for (size_t k = b; k < e; ++k) ts[k].weight = float(std::max<double>(ts[k].weight / hi, 0.05));
-        }
-    }
-}
-
-namespace {
-
-// Every playable frame should be seen about this often in a 2,000-frame walk (fewer: some
-// seeds miss it; the judge counts coverage per run).
-constexpr double kMinVisits = 5;
-
-float spacing_of(uint32_t n, const TransitionParams& params) {
-    return params.spacing > 0 ? params.spacing : std::max(2.0f, float(n) / 12.0f);
-}
-
-void tune_walk(uint32_t n, TransitionGraph& g, const TransitionParams& params) {
-    constexpr uint64_t kFrames = 2000;
-    constexpr int kRuns = 12;
-    // Loops play well as they are; one-shots need their way back, which is already synthesized.
-    const double target = g.loop ? 0.08 : 0.2;
-    const bool automatic = !(params.leave_probability > 0);
-    double leave = automatic ? 0.5 : params.leave_probability;
-    std::vector<Transition> initial = g.transitions;   // each balance starts from the cost weights
-    balance_weights(n, g.transitions, g.playable, float(leave));
-    g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns);
-    if (automatic) {
-        // The leave probability with the least synthesized share (the largest within the target)
-        // that keeps the walk random enough never to settle into a fixed period.
-        constexpr double kMinSurprise = 12;   // -ln P per 1,000 frames: a repeat is ~e^-12 likely
-        double best = leave;
-        WalkFigures best_walk = g.walk;
-        for (double p : {0.35, 0.25, 0.18, 0.12, 0.08, 0.05}) {
-            if (best_walk.synthesized_share <= target) break;
-            g.transitions = initial;
-            balance_weights(n, g.transitions, g.playable, float(p));
-            const WalkFigures w = simulate_walk(n, g.transitions, g.playable, p, kFrames, kRuns);
-            if (w.surprise < kMinSurprise && w.surprise < best_walk.surprise) continue;
-            if (w.synthesized_share <= target || w.synthesized_share < best_walk.synthesized_share - 0.005)
-                best = p, best_walk = w;
-        }
-        leave = best;
-        g.transitions = initial;
-        balance_weights(n, g.transitions, g.playable, float(leave));
-        g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns);
-    }
-    // Too few random decisions (few locations, one likely choice each), or simulated runs that
-    // settle into a fixed period: flatten the weights, then leave more often.
-    for (int round = 0; round < 5 && (g.walk.surprise < 12 || g.walk.periodic_runs > 0); ++round) {
-        if (round < 2) {
-            for (Transition& t : g.transitions) t.weight = std::pow(t.weight, 0.35f);
-        } else {
-            // Past 1/2 the leave decision itself is less random, and the frames just after
-            // each location are skipped more often (coverage).
-            leave = std::max(leave, std::min(0.5, leave + 0.15));
-        }
-        g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns);
-    }
-    // Attractors: a stretch of n/4 frames holding far more than its share of the walk loses
-    // weight on the choices that land in it (where a location has others), a few rounds.
-    const uint32_t window = std::max<uint32_t>(1, n / 4);
-    for (int round = 0; round < 8 && (g.walk.worst_stretch > 1.6 || g.walk.rarest_visits < kMinVisits); ++round) {
-        // Over-visited: choices landing in the hot stretch lose weight. Under-visited: choices
-        // landing shortly before the rarest frame gain it.
-        const bool hot = g.walk.worst_stretch > 1.6;
-        const uint32_t lo = hot ? g.walk.worst_start : uint32_t(std::max(0.0f, float(g.walk.rarest) - spacing_of(n, params)));
-        const uint32_t hi = hot ? lo + window : g.walk.rarest + 1;
-        const float factor = hot ? 0.4f : 2.5f;
-        bool changed = false;
-        for (size_t i = 0; i < g.transitions.size();) {
-            size_t j = i;
-            while (j < g.transitions.size() && g.transitions[j].from == g.transitions[i].from) ++j;
-            if (j - i >= 2)
-                for (size_t k = i; k < j; ++k)
-                    if (g.transitions[k].landing >= lo && g.transitions[k].landing < hi) {
-                        g.transitions[k].weight *= factor;
-                        changed = true;
-                    }
-            i = j;
-        }
-        if (!changed) break;
-        g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns);
-    }
-    g.leave_probability = float(leave);
-}
 
 }  // namespace
 
@@ -419,10 +227,10 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
     for (auto& [a, choices] : at)
         for (const Transition& t : choices) g.transitions.push_back(t);
     restrict_to_strongly_connected(n, g.transitions, g.playable);
-    tune_walk(n, g, params);
+    detail::tune_walk(n, g, params);
     // Frames the walk rarely reaches (e.g. a one-shot's opening, when no way back lands there)
     // get a transition into them from a frame it does reach, a few rounds.
-    for (int round = 0; round < 3 && g.walk.rarest_visits < kMinVisits; ++round) {
+    for (int round = 0; round < 3 && g.walk.rarest_visits < detail::kMinVisits; ++round) {
         const uint32_t r = g.walk.rarest;
         if (r + 1 >= n) break;
         std::vector<Candidate> froms;
@@ -445,7 +253,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
         }
         if (!added) break;
         restrict_to_strongly_connected(n, g.transitions, g.playable);
-        tune_walk(n, g, params);
+        detail::tune_walk(n, g, params);
     }
     // Too few locations for a random walk (it settles into a fixed period, or the likeliest
     // continuation is too likely): forward jumps set aside above are admitted at new locations,
@@ -470,7 +278,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
             return x.from != y.from ? x.from < y.from : x.landing < y.landing;
         });
         restrict_to_strongly_connected(n, g.transitions, g.playable);
-        tune_walk(n, g, params);
+        detail::tune_walk(n, g, params);
     }
     std::vector<uint32_t> locations;
     for (const Transition& t : g.transitions) locations.push_back(t.from);
