@@ -8,3 +8,7 @@ endforeach()
 if(TARGET motexd_lib AND TARGET bench_compression)
   target_link_libraries(bench_compression PRIVATE motexd_lib)
 endif()
+# Options parsed with CLI11, like the CLI and the daemon (issue 11).
+if(TARGET bench_load)
+  target_link_libraries(bench_load PRIVATE CLI11::CLI11)
+endif()

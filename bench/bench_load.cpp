@@ -3,8 +3,9 @@
 //   bench_load [--streams N] [--fps F] [--duration S] [--warmup S] [--client-threads T]
 //              [--url http://HOST:PORT] [--server-pid PID] [--texture ID] [--sweep [--sweep-list A,B,..]]
 //              [--motexd PATH] [--motex PATH] [--source DIR] [--p99-limit MS] [--encoding draco|delta|weights]
+//   (CLI11; --help lists them with their defaults)
 //
-// Without --url it starts its own motexd (next to this binary: ../server/motexd) on a loopback
+// Without --url it starts its own motexd (next to this binary: ../server/motexd; bench/motexd_process.h) on a loopback
 // ephemeral port, over a temp library holding `pdance` (built once from ../shared/data/pdance
 // with `motex build`, cached next to this binary) or, when that data is absent, the demo flag.
 // Its HTTP thread pool is sized for the streams (every motexd stream holds one thread).
@@ -20,13 +21,10 @@
 #include <netdb.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
-#include <signal.h>
-#include <spawn.h>
 #include <sys/epoll.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -39,6 +37,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <CLI/CLI.hpp>
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -47,11 +46,12 @@
 #include <thread>
 #include <vector>
 
+#include "bench/motexd_process.h"
 #include "proto/stream.h"
 
 namespace fs = std::filesystem;
 namespace proto = motex::proto;
-extern "C" char** environ;
+namespace bench = motex::bench;
 using Clock = std::chrono::steady_clock;
 
 namespace {
@@ -60,10 +60,7 @@ int64_t now_ns() {
     return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
 }
 
-[[noreturn]] void die(const std::string& msg) {
-    std::fprintf(stderr, "bench_load: %s\n", msg.c_str());
-    std::exit(1);
-}
+[[noreturn]] void die(const std::string& msg) { bench::die("bench_load", msg); }
 
 // ---- options ------------------------------------------------------------------------------
 
@@ -84,57 +81,46 @@ struct Options {
     std::string encoding = "draco";   // FRAME payloads: draco (absolute), delta (key + grid deltas), weights (terms)
 };
 
-void usage() {
-    std::puts(
-        "usage: bench_load [--streams N] [--fps F] [--duration S] [--warmup S] [--client-threads T]\n"
-        "                  [--url http://HOST:PORT] [--server-pid PID] [--texture ID]\n"
-        "                  [--sweep] [--sweep-list 250,500,...] [--p99-limit MS]\n"
-        "                  [--motexd PATH] [--motex PATH] [--source DIR] [--connect-rate PER_SEC]\n"
-        "                  [--encoding draco|delta|weights]\n"
-        "Opens N concurrent live streams at F fps against motexd and prints a markdown table of\n"
-        "delivered frames, lateness percentiles and CPU. --sweep runs increasing N and reports the\n"
-        "largest with p99 lateness under --p99-limit (default 33 ms).");
-}
-
+// Every option keeps its name and meaning of the hand-written parser this replaced
+// (BENCHMARKS.md and bench/*.sh call them).
 Options parse_args(int argc, char** argv) {
     Options o;
-    auto need = [&](int& i) -> std::string {
-        if (i + 1 >= argc) die(std::string("missing value for ") + argv[i]);
-        return argv[++i];
-    };
-    for (int i = 1; i < argc; ++i) {
-        std::string a = argv[i];
-        if (a == "-h" || a == "--help") {
-            usage();
-            std::exit(0);
-        } else if (a == "--streams" || a == "-n") o.streams = std::stoi(need(i));
-        else if (a == "--fps") o.fps = std::stod(need(i));
-        else if (a == "--duration") o.duration = std::stod(need(i));
-        else if (a == "--warmup") o.warmup = std::stod(need(i));
-        else if (a == "--client-threads") o.client_threads = std::stoi(need(i));
-        else if (a == "--url") o.url = need(i);
-        else if (a == "--server-pid") o.server_pid = std::stoi(need(i));
-        else if (a == "--texture") o.texture = need(i);
-        else if (a == "--sweep") o.sweep = true;
-        else if (a == "--sweep-list") {
-            o.sweep = true;
-            o.sweep_list.clear();
-            std::stringstream ss(need(i));
-            std::string part;
-            while (std::getline(ss, part, ',')) o.sweep_list.push_back(std::stoi(part));
-        } else if (a == "--p99-limit") o.p99_limit = std::stod(need(i));
-        else if (a == "--motexd") o.motexd = need(i);
-        else if (a == "--motex") o.motex = need(i);
-        else if (a == "--source") o.source = need(i);
-        else if (a == "--connect-rate") o.connect_rate = std::stod(need(i));
-        else if (a == "--encoding") o.encoding = need(i);
-        else die("unknown option " + a + " (see --help)");
+    CLI::App app{"Opens N concurrent live streams at F fps against motexd and prints a markdown table of\n"
+                 "delivered frames, lateness percentiles and CPU. --sweep runs increasing N and reports the\n"
+                 "largest with p99 lateness under --p99-limit (default 33 ms).",
+                 "bench_load"};
+    app.add_option("-n,--streams", o.streams, "concurrent streams")->capture_default_str();
+    app.add_option("--fps", o.fps, "frames per second of each stream")->capture_default_str();
+    app.add_option("--duration", o.duration, "measured seconds (per N with --sweep)")->capture_default_str();
+    app.add_option("--warmup", o.warmup, "seconds before measuring")->capture_default_str();
+    app.add_option("--client-threads", o.client_threads, "epoll client threads")->capture_default_str();
+    app.add_option("--url", o.url, "http://HOST:PORT of a running motexd (default: start one)");
+    app.add_option("--server-pid", o.server_pid, "pid of that motexd, for its CPU%");
+    app.add_option("--texture", o.texture, "texture id (default: pdance if available, else flag)");
+    app.add_flag("--sweep", o.sweep, "run increasing N, report the largest within --p99-limit");
+    std::vector<int> sweep_list;
+    auto* list = app.add_option("--sweep-list", sweep_list, "N values of the sweep, e.g. 250,500,1000 (implies --sweep)")
+                     ->delimiter(',');
+    app.add_option("--p99-limit", o.p99_limit, "ms of p99 lateness for --sweep")->capture_default_str();
+    app.add_option("--motexd", o.motexd, "motexd binary (default: ../server/motexd next to this one)");
+    app.add_option("--motex", o.motex, "motex binary, to build pdance.mtex (default: ../cli/motex)");
+    app.add_option("--source", o.source, "the pdance animation folder (default: ../shared/data/pdance)");
+    app.add_option("--connect-rate", o.connect_rate, "new connections per second (all threads)")->capture_default_str();
+    app.add_option("--encoding", o.encoding, "FRAME payloads: draco, delta or weights")->capture_default_str();
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        std::exit(app.exit(e));
+    }
+    if (list->count()) {
+        o.sweep = true;
+        o.sweep_list = sweep_list;
     }
     if (o.encoding != "draco" && o.encoding != "delta" && o.encoding != "weights") {
         std::fprintf(stderr, "bench_load: --encoding must be draco, delta or weights\n");
         std::exit(2);
     }
-    if (o.streams < 1 || o.fps <= 0 || o.duration <= 0 || o.warmup < 0 || o.client_threads < 1)
+    if (o.streams < 1 || o.fps <= 0 || o.duration <= 0 || o.warmup < 0 || o.client_threads < 1 || o.sweep_list.empty())
         die("bad option values");
     std::sort(o.sweep_list.begin(), o.sweep_list.end());
     return o;
@@ -142,39 +128,7 @@ Options parse_args(int argc, char** argv) {
 
 // ---- the server ---------------------------------------------------------------------------
 
-fs::path self_dir() {
-    std::error_code ec;
-    auto p = fs::read_symlink("/proc/self/exe", ec);
-    return ec ? fs::current_path() : p.parent_path();
-}
-
-pid_t g_child = 0;
-extern "C" void on_signal(int sig) {
-    if (g_child > 0) kill(g_child, SIGKILL);
-    _exit(128 + sig);
-}
-
-pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    pid_t pid = 0;
-    int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
-    if (rc != 0) die("cannot start " + args[0] + ": " + std::strerror(rc));
-    return pid;
-}
-
-int run_wait(const std::vector<std::string>& args, const std::string& log) {
-    pid_t pid = spawn(args, log);
-    int st = 0;
-    waitpid(pid, &st, 0);
-    return WIFEXITED(st) ? WEXITSTATUS(st) : 128;
-}
+using bench::self_dir;
 
 struct Server {
     std::string host = "127.0.0.1";
@@ -182,25 +136,13 @@ struct Server {
     pid_t pid = 0;       // CPU is sampled from this process (0: unknown)
     bool owned = false;
     fs::path dir;
+    bench::MotexdProcess process;
 
     ~Server() { stop(); }
     void stop() {
-        if (!owned || pid <= 0) return;
-        kill(pid, SIGTERM);
-        for (int i = 0; i < 200; ++i) {
-            int st;
-            if (waitpid(pid, &st, WNOHANG) == pid) {
-                pid = 0;
-                break;
-            }
-            std::this_thread::sleep_for(std::chrono::milliseconds(50));
-        }
-        if (pid > 0) {
-            kill(pid, SIGKILL);
-            waitpid(pid, nullptr, 0);
-        }
+        if (!owned) return;
+        process.stop();
         pid = 0;
-        g_child = 0;
         std::error_code ec;
         if (!dir.empty()) fs::remove_all(dir, ec);
     }
@@ -240,7 +182,7 @@ void start_server(Server& s, const Options& o, int max_streams, std::string& tex
                 std::fprintf(stderr, "bench_load: building pdance.mtex from %s (once; cached at %s)\n",
                              src->c_str(), cache.c_str());
                 std::string tmp = cache.string() + ".tmp.mtex";
-                if (run_wait({motex.string(), "build", src->string(), "-o", tmp, "-q"}, (s.dir / "build.log").string()) != 0)
+                if (bench::run_wait("bench_load", {motex.string(), "build", src->string(), "-o", tmp, "-q"}, (s.dir / "build.log").string()) != 0)
                     die("motex build failed; see " + (s.dir / "build.log").string());
                 fs::rename(tmp, cache);
             }
@@ -262,27 +204,10 @@ void start_server(Server& s, const Options& o, int max_streams, std::string& tex
                                      "--write-timeout", "10"};
     if (demo) args.push_back("--demo");
     std::string log = (s.dir / "motexd.log").string();
-    s.pid = spawn(args, log);
-    g_child = s.pid;
+    s.process.start("bench_load", args, s.dir / "port", log);
     s.owned = true;
-    for (int i = 0; i < 1200; ++i) {   // demo build can take a few seconds
-        int st;
-        if (waitpid(s.pid, &st, WNOHANG) == s.pid) {
-            s.pid = 0;
-            std::ifstream f(log);
-            std::stringstream ss;
-            ss << f.rdbuf();
-            die("motexd exited at start:\n" + ss.str());
-        }
-        std::ifstream pf(s.dir / "port");
-        int port = 0;
-        if (pf >> port && port > 0) {
-            s.port = port;
-            break;
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    if (!s.port) die("motexd did not report a port in 60 s");
+    s.pid = s.process.pid;
+    s.port = s.process.port;
     std::fprintf(stderr, "bench_load: started motexd pid %d on 127.0.0.1:%d (%d threads, log %s)\n", int(s.pid),
                  s.port, threads, log.c_str());
 }
@@ -728,8 +653,7 @@ int main(int argc, char** argv) {
     const int max_streams = o.sweep ? o.sweep_list.back() : o.streams;
     raise_nofile(max_streams + 200);   // the motexd we start inherits it too
     signal(SIGPIPE, SIG_IGN);
-    signal(SIGINT, on_signal);
-    signal(SIGTERM, on_signal);
+    bench::kill_child_on_signals();
 
     Server srv;
     std::string texture = o.texture;
