@@ -252,7 +252,7 @@ async function main() {
   // (raw float32) for the same seed, within the grid's error. Sessions start like a fresh stream
   // of their seed, and no on-demand transition has been asked for yet.
   {
-    const SAMPLE_POINTS = 8;   // web/src/instance.js
+    const SAMPLE_POINTS = 8;   // web/src/instance_mesh.js
     const r = await page.evaluate(() => window.motexViewer.instances.slice(0, 4).map((i) => ({
       seed: i.seed, index: i.frame?.index, samples: i.positionsSpread, encoding: i.encoding })));
     const diag = await (await fetch(`${base}/v1/textures/flag`)).json().then((d) => d.metadata?.stats?.diagonal ?? d.stats?.diagonal);
