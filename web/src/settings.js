@@ -1,0 +1,29 @@
+// Viewer settings from the URL parameters (texture, mode, count, seed, speed, selected, workers)
+// and the viewer's mutable state.
+
+export const MAX_INSTANCES = 64;
+
+/** Reads the settings from a query string; returns {state, workers}. */
+export function readSettings(search) {
+  const params = new URLSearchParams(search);
+  const intParam = (name, fallback, min, max) => {
+    const v = Number.parseInt(params.get(name) ?? '', 10);
+    return Number.isFinite(v) ? Math.min(max, Math.max(min, v)) : fallback;
+  };
+  const state = {
+    textures: [],
+    textureId: params.get('texture'),
+    detail: null,
+    mode: params.get('mode') === 'field' ? 'field' : 'single',
+    count: intParam('count', 16, 1, MAX_INSTANCES),
+    seedBase: params.get('seed') && /^\d+$/.test(params.get('seed')) ? params.get('seed') : '1',
+    speed: Number(params.get('speed')) > 0 ? Number(params.get('speed')) : 1,
+    paused: false,
+    selected: intParam('selected', 0, 0, MAX_INSTANCES - 1),
+    instances: [],
+    generation: 0,
+  };
+  const cores = navigator.hardwareConcurrency || 2;
+  const workers = intParam('workers', Math.max(1, Math.min(4, cores - 1)), 1, 8);
+  return { state, workers };
+}

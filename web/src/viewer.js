@@ -1,0 +1,217 @@
+// The viewer's controller: the instances (rebuilt when texture, mode, count or seed change),
+// selection, the texture library and details, and the URL that keeps the settings.
+
+import { api } from './api.js';
+import { Instance, StreamSlots } from './instance.js';
+import { MAX_INSTANCES } from './settings.js';
+
+// Browsers allow 6 HTTP/1.1 connections per host. Up to LIVE_LIMIT instances hold their own live
+// stream; in a bigger field only the selected one does and the rest share BURST_SLOTS
+// connections (see instance.js), which leaves one connection for control requests.
+const LIVE_LIMIT = 5;
+export const BURST_SLOTS = 4;
+
+export class Viewer {
+  /** parts: {state, ui, view: View, banner: Banner, decoder, heatmap} */
+  constructor({ state, ui, view, banner, decoder, heatmap }) {
+    Object.assign(this, { state, ui, view, banner, decoder, heatmap });
+    this.slots = new StreamSlots(BURST_SLOTS);
+    this.instanceCtx = {
+      slots: this.slots,
+      decodeFrame: decoder.decodeFrame,
+      getTopology: decoder.getTopology,
+      onApplied: () => { view.needsRender = true; },
+      onTopology: (inst, topology) => {
+        if (inst.generation !== state.generation) return;
+        if (!inst.mesh.parent) view.field.add(inst.mesh);
+        view.layout(topology, state.instances);
+        if (state.detail && topology.version !== state.detail.version && topology.textureId === state.textureId) {
+          this.loadDetail();   // the texture was rebuilt: new heatmap and transitions
+        }
+      },
+      onTransition: (inst) => {
+        if (inst === this.selectedInstance()) {
+          ui.flash.classList.remove('on');
+          void ui.flash.offsetWidth;   // restart the CSS animation
+          ui.flash.classList.add('on');
+        }
+      },
+      onProblem: (inst, message, retryMs) => {
+        if (inst.generation !== state.generation) return;
+        banner.set(`instance:${inst.index}`, message, { retryMs, ttlMs: retryMs ? 0 : 5000 });
+      },
+      onHealthy: (inst) => banner.clear(`instance:${inst.index}`),
+    };
+  }
+
+  selectedInstance() {
+    const { state } = this;
+    return state.instances[Math.min(state.selected, state.instances.length - 1)] || null;
+  }
+
+  streamFps() {
+    const { state } = this;
+    const base = state.detail?.fps || state.textures.find((t) => t.id === state.textureId)?.fps || 30;
+    return Math.max(1, Math.round(base * state.speed));
+  }
+
+  rebuildInstances() {
+    const { state, ui, view } = this;
+    for (const inst of state.instances) inst.dispose();
+    this.banner.clearInstances();
+    state.generation++;
+    view.laidOut = null;
+    const n = state.mode === 'field' ? state.count : 1;
+    state.selected = Math.min(state.selected, n - 1);
+    ui.selected.value = String(state.selected);
+    ui.selected.max = String(n - 1);
+    const base = BigInt(state.seedBase);
+    // Delta frames (a key, then grid differences: about a third of the bytes) when the texture has them.
+    const summary = state.textures.find((t) => t.id === state.textureId);
+    const encoding = summary?.encodings?.includes('delta') ? 'delta' : 'draco';
+    state.instances = [];
+    for (let i = 0; i < n; i++) {
+      const inst = new Instance(this.instanceCtx, {
+        index: i, textureId: state.textureId, seed: (base + BigInt(i)).toString(), fps: this.streamFps(),
+        material: view.materialFor(i), live: n <= LIVE_LIMIT || i === state.selected, encoding,
+      });
+      inst.generation = state.generation;
+      inst.paused = state.paused;
+      state.instances.push(inst);
+      inst.start();
+    }
+    view.updateSelectionLook(state.instances, state.selected);
+    view.needsRender = true;
+  }
+
+  /** A click on the heatmap: the selected instance transitions to `frame`. */
+  pickFrame(frame) {
+    const inst = this.selectedInstance();
+    if (!inst) return;
+    inst.requestTransition(frame).then(
+      () => this.banner.clear('transition'),
+      (e) => this.banner.set('transition', `transition to frame ${frame} failed: ${e.message}`, { ttlMs: 5000 }),
+    );
+  }
+
+  async loadDetail() {
+    const { state } = this;
+    const id = state.textureId;
+    try {
+      const detail = await api.texture(id);
+      if (id !== state.textureId) return;
+      state.detail = detail;
+      this.heatmap.setTexture(detail, `${api.heatmapUrl(id)}?v=${encodeURIComponent(detail.version || '')}`);
+      this.banner.clear('texture');
+    } catch (e) {
+      this.banner.set('texture', e.message, { ttlMs: 8000 });
+    }
+  }
+
+  async selectTexture(id) {
+    const { state } = this;
+    state.textureId = id;
+    this.ui.texture.value = id;
+    state.detail = null;
+    await this.loadDetail();
+    this.rebuildInstances();
+    this.syncUrl();
+  }
+
+  /** Lists the library (retrying with backoff); false when it has no textures. */
+  async loadLibrary() {
+    const { state, banner } = this;
+    let delay = 500;
+    for (;;) {
+      try {
+        const list = await api.textures();
+        state.textures = list.textures || [];
+        banner.clear('library');
+        break;
+      } catch (e) {
+        banner.set('library', e.message, { retryMs: delay });
+        await new Promise((r) => setTimeout(r, delay));
+        delay = Math.min(delay * 2, 8000);
+      }
+    }
+    this.ui.texture.replaceChildren(...state.textures.map((t) => {
+      const o = document.createElement('option');
+      o.value = t.id;
+      o.textContent = `${t.id} (${t.frames} frames, ${t.vertices} vertices)`;
+      return o;
+    }));
+    if (!state.textures.length) {
+      banner.set('library', 'the library has no textures');
+      return false;
+    }
+    if (!state.textures.some((t) => t.id === state.textureId)) {
+      state.textureId = (state.textures.find((t) => t.id === 'flag') || state.textures[0]).id;
+    }
+    return true;
+  }
+
+  syncUrl() {
+    const { state } = this;
+    const q = new URLSearchParams(location.search);
+    q.set('texture', state.textureId);
+    q.set('mode', state.mode);
+    q.set('count', String(state.count));
+    q.set('seed', state.seedBase);
+    q.set('speed', String(state.speed));
+    history.replaceState(null, '', `${location.pathname}?${q}`);
+  }
+
+  // ---- controls (also the test hook's setters) ------------------------------------------------
+
+  setMode(mode) {
+    const { state } = this;
+    state.mode = mode === 'field' ? 'field' : 'single';
+    this.ui.mode.value = state.mode;
+    document.body.classList.toggle('field', state.mode === 'field');
+    this.rebuildInstances();
+    this.syncUrl();
+  }
+
+  setCount(count) {
+    const { state } = this;
+    state.count = Math.min(MAX_INSTANCES, Math.max(1, Math.round(Number(count) || 16)));
+    this.ui.count.value = String(state.count);
+    if (state.mode === 'field') this.rebuildInstances();
+    this.syncUrl();
+  }
+
+  setSeed(seed) {
+    const { state } = this;
+    const s = String(seed).trim();
+    state.seedBase = /^\d+$/.test(s) ? BigInt(s).toString() : state.seedBase;
+    this.ui.seed.value = state.seedBase;
+    this.rebuildInstances();   // new sessions: the same seed replays the same animation
+    this.syncUrl();
+  }
+
+  setPaused(paused) {
+    const { state } = this;
+    state.paused = !!paused;
+    this.ui.play.textContent = state.paused ? 'play' : 'pause';
+    for (const inst of state.instances) inst.setPaused(state.paused);
+  }
+
+  setSpeed(speed) {
+    const { state } = this;
+    state.speed = Number(speed) > 0 ? Number(speed) : 1;
+    this.ui.speed.value = String(state.speed);
+    const fps = this.streamFps();
+    for (const inst of state.instances) inst.setFps(fps);   // reconnect with the cursor
+    this.syncUrl();
+  }
+
+  select(i) {
+    const { state } = this;
+    state.selected = Math.min(state.instances.length - 1, Math.max(0, Math.round(Number(i) || 0)));
+    this.ui.selected.value = String(state.selected);
+    const n = state.instances.length;
+    // The selected instance streams live, so a click on the heatmap shows up at once.
+    state.instances.forEach((inst, k) => inst.setLive(n <= LIVE_LIMIT || k === state.selected));
+    this.view.updateSelectionLook(state.instances, state.selected);
+  }
+}
