@@ -8,7 +8,7 @@ seconds=${1:?seconds per target}
 build=${2:-build-asan}
 shift $(($# < 2 ? $# : 2))
 targets=("$@")
-((${#targets[@]})) || targets=(mtex_open stream cursor tar gltf obj pc2 query ranges)
+((${#targets[@]})) || targets=(mtex_open stream weights cursor tar gltf obj pc2 query ranges)
 mkdir -p "$build/fuzz-logs"
 for t in "${targets[@]}"; do
     bin=$build/fuzz/fuzz_$t

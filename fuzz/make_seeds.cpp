@@ -16,7 +16,10 @@
 #include "core/offline/mtex_file.h"
 #include "core/runtime/player.h"
 #include "fuzz/tiny_mesh.h"
+#include "proto/hello.h"
 #include "proto/stream.h"
+#include "proto/weights.h"
+#include "server/frame_weights.h"
 #include "server/streaming.h"
 
 namespace fs = std::filesystem;
@@ -60,6 +63,52 @@ std::vector<uint8_t> stream(std::shared_ptr<const MotionTexture> tex, bool delta
     return out;
 }
 
+// fuzz_weights' input (fuzz_weights.cpp): piece byte, u32 LE basis length, the basis stream as
+// GET /v1/textures/{id}/basis sends it, then an encoding=weights stream of `frames` frames.
+std::vector<uint8_t> weights_input(std::shared_ptr<const MotionTexture> tex, int frames, uint8_t piece) {
+    proto::Hello bh;
+    bh.texture = "tiny";
+    bh.version = tex->version();
+    bh.frames = tex->frame_count();
+    bh.vertices = tex->vertex_count();
+    bh.count = tex->frame_count();
+    bh.basis_stream = true;
+    bh.precision = "stored";
+    std::vector<uint8_t> basis;
+    proto::append_preamble(basis);
+    proto::append_hello(basis, bh.dump());
+    for (uint32_t f = 0; f < tex->frame_count(); ++f) {
+        proto::FrameHeader h;
+        h.index = f;
+        h.source_frame = f;
+        proto::append_frame(basis, h, tex->encoded_frame(f));
+    }
+    proto::append_end(basis, proto::end_json(proto::kEndComplete, "", tex->frame_count()));
+
+    auto cache = std::make_shared<MorphCache>();
+    Player p(tex, cache, 11);
+    p.set_frame_data(false);   // terms only, as motexd plays encoding=weights
+    proto::Hello wh = bh;
+    wh.basis_stream = false;
+    wh.precision.reset();
+    wh.count.reset();
+    wh.seed = 11;
+    wh.encoding = proto::kEncodingWeights;
+    wh.basis = proto::BasisRef{"/v1/textures/tiny/basis?version=" + tex->version(), tex->version(), tex->frame_count()};
+    std::vector<uint8_t> out = {piece, 0, 0, 0, 0};
+    const uint32_t n = uint32_t(basis.size());
+    std::memcpy(out.data() + 1, &n, 4);
+    out.insert(out.end(), basis.begin(), basis.end());
+    proto::append_preamble(out);
+    proto::append_hello(out, wh.dump());
+    for (int i = 0; i < frames; ++i) {
+        const PlayedFrame& f = p.next();
+        proto::append_weights_frame(out, server::frame_header(f), server::wire_terms(f, tex->frame_count()));
+    }
+    proto::append_end(out, proto::end_json(proto::kEndComplete, encode_cursor(p.cursor()), p.cursor().index));
+    return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -87,6 +136,9 @@ int main(int argc, char** argv) {
     }
     put("stream", "draco.mtxs", stream(tex, false, 12));
     put("stream", "delta.mtxs", stream(tex, true, 12));
+    // Enough frames that the player's transitions give blend / spline terms (2..4 of them).
+    put("weights", "basis-weights.bin", weights_input(tex, 60, 255));
+    put("weights", "basis-weights-pieces.bin", weights_input(tex, 8, 0));
 
     const auto obj_dir = root / "obj-frames";
     write_obj_sequence(fuzz::tiny_sequence(3), obj_dir.string());
