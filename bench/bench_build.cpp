@@ -38,8 +38,9 @@ MeshSequence wavy_grid(uint32_t frames, uint32_t vertices) {
             const float x = float(v % w) / float(w), y = float(v / w) / float(w);
             p[size_t(v) * 3 + 0] = x + 0.01f * std::sin(0.11f * t + 4.0f * y);
             p[size_t(v) * 3 + 1] = y + 0.01f * std::cos(0.07f * t + 3.0f * x);
-            p[size_t(v) * 3 + 2] = x * (0.10f * std::sin(6.0f * x - 0.21f * t) + 0.05f * std::sin(9.0f * y - 0.13f * t + x) +
-                                        0.03f * std::sin(0.05f * t) * std::cos(5.0f * (x + y)));
+            p[size_t(v) * 3 + 2] = x *
+                (0.10f * std::sin(6.0f * x - 0.21f * t) + 0.05f * std::sin(9.0f * y - 0.13f * t + x) +
+                 0.03f * std::sin(0.05f * t) * std::cos(5.0f * (x + y)));
         }
     }
     return s;
@@ -53,27 +54,33 @@ void row(const MeshSequence& seq, int threads) {
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const auto& st = m.metadata["stats"];
     std::printf("| %s | %u | %u | %.2f | %.2f | %.2f | %.2f | %zu | %u |\n", seq.name.c_str(), seq.frame_count,
-                seq.vertex_count, total, st["cost_matrix_seconds"].get<double>(), st["transition_seconds"].get<double>(),
-                st["encode_seconds"].get<double>(), m.transitions.size(), st["candidates_planned"].get<uint32_t>());
+                seq.vertex_count, total, st["cost_matrix_seconds"].get<double>(),
+                st["transition_seconds"].get<double>(), st["encode_seconds"].get<double>(), m.transitions.size(),
+                st["candidates_planned"].get<uint32_t>());
     std::fflush(stdout);
 }
 
-}  // namespace
+}   // namespace
 
 int main(int argc, char** argv) {
     int threads = 0;
     std::string sizes = "100x1000,1000x1000,1000x10000", data = "../shared/data";
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
-        if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
-        else if (a == "--sizes" && i + 1 < argc) sizes = argv[++i];
-        else if (a == "--data" && i + 1 < argc) data = argv[++i];
+        if (a == "--threads" && i + 1 < argc)
+            threads = std::atoi(argv[++i]);
+        else if (a == "--sizes" && i + 1 < argc)
+            sizes = argv[++i];
+        else if (a == "--data" && i + 1 < argc)
+            data = argv[++i];
         else {
             std::fprintf(stderr, "usage: bench_build [--threads N] [--sizes FxV,...] [--data DIR]\n");
             return 2;
         }
     }
-    std::printf("| clip | frames | vertices | build s | cost matrix s | transitions s | Draco encode s | transitions | candidates planned |\n");
+    std::printf(
+        "| clip | frames | vertices | build s | cost matrix s | transitions s | Draco encode s | transitions | "
+        "candidates planned |\n");
     std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (size_t pos = 0; pos < sizes.size();) {
         size_t end = sizes.find(',', pos);

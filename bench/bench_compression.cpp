@@ -134,20 +134,24 @@ std::vector<Row> measure(const MeshSequence& seq, const Zlib& zlib) {
             });
             r.bytes += double(len);
             unsigned long back_len = floats * 4;
-            r.dec_us += time_us([&] { zlib.uncompress(reinterpret_cast<unsigned char*>(back.data()), &back_len, out.data(), len); });
+            r.dec_us += time_us(
+                [&] { zlib.uncompress(reinterpret_cast<unsigned char*>(back.data()), &back_len, out.data(), len); });
         }
         r.bytes /= frames, r.enc_us /= frames, r.dec_us /= frames;
         rows.push_back(r);
     }
 
     const int bit_levels[] = {10, 11, 12, 14, 16};
-    struct Variant { int bits, speed; };
+    struct Variant {
+        int bits, speed;
+    };
     std::vector<Variant> variants;
     for (int bits : bit_levels) variants.push_back({bits, 5});
     variants.push_back({14, 0});
     variants.push_back({14, 10});
     for (const Variant v : variants) {
-        Row r{"Draco sequential point cloud" + std::string(v.speed != 5 ? ", speed " + std::to_string(v.speed) : ""), v.bits};
+        Row r{"Draco sequential point cloud" + std::string(v.speed != 5 ? ", speed " + std::to_string(v.speed) : ""),
+              v.bits};
         DracoSettings s;
         s.quantization_bits = v.bits;
         s.speed = v.speed;
@@ -157,7 +161,8 @@ std::vector<Row> measure(const MeshSequence& seq, const Zlib& zlib) {
             std::vector<float> dec;
             r.dec_us += time_us([&] { dec = decode_positions(enc); });
             r.bytes += double(enc.size());
-            for (size_t i = 0; i < floats; ++i) r.max_err = std::max(r.max_err, double(std::fabs(dec[i] - seq.frame(f)[i])));
+            for (size_t i = 0; i < floats; ++i)
+                r.max_err = std::max(r.max_err, double(std::fabs(dec[i] - seq.frame(f)[i])));
         }
         r.bytes /= frames, r.enc_us /= frames, r.dec_us /= frames, r.max_err /= diag;
         rows.push_back(r);
@@ -191,8 +196,9 @@ std::vector<Row> measure(const MeshSequence& seq, const Zlib& zlib) {
             }
             for (size_t j = 0; j < source_of.size(); ++j)
                 for (int c = 0; c < 3; ++c)
-                    r.max_err = std::max(r.max_err, double(std::fabs(dec.positions[3 * j + c] -
-                                                                     seq.frame(f)[3 * size_t(source_of[j]) + c])));
+                    r.max_err = std::max(
+                        r.max_err,
+                        double(std::fabs(dec.positions[3 * j + c] - seq.frame(f)[3 * size_t(source_of[j]) + c])));
         }
         r.bytes /= frames, r.enc_us /= frames, r.dec_us /= frames, r.max_err /= diag;
         rows.push_back(r);
@@ -235,8 +241,9 @@ void measure_delta(const MeshSequence& seq, std::vector<Row>& rows) {
             for (uint32_t v = 0; v < n; ++v) {
                 const float* a = p.data() + 3 * size_t(v);
                 const float* b = f.positions + 3 * size_t(v);
-                worst = std::max(worst, std::sqrt(double(a[0] - b[0]) * (a[0] - b[0]) + double(a[1] - b[1]) * (a[1] - b[1]) +
-                                                  double(a[2] - b[2]) * (a[2] - b[2])));
+                worst = std::max(worst,
+                                 std::sqrt(double(a[0] - b[0]) * (a[0] - b[0]) + double(a[1] - b[1]) * (a[1] - b[1]) +
+                                           double(a[2] - b[2]) * (a[2] - b[2])));
             }
         }
         char name[96];
@@ -298,32 +305,38 @@ void measure_streams(const MeshSequence& seq) {
     }
     draco /= kPlayed, delta /= kPlayed, weights /= kPlayed;
     const double stored =
-        double(server::BasisBody("{}", tex->frame_count(), [&](uint32_t f) { return tex->encoded_frame(f); }, nullptr).size());
+        double(server::BasisBody(
+                   "{}", tex->frame_count(), [&](uint32_t f) { return tex->encoded_frame(f); }, nullptr)
+                   .size());
     const server::ExactBasis ex = server::encode_exact_basis(*tex);
-    const double exact =
-        double(server::BasisBody("{}", tex->frame_count(), [&](uint32_t f) { return std::span<const uint8_t>(ex.frames[f]); },
-                                 nullptr).size());
+    const double exact = double(
+        server::BasisBody(
+            "{}", tex->frame_count(), [&](uint32_t f) { return std::span<const uint8_t>(ex.frames[f]); }, nullptr)
+            .size());
     const double v = seq.vertex_count;
-    std::printf("| %s | %u x %u | %.0f (%.2f) | %.0f (%.2f) | %.1f (%.3f) | %.0f | %.0f | %.0f / %.0f | %.0f / %.0f | "
-                "%d/%d/%d/%d | %.1f |\n",
-                seq.name.c_str(), tex->frame_count(), tex->vertex_count(), draco, (draco - 36) * 8 / v, delta,
-                (delta - 36) * 8 / v, weights, (weights - 36) * 8 / v, stored, exact, std::ceil(stored / (draco - weights)),
-                std::ceil(exact / (draco - weights)), std::ceil(stored / (delta - weights)),
-                std::ceil(exact / (delta - weights)), terms[1], terms[2], terms[3], terms[4], build_s);
+    std::printf(
+        "| %s | %u x %u | %.0f (%.2f) | %.0f (%.2f) | %.1f (%.3f) | %.0f | %.0f | %.0f / %.0f | %.0f / %.0f | "
+        "%d/%d/%d/%d | %.1f |\n",
+        seq.name.c_str(), tex->frame_count(), tex->vertex_count(), draco, (draco - 36) * 8 / v, delta,
+        (delta - 36) * 8 / v, weights, (weights - 36) * 8 / v, stored, exact, std::ceil(stored / (draco - weights)),
+        std::ceil(exact / (draco - weights)), std::ceil(stored / (delta - weights)),
+        std::ceil(exact / (delta - weights)), terms[1], terms[2], terms[3], terms[4], build_s);
     std::fflush(stdout);
 }
 
-}  // namespace
+}   // namespace
 
 int main(int argc, char** argv) {
     if (argc > 1 && std::string(argv[1]) == "--streams") {
         fs::path data = argc > 2 ? fs::path(argv[2])
-                        : std::getenv("MOTEX_SHARED_DATA") ? fs::path(std::getenv("MOTEX_SHARED_DATA"))
-                                                           : fs::path(__FILE__).parent_path().parent_path() / ".." / "shared" / "data";
-        std::printf("| clip | frames x verts | draco B/frame (bits/vertex) | delta B/frame (bits/vertex) | weights B/frame "
-                    "(bits/vertex) | basis stored B | basis exact B | break-even vs draco, stored / exact basis (frames) | "
-                    "vs delta, stored / exact | "
-                    "terms 1/2/3/4 | build s |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---|---:|\n");
+            : std::getenv("MOTEX_SHARED_DATA")
+            ? fs::path(std::getenv("MOTEX_SHARED_DATA"))
+            : fs::path(__FILE__).parent_path().parent_path() / ".." / "shared" / "data";
+        std::printf(
+            "| clip | frames x verts | draco B/frame (bits/vertex) | delta B/frame (bits/vertex) | weights B/frame "
+            "(bits/vertex) | basis stored B | basis exact B | break-even vs draco, stored / exact basis (frames) | "
+            "vs delta, stored / exact | "
+            "terms 1/2/3/4 | build s |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---|---:|\n");
         for (const char* name : {"flag", "tree", "collapse", "performer", "drape"}) {
             MeshSequence seq = make_demo(name);
             seq.name = std::string("demo ") + name;
@@ -343,9 +356,12 @@ int main(int argc, char** argv) {
         return 0;
     }
     fs::path data;
-    if (argc > 1) data = argv[1];
-    else if (const char* env = std::getenv("MOTEX_SHARED_DATA")) data = env;
-    else data = fs::path(__FILE__).parent_path().parent_path() / ".." / "shared" / "data";
+    if (argc > 1)
+        data = argv[1];
+    else if (const char* env = std::getenv("MOTEX_SHARED_DATA"))
+        data = env;
+    else
+        data = fs::path(__FILE__).parent_path().parent_path() / ".." / "shared" / "data";
 
     const Zlib zlib;
     if (!zlib.ok()) std::printf("(zlib: libz.so.1 not loadable, rows skipped)\n");

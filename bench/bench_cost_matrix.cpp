@@ -45,7 +45,7 @@ MeshSequence wavy_grid(uint32_t frames, uint32_t vertices) {
             p[size_t(v) * 3 + 0] = x + 0.01f * std::sin(0.11f * t + 4.0f * y);
             p[size_t(v) * 3 + 1] = y + 0.01f * std::cos(0.07f * t + 3.0f * x);
             p[size_t(v) * 3 + 2] = 0.10f * std::sin(6.0f * x + 0.21f * t) + 0.05f * std::sin(9.0f * y - 0.13f * t + x) +
-                                   0.03f * std::sin(0.05f * t) * std::cos(5.0f * (x + y));
+                0.03f * std::sin(0.05f * t) * std::cos(5.0f * (x + y));
         }
     }
     return s;
@@ -55,7 +55,8 @@ MeshSequence first_frames(const MeshSequence& s, uint32_t frames) {
     MeshSequence r;
     r.vertex_count = s.vertex_count;
     r.frame_count = std::min(frames, s.frame_count);
-    r.positions.assign(s.positions.begin(), s.positions.begin() + ptrdiff_t(size_t(r.frame_count) * s.floats_per_frame()));
+    r.positions.assign(s.positions.begin(),
+                       s.positions.begin() + ptrdiff_t(size_t(r.frame_count) * s.floats_per_frame()));
     return r;
 }
 
@@ -89,11 +90,14 @@ std::string fmt(const char* f, double v) {
 }
 
 void print_rows() {
-    std::printf("\n| frames | vertices | implementation | threads | seconds | cpu s | pair·vertex/s | optimized/reference | note |\n");
+    std::printf(
+        "\n| frames | vertices | implementation | threads | seconds | cpu s | pair·vertex/s | optimized/reference | "
+        "note |\n");
     std::printf("|---:|---:|---|---:|---:|---:|---:|---:|---|\n");
     for (const Row& r : rows)
         std::printf("| %u | %u | %s | %d | %s | %s | %s | %s | %s |\n", r.frames, r.vertices, r.impl.c_str(), r.threads,
-                    r.seconds >= 0 ? fmt("%.3f", r.seconds).c_str() : "-", r.cpu >= 0 ? fmt("%.3f", r.cpu).c_str() : "-", r.rate > 0 ? fmt("%.3g", r.rate).c_str() : "-",
+                    r.seconds >= 0 ? fmt("%.3f", r.seconds).c_str() : "-",
+                    r.cpu >= 0 ? fmt("%.3f", r.cpu).c_str() : "-", r.rate > 0 ? fmt("%.3g", r.rate).c_str() : "-",
                     r.ratio.c_str(), r.note.c_str());
     std::fflush(stdout);
 }
@@ -123,8 +127,8 @@ double run_reference(const MeshSequence& s, uint32_t ref_frames) {
     const double cpu = cpu_seconds() - c0;
     const double rate = pair_vertices(clip.frame_count, clip.vertex_count) / sec;
     std::string note = clip.frame_count < s.frame_count
-                           ? "timed on the first " + std::to_string(clip.frame_count) + " frames; rate compared"
-                           : "";
+        ? "timed on the first " + std::to_string(clip.frame_count) + " frames; rate compared"
+        : "";
     rows.push_back({s.frame_count, s.vertex_count, "reference", 1, sec, rate, "1.0", note, cpu});
     if (m.values.size() != size_t(m.n) * m.n) std::abort();
     return rate;
@@ -157,7 +161,7 @@ int usage() {
     return 2;
 }
 
-}  // namespace
+}   // namespace
 
 int main(int argc, char** argv) {
     uint32_t frames = 0, vertices = 0, ref_frames = 100;
@@ -168,21 +172,30 @@ int main(int argc, char** argv) {
             if (a + 1 >= argc) std::exit(usage());
             return std::strtol(argv[++a], nullptr, 10);
         };
-        if (!std::strcmp(argv[a], "--frames")) frames = uint32_t(value());
-        else if (!std::strcmp(argv[a], "--vertices")) vertices = uint32_t(value());
-        else if (!std::strcmp(argv[a], "--threads")) threads = int(value());
-        else if (!std::strcmp(argv[a], "--ref-frames")) ref_frames = uint32_t(std::max(2L, value()));
-        else if (!std::strcmp(argv[a], "--sizes")) sizes = true;
-        else return usage();
+        if (!std::strcmp(argv[a], "--frames"))
+            frames = uint32_t(value());
+        else if (!std::strcmp(argv[a], "--vertices"))
+            vertices = uint32_t(value());
+        else if (!std::strcmp(argv[a], "--threads"))
+            threads = int(value());
+        else if (!std::strcmp(argv[a], "--ref-frames"))
+            ref_frames = uint32_t(std::max(2L, value()));
+        else if (!std::strcmp(argv[a], "--sizes"))
+            sizes = true;
+        else
+            return usage();
     }
     const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
     std::printf("# cost matrix benchmark (%u hardware threads)\n", hw);
-    std::printf("Synthetic wavy grid. pair·vertex/s = frames² × vertices / seconds (all ordered pairs; the\n"
-                "optimized code computes i<j only). The reference is single-threaded and timed on at most the\n"
-                "first %u frames of big clips: its rate barely depends on the clip size, so ratios compare rates.\n",
-                ref_frames);
-    if (std::filesystem::exists("../shared/data/horse-gallop") || std::filesystem::exists("/work/shared/data/horse-gallop"))
-        std::printf("(../shared/data/horse-gallop exists but there is no loader in this benchmark yet: real data skipped.)\n");
+    std::printf(
+        "Synthetic wavy grid. pair·vertex/s = frames² × vertices / seconds (all ordered pairs; the\n"
+        "optimized code computes i<j only). The reference is single-threaded and timed on at most the\n"
+        "first %u frames of big clips: its rate barely depends on the clip size, so ratios compare rates.\n",
+        ref_frames);
+    if (std::filesystem::exists("../shared/data/horse-gallop") ||
+        std::filesystem::exists("/work/shared/data/horse-gallop"))
+        std::printf(
+            "(../shared/data/horse-gallop exists but there is no loader in this benchmark yet: real data skipped.)\n");
     std::fflush(stdout);
 
     if (frames || vertices) {
@@ -218,7 +231,8 @@ int main(int argc, char** argv) {
             const double gib = (double(n) * v * 12 + double(n) * n * 16 + double(n) * 18432) / double(1u << 30);
             if (est > 120.0) {
                 rows.push_back({n, v, "optimized", int(hw), -1, 0, "-",
-                                fmt("skipped: estimated %.0f s", est) + fmt(" (> 120 s), would use %.1f GiB", gib), -1});
+                                fmt("skipped: estimated %.0f s", est) + fmt(" (> 120 s), would use %.1f GiB", gib),
+                                -1});
                 print_rows();
                 continue;
             }

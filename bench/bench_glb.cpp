@@ -40,7 +40,7 @@ namespace {
 
 // The source tree (tests/node): $MOTEX_SOURCE_DIR, else where this file was compiled from.
 const fs::path kSource = std::getenv("MOTEX_SOURCE_DIR") ? fs::path(std::getenv("MOTEX_SOURCE_DIR"))
-                                                          : fs::path(__FILE__).parent_path().parent_path();
+                                                         : fs::path(__FILE__).parent_path().parent_path();
 
 std::string mb(double bytes) {
     char s[32];
@@ -51,9 +51,10 @@ std::string mb(double bytes) {
 // Writes `bytes` and parses it with three.js under Node: median parse ms, or "n/a".
 std::string three_parse(const std::vector<uint8_t>& bytes, const fs::path& tmp) {
     const fs::path f = tmp / "bench.glb";
-    std::ofstream(f, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-    const std::string cmd = "node --max-old-space-size=8192 '" + (kSource / "tests/node/three_glb.mjs").string() + "' '" +
-                            f.string() + "' --repeat 3 2>&1";
+    std::ofstream(f, std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    const std::string cmd = "node --max-old-space-size=8192 '" + (kSource / "tests/node/three_glb.mjs").string() +
+        "' '" + f.string() + "' --repeat 3 2>&1";
     std::string out;
     if (FILE* p = popen(cmd.c_str(), "r")) {
         char buf[4096];
@@ -78,8 +79,11 @@ double old_size(uint64_t n, uint64_t v, uint64_t tris) {
 
 void bench_clip(const std::string& label, const MeshSequence& seq, const fs::path& tmp) {
     auto tex = MotionTexture::from_bytes(serialize_mtex(build_texture(seq, BuildParams{})), seq.name);
-    std::printf("\n#### %s: %u source frames x %u vertices\n\n", label.c_str(), tex->frame_count(), tex->vertex_count());
-    std::printf("| frames | per-frame targets (before) | parse | weights + normals | parse | weights, no normals | parse | dense weights + normals |\n");
+    std::printf("\n#### %s: %u source frames x %u vertices\n\n", label.c_str(), tex->frame_count(),
+                tex->vertex_count());
+    std::printf(
+        "| frames | per-frame targets (before) | parse | weights + normals | parse | weights, no normals | parse | "
+        "dense weights + normals |\n");
     std::printf("|---|---|---|---|---|---|---|---|\n");
     for (uint32_t n : {300u, 2000u, 20000u}) {
         auto cache = std::make_shared<MorphCache>();
@@ -89,30 +93,33 @@ void bench_clip(const std::string& label, const MeshSequence& seq, const fs::pat
             const PlayedFrame& p = player.next();
             terms.push_back(p.terms);
         }
-        const std::string before = "~" + mb(old_size(n, tex->vertex_count(), tex->triangles().size())), before_parse = "-";
+        const std::string before = "~" + mb(old_size(n, tex->vertex_count(), tex->triangles().size())),
+                          before_parse = "-";
         GlbOptions no_normals, dense;
         no_normals.normals = false;
         dense.sparse_weights = false;
         const auto with = weights_glb(*tex, terms), without = weights_glb(*tex, terms, no_normals);
         const size_t dense_size = weights_glb(*tex, terms, dense).size();
-        std::printf("| %u | %s | %s | %s | %s | %s | %s | %s |\n", n, before.c_str(), before_parse.c_str(), mb(double(with.size())).c_str(),
-                    three_parse(with, tmp).c_str(), mb(double(without.size())).c_str(), three_parse(without, tmp).c_str(),
-                    mb(double(dense_size)).c_str());
+        std::printf("| %u | %s | %s | %s | %s | %s | %s | %s |\n", n, before.c_str(), before_parse.c_str(),
+                    mb(double(with.size())).c_str(), three_parse(with, tmp).c_str(), mb(double(without.size())).c_str(),
+                    three_parse(without, tmp).c_str(), mb(double(dense_size)).c_str());
         std::fflush(stdout);
     }
 }
 
-}  // namespace
+}   // namespace
 
 int main(int argc, char** argv) {
-    fs::path data = argc > 1 ? fs::path(argv[1])
-                    : std::getenv("MOTEX_SHARED_DATA") ? fs::path(std::getenv("MOTEX_SHARED_DATA"))
-                                                       : kSource / ".." / "shared" / "data";
+    fs::path data = argc > 1               ? fs::path(argv[1])
+        : std::getenv("MOTEX_SHARED_DATA") ? fs::path(std::getenv("MOTEX_SHARED_DATA"))
+                                           : kSource / ".." / "shared" / "data";
     const fs::path tmp = fs::temp_directory_path() / ("bench_glb_" + std::to_string(::getpid()));
     fs::create_directories(tmp);
     std::printf("## GLB export: `build/bench/bench_glb`\n");
     bench_clip("demo flag", make_demo("flag"), tmp);
-    if (fs::exists(data / "pdance")) bench_clip("pdance", load_animation((data / "pdance").string(), LoadOptions{}), tmp);
-    else std::printf("\n(pdance skipped: %s not found)\n", (data / "pdance").string().c_str());
+    if (fs::exists(data / "pdance"))
+        bench_clip("pdance", load_animation((data / "pdance").string(), LoadOptions{}), tmp);
+    else
+        std::printf("\n(pdance skipped: %s not found)\n", (data / "pdance").string().c_str());
     fs::remove_all(tmp);
 }

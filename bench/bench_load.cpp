@@ -70,14 +70,14 @@ struct Options {
     double duration = 20;
     double warmup = 3;
     int client_threads = 2;
-    std::string url;           // http://HOST:PORT of a running motexd
+    std::string url;   // http://HOST:PORT of a running motexd
     int server_pid = 0;
-    std::string texture;       // default: pdance if available, else flag
+    std::string texture;   // default: pdance if available, else flag
     bool sweep = false;
     std::vector<int> sweep_list = {250, 500, 1000, 1500, 2000, 2500, 3000, 4000};
-    double p99_limit = 33;     // ms, for --sweep
+    double p99_limit = 33;   // ms, for --sweep
     std::string motexd, motex, source;
-    double connect_rate = 2000;   // new connections per second (all threads)
+    double connect_rate = 2000;       // new connections per second (all threads)
     std::string encoding = "draco";   // FRAME payloads: draco (absolute), delta (key + grid deltas), weights (terms)
 };
 
@@ -85,10 +85,11 @@ struct Options {
 // (BENCHMARKS.md and bench/*.sh call them).
 Options parse_args(int argc, char** argv) {
     Options o;
-    CLI::App app{"Opens N concurrent live streams at F fps against motexd and prints a markdown table of\n"
-                 "delivered frames, lateness percentiles and CPU. --sweep runs increasing N and reports the\n"
-                 "largest with p99 lateness under --p99-limit (default 33 ms).",
-                 "bench_load"};
+    CLI::App app{
+        "Opens N concurrent live streams at F fps against motexd and prints a markdown table of\n"
+        "delivered frames, lateness percentiles and CPU. --sweep runs increasing N and reports the\n"
+        "largest with p99 lateness under --p99-limit (default 33 ms).",
+        "bench_load"};
     app.add_option("-n,--streams", o.streams, "concurrent streams")->capture_default_str();
     app.add_option("--fps", o.fps, "frames per second of each stream")->capture_default_str();
     app.add_option("--duration", o.duration, "measured seconds (per N with --sweep)")->capture_default_str();
@@ -99,8 +100,9 @@ Options parse_args(int argc, char** argv) {
     app.add_option("--texture", o.texture, "texture id (default: pdance if available, else flag)");
     app.add_flag("--sweep", o.sweep, "run increasing N, report the largest within --p99-limit");
     std::vector<int> sweep_list;
-    auto* list = app.add_option("--sweep-list", sweep_list, "N values of the sweep, e.g. 250,500,1000 (implies --sweep)")
-                     ->delimiter(',');
+    auto* list =
+        app.add_option("--sweep-list", sweep_list, "N values of the sweep, e.g. 250,500,1000 (implies --sweep)")
+            ->delimiter(',');
     app.add_option("--p99-limit", o.p99_limit, "ms of p99 lateness for --sweep")->capture_default_str();
     app.add_option("--motexd", o.motexd, "motexd binary (default: ../server/motexd next to this one)");
     app.add_option("--motex", o.motex, "motex binary, to build pdance.mtex (default: ../cli/motex)");
@@ -133,7 +135,7 @@ using bench::self_dir;
 struct Server {
     std::string host = "127.0.0.1";
     int port = 0;
-    pid_t pid = 0;       // CPU is sampled from this process (0: unknown)
+    pid_t pid = 0;   // CPU is sampled from this process (0: unknown)
     bool owned = false;
     fs::path dir;
     bench::MotexdProcess process;
@@ -179,10 +181,11 @@ void start_server(Server& s, const Options& o, int max_streams, std::string& tex
             // Rebuilt when motex is newer than the cache: a new build may add sections (delta frames).
             if (!fs::exists(cache) || (fs::exists(motex) && fs::last_write_time(cache) < fs::last_write_time(motex))) {
                 if (!fs::exists(motex)) die("motex not found at " + motex.string() + " (pass --motex)");
-                std::fprintf(stderr, "bench_load: building pdance.mtex from %s (once; cached at %s)\n",
-                             src->c_str(), cache.c_str());
+                std::fprintf(stderr, "bench_load: building pdance.mtex from %s (once; cached at %s)\n", src->c_str(),
+                             cache.c_str());
                 std::string tmp = cache.string() + ".tmp.mtex";
-                if (bench::run_wait("bench_load", {motex.string(), "build", src->string(), "-o", tmp, "-q"}, (s.dir / "build.log").string()) != 0)
+                if (bench::run_wait("bench_load", {motex.string(), "build", src->string(), "-o", tmp, "-q"},
+                                    (s.dir / "build.log").string()) != 0)
                     die("motex build failed; see " + (s.dir / "build.log").string());
                 fs::rename(tmp, cache);
             }
@@ -198,18 +201,29 @@ void start_server(Server& s, const Options& o, int max_streams, std::string& tex
         demo = true;   // flag or tree
     }
     int threads = max_streams + 100;
-    std::vector<std::string> args = {bin.string(),  "--library",     lib.string(),   "--host",        "127.0.0.1",
-                                     "--port",      "0",             "--port-file",  (s.dir / "port").string(),
-                                     "--threads",   std::to_string(threads), "--max-streams", std::to_string(max_streams + 16),
-                                     "--write-timeout", "10"};
+    std::vector<std::string> args = {bin.string(),
+                                     "--library",
+                                     lib.string(),
+                                     "--host",
+                                     "127.0.0.1",
+                                     "--port",
+                                     "0",
+                                     "--port-file",
+                                     (s.dir / "port").string(),
+                                     "--threads",
+                                     std::to_string(threads),
+                                     "--max-streams",
+                                     std::to_string(max_streams + 16),
+                                     "--write-timeout",
+                                     "10"};
     if (demo) args.push_back("--demo");
     std::string log = (s.dir / "motexd.log").string();
     s.process.start("bench_load", args, s.dir / "port", log);
     s.owned = true;
     s.pid = s.process.pid;
     s.port = s.process.port;
-    std::fprintf(stderr, "bench_load: started motexd pid %d on 127.0.0.1:%d (%d threads, log %s)\n", int(s.pid),
-                 s.port, threads, log.c_str());
+    std::fprintf(stderr, "bench_load: started motexd pid %d on 127.0.0.1:%d (%d threads, log %s)\n", int(s.pid), s.port,
+                 threads, log.c_str());
 }
 
 int64_t streams_active(const Server& s) {
@@ -271,12 +285,12 @@ struct Conn {
     int id = 0;
     enum State : uint8_t { Connecting, Head, ChunkSize, ChunkData, ChunkCrlf, Closed } state = Connecting;
     bool failed = false;
-    std::string head;          // response head, then the chunk-size line
+    std::string head;   // response head, then the chunk-size line
     uint64_t chunk_left = 0;
     int chunk_crlf_left = 0;
     // stream parser
     uint8_t hdr[16];
-    uint32_t hdr_len = 0;      // bytes of preamble / message header gathered
+    uint32_t hdr_len = 0;   // bytes of preamble / message header gathered
     bool preamble = false;
     uint64_t payload_left = 0;
     uint16_t type = 0;
@@ -327,8 +341,10 @@ public:
             int64_t t = now_ns();
             for (int i = 0; i < n; ++i) {
                 Conn& c = conns_[events[i].data.u32];
-                if (c.state == Conn::Connecting) on_connected(c, events[i].events);
-                else on_readable(c, buf, t);
+                if (c.state == Conn::Connecting)
+                    on_connected(c, events[i].events);
+                else
+                    on_readable(c, buf, t);
             }
         }
         for (auto& c : conns_)
@@ -356,8 +372,10 @@ private:
 
     void fail(Conn& c, const std::string& why) {
         if (c.state == Conn::Closed) return;
-        if (!c.have_first) ++stats.failed;
-        else ++stats.closed_early;
+        if (!c.have_first)
+            ++stats.failed;
+        else
+            ++stats.closed_early;
         if (stats.first_error.empty()) stats.first_error = "stream " + std::to_string(c.id) + ": " + why;
         c.state = Conn::Closed;
         if (c.fd >= 0) {
@@ -371,12 +389,13 @@ private:
         int err = 0;
         socklen_t len = sizeof err;
         getsockopt(c.fd, SOL_SOCKET, SO_ERROR, &err, &len);
-        if (err || (events & EPOLLERR)) return fail(c, std::string("connect: ") + std::strerror(err ? err : ECONNREFUSED));
+        if (err || (events & EPOLLERR))
+            return fail(c, std::string("connect: ") + std::strerror(err ? err : ECONNREFUSED));
         char fps[32];
         std::snprintf(fps, sizeof fps, "%g", o_.fps);
         std::string req = "GET /v1/textures/" + texture_ + "/stream?seed=" + std::to_string(c.id + 1) + "&fps=" + fps +
-                          "&encoding=" + o_.encoding + " HTTP/1.1\r\nHost: " + srv_.host + ":" + std::to_string(srv_.port) +
-                          "\r\nAccept: application/vnd.motex.stream\r\nConnection: close\r\n\r\n";
+            "&encoding=" + o_.encoding + " HTTP/1.1\r\nHost: " + srv_.host + ":" + std::to_string(srv_.port) +
+            "\r\nAccept: application/vnd.motex.stream\r\nConnection: close\r\n\r\n";
         ssize_t w = send(c.fd, req.data(), req.size(), MSG_NOSIGNAL);
         if (w != ssize_t(req.size())) return fail(c, "short send of the request");
         c.state = Conn::Head;
@@ -395,7 +414,8 @@ private:
             if (errno == EAGAIN || errno == EINTR) return;
             return fail(c, std::string("recv: ") + std::strerror(errno));
         }
-        const bool in_window = t >= w_.begin.load(std::memory_order_relaxed) && t < w_.end.load(std::memory_order_relaxed);
+        const bool in_window =
+            t >= w_.begin.load(std::memory_order_relaxed) && t < w_.end.load(std::memory_order_relaxed);
         if (in_window) stats.bytes += uint64_t(r);
         const char* p = buf.data();
         const char* e = p + r;
@@ -422,7 +442,8 @@ private:
                         return fail(c, "HTTP " + std::to_string(status) + " " + body.substr(0, 200));
                     }
                     std::string lower = head;
-                    std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char ch) { return std::tolower(ch); });
+                    std::transform(lower.begin(), lower.end(), lower.begin(),
+                                   [](unsigned char ch) { return std::tolower(ch); });
                     if (lower.find("transfer-encoding: chunked") == std::string::npos)
                         return fail(c, "the response is not chunked");
                     c.state = Conn::ChunkSize;
@@ -615,17 +636,20 @@ RunResult run_load(const Options& o, const Server& s, const std::string& texture
 }
 
 void print_header() {
-    std::printf("| streams | fps | duration (s) | frames delivered | frames expected | delivered | MB/s | p50 ms | p95 ms | "
-                "p99 ms | max ms | server CPU %% | client CPU %% | failed streams |\n");
+    std::printf(
+        "| streams | fps | duration (s) | frames delivered | frames expected | delivered | MB/s | p50 ms | p95 ms | "
+        "p99 ms | max ms | server CPU %% | client CPU %% | failed streams |\n");
     std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
 }
 
 void print_row(const RunResult& r) {
     char cpu[32];
-    if (r.server_cpu >= 0) std::snprintf(cpu, sizeof cpu, "%.0f", r.server_cpu);
-    else std::snprintf(cpu, sizeof cpu, "n/a");
-    std::printf("| %d | %g | %g | %llu | %llu | %.1f%% | %.1f | %.2f | %.2f | %.2f | %.2f | %s | %.0f | %d |\n", r.streams,
-                r.fps, r.duration, (unsigned long long)r.frames, (unsigned long long)r.expected,
+    if (r.server_cpu >= 0)
+        std::snprintf(cpu, sizeof cpu, "%.0f", r.server_cpu);
+    else
+        std::snprintf(cpu, sizeof cpu, "n/a");
+    std::printf("| %d | %g | %g | %llu | %llu | %.1f%% | %.1f | %.2f | %.2f | %.2f | %.2f | %s | %.0f | %d |\n",
+                r.streams, r.fps, r.duration, (unsigned long long)r.frames, (unsigned long long)r.expected,
                 r.expected ? 100.0 * double(r.frames) / double(r.expected) : 0.0, double(r.bytes) / r.duration / 1e6,
                 r.p50, r.p95, r.p99, r.max, cpu, r.client_cpu, r.failed + r.closed_early);
     std::fflush(stdout);
@@ -646,7 +670,7 @@ void raise_nofile(int need) {
                      (unsigned long long)rl.rlim_cur, need);
 }
 
-}  // namespace
+}   // namespace
 
 int main(int argc, char** argv) {
     Options o = parse_args(argc, argv);
@@ -684,7 +708,8 @@ int main(int argc, char** argv) {
         if (!fr || fr->status != 200) die("frames with encoding=" + o.encoding + ": " + (fr ? fr->body : "no answer"));
         size_t per_frame = fr->body.size() / 30;
         char buf[256];
-        std::snprintf(buf, sizeof buf, "texture `%s`: %d frames, %d vertices, encoding=%s, ~%zu bytes per frame message",
+        std::snprintf(buf, sizeof buf,
+                      "texture `%s`: %d frames, %d vertices, encoding=%s, ~%zu bytes per frame message",
                       texture.c_str(), j.value("frames", 0), j.value("vertices", 0), o.encoding.c_str(), per_frame);
         info = buf;
     }

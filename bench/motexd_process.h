@@ -127,4 +127,4 @@ struct MotexdProcess {
     ~MotexdProcess() { stop(); }
 };
 
-}  // namespace motex::bench
+}   // namespace motex::bench

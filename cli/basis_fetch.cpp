@@ -8,7 +8,8 @@
 namespace motex::client {
 
 proto::Basis fetch_basis(const Url& any, const proto::BasisRef& ref, const std::string& precision) {
-    if (ref.url.empty() || ref.url[0] != '/') throw proto::StreamError("motex stream: the basis url '" + ref.url + "' is not a path");
+    if (ref.url.empty() || ref.url[0] != '/')
+        throw proto::StreamError("motex stream: the basis url '" + ref.url + "' is not a path");
     Url u = parse_url(any.origin() + ref.url);
     u.set("precision", precision);
     proto::BasisReader reader;
@@ -18,11 +19,13 @@ proto::Basis fetch_basis(const Url& any, const proto::BasisRef& ref, const std::
             throw proto::StreamError("motex basis: version " + h.version + ", the stream named " + ref.version);
         reader.hello(h);
     };
-    cb.on_frame = [&](const proto::FrameHeader& h, std::span<const uint8_t> payload, size_t) { reader.frame(h, payload); };
+    cb.on_frame = [&](const proto::FrameHeader& h, std::span<const uint8_t> payload, size_t) {
+        reader.frame(h, payload);
+    };
     StreamOutcome out = read_stream(u, cb, 60);
     if (out.how == StreamEnd::Error)
-        throw proto::StreamError("motex basis: " + u.str() + " ended with an error (" + out.error_code + "): " +
-                                 out.error_message);
+        throw proto::StreamError("motex basis: " + u.str() + " ended with an error (" + out.error_code +
+                                 "): " + out.error_message);
     if (out.how != StreamEnd::End || out.end_reason != proto::kEndComplete)
         throw proto::StreamError("motex basis: " + u.str() + " did not end with END complete" +
                                  (out.detail.empty() ? std::string() : " (" + out.detail + ")"));
@@ -37,4 +40,4 @@ void ensure_basis(proto::FrameDecoder& dec, const proto::Hello& hello, const Url
     if (dec.needs_basis(hello)) dec.set_basis(std::make_shared<const proto::Basis>(fetch_basis(any, *hello.basis)));
 }
 
-}  // namespace motex::client
+}   // namespace motex::client

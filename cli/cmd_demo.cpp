@@ -25,4 +25,4 @@ void add_demo(CLI::App& app) {
     });
 }
 
-}  // namespace motex::cli
+}   // namespace motex::cli

@@ -57,8 +57,9 @@ Url frames_url(const FetchOpts& o, Target& target) {
     }
     if (!o.cursor.empty()) {
         if (target.kind == Endpoint::SessionStream || target.kind == Endpoint::SessionFrames)
-            throw CLI::ValidationError("--cursor", "a session continues from its own state; --cursor only applies "
-                                                   "to texture URLs");
+            throw CLI::ValidationError("--cursor",
+                                       "a session continues from its own state; --cursor only applies "
+                                       "to texture URLs");
         u.set("cursor", o.cursor);
     }
     return u;
@@ -139,7 +140,8 @@ void run_fetch(const FetchOpts& o) {
         ++received;
         bytes += msg_bytes;
         if (!o.quiet && (received % 100 == 0 || received == n))
-            std::fprintf(stderr, "\rmotex fetch: %llu / %llu frames", (unsigned long long)received, (unsigned long long)n);
+            std::fprintf(stderr, "\rmotex fetch: %llu / %llu frames", (unsigned long long)received,
+                         (unsigned long long)n);
     };
     cb.on_cursor = [&](uint64_t next, std::string_view c) {
         final_cursor.assign(c);
@@ -187,7 +189,7 @@ void run_fetch(const FetchOpts& o) {
     std::fflush(stdout);
 }
 
-}  // namespace
+}   // namespace
 
 void add_fetch(CLI::App& app) {
     auto o = std::make_shared<FetchOpts>();
@@ -204,8 +206,9 @@ void add_fetch(CLI::App& app) {
     cmd->add_option("-o,--output", o->output, "x.pc2, x.glb, or a folder for OBJ frames")->required();
     cmd->add_option("--seed", o->seed, "random seed (decimal u64; default: the server's, 0)");
     cmd->add_option("--cursor", o->cursor, "continue from a cursor instead of starting fresh");
-    cmd->add_option("--encoding", o->encoding, "frame encoding on the wire: draco (absolute), delta (grid deltas) or weights "
-                                         "(terms of the source frames, fetched once from the texture's basis)")
+    cmd->add_option("--encoding", o->encoding,
+                    "frame encoding on the wire: draco (absolute), delta (grid deltas) or weights "
+                    "(terms of the source frames, fetched once from the texture's basis)")
         ->check(CLI::IsMember({"draco", "delta", "weights"}));
     cmd->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
     cmd->callback([o] {
@@ -217,4 +220,4 @@ void add_fetch(CLI::App& app) {
     });
 }
 
-}  // namespace motex::cli
+}   // namespace motex::cli

@@ -10,13 +10,23 @@ namespace motex::cli {
 nlohmann::json describe(const MotionTexture& t) {
     nlohmann::json transitions = nlohmann::json::array();
     for (const Transition& x : t.transitions())
-        transitions.push_back({{"from", x.from}, {"landing", x.landing}, {"steps", x.steps},
-                               {"kind", to_string(x.kind)}, {"cost", x.cost}, {"weight", x.weight}});
+        transitions.push_back({{"from", x.from},
+                               {"landing", x.landing},
+                               {"steps", x.steps},
+                               {"kind", to_string(x.kind)},
+                               {"cost", x.cost},
+                               {"weight", x.weight}});
     uint32_t playable = 0;
     for (uint32_t f = 0; f < t.frame_count(); ++f) playable += t.playable(f);
-    return {{"name", t.name()},       {"version", t.version()},   {"frames", t.frame_count()},
-            {"vertices", t.vertex_count()}, {"faces", t.triangles().size() / 3}, {"fps", t.fps()},
-            {"bytes", t.size_bytes()}, {"playable_frames", playable}, {"transitions", transitions},
+    return {{"name", t.name()},
+            {"version", t.version()},
+            {"frames", t.frame_count()},
+            {"vertices", t.vertex_count()},
+            {"faces", t.triangles().size() / 3},
+            {"fps", t.fps()},
+            {"bytes", t.size_bytes()},
+            {"playable_frames", playable},
+            {"transitions", transitions},
             {"metadata", t.metadata()}};
 }
 
@@ -52,4 +62,4 @@ void add_info(CLI::App& app) {
     });
 }
 
-}  // namespace motex::cli
+}   // namespace motex::cli

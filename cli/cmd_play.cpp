@@ -44,8 +44,9 @@ Url stream_url(const PlayOpts& o, Target& target) {
         case Endpoint::SessionStream: break;
         case Endpoint::TextureFrames:
         case Endpoint::SessionFrames:
-            throw UrlError("'" + o.url + "' is a frames URL; play needs a live stream (.../stream) or a texture URL "
-                                         "(use `motex fetch` for frames)");
+            throw UrlError("'" + o.url +
+                           "' is a frames URL; play needs a live stream (.../stream) or a texture URL "
+                           "(use `motex fetch` for frames)");
         case Endpoint::Other:
             throw UrlError("'" + o.url +
                            "' is not a motexd stream URL: expected http://HOST:PORT/v1/textures/ID, "
@@ -74,9 +75,12 @@ double percentile(std::vector<double> v, double p) {
 
 std::string human_bytes(double b) {
     char buf[32];
-    if (b >= 1 << 20) std::snprintf(buf, sizeof buf, "%.2f MiB", b / (1 << 20));
-    else if (b >= 1024) std::snprintf(buf, sizeof buf, "%.1f KiB", b / 1024);
-    else std::snprintf(buf, sizeof buf, "%.0f B", b);
+    if (b >= 1 << 20)
+        std::snprintf(buf, sizeof buf, "%.2f MiB", b / (1 << 20));
+    else if (b >= 1024)
+        std::snprintf(buf, sizeof buf, "%.1f KiB", b / 1024);
+    else
+        std::snprintf(buf, sizeof buf, "%.0f B", b);
     return buf;
 }
 
@@ -86,7 +90,8 @@ void run_play(const PlayOpts& o) {
     const bool session = target.kind == Endpoint::SessionStream;
 
     g_interrupted = 0;
-    struct sigaction sa{}, old_int{}, old_term{};
+    struct sigaction sa {
+    }, old_int{}, old_term{};
     sa.sa_handler = on_sigint;
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, &old_int);
@@ -100,9 +105,9 @@ void run_play(const PlayOpts& o) {
     } restore{old_int, old_term};
 
     const auto t_begin = Clock::now();
-    const auto deadline = o.seconds > 0 ? t_begin + std::chrono::duration_cast<Clock::duration>(
-                                                        std::chrono::duration<double>(o.seconds))
-                                        : Clock::time_point::max();
+    const auto deadline = o.seconds > 0
+        ? t_begin + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.seconds))
+        : Clock::time_point::max();
     auto keep_going = [&] { return !g_interrupted && Clock::now() < deadline; };
 
     // Totals and the current one-second window.
@@ -127,14 +132,17 @@ void run_play(const PlayOpts& o) {
         ++ticks;
         if (!o.quiet) {
             char src[16];
-            if (source_frame == proto::kNone) std::snprintf(src, sizeof src, "synth");
-            else std::snprintf(src, sizeof src, "%u", source_frame);
-            std::fprintf(stderr,
-                         "[%4.0fs] %5.1f frames/s  %10s/s  transitions %llu (total %llu)  source %-5s  lateness %.1f ms "
-                         "(max %.1f)\n",
-                         std::chrono::duration<double>(now - t_begin).count(), double(win_frames) / dt,
-                         human_bytes(double(win_bytes) / dt).c_str(), (unsigned long long)win_transitions,
-                         (unsigned long long)transitions, src, last_late, win_late_max);
+            if (source_frame == proto::kNone)
+                std::snprintf(src, sizeof src, "synth");
+            else
+                std::snprintf(src, sizeof src, "%u", source_frame);
+            std::fprintf(
+                stderr,
+                "[%4.0fs] %5.1f frames/s  %10s/s  transitions %llu (total %llu)  source %-5s  lateness %.1f ms "
+                "(max %.1f)\n",
+                std::chrono::duration<double>(now - t_begin).count(), double(win_frames) / dt,
+                human_bytes(double(win_bytes) / dt).c_str(), (unsigned long long)win_transitions,
+                (unsigned long long)transitions, src, last_late, win_late_max);
         }
         win_frames = win_bytes = win_transitions = 0;
         win_late_max = 0;
@@ -178,7 +186,8 @@ void run_play(const PlayOpts& o) {
         const std::vector<float> pos = decoder.frame(h, draco);
         if (vertices && pos.size() != size_t(vertices) * 3)
             throw proto::StreamError("motex stream: frame " + std::to_string(h.index) + " has " +
-                                     std::to_string(pos.size() / 3) + " vertices, HELLO said " + std::to_string(vertices));
+                                     std::to_string(pos.size() / 3) + " vertices, HELLO said " +
+                                     std::to_string(vertices));
         if (new_connection) {
             new_connection = false;
             sched_start = now;
@@ -218,11 +227,11 @@ void run_play(const PlayOpts& o) {
     if (win_frames) print_window(t_end);
 
     double secs = std::chrono::duration<double>(t_end - t_begin).count();
-    std::string why = !failure.empty()                  ? "error: " + failure
-                      : out.how == StreamEnd::Stopped   ? (g_interrupted ? "interrupted" : "time limit")
-                      : out.how == StreamEnd::End       ? "END " + out.end_reason
-                      : out.how == StreamEnd::Error     ? "ERROR " + out.error_code + ": " + out.error_message
-                                                        : "dropped";
+    std::string why = !failure.empty()  ? "error: " + failure
+        : out.how == StreamEnd::Stopped ? (g_interrupted ? "interrupted" : "time limit")
+        : out.how == StreamEnd::End     ? "END " + out.end_reason
+        : out.how == StreamEnd::Error   ? "ERROR " + out.error_code + ": " + out.error_message
+                                        : "dropped";
     std::printf("summary: %s\n", texture.c_str());
     std::printf("  ended:        %s after %.1f s\n", why.c_str(), secs);
     std::printf("  frames:       %llu (%.1f frames/s; %llu synthesized)\n", (unsigned long long)frames,
@@ -238,15 +247,16 @@ void run_play(const PlayOpts& o) {
                 (unsigned long long)rs.frames_missing());
     if (rs.last_index()) std::printf("  last index:   %llu\n", (unsigned long long)*rs.last_index());
     if (!rs.cursor().empty())
-        std::printf("  cursor:       %s (next index %llu)\n", rs.cursor().c_str(), (unsigned long long)rs.cursor_next_index());
+        std::printf("  cursor:       %s (next index %llu)\n", rs.cursor().c_str(),
+                    (unsigned long long)rs.cursor_next_index());
     std::fflush(stdout);
     if (!failure.empty()) throw std::runtime_error(failure);
     if (out.how == StreamEnd::Error)
-        throw std::runtime_error("the server ended the stream with an error (" + out.error_code + "): " +
-                                 out.error_message);
+        throw std::runtime_error("the server ended the stream with an error (" + out.error_code +
+                                 "): " + out.error_message);
 }
 
-}  // namespace
+}   // namespace
 
 void add_play(CLI::App& app) {
     auto o = std::make_shared<PlayOpts>();
@@ -261,11 +271,12 @@ void add_play(CLI::App& app) {
     cmd->add_option("--seconds", o->seconds, "stop after this many seconds (default: until Ctrl-C)")
         ->check(CLI::PositiveNumber);
     cmd->add_option("--seed", o->seed, "random seed (decimal u64)");
-    cmd->add_option("--encoding", o->encoding, "frame encoding on the wire: draco (absolute), delta (grid deltas) or weights "
-                                         "(terms of the source frames, fetched once from the texture's basis)")
+    cmd->add_option("--encoding", o->encoding,
+                    "frame encoding on the wire: draco (absolute), delta (grid deltas) or weights "
+                    "(terms of the source frames, fetched once from the texture's basis)")
         ->check(CLI::IsMember({"draco", "delta", "weights"}));
     cmd->add_flag("-q,--quiet", o->quiet, "no per-second lines");
     cmd->callback([o] { run_play(*o); });
 }
 
-}  // namespace motex::cli
+}   // namespace motex::cli

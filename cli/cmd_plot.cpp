@@ -25,4 +25,4 @@ void add_plot(CLI::App& app) {
     });
 }
 
-}  // namespace motex::cli
+}   // namespace motex::cli

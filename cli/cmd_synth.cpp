@@ -57,11 +57,14 @@ struct Output {
 Cursor close_loop(const std::shared_ptr<const MotionTexture>& tex, const std::shared_ptr<MorphCache>& cache,
                   const std::deque<std::pair<size_t, Cursor>>& before, Output& out, size_t n) {
     if (out.source[0] == kNoFrame)
-        throw UsageError("--loop: the output starts inside a transition (a --cursor mid-transition); start at a source frame");
+        throw UsageError(
+            "--loop: the output starts inside a transition (a --cursor mid-transition); start at a source frame");
     const uint32_t s0 = out.source[0];
     if (!tex->playable(s0)) throw UsageError("--loop: the first frame is not playable, nothing can land on it");
     const size_t max_steps = playback_params(*tex).limits.max_steps;   // on-demand plans are no longer
-    struct Point { size_t i = 0, land = 0; } best;
+    struct Point {
+        size_t i = 0, land = 0;
+    } best;
     const auto miss = [&](size_t l) { return l > n ? l - n : n - l; };
     for (auto it = before.rbegin(); it != before.rend(); ++it) {
         const size_t i = it->first;
@@ -71,7 +74,8 @@ Cursor close_loop(const std::shared_ptr<const MotionTexture>& tex, const std::sh
         if (best.land == 0 || miss(land) < miss(best.land)) best = {i, land};
     }
     if (best.land == 0) throw UsageError("--loop needs at least 2 output frames");
-    const Cursor at = std::find_if(before.begin(), before.end(), [&](const auto& c) { return c.first == best.i; })->second;
+    const Cursor at =
+        std::find_if(before.begin(), before.end(), [&](const auto& c) { return c.first == best.i; })->second;
     Player p(tex, cache, at);
     out.resize(best.land);
     p.request_transition(s0);
@@ -79,7 +83,8 @@ Cursor close_loop(const std::shared_ptr<const MotionTexture>& tex, const std::sh
     if (Player(tex, cache, p.cursor()).next().source_frame != s0)
         throw std::logic_error("--loop: the transition did not land on the first frame");
     if (best.land != n)
-        std::fprintf(stderr, "motex synth --loop: %zu frames (no transition into frame 0 ends at exactly %zu)\n", best.land, n);
+        std::fprintf(stderr, "motex synth --loop: %zu frames (no transition into frame 0 ends at exactly %zu)\n",
+                     best.land, n);
     return p.cursor();
 }
 
@@ -89,7 +94,7 @@ bool is_glb(const std::string& path) {
     return ext == ".glb";
 }
 
-}  // namespace
+}   // namespace
 
 void add_synth(CLI::App& app) {
     struct Opts {
@@ -103,17 +108,21 @@ void add_synth(CLI::App& app) {
     cmd->add_option("-n,--frames", o->frames, "frames to synthesize")->required()->check(CLI::Range(1, 10000000));
     cmd->add_option("--seed", o->seed, "random seed (same seed, same frames)")->capture_default_str();
     cmd->add_option("--cursor", o->cursor, "resume from a cursor instead of starting fresh");
-    cmd->add_option("-o,--output", o->output, "x.pc2, x.glb (morph targets + weights animation), or a folder for OBJ frames")->required();
+    cmd->add_option("-o,--output", o->output,
+                    "x.pc2, x.glb (morph targets + weights animation), or a folder for OBJ frames")
+        ->required();
     cmd->add_flag("--print-cursor", o->print_cursor, "print the cursor that continues after the last frame");
-    cmd->add_flag("--loop", o->loop,
-                  "end on a transition into the first frame, so the output can repeat (the frame after the last is the first)");
-    cmd->add_flag("--no-normals", o->no_normals, ".glb: leave out vertex normals (about half the size; viewers shade flat)");
+    cmd->add_flag(
+        "--loop", o->loop,
+        "end on a transition into the first frame, so the output can repeat (the frame after the last is the first)");
+    cmd->add_flag("--no-normals", o->no_normals,
+                  ".glb: leave out vertex normals (about half the size; viewers shade flat)");
     cmd->callback([o] {
         auto tex = MotionTexture::open(o->file);
         auto cache = std::make_shared<MorphCache>();
-        std::unique_ptr<Player> player =
-            o->cursor.empty() ? std::make_unique<Player>(tex, cache, parse_seed(o->seed, "--seed"))
-                              : std::make_unique<Player>(tex, cache, decode_cursor(o->cursor));
+        std::unique_ptr<Player> player = o->cursor.empty()
+            ? std::make_unique<Player>(tex, cache, parse_seed(o->seed, "--seed"))
+            : std::make_unique<Player>(tex, cache, decode_cursor(o->cursor));
         const bool glb = is_glb(o->output);
         const size_t n = size_t(o->frames);
         Output out;
@@ -149,4 +158,4 @@ void add_synth(CLI::App& app) {
     });
 }
 
-}  // namespace motex::cli
+}   // namespace motex::cli

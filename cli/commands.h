@@ -16,4 +16,4 @@ void add_play(CLI::App& app);    // cmd_play.cpp: client of motexd
 // Parses a u64 seed given in decimal; throws CLI::ValidationError naming the option.
 uint64_t parse_seed(const std::string& text, const std::string& option);
 
-}  // namespace motex::cli
+}   // namespace motex::cli

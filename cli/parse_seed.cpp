@@ -12,4 +12,4 @@ uint64_t parse_seed(const std::string& text, const std::string& option) {
     return v;
 }
 
-}  // namespace motex::cli
+}   // namespace motex::cli

@@ -55,4 +55,4 @@ private:
     std::chrono::steady_clock::time_point stage_start_, last_;
 };
 
-}  // namespace motex::cli
+}   // namespace motex::cli

@@ -42,14 +42,16 @@ std::unique_ptr<httplib::Client> make_client(const Url& url, double read_timeout
     throw ConnectError("request to " + url.str() + " failed: " + what);
 }
 
-}  // namespace
+}   // namespace
 
 // ---- errors -------------------------------------------------------------------------------
 
 HttpError::HttpError(int status, std::string code, std::string message, std::string url)
     : std::runtime_error("HTTP " + std::to_string(status) + (code.empty() ? "" : " " + code) + " from " + url + ": " +
                          message),
-      status_(status), code_(std::move(code)), message_(std::move(message)) {}
+      status_(status),
+      code_(std::move(code)),
+      message_(std::move(message)) {}
 
 std::pair<std::string, std::string> parse_error_body(std::string_view body) {
     try {
@@ -63,8 +65,7 @@ std::pair<std::string, std::string> parse_error_body(std::string_view body) {
             }
             if (e.is_string()) return {"", e.get<std::string>()};
         }
-    } catch (const std::exception&) {
-    }
+    } catch (const std::exception&) {}
     std::string text = trim(std::string(body.substr(0, 300)));
     // A proxy's HTML error page: keep its <title>, not the markup.
     if (auto a = text.find("<title>"); a != std::string::npos) {
@@ -147,7 +148,8 @@ StreamOutcome read_stream(const Url& url, const StreamCallbacks& cb, double read
                             break;
                         }
                         case proto::MsgType::Frame:
-                            if (cb.on_frame) cb.on_frame(m->frame_header(), m->draco(), proto::kHeaderSize + m->payload.size());
+                            if (cb.on_frame)
+                                cb.on_frame(m->frame_header(), m->draco(), proto::kHeaderSize + m->payload.size());
                             break;
                         case proto::MsgType::Cursor:
                             if (cb.on_cursor) cb.on_cursor(m->cursor_next_index(), m->cursor_text());
@@ -170,8 +172,7 @@ StreamOutcome read_stream(const Url& url, const StreamCallbacks& cb, double read
                             finished = true;
                             return false;
                         }
-                        default:
-                            break;   // decoder skips unknown types already
+                        default: break;   // decoder skips unknown types already
                     }
                 }
                 if (cb.keep_going && !cb.keep_going()) {
@@ -208,10 +209,13 @@ StreamOutcome read_stream(const Url& url, const StreamCallbacks& cb, double read
         return out;
     }
     out.how = StreamEnd::Dropped;
-    if (!res) out.detail = "connection lost (" + httplib::to_string(res.error()) + ")";
-    else if (!dec.preamble_seen()) out.detail = "empty response body";
-    else out.detail = "the stream ended without END" + std::string(dec.buffered() ? " (inside a message)" : "");
+    if (!res)
+        out.detail = "connection lost (" + httplib::to_string(res.error()) + ")";
+    else if (!dec.preamble_seen())
+        out.detail = "empty response body";
+    else
+        out.detail = "the stream ended without END" + std::string(dec.buffered() ? " (inside a message)" : "");
     return out;
 }
 
-}  // namespace motex::client
+}   // namespace motex::client

@@ -34,8 +34,8 @@ public:
 struct Url {
     std::string host;
     int port = 80;
-    std::string path = "/";                                    // percent-encoded as given
-    std::vector<std::pair<std::string, std::string>> query;    // decoded names and values
+    std::string path = "/";                                   // percent-encoded as given
+    std::vector<std::pair<std::string, std::string>> query;   // decoded names and values
 
     std::optional<std::string> get(std::string_view key) const;
     void set(const std::string& key, const std::string& value);   // replaces or appends
@@ -105,7 +105,8 @@ Topology fetch_topology(const Url& any_url_on_server, const std::string& texture
 // The basis a weights stream's HELLO names (its url on the server of `any_url_on_server`),
 // at `precision` ("exact": lossless, what reconstructs the server's frames; "stored": the
 // texture's Draco). Throws HttpError / ConnectError / StreamError.
-proto::Basis fetch_basis(const Url& any_url_on_server, const proto::BasisRef& ref, const std::string& precision = "exact");
+proto::Basis fetch_basis(const Url& any_url_on_server, const proto::BasisRef& ref,
+                         const std::string& precision = "exact");
 // For decoders of weights streams: fetches the basis when `hello` needs one `dec` lacks.
 void ensure_basis(proto::FrameDecoder& dec, const proto::Hello& hello, const Url& any_url_on_server);
 
@@ -128,10 +129,10 @@ enum class StreamEnd {
 
 struct StreamOutcome {
     StreamEnd how = StreamEnd::Dropped;
-    std::string end_reason;          // END: "complete", "shutdown", ...
-    nlohmann::json end;              // END payload
+    std::string end_reason;   // END: "complete", "shutdown", ...
+    nlohmann::json end;       // END payload
     std::string error_code, error_message;
-    std::string detail;              // Dropped: why (httplib error)
+    std::string detail;   // Dropped: why (httplib error)
     uint64_t bytes = 0;
 };
 
@@ -142,10 +143,10 @@ StreamOutcome read_stream(const Url& url, const StreamCallbacks& cb, double read
 // ---- resuming reader ----------------------------------------------------------------------
 
 struct ResumeOptions {
-    int max_attempts = 30;                  // consecutive failed reconnects before giving up
+    int max_attempts = 30;                           // consecutive failed reconnects before giving up
     double first_backoff = 0.1, max_backoff = 2.0;   // seconds
     double read_timeout = 10;
-    std::function<bool()> keep_going;       // polled often; false ends run() with Stopped
+    std::function<bool()> keep_going;   // polled often; false ends run() with Stopped
     // Called before each reconnect (attempt >= 1) with why.
     std::function<void(int attempt, const std::string& why)> on_reconnect;
 };
@@ -186,4 +187,4 @@ private:
 // Sleeps `seconds` in small steps; returns false early when keep_going() turns false.
 bool interruptible_sleep(double seconds, const std::function<bool()>& keep_going);
 
-}  // namespace motex::client
+}   // namespace motex::client

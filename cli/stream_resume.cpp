@@ -72,7 +72,8 @@ StreamOutcome ResumingStream::run(const StreamCallbacks& user) {
             o.detail = e.what();
         }
         if (o.how == StreamEnd::Stopped || o.how == StreamEnd::Error) return o;
-        if (o.how == StreamEnd::End && o.end_reason != proto::kEndShutdown && o.end_reason != proto::kEndLimit) return o;
+        if (o.how == StreamEnd::End && o.end_reason != proto::kEndShutdown && o.end_reason != proto::kEndLimit)
+            return o;
         // Dropped, or the server asked us to go elsewhere: reconnect with the cursor.
         why = o.how == StreamEnd::End ? "END " + o.end_reason : o.detail;
         if (o.how == StreamEnd::End && o.end.contains("cursor") && o.end["cursor"].is_string()) {
@@ -102,4 +103,4 @@ StreamOutcome ResumingStream::run(const StreamCallbacks& user) {
     }
 }
 
-}  // namespace motex::client
+}   // namespace motex::client

@@ -37,7 +37,7 @@ std::vector<std::string_view> split(std::string_view s, char sep) {
     return out;
 }
 
-}  // namespace
+}   // namespace
 
 // ---- URLs ---------------------------------------------------------------------------------
 
@@ -168,16 +168,21 @@ Target classify(const Url& url) {
         std::string id = percent_decode(parts[3]);
         if (parts[2] == "textures") {
             t.texture = id;
-            if (parts.size() == 4) t.kind = Endpoint::Texture;
-            else if (parts.size() == 5 && parts[4] == "frames") t.kind = Endpoint::TextureFrames;
-            else if (parts.size() == 5 && parts[4] == "stream") t.kind = Endpoint::TextureStream;
+            if (parts.size() == 4)
+                t.kind = Endpoint::Texture;
+            else if (parts.size() == 5 && parts[4] == "frames")
+                t.kind = Endpoint::TextureFrames;
+            else if (parts.size() == 5 && parts[4] == "stream")
+                t.kind = Endpoint::TextureStream;
         } else if (parts[2] == "sessions") {
             t.session = id;
-            if (parts.size() == 5 && parts[4] == "stream") t.kind = Endpoint::SessionStream;
-            else if (parts.size() == 5 && parts[4] == "frames") t.kind = Endpoint::SessionFrames;
+            if (parts.size() == 5 && parts[4] == "stream")
+                t.kind = Endpoint::SessionStream;
+            else if (parts.size() == 5 && parts[4] == "frames")
+                t.kind = Endpoint::SessionFrames;
         }
     }
     return t;
 }
 
-}  // namespace motex::client
+}   // namespace motex::client

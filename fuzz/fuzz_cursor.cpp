@@ -46,7 +46,7 @@ motex::Cursor forged(const uint8_t* p, const uint8_t* end) {
     return c;
 }
 
-}  // namespace
+}   // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     motex::Cursor c;
@@ -67,7 +67,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         motex::Player player(texture(), cache, c);
         for (int i = 0; i < 8; ++i) (void)player.next();
     } catch (const motex::CursorError&) {
-    } catch (const motex::UsageError&) {
-    }
+    } catch (const motex::UsageError&) {}
     return 0;
 }

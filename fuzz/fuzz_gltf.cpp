@@ -14,7 +14,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     try {
         motex::MeshSequence s = motex::read_gltf_morph(path, 30);
         motex::validate(s, path);
-    } catch (const motex::InputError&) {
-    }
+    } catch (const motex::InputError&) {}
     return 0;
 }

@@ -9,7 +9,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     try {
         motex::MeshSequence s = motex::read_obj(path);
         motex::validate(s, path);   // what it returns is a valid sequence
-    } catch (const motex::InputError&) {
-    }
+    } catch (const motex::InputError&) {}
     return 0;
 }

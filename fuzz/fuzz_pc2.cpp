@@ -22,7 +22,7 @@ std::string topology(int32_t points) {
     return (motex::fuzz::temp_dir() / name).string();
 }
 
-}  // namespace
+}   // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     int32_t points = 12;
@@ -32,7 +32,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     try {
         motex::MeshSequence s = motex::read_pc2(path, topology(points), 30);
         motex::validate(s, path);
-    } catch (const motex::InputError&) {
-    }
+    } catch (const motex::InputError&) {}
     return 0;
 }

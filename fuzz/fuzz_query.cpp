@@ -20,11 +20,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     expect_4xx([&] { (void)query_int_range(req, "n", 0, 1, 10000); });
     expect_4xx([&] { (void)query_u64(req, "seed", 0); });
     expect_4xx([&] { (void)query_number_range(req, "fps", 30, 0.1, 1000); });
-    expect_4xx([&] { (void)query(req, "format"); (void)query(req, "encoding"); (void)query(req, "cursor"); });
+    expect_4xx([&] {
+        (void)query(req, "format");
+        (void)query(req, "encoding");
+        (void)query(req, "cursor");
+    });
     expect_4xx([&] { check_id(text, "id"); });
-    if (valid_id(text) != (!text.empty() && text.size() <= 128 && text[0] != '.' &&
-                           text.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789._-") ==
-                               std::string::npos))
+    if (valid_id(text) !=
+        (!text.empty() && text.size() <= 128 && text[0] != '.' &&
+         text.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789._-") ==
+             std::string::npos))
         __builtin_trap();
     // The strict number parsers agree with each other on plain digits.
     if (auto u = parse_u64(text); u && *u <= uint64_t(INT64_MAX)) {

@@ -20,22 +20,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
             dec.feed(data + at, std::min(piece, size - at));
             while (auto m = dec.next()) {
                 switch (m->msg_type()) {
-                    case motex::proto::MsgType::Hello:
-                        frames.hello(nlohmann::json::parse(m->text()));
-                        break;
-                    case motex::proto::MsgType::Frame:
-                        (void)frames.frame(m->frame_header(), m->draco());
-                        break;
+                    case motex::proto::MsgType::Hello: frames.hello(nlohmann::json::parse(m->text())); break;
+                    case motex::proto::MsgType::Frame: (void)frames.frame(m->frame_header(), m->draco()); break;
                     case motex::proto::MsgType::Cursor:
                         (void)m->cursor_next_index();
                         (void)motex::decode_cursor(m->cursor_text());
                         break;
                     case motex::proto::MsgType::End:
-                    case motex::proto::MsgType::Error:
-                        (void)motex::client::parse_error_body(m->text());
-                        break;
-                    default:
-                        break;
+                    case motex::proto::MsgType::Error: (void)motex::client::parse_error_body(m->text()); break;
+                    default: break;
                 }
             }
         }

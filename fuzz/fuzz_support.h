@@ -19,8 +19,8 @@ inline const std::filesystem::path& temp_dir() {
         std::filesystem::create_directories(d);
         std::atexit([] {
             std::error_code ec;
-            std::filesystem::remove_all(std::filesystem::temp_directory_path() /
-                                            ("motex-fuzz-" + std::to_string(::getpid())), ec);
+            std::filesystem::remove_all(
+                std::filesystem::temp_directory_path() / ("motex-fuzz-" + std::to_string(::getpid())), ec);
         });
         return d;
     }();
@@ -40,4 +40,4 @@ inline std::string write_file(const std::string& name, const std::string& text) 
     return write_file(name, std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(text.data()), text.size()));
 }
 
-}  // namespace motex::fuzz
+}   // namespace motex::fuzz

@@ -17,8 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         for (const fs::path& p : motex::server::extract_obj_tar(bytes, dir)) {
             if (p.parent_path() != dir || !fs::is_regular_file(fs::symlink_status(p))) __builtin_trap();
         }
-    } catch (const motex::server::TarError&) {
-    }
+    } catch (const motex::server::TarError&) {}
     // Nothing else may appear anywhere but in the folder, flat.
     for (const auto& e : fs::recursive_directory_iterator(dir))
         if (e.path().parent_path() != dir || !e.is_regular_file() || e.is_symlink()) __builtin_trap();

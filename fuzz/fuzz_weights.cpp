@@ -32,11 +32,10 @@ void feed(const uint8_t* data, size_t size, size_t piece, OnMessage&& on) {
         }
     } catch (const StreamError&) {
         // The documented rejections (any other exception is a finding); the next stream still runs.
-    } catch (const nlohmann::json::exception&) {
-    }
+    } catch (const nlohmann::json::exception&) {}
 }
 
-}  // namespace
+}   // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (size < 5) return 0;
@@ -54,8 +53,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
             if (!std::isfinite(w.weight)) __builtin_trap();
         uint8_t back[kMaxWeightsPayload];
         if (!(parse_weights({back, write_weights_payload(back, t)}) == t)) __builtin_trap();
-    } catch (const StreamError&) {
-    }
+    } catch (const StreamError&) {}
 
     BasisReader reader;
     feed(data, split, piece, [&](const auto& m) {

@@ -43,9 +43,14 @@ std::vector<uint8_t> stream(std::shared_ptr<const MotionTexture> tex, bool delta
     auto cache = std::make_shared<MorphCache>();
     Player p(tex, cache, 7);
     p.set_delta_frames(delta);
-    nlohmann::json hello = {{"proto", 1}, {"texture", "tiny"}, {"version", tex->version()},
-                            {"frames", tex->frame_count()}, {"vertices", tex->vertex_count()},
-                            {"fps", 30}, {"seed", "7"}, {"start_index", 0}};
+    nlohmann::json hello = {{"proto", 1},
+                            {"texture", "tiny"},
+                            {"version", tex->version()},
+                            {"frames", tex->frame_count()},
+                            {"vertices", tex->vertex_count()},
+                            {"fps", 30},
+                            {"seed", "7"},
+                            {"start_index", 0}};
     hello["encoding"] = delta ? proto::kEncodingDelta : proto::kEncodingDraco;
     if (delta) hello["grid"] = tex->grid().to_json();
     std::vector<uint8_t> out;
@@ -109,7 +114,7 @@ std::vector<uint8_t> weights_input(std::shared_ptr<const MotionTexture> tex, int
     return out;
 }
 
-}  // namespace
+}   // namespace
 
 int main(int argc, char** argv) {
     if (argc != 2) {
@@ -132,7 +137,8 @@ int main(int argc, char** argv) {
             if (i % 13 == 0) put("cursor", "cursor-" + std::to_string(i), encode_cursor(p.cursor()));
             (void)p.next();
         }
-        put("cursor", "forged-pending", std::string("!\x01\x05\x00\x03\x00\x00\x00\x00\x00\x04\x00\x00\x09\x00\x00\x00", 17));
+        put("cursor", "forged-pending",
+            std::string("!\x01\x05\x00\x03\x00\x00\x00\x00\x00\x04\x00\x00\x09\x00\x00\x00", 17));
     }
     put("stream", "draco.mtxs", stream(tex, false, 12));
     put("stream", "delta.mtxs", stream(tex, true, 12));

@@ -29,4 +29,4 @@ inline MeshSequence tiny_sequence(uint32_t frames = 24) {
     return s;
 }
 
-}  // namespace motex::fuzz
+}   // namespace motex::fuzz

@@ -25,7 +25,7 @@ namespace motex::proto {
 // The source frames of one texture version, as a weights stream's terms weigh them.
 struct Basis {
     std::string texture, version;
-    std::string precision;          // "stored" (the texture's Draco) or "exact" (lossless float32)
+    std::string precision;   // "stored" (the texture's Draco) or "exact" (lossless float32)
     uint32_t frames = 0, vertices = 0;
     std::vector<float> positions;   // frames x vertices x 3
     const float* frame(uint32_t f) const { return positions.data() + size_t(f) * vertices * 3; }
@@ -37,7 +37,8 @@ class BasisReader {
 public:
     void hello(const Hello& h) {
         if (!h.basis_stream) throw StreamError("motex basis: the HELLO is not a basis stream's (\"basis\": true)");
-        if (h.encoding != kEncodingDraco) throw StreamError("motex basis: unknown basis encoding \"" + h.encoding + "\"");
+        if (h.encoding != kEncodingDraco)
+            throw StreamError("motex basis: unknown basis encoding \"" + h.encoding + "\"");
         if (h.frames == 0 || h.vertices == 0) throw StreamError("motex basis: HELLO has no frame or vertex count");
         if (uint64_t(h.frames) * h.vertices * 3 > (uint64_t(1) << 31))
             throw StreamError("motex basis: " + std::to_string(h.frames) + " frames of " + std::to_string(h.vertices) +
@@ -66,8 +67,8 @@ public:
             throw StreamError("motex basis: source frame " + std::to_string(f) + ": " + e.what());
         }
         if (pos.size() != size_t(b_.vertices) * 3)
-            throw StreamError("motex basis: source frame " + std::to_string(f) + " has " + std::to_string(pos.size() / 3) +
-                              " vertices, HELLO said " + std::to_string(b_.vertices));
+            throw StreamError("motex basis: source frame " + std::to_string(f) + " has " +
+                              std::to_string(pos.size() / 3) + " vertices, HELLO said " + std::to_string(b_.vertices));
         std::copy(pos.begin(), pos.end(), b_.positions.begin() + std::ptrdiff_t(size_t(f) * b_.vertices * 3));
         seen_[f] = true;
         ++got_;
@@ -128,7 +129,9 @@ public:
     void set_basis(std::shared_ptr<const Basis> b) { basis_ = std::move(b); }
     const std::shared_ptr<const Basis>& basis() const { return basis_; }
     // Whether hello(h) needs a basis this decoder does not have.
-    bool needs_basis(const Hello& h) const { return h.weights() && h.basis && (!basis_ || basis_->version != h.basis->version); }
+    bool needs_basis(const Hello& h) const {
+        return h.weights() && h.basis && (!basis_ || basis_->version != h.basis->version);
+    }
     // The terms of the last weights frame.
     const WeightTerms& terms() const { return terms_; }
     // The grid coordinates of the last frame (delta encoding only).
@@ -139,7 +142,8 @@ public:
         try {
             std::vector<float> pos;
             if (h.weights()) {
-                if (!weights_) throw std::runtime_error("weights frame in a stream whose HELLO is not encoding=weights");
+                if (!weights_)
+                    throw std::runtime_error("weights frame in a stream whose HELLO is not encoding=weights");
                 terms_ = parse_weights(payload);
                 pos.assign(size_t(basis_->vertices) * 3, 0.0f);
                 for (const WeightTerm& t : terms_)
@@ -156,8 +160,10 @@ public:
                 throw std::runtime_error("positions frame in an encoding=weights stream");
             } else if (h.grid_key() || h.grid_delta()) {
                 if (!rec_) throw std::runtime_error("grid frame in a stream whose HELLO is not encoding=delta");
-                if (h.grid_key()) rec_->key(payload);
-                else rec_->delta(payload);
+                if (h.grid_key())
+                    rec_->key(payload);
+                else
+                    rec_->delta(payload);
                 pos = rec_->positions();
             } else {
                 if (rec_) throw std::runtime_error("absolute frame in an encoding=delta stream");
@@ -183,4 +189,4 @@ private:
     std::optional<GridReconstructor> rec_;
 };
 
-}  // namespace motex::proto
+}   // namespace motex::proto

@@ -28,48 +28,42 @@ struct BasisRef {
 
 struct Hello {
     uint32_t proto = kVersion;
-    std::string texture;                // texture id
-    std::string version;                // texture version (content hash)
-    uint32_t frames = 0;                // source frames of the texture
+    std::string texture;   // texture id
+    std::string version;   // texture version (content hash)
+    uint32_t frames = 0;   // source frames of the texture
     uint32_t vertices = 0;
-    double texture_fps = 30;            // the texture's own rate
-    double fps = 30;                    // this stream's rate (pacing of live streams)
-    uint64_t seed = 0;                  // a decimal string on the wire (64 bits do not fit a JS number)
-    uint64_t start_index = 0;           // stream index of the first FRAME
-    std::optional<std::string> session; // session streams only
-    std::optional<int64_t> count;       // frames?n=N only: N
+    double texture_fps = 30;              // the texture's own rate
+    double fps = 30;                      // this stream's rate (pacing of live streams)
+    uint64_t seed = 0;                    // a decimal string on the wire (64 bits do not fit a JS number)
+    uint64_t start_index = 0;             // stream index of the first FRAME
+    std::optional<std::string> session;   // session streams only
+    std::optional<int64_t> count;         // frames?n=N only: N
     std::string encoding = kEncodingDraco;
-    std::optional<Grid> grid;           // encoding=delta only
-    std::optional<BasisRef> basis;      // encoding=weights only
-    bool basis_stream = false;          // the basis resource itself ("basis": true)
+    std::optional<Grid> grid;               // encoding=delta only
+    std::optional<BasisRef> basis;          // encoding=weights only
+    bool basis_stream = false;              // the basis resource itself ("basis": true)
     std::optional<std::string> precision;   // basis resource: "stored" | "exact"
 
     bool delta() const { return encoding == kEncodingDelta; }
     bool weights() const { return encoding == kEncodingWeights; }
 
     nlohmann::json to_json() const {
-        nlohmann::json j = {{"proto", proto},
-                            {"texture", texture},
-                            {"version", version},
-                            {"frames", frames},
-                            {"vertices", vertices},
-                            {"texture_fps", texture_fps},
-                            {"fps", fps},
-                            {"seed", std::to_string(seed)},
-                            {"start_index", start_index},
+        nlohmann::json j = {{"proto", proto},      {"texture", texture},           {"version", version},
+                            {"frames", frames},    {"vertices", vertices},         {"texture_fps", texture_fps},
+                            {"fps", fps},          {"seed", std::to_string(seed)}, {"start_index", start_index},
                             {"encoding", encoding}};
         if (session) j["session"] = *session;
         if (count) j["count"] = *count;
         if (grid) j["grid"] = grid->to_json();
-        if (basis) j["basis"] = {{"url", basis->url}, {"version", basis->version}, {"frames", basis->frames}};
-        else if (basis_stream) j["basis"] = true;
+        if (basis)
+            j["basis"] = {{"url", basis->url}, {"version", basis->version}, {"frames", basis->frames}};
+        else if (basis_stream)
+            j["basis"] = true;
         if (precision) j["precision"] = *precision;
         return j;
     }
 
-    std::string dump() const {
-        return to_json().dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-    }
+    std::string dump() const { return to_json().dump(-1, ' ', false, nlohmann::json::error_handler_t::replace); }
 
     // Throws StreamError when a field has the wrong type or encoding=delta has no valid grid.
     static Hello from_json(const nlohmann::json& j) {
@@ -85,8 +79,10 @@ struct Hello {
             h.fps = j.value("fps", 30.0);
             if (j.contains("seed")) {
                 const auto& s = j["seed"];
-                if (s.is_string()) h.seed = std::stoull(s.get<std::string>());
-                else if (s.is_number_unsigned()) h.seed = s.get<uint64_t>();
+                if (s.is_string())
+                    h.seed = std::stoull(s.get<std::string>());
+                else if (s.is_number_unsigned())
+                    h.seed = s.get<uint64_t>();
             }
             h.start_index = j.value("start_index", uint64_t(0));
             if (j.contains("session") && j["session"].is_string()) h.session = j["session"].get<std::string>();
@@ -114,11 +110,12 @@ struct Hello {
                 if (r.frames == 0) throw std::runtime_error("basis has 0 frames");
                 h.basis = std::move(r);
             } catch (const std::exception& e) {
-                throw StreamError(std::string("motex stream: HELLO has no valid basis for encoding=weights: ") + e.what());
+                throw StreamError(std::string("motex stream: HELLO has no valid basis for encoding=weights: ") +
+                                  e.what());
             }
         }
         return h;
     }
 };
 
-}  // namespace motex::proto
+}   // namespace motex::proto

@@ -32,7 +32,7 @@ inline constexpr size_t kPreambleSize = 8;
 inline constexpr size_t kHeaderSize = 8;
 inline constexpr size_t kFrameHeaderSize = 28;
 inline constexpr size_t kFramePrefixSize = kHeaderSize + kFrameHeaderSize;   // 36
-inline constexpr uint32_t kMaxPayload = 64u << 20;                            // 64 MiB
+inline constexpr uint32_t kMaxPayload = 64u << 20;                           // 64 MiB
 inline constexpr uint32_t kNone = 0xFFFFFFFFu;
 inline constexpr const char* kContentType = "application/vnd.motex.stream";
 
@@ -63,8 +63,8 @@ inline constexpr uint32_t kFlagGridDelta = 1u << 4;
 inline constexpr uint32_t kFlagWeights = 1u << 5;
 
 // Frame encodings a client can ask for (query parameter `encoding`).
-inline constexpr const char* kEncodingDraco = "draco";   // absolute float positions (default)
-inline constexpr const char* kEncodingDelta = "delta";   // key frame, then grid deltas
+inline constexpr const char* kEncodingDraco = "draco";       // absolute float positions (default)
+inline constexpr const char* kEncodingDelta = "delta";       // key frame, then grid deltas
 inline constexpr const char* kEncodingWeights = "weights";   // <= 4 (source frame, weight) terms
 
 enum class FrameEncoding : uint8_t { Draco, Delta, Weights };
@@ -98,15 +98,22 @@ public:
 // ---- little-endian primitives -------------------------------------------------------------
 
 namespace le {
-inline void put16(uint8_t* p, uint16_t v) { p[0] = uint8_t(v); p[1] = uint8_t(v >> 8); }
-inline void put32(uint8_t* p, uint32_t v) { for (int i = 0; i < 4; ++i) p[i] = uint8_t(v >> (8 * i)); }
-inline void put64(uint8_t* p, uint64_t v) { for (int i = 0; i < 8; ++i) p[i] = uint8_t(v >> (8 * i)); }
+inline void put16(uint8_t* p, uint16_t v) {
+    p[0] = uint8_t(v);
+    p[1] = uint8_t(v >> 8);
+}
+inline void put32(uint8_t* p, uint32_t v) {
+    for (int i = 0; i < 4; ++i) p[i] = uint8_t(v >> (8 * i));
+}
+inline void put64(uint8_t* p, uint64_t v) {
+    for (int i = 0; i < 8; ++i) p[i] = uint8_t(v >> (8 * i));
+}
 inline uint16_t get16(const uint8_t* p) { return uint16_t(p[0] | (p[1] << 8)); }
 inline uint32_t get32(const uint8_t* p) {
     return uint32_t(p[0]) | (uint32_t(p[1]) << 8) | (uint32_t(p[2]) << 16) | (uint32_t(p[3]) << 24);
 }
 inline uint64_t get64(const uint8_t* p) { return uint64_t(get32(p)) | (uint64_t(get32(p + 4)) << 32); }
-}  // namespace le
+}   // namespace le
 
 // ---- FRAME header (28 bytes) --------------------------------------------------------------
 
@@ -156,7 +163,8 @@ concept ByteBuffer = requires(Buf b) {
     b.size();
     b.resize(size_t{});
     b.data();
-} && sizeof(typename Buf::value_type) == 1;
+}
+&&sizeof(typename Buf::value_type) == 1;
 
 namespace detail {
 template <ByteBuffer Buf>
@@ -169,7 +177,7 @@ template <ByteBuffer Buf>
 inline void append_bytes(Buf& buf, const void* data, size_t n) {
     if (n) std::memcpy(grow(buf, n), data, n);
 }
-}  // namespace detail
+}   // namespace detail
 
 inline void write_preamble(uint8_t* out) {   // 8 bytes
     std::memcpy(out, kMagic, 4);
@@ -191,7 +199,9 @@ inline void write_frame_prefix(uint8_t* out, const FrameHeader& h, size_t draco_
 }
 
 template <ByteBuffer Buf>
-inline void append_preamble(Buf& buf) { write_preamble(detail::grow(buf, kPreambleSize)); }
+inline void append_preamble(Buf& buf) {
+    write_preamble(detail::grow(buf, kPreambleSize));
+}
 
 template <ByteBuffer Buf>
 inline void append_header(Buf& buf, MsgType type, uint32_t length) {
@@ -213,11 +223,17 @@ inline void append_json_message(Buf& buf, MsgType type, std::string_view json) {
 
 // HELLO / END / ERROR carry UTF-8 JSON text (the caller serializes it).
 template <ByteBuffer Buf>
-inline void append_hello(Buf& buf, std::string_view json) { append_json_message(buf, MsgType::Hello, json); }
+inline void append_hello(Buf& buf, std::string_view json) {
+    append_json_message(buf, MsgType::Hello, json);
+}
 template <ByteBuffer Buf>
-inline void append_end(Buf& buf, std::string_view json) { append_json_message(buf, MsgType::End, json); }
+inline void append_end(Buf& buf, std::string_view json) {
+    append_json_message(buf, MsgType::End, json);
+}
 template <ByteBuffer Buf>
-inline void append_error(Buf& buf, std::string_view json) { append_json_message(buf, MsgType::Error, json); }
+inline void append_error(Buf& buf, std::string_view json) {
+    append_json_message(buf, MsgType::Error, json);
+}
 
 template <ByteBuffer Buf>
 inline void append_frame(Buf& buf, const FrameHeader& h, std::span<const uint8_t> draco) {
@@ -261,7 +277,7 @@ inline std::string json_escape(std::string_view s) {
 // END payload {"reason": ..., "cursor": ..., "next_index": ...}.
 inline std::string end_json(std::string_view reason, std::string_view cursor, uint64_t next_index) {
     return "{\"reason\":\"" + json_escape(reason) + "\",\"cursor\":\"" + json_escape(cursor) +
-           "\",\"next_index\":" + std::to_string(next_index) + "}";
+        "\",\"next_index\":" + std::to_string(next_index) + "}";
 }
 // ERROR payload {"error": {"code": ..., "message": ...}}.
 inline std::string error_json(std::string_view code, std::string_view message) {
@@ -291,7 +307,8 @@ struct Message {
     }
     // CURSOR.
     uint64_t cursor_next_index() const {
-        if (!is(MsgType::Cursor) || payload.size() < 8) throw StreamError("motex stream: CURSOR payload shorter than 8 bytes");
+        if (!is(MsgType::Cursor) || payload.size() < 8)
+            throw StreamError("motex stream: CURSOR payload shorter than 8 bytes");
         return le::get64(payload.data());
     }
     std::string_view cursor_text() const {
@@ -400,4 +417,4 @@ inline std::vector<Message> decode_all(std::string_view bytes, uint32_t max_payl
     return out;
 }
 
-}  // namespace motex::proto
+}   // namespace motex::proto

@@ -70,7 +70,8 @@ inline WeightTerms parse_weights(std::span<const uint8_t> payload) {
         t.term[i].frame = le::get32(p);
         const uint32_t bits = le::get32(p + 4);
         std::memcpy(&t.term[i].weight, &bits, 4);
-        if (!std::isfinite(t.term[i].weight)) throw StreamError("motex stream: weights payload has a non-finite weight");
+        if (!std::isfinite(t.term[i].weight))
+            throw StreamError("motex stream: weights payload has a non-finite weight");
     }
     return t;
 }
@@ -85,4 +86,4 @@ inline void append_weights_frame(Buf& buf, FrameHeader h, const WeightTerms& t) 
     detail::append_bytes(buf, payload, n);
 }
 
-}  // namespace motex::proto
+}   // namespace motex::proto

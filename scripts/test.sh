@@ -14,14 +14,14 @@
 # (scripts/check-skips.py); so does any sanitizer report, also from the motexd and motex processes
 # the tests start (reports go to build-*/sanitizer-logs/, printed at the end).
 #
-#   scripts/test.sh [ctest args for the Release run]     MOTEX_CI_PHASES="release asan fuzz tsan"
+#   scripts/test.sh [ctest args for the Release run]     MOTEX_CI_PHASES="format release asan fuzz tsan"
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
 # ccache: paths inside the checkout are hashed relative to it, and the working directory is not
 # hashed, so a fresh clone in another folder reuses what a developer's builds cached.
 export CCACHE_BASEDIR=$root CCACHE_NOHASHDIR=1
-phases=${MOTEX_CI_PHASES:-release asan fuzz tsan}
+phases=${MOTEX_CI_PHASES:-format release asan fuzz tsan}
 tsan_tests=${MOTEX_TSAN_TESTS:-'^test_(server_[a-z]+|writer_gate|player|client):'}
 jobs=$(nproc)
 rc=0
@@ -86,6 +86,7 @@ tsan_targets() {   # the test binaries the TSan regex selects, and the daemon th
 }
 
 phase install-deps bash scripts/install-deps.sh
+on format && phase "format: clang-format --check" bash scripts/format.sh --check
 if on release; then
     phase "release: build" bash scripts/build.sh
     phase "release: tests" release_tests "$@"

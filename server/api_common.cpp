@@ -22,8 +22,9 @@ json texture_summary(const Entry& e) {
             {"transitions", t.transitions().size()},
             {"version", t.version()},
             {"bytes", t.size_bytes()},
-            {"encodings", t.has_grid() ? json{proto::kEncodingDraco, proto::kEncodingDelta, proto::kEncodingWeights}
-                                       : json{proto::kEncodingDraco, proto::kEncodingWeights}}};
+            {"encodings",
+             t.has_grid() ? json{proto::kEncodingDraco, proto::kEncodingDelta, proto::kEncodingWeights}
+                          : json{proto::kEncodingDraco, proto::kEncodingWeights}}};
 }
 
 proto::FrameEncoding encoding_param(const httplib::Request& req, const Entry& e) {
@@ -32,9 +33,10 @@ proto::FrameEncoding encoding_param(const httplib::Request& req, const Entry& e)
     if (!enc) throw bad_parameter("encoding", "encoding must be draco, delta or weights");
     if (*enc != proto::FrameEncoding::Delta) return *enc;
     if (!e.texture->has_grid())
-        throw bad_parameter("encoding", "texture " + e.id +
-                                            " has no delta frames (built with --grid-error 0 or by an older motex): "
-                                            "rebuild it to stream encoding=delta");
+        throw bad_parameter("encoding",
+                            "texture " + e.id +
+                                " has no delta frames (built with --grid-error 0 or by an older motex): "
+                                "rebuild it to stream encoding=delta");
     return *enc;
 }
 
@@ -94,7 +96,8 @@ proto::BasisRef basis_ref(const Entry& e) {
     return {"/v1/textures/" + e.id + "/basis?version=" + tex.version(), tex.version(), tex.frame_count()};
 }
 
-proto::Hello stream_hello(const Entry& e, const Cursor& start, uint64_t seed, double fps, proto::FrameEncoding encoding) {
+proto::Hello stream_hello(const Entry& e, const Cursor& start, uint64_t seed, double fps,
+                          proto::FrameEncoding encoding) {
     const MotionTexture& tex = *e.texture;
     proto::Hello h;
     h.texture = e.id;
@@ -111,4 +114,4 @@ proto::Hello stream_hello(const Entry& e, const Cursor& start, uint64_t seed, do
     return h;
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -13,7 +13,9 @@
 #include "proto/hello.h"
 #include "server/library.h"
 
-namespace httplib { struct Request; }
+namespace httplib {
+struct Request;
+}
 
 namespace motex::server {
 
@@ -42,8 +44,9 @@ nlohmann::json parse_body(const httplib::Request& req);
 uint64_t json_u64(const nlohmann::json& j, const std::string& name, uint64_t fallback);
 
 // The HELLO of a stream of `e` from `start` (proto/hello.h); the caller adds session/count.
-proto::Hello stream_hello(const Entry& e, const Cursor& start, uint64_t seed, double fps, proto::FrameEncoding encoding);
+proto::Hello stream_hello(const Entry& e, const Cursor& start, uint64_t seed, double fps,
+                          proto::FrameEncoding encoding);
 // The basis a weights stream of `e` names (GET /v1/textures/{id}/basis?version=V).
 proto::BasisRef basis_ref(const Entry& e);
 
-}  // namespace motex::server
+}   // namespace motex::server

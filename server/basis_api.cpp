@@ -35,14 +35,15 @@ bool none_match(std::string_view header, std::string_view etag) {
     return false;
 }
 
-}  // namespace
+}   // namespace
 
 void HttpApi::get_basis(const Request& req, Response& res) {
     auto e = texture(req.matches[1]);
     auto tex = e->texture;
     const std::string precision = query(req, "precision").value_or("stored");
     if (precision != "stored" && precision != "exact")
-        throw bad_parameter("precision", "precision must be stored (the texture's Draco frames) or exact (lossless float32)");
+        throw bad_parameter("precision",
+                            "precision must be stored (the texture's Draco frames) or exact (lossless float32)");
     const bool exact = precision == "exact";
     const auto version = query(req, "version");
     if (version && *version != tex->version())
@@ -80,15 +81,16 @@ void HttpApi::get_basis(const Request& req, Response& res) {
         body = std::make_shared<BasisBody>(
             h.dump(), tex->frame_count(), [t = tex.get()](uint32_t f) { return t->encoded_frame(f); }, tex);
     }
-    set_ranged_body(res, body->size(), proto::kContentType,
-                    [this, body](uint64_t offset, uint64_t length, httplib::DataSink& sink) {
-                        return body->write(offset, length, [&](const uint8_t* p, size_t n) {
-                            if (!sink.write(reinterpret_cast<const char*>(p), n)) return false;
-                            d_.metrics.bytes_sent += n;
-                            return true;
-                        });
-                    },
-                    d_.config.max_ranges);
+    set_ranged_body(
+        res, body->size(), proto::kContentType,
+        [this, body](uint64_t offset, uint64_t length, httplib::DataSink& sink) {
+            return body->write(offset, length, [&](const uint8_t* p, size_t n) {
+                if (!sink.write(reinterpret_cast<const char*>(p), n)) return false;
+                d_.metrics.bytes_sent += n;
+                return true;
+            });
+        },
+        d_.config.max_ranges);
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

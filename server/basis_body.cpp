@@ -22,8 +22,9 @@ BasisBody::BasisBody(std::string hello_json, uint32_t frames, Payload payload, s
     : payload_(std::move(payload)), keep_(std::move(keep)) {
     proto::append_preamble(head_);
     proto::append_hello(head_, hello_json);
-    proto::append_end(tail_, "{\"reason\":\"" + std::string(proto::kEndComplete) + "\",\"next_index\":" +
-                                 std::to_string(frames) + "}");
+    proto::append_end(
+        tail_,
+        "{\"reason\":\"" + std::string(proto::kEndComplete) + "\",\"next_index\":" + std::to_string(frames) + "}");
     offsets_.reserve(size_t(frames) + 1);
     uint64_t at = head_.size();
     for (uint32_t f = 0; f < frames; ++f) {
@@ -58,4 +59,4 @@ bool BasisBody::write(uint64_t offset, uint64_t length, const std::function<bool
     return piece(offsets_.back(), reinterpret_cast<const uint8_t*>(tail_.data()), tail_.size());
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -34,11 +34,11 @@ public:
     bool write(uint64_t offset, uint64_t length, const std::function<bool(const uint8_t*, size_t)>& out) const;
 
 private:
-    std::string head_;               // preamble + HELLO
-    std::string tail_;               // END
-    std::vector<uint64_t> offsets_;  // offsets_[f]: where frame f's message starts; back(): the END
+    std::string head_;                // preamble + HELLO
+    std::string tail_;                // END
+    std::vector<uint64_t> offsets_;   // offsets_[f]: where frame f's message starts; back(): the END
     Payload payload_;
     std::shared_ptr<const void> keep_;
 };
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -32,7 +32,7 @@ std::optional<uint64_t> digits(std::string_view s) {
     return v;
 }
 
-}  // namespace
+}   // namespace
 
 RangeRequest parse_byte_ranges(std::string_view header, uint64_t length, size_t max_ranges) {
     RangeRequest out;
@@ -98,7 +98,7 @@ std::string multipart_part_header(std::string_view boundary, std::string_view co
         h += "\r\n";
     }
     h += "Content-Range: bytes " + std::to_string(r.first) + "-" + std::to_string(r.last) + "/" +
-         std::to_string(length) + "\r\n\r\n";
+        std::to_string(length) + "\r\n\r\n";
     return h;
 }
 
@@ -107,8 +107,9 @@ std::string multipart_trailer(std::string_view boundary) { return "--" + std::st
 uint64_t multipart_length(std::string_view boundary, std::string_view content_type,
                           const std::vector<ByteRange>& ranges, uint64_t length) {
     uint64_t total = 0;
-    for (const ByteRange& r : ranges) total += multipart_part_header(boundary, content_type, r, length).size() + r.size() + 2;
+    for (const ByteRange& r : ranges)
+        total += multipart_part_header(boundary, content_type, r, length).size() + r.size() + 2;
     return total + multipart_trailer(boundary).size();
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -42,4 +42,4 @@ std::string multipart_trailer(std::string_view boundary);
 uint64_t multipart_length(std::string_view boundary, std::string_view content_type,
                           const std::vector<ByteRange>& ranges, uint64_t length);
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -5,7 +5,9 @@
 #include <cstdint>
 #include <string>
 
-namespace CLI { class App; }
+namespace CLI {
+class App;
+}
 
 namespace motex::server {
 
@@ -21,43 +23,43 @@ struct Config {
     std::string cursor_key_file;   // MAC key of cursors, shared by replicas; empty: a random key per process
 
     // Limits.
-    int64_t max_frames = 10000;             // n of frames?n=N
+    int64_t max_frames = 10000;   // n of frames?n=N
     double max_fps = 120;
     double min_fps = 1;
     size_t max_sessions = 10000;
-    size_t max_streams = 2000;              // concurrent stream responses (live + frames)
+    size_t max_streams = 2000;   // concurrent stream responses (live + frames)
     size_t max_upload_bytes = size_t(512) << 20;
     // What one upload may build (checked before the loader allocates; core/io/load_limits.h).
     uint64_t max_upload_frames = 5000;
     uint64_t max_upload_vertices = 1000000;
     double max_upload_seconds = 600;
     uint64_t max_upload_output_bytes = uint64_t(1) << 30;   // positions + cost matrix: F x V x 12 + F^2 x 4
-    double session_idle_timeout = 300;      // seconds
-    size_t threads = 1100;                  // HTTP worker pool: every stream holds one thread
-                                            // (streams are capped below this so plain requests keep threads)
+    double session_idle_timeout = 300;                      // seconds
+    size_t threads = 1100;                                  // HTTP worker pool: every stream holds one thread
+        // (streams are capped below this so plain requests keep threads)
     size_t morph_cache_bytes = size_t(256) << 20;
-    size_t max_morph_computations = 4;      // transitions computed at once (core/runtime/morph_cache.h)
+    size_t max_morph_computations = 4;                // transitions computed at once (core/runtime/morph_cache.h)
     size_t response_cache_bytes = size_t(64) << 20;   // repeated frames responses (0: off)
-    double read_timeout = 10;               // seconds
-    double write_timeout = 10;              // seconds; a reader stalled this long is dropped
-    double keep_alive_timeout = 5;          // seconds
-    size_t keep_alive_requests = 1000;      // httplib's default, 5, makes busy clients reconnect constantly
-    size_t max_active_writers = 32;         // frames response bodies written at once (0: no limit); the
-                                            // rest wait, so unread bytes in socket buffers stay bounded
-    size_t job_threads = 1;                 // concurrent texture builds
-    int build_threads = 0;                  // threads per build (0: all cores)
-    double shutdown_grace = 5;              // seconds streams get to send END on shutdown
-    int retry_after = 5;                    // Retry-After seconds on 503
+    double read_timeout = 10;                         // seconds
+    double write_timeout = 10;                        // seconds; a reader stalled this long is dropped
+    double keep_alive_timeout = 5;                    // seconds
+    size_t keep_alive_requests = 1000;                // httplib's default, 5, makes busy clients reconnect constantly
+    size_t max_active_writers = 32;                   // frames response bodies written at once (0: no limit); the
+                                                      // rest wait, so unread bytes in socket buffers stay bounded
+    size_t job_threads = 1;                           // concurrent texture builds
+    int build_threads = 0;                            // threads per build (0: all cores)
+    double shutdown_grace = 5;                        // seconds streams get to send END on shutdown
+    int retry_after = 5;                              // Retry-After seconds on 503
 
     // Hostile clients (server/request_head.h, server/http_server.h, server/ranged_body.h).
-    size_t max_header_bytes = 64 << 10;     // a request head (request line + fields): over it 431
-    size_t max_header_count = 100;          // header fields per request: over it 431
-    size_t max_body_bytes = 1 << 20;        // request bodies but uploads (chunked too): over it 413
-    double header_timeout = 10;             // seconds from a head's first byte to its end
-    size_t max_waiting_connections = 0;     // idle / head-sending connections before the oldest are
-                                            // closed after 1 s (0: threads / 2)
-    size_t max_ranges = 16;                 // range-specs in one Range header (more: ignored, 200)
-    size_t max_sessions_per_client = 1000;  // live sessions per client address (0: no limit)
+    size_t max_header_bytes = 64 << 10;        // a request head (request line + fields): over it 431
+    size_t max_header_count = 100;             // header fields per request: over it 431
+    size_t max_body_bytes = 1 << 20;           // request bodies but uploads (chunked too): over it 413
+    double header_timeout = 10;                // seconds from a head's first byte to its end
+    size_t max_waiting_connections = 0;        // idle / head-sending connections before the oldest are
+                                               // closed after 1 s (0: threads / 2)
+    size_t max_ranges = 16;                    // range-specs in one Range header (more: ignored, 200)
+    size_t max_sessions_per_client = 1000;     // live sessions per client address (0: no limit)
     size_t max_glb_bytes = size_t(16) << 20;   // estimated size of a frames?format=glb answer (over: 413);
                                                // built in memory: a few times this at its peak
 };
@@ -65,4 +67,4 @@ struct Config {
 // Registers every option on `app` (with its MOTEXD_* environment variable).
 void add_options(CLI::App& app, Config& config);
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -18,4 +18,4 @@ ConnectionScope::~ConnectionScope() { current_context = previous_; }
 // The accessors the rest of motexd uses (request_head.h, request_id.h, streaming.h).
 RequestContext& request_context() { return ConnectionContext::current().request; }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -19,11 +19,11 @@ namespace motex::server {
 class WriterGate;
 
 struct ConnectionContext {
-    RequestContext request;                              // this request's head facts
-    std::string request_id;                              // X-Request-Id of the request being answered
-    std::chrono::steady_clock::time_point request_start; // for the request log
-    uint64_t stream_bytes = 0;                           // stream body bytes of this request (request log)
-    WriterGate* held_gate = nullptr;                     // the gate whose slot this connection's writer holds
+    RequestContext request;                                // this request's head facts
+    std::string request_id;                                // X-Request-Id of the request being answered
+    std::chrono::steady_clock::time_point request_start;   // for the request log
+    uint64_t stream_bytes = 0;                             // stream body bytes of this request (request log)
+    WriterGate* held_gate = nullptr;                       // the gate whose slot this connection's writer holds
 
     // The context of the connection this thread serves; outside a ConnectionScope (unit tests,
     // threads of ours) a per-thread one.
@@ -41,4 +41,4 @@ private:
     ConnectionContext* previous_;
 };
 
-}  // namespace motex::server
+}   // namespace motex::server

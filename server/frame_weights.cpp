@@ -18,4 +18,4 @@ proto::WeightTerms wire_terms(const PlayedFrame& f, uint32_t frame_count) {
     return out;
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -11,4 +11,4 @@ namespace motex::server {
 // `frame_count`: the texture's source frames (a term past it is a bug: logic_error).
 proto::WeightTerms wire_terms(const PlayedFrame& f, uint32_t frame_count);
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -33,12 +33,13 @@ void set_pc2_body(httplib::Response& res, std::shared_ptr<const MotionTexture> t
         }
         return buf.empty() || w.write(buf.data(), buf.size());
     };
-    set_ranged_body(res, length, "application/octet-stream",
-                    [generate, writers, keep](uint64_t off, uint64_t len, httplib::DataSink& sink) {
-                        WriterGate::Hold writing(writers);
-                        return write_window(sink, off, len, generate);
-                    },
-                    max_ranges);
+    set_ranged_body(
+        res, length, "application/octet-stream",
+        [generate, writers, keep](uint64_t off, uint64_t len, httplib::DataSink& sink) {
+            WriterGate::Hold writing(writers);
+            return write_window(sink, off, len, generate);
+        },
+        max_ranges);
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

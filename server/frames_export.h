@@ -9,7 +9,9 @@
 #include "core/runtime/morph_cache.h"
 #include "core/runtime/motion_texture.h"
 
-namespace httplib { struct Response; }
+namespace httplib {
+struct Response;
+}
 
 namespace motex::server {
 
@@ -18,4 +20,4 @@ class WriterGate;
 void set_pc2_body(httplib::Response& res, std::shared_ptr<const MotionTexture> tex, std::shared_ptr<MorphCache> cache,
                   const Cursor& start, uint32_t n, size_t max_ranges, WriterGate* writers, std::shared_ptr<void> keep);
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -45,7 +45,7 @@ bool write_cached(httplib::DataSink& sink, const CachedResponse& r, size_t offse
     return true;
 }
 
-}  // namespace
+}   // namespace
 
 bool FramesResponder::run_logged(httplib::DataSink& sink, const StreamPlan& plan) {
     try {
@@ -68,13 +68,15 @@ void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const Motio
     if (cache) {
         key = encode_cursor(start) + '\n' + hello_json;
         if (auto hit = cache->get(key)) {
-            set_stream_headers(res, StreamHeaders::frames(hit->end_cursor, hit->next_index, start.index, tex->version()));
-            set_ranged_body(res, hit->body.size(), proto::kContentType,
-                            [this, hit, slot](uint64_t offset, uint64_t length, httplib::DataSink& sink) {
-                                WriterGate::Hold writing(d_.writers);
-                                return write_cached(sink, *hit, size_t(offset), size_t(length), d_.metrics);
-                            },
-                            d_.max_ranges);
+            set_stream_headers(res,
+                               StreamHeaders::frames(hit->end_cursor, hit->next_index, start.index, tex->version()));
+            set_ranged_body(
+                res, hit->body.size(), proto::kContentType,
+                [this, hit, slot](uint64_t offset, uint64_t length, httplib::DataSink& sink) {
+                    WriterGate::Hold writing(d_.writers);
+                    return write_cached(sink, *hit, size_t(offset), size_t(length), d_.metrics);
+                },
+                d_.max_ranges);
             return;
         }
     }
@@ -94,15 +96,15 @@ void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const Motio
     const bool ranged = request_context().range.has_value();
     std::shared_ptr<void> capture = cache && !ranged ? cache->admit(key, length) : nullptr;
     if (!capture) {
-        set_ranged_body(res, length, proto::kContentType,
-                        [this, new_plan, slot, length](uint64_t offset, uint64_t part, httplib::DataSink& sink) {
-                            WriterGate::Hold writing(d_.writers);   // waits its turn to write
-                            auto plan = new_plan();
-                            if (offset == 0 && part == length) return run_logged(sink, *plan);
-                            return write_window(sink, offset, part,
-                                                [&](httplib::DataSink& w) { return run_logged(w, *plan); });
-                        },
-                        d_.max_ranges);
+        set_ranged_body(
+            res, length, proto::kContentType,
+            [this, new_plan, slot, length](uint64_t offset, uint64_t part, httplib::DataSink& sink) {
+                WriterGate::Hold writing(d_.writers);   // waits its turn to write
+                auto plan = new_plan();
+                if (offset == 0 && part == length) return run_logged(sink, *plan);
+                return write_window(sink, offset, part, [&](httplib::DataSink& w) { return run_logged(w, *plan); });
+            },
+            d_.max_ranges);
         return;
     }
     // Second request for this body: keep a copy of what goes out for the next ones.
@@ -111,8 +113,8 @@ void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const Motio
     entry->next_index = end.index;
     entry->frames = uint64_t(n);
     res.set_content_provider(length, proto::kContentType,
-                             [this, new_plan, slot, cache, key, entry, length, capture](
-                                 size_t offset, size_t part, httplib::DataSink& sink) {
+                             [this, new_plan, slot, cache, key, entry, length, capture](size_t offset, size_t part,
+                                                                                        httplib::DataSink& sink) {
                                  WriterGate::Hold writing(d_.writers);
                                  auto plan = new_plan();
                                  if (offset != 0 || part != length)   // a range: not the whole body
@@ -138,9 +140,8 @@ void FramesResponder::live(httplib::Response& res, std::shared_ptr<Player> playe
     set_stream_headers(res, StreamHeaders::live_stream(encode_cursor(start), start.index, hello.version, start.seed));
     auto plan = player_plan(player, hello.dump(), 0, hello.fps, hello.fps, *proto::parse_encoding(hello.encoding));
     plan->stop_reason = [entry]() -> const char* { return entry->removed ? proto::kEndTextureRemoved : nullptr; };
-    res.set_chunked_content_provider(proto::kContentType, [this, plan, slot](size_t, httplib::DataSink& sink) {
-        return run_logged(sink, *plan);
-    });
+    res.set_chunked_content_provider(
+        proto::kContentType, [this, plan, slot](size_t, httplib::DataSink& sink) { return run_logged(sink, *plan); });
 }
 
 void FramesResponder::live(httplib::Response& res, std::shared_ptr<SessionClaim> claim, const Cursor& start,
@@ -166,4 +167,4 @@ void FramesResponder::live(httplib::Response& res, std::shared_ptr<SessionClaim>
     });
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -21,25 +21,30 @@
 #include "server/streaming.h"
 #include "server/writer_gate.h"
 
-namespace httplib { struct Response; class DataSink; }
+namespace httplib {
+struct Response;
+class DataSink;
+}   // namespace httplib
 
 namespace motex::server {
 
 // The X-Motex-* headers of a stream response (proto/openapi.yaml).
 struct StreamHeaders {
-    std::string cursor;                    // X-Motex-Cursor: the end (frames) or the start (live)
-    std::optional<uint64_t> next_index;    // X-Motex-Next-Index (frames)
-    uint64_t start_index = 0;              // X-Motex-Start-Index
-    std::string version;                   // X-Motex-Version
-    std::optional<uint64_t> seed;          // X-Motex-Seed, when the caller has not set it
-    bool live = false;                     // Cache-Control: no-store
+    std::string cursor;                   // X-Motex-Cursor: the end (frames) or the start (live)
+    std::optional<uint64_t> next_index;   // X-Motex-Next-Index (frames)
+    uint64_t start_index = 0;             // X-Motex-Start-Index
+    std::string version;                  // X-Motex-Version
+    std::optional<uint64_t> seed;         // X-Motex-Seed, when the caller has not set it
+    bool live = false;                    // Cache-Control: no-store
 
     // A finite body: the cursor and index after its last frame.
-    static StreamHeaders frames(std::string end_cursor, uint64_t next_index, uint64_t start_index, std::string version) {
+    static StreamHeaders frames(std::string end_cursor, uint64_t next_index, uint64_t start_index,
+                                std::string version) {
         return {std::move(end_cursor), next_index, start_index, std::move(version), std::nullopt, false};
     }
     // A live stream: the cursor it starts at, and its seed.
-    static StreamHeaders live_stream(std::string start_cursor, uint64_t start_index, std::string version, uint64_t seed) {
+    static StreamHeaders live_stream(std::string start_cursor, uint64_t start_index, std::string version,
+                                     uint64_t seed) {
         return {std::move(start_cursor), std::nullopt, start_index, std::move(version), seed, true};
     }
 };
@@ -51,8 +56,8 @@ public:
         Metrics& metrics;
         Shutdown& shutdown;
         std::shared_ptr<MorphCache> morph_cache;
-        WriterGate* writers = nullptr;       // bounds concurrent frames bodies; null: no bound
-        ResponseCache* responses = nullptr;  // repeated frames responses; null: none
+        WriterGate* writers = nullptr;        // bounds concurrent frames bodies; null: no bound
+        ResponseCache* responses = nullptr;   // repeated frames responses; null: none
         size_t max_ranges = 16;
         std::function<void(const std::string&)> log;
     };
@@ -74,4 +79,4 @@ private:
     Deps d_;
 };
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -26,7 +26,12 @@
 #include "server/upload_build.h"
 #include "server/writer_gate.h"
 
-namespace httplib { class Server; struct Request; struct Response; class ContentReader; }
+namespace httplib {
+class Server;
+struct Request;
+struct Response;
+class ContentReader;
+}   // namespace httplib
 
 namespace motex::server {
 
@@ -40,11 +45,11 @@ public:
         Metrics& metrics;
         std::shared_ptr<MorphCache> morph_cache;
         Shutdown& shutdown;
-        std::optional<std::string> token;      // nullopt: writes disabled (403)
-        std::filesystem::path web_root;        // empty or missing index.html: placeholder page
+        std::optional<std::string> token;   // nullopt: writes disabled (403)
+        std::filesystem::path web_root;     // empty or missing index.html: placeholder page
         std::function<void(const std::string&)> log;
-        WriterGate* writers = nullptr;         // bounds concurrent frames bodies; null: no bound
-        ResponseCache* responses = nullptr;    // repeated frames responses; null: none
+        WriterGate* writers = nullptr;        // bounds concurrent frames bodies; null: no bound
+        ResponseCache* responses = nullptr;   // repeated frames responses; null: none
     };
     explicit HttpApi(Deps deps);
 
@@ -99,4 +104,4 @@ private:
 // <exe dir>/../web/dist, else the source tree's web/dist. Empty if none has index.html.
 std::filesystem::path find_web_root(const std::string& flag);
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -49,7 +49,7 @@ void linger_close(int sock) {
     }
 }
 
-}  // namespace
+}   // namespace
 
 void HttpServer::set_idle_timeout(double seconds) {
     idle_timeout_ms_ = int(std::max<long>(1, std::lround(seconds * 1000)));
@@ -60,16 +60,17 @@ void HttpServer::reject(SocketStream& strm, int status, const std::string& code,
     current_request_id() = new_request_id();
     const std::string body = error_body(code, message);
     std::string out = "HTTP/1.1 " + std::to_string(status) + " " + reason(status) +
-                      "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
-                      "\r\nConnection: close\r\nX-Request-Id: " + current_request_id() + "\r\n\r\n" + body;
+        "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
+        "\r\nConnection: close\r\nX-Request-Id: " + current_request_id() + "\r\n\r\n" + body;
     strm.write(out.data(), out.size());
-    if (log_) log_("req=" + current_request_id() + " rejected before routing: " + std::to_string(status) + " " + message);
+    if (log_)
+        log_("req=" + current_request_id() + " rejected before routing: " + std::to_string(status) + " " + message);
 }
 
 bool HttpServer::process_and_close_socket(socket_t sock) {
     using std::chrono::microseconds;
     using std::chrono::seconds;
-    ConnectionContext conn;          // this connection's state, for its stream and its handlers
+    ConnectionContext conn;   // this connection's state, for its stream and its handlers
     ConnectionScope serving(conn);
     SocketStream strm(sock, seconds(read_timeout_sec_) + microseconds(read_timeout_usec_),
                       seconds(write_timeout_sec_) + microseconds(write_timeout_usec_), &conn);
@@ -82,7 +83,8 @@ bool HttpServer::process_and_close_socket(socket_t sock) {
     constexpr int kSliceMs = 250;
     auto next_request = [&](steady::time_point since) {
         if (strm.has_buffered_input()) return true;
-        for (int left = idle_timeout_ms_; left > 0 && svr_sock_ != INVALID_SOCKET && !pressured(since); left -= kSliceMs) {
+        for (int left = idle_timeout_ms_; left > 0 && svr_sock_ != INVALID_SOCKET && !pressured(since);
+             left -= kSliceMs) {
             int r = poll_socket(sock, POLLIN, std::min(left, kSliceMs));
             if (r != 0) return r > 0;
         }
@@ -132,4 +134,4 @@ bool HttpServer::process_and_close_socket(socket_t sock) {
     return ok;
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

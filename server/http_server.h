@@ -37,9 +37,9 @@ class SocketStream;
 
 struct ConnectionLimits {
     HeadLimits head;
-    double header_timeout = 10;     // seconds from a head's first byte to its end
-    size_t max_waiting = 0;         // connections idle or sending a head before pressure (0: none)
-    double pressure_timeout = 1;    // seconds a waiting connection keeps its thread under pressure
+    double header_timeout = 10;    // seconds from a head's first byte to its end
+    size_t max_waiting = 0;        // connections idle or sending a head before pressure (0: none)
+    double pressure_timeout = 1;   // seconds a waiting connection keeps its thread under pressure
 };
 
 class HttpServer : public httplib::Server {
@@ -61,4 +61,4 @@ private:
     std::atomic<size_t> waiting_{0};
 };
 
-}  // namespace motex::server
+}   // namespace motex::server

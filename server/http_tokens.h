@@ -15,4 +15,4 @@ inline bool iequals(std::string_view a, std::string_view b) {
     return true;
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

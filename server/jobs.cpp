@@ -42,8 +42,8 @@ JobState Job::state() const {
 
 nlohmann::json Job::to_json() const {
     std::lock_guard lock(mutex_);
-    nlohmann::json j = {{"id", id_}, {"texture", texture_}, {"state", to_string(state_)},
-                        {"stage", stage_}, {"progress", progress_}};
+    nlohmann::json j = {
+        {"id", id_}, {"texture", texture_}, {"state", to_string(state_)}, {"stage", stage_}, {"progress", progress_}};
     j["error"] = error_.empty() ? nlohmann::json(nullptr) : nlohmann::json(error_);
     return j;
 }
@@ -123,4 +123,4 @@ void JobQueue::worker() {
     }
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -61,4 +61,4 @@ private:
     std::vector<std::thread> threads_;
 };
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -193,7 +193,7 @@ void ensure_demo_textures(const fs::path& dir, const Logger& log) {
     }
 }
 
-}  // namespace motex::server
+}   // namespace motex::server
 
 namespace motex::server {
 
@@ -236,4 +236,4 @@ size_t remove_stale_files(const fs::path& dir, const Logger& log) {
     return removed;
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

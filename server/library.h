@@ -44,7 +44,9 @@ class Library {
 public:
     Library(std::filesystem::path dir, Logger log);
 
-    struct ReloadResult { size_t loaded = 0, unchanged = 0, removed = 0, failed = 0; };
+    struct ReloadResult {
+        size_t loaded = 0, unchanged = 0, removed = 0, failed = 0;
+    };
     // Rescans DIR: new and changed files are (re)loaded, ids whose file is gone are removed,
     // unreadable files are logged and skipped (an id whose file turned bad keeps its old entry).
     ReloadResult reload();
@@ -67,8 +69,8 @@ public:
 private:
     std::filesystem::path dir_;
     Logger log_;
-    mutable std::mutex mutex_;        // guards map_
-    std::mutex write_mutex_;          // serializes writers (put, remove, reload)
+    mutable std::mutex mutex_;   // guards map_
+    std::mutex write_mutex_;     // serializes writers (put, remove, reload)
     std::map<std::string, std::shared_ptr<Entry>> map_;
     std::map<std::string, std::filesystem::file_time_type> mtimes_;
     // Versions replaced by a newer one that may still be streamed: removing the id ends them too.
@@ -86,4 +88,4 @@ std::string upload_dir_prefix();
 // Builds flag.mtex and tree.mtex into `dir` if missing (the quick-start library).
 void ensure_demo_textures(const std::filesystem::path& dir, const Logger& log);
 
-}  // namespace motex::server
+}   // namespace motex::server

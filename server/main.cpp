@@ -74,7 +74,7 @@ void set_timeout(double seconds, F f) {
     f(sec, time_t((seconds - double(sec)) * 1e6));
 }
 
-}  // namespace
+}   // namespace
 
 int main(int argc, char** argv) {
     Config cfg;
@@ -210,12 +210,13 @@ int main(int argc, char** argv) {
                 log_line(std::string("received ") + (sig == SIGINT ? "SIGINT" : "SIGTERM") + ", shutting down");
                 api.set_ready(false);
                 shutdown.trigger();   // live streams send END "shutdown" at once
-                auto deadline = std::chrono::steady_clock::now() +
-                                std::chrono::milliseconds(int64_t(cfg.shutdown_grace * 1000));
+                auto deadline =
+                    std::chrono::steady_clock::now() + std::chrono::milliseconds(int64_t(cfg.shutdown_grace * 1000));
                 while (metrics.streams_active > 0 && std::chrono::steady_clock::now() < deadline)
                     std::this_thread::sleep_for(std::chrono::milliseconds(10));
                 if (metrics.streams_active > 0)
-                    log_line(std::to_string(metrics.streams_active.load()) + " streams still open after the grace period");
+                    log_line(std::to_string(metrics.streams_active.load()) +
+                             " streams still open after the grace period");
                 svr.stop();
                 return;
             }

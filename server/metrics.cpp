@@ -32,7 +32,8 @@ std::string render_prometheus(const Metrics& m, const MetricsSnapshot& s) {
     gauge("motexd_morph_cache_bytes", "Bytes held by the morph cache.", s.morph_bytes);
     gauge("motexd_morph_cache_entries", "Transitions held by the morph cache.", s.morph_entries);
     counter("motexd_response_cache_hits_total", "Frames responses served from the response cache.", s.response_hits);
-    counter("motexd_response_cache_misses_total", "Frames responses computed (response cache misses).", s.response_misses);
+    counter("motexd_response_cache_misses_total", "Frames responses computed (response cache misses).",
+            s.response_misses);
     gauge("motexd_response_cache_bytes", "Bytes held by the response cache.", s.response_bytes);
     gauge("motexd_textures", "Textures in the library.", s.textures);
     o << "# HELP motexd_jobs Build jobs by state.\n# TYPE motexd_jobs gauge\n";
@@ -45,4 +46,4 @@ std::string render_prometheus(const Metrics& m, const MetricsSnapshot& s) {
     return o.str();
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

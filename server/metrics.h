@@ -54,4 +54,4 @@ private:
     Metrics& m_;
 };
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -25,8 +25,8 @@ ApiError unavailable(const std::string& message, int retry_after) {
 bool valid_id(std::string_view id) {
     if (id.empty() || id.size() > 128 || id.front() == '.') return false;
     for (char c : id) {
-        bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' ||
-                  c == '_' || c == '-';
+        bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' || c == '_' ||
+            c == '-';
         if (!ok) return false;
     }
     return true;
@@ -34,7 +34,8 @@ bool valid_id(std::string_view id) {
 
 void check_id(std::string_view id, const std::string& parameter) {
     if (!valid_id(id))
-        throw bad_parameter(parameter, parameter + " must be 1-128 characters of [A-Za-z0-9._-], not starting with '.'");
+        throw bad_parameter(parameter,
+                            parameter + " must be 1-128 characters of [A-Za-z0-9._-], not starting with '.'");
 }
 
 std::optional<uint64_t> parse_u64(std::string_view s) {
@@ -82,12 +83,14 @@ uint64_t query_u64(const httplib::Request& req, const std::string& name, uint64_
     return *n;
 }
 
-int64_t query_int_range(const httplib::Request& req, const std::string& name, int64_t fallback, int64_t lo, int64_t hi) {
+int64_t query_int_range(const httplib::Request& req, const std::string& name, int64_t fallback, int64_t lo,
+                        int64_t hi) {
     auto v = query(req, name);
     if (!v) return fallback;
     auto n = parse_i64(*v);
     if (!n || *n < lo || *n > hi)
-        throw bad_parameter(name, name + " must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+        throw bad_parameter(name,
+                            name + " must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
     return *n;
 }
 
@@ -146,4 +149,4 @@ const char* default_code(int status) {
     }
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

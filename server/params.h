@@ -7,7 +7,10 @@
 #include <string>
 #include <string_view>
 
-namespace httplib { struct Request; struct Response; }
+namespace httplib {
+struct Request;
+struct Response;
+}   // namespace httplib
 
 namespace motex::server {
 
@@ -52,4 +55,4 @@ void send_json(httplib::Response& res, int status, const std::string& json);
 // "not_found" for 404 etc.: the code used when a status has no more specific one.
 const char* default_code(int status);
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -19,8 +19,10 @@ bool write_window(httplib::DataSink& sink, uint64_t offset, uint64_t length,
     window.write = [&](const char* d, size_t l) {
         const uint64_t lo = std::max(pos, offset), hi = std::min(pos + l, offset + length);
         if (lo < hi && !failed) {
-            if (sink.write(d + (lo - pos), size_t(hi - lo))) sent += hi - lo;
-            else failed = true;
+            if (sink.write(d + (lo - pos), size_t(hi - lo)))
+                sent += hi - lo;
+            else
+                failed = true;
         }
         pos += l;
         return !failed && pos < offset + length;   // past the window: stop generating
@@ -36,8 +38,9 @@ void set_ranged_body(httplib::Response& res, uint64_t length, const std::string&
     RangeRequest rr = parse_byte_ranges(header ? *header : std::string_view(), length, max_ranges);
     res.set_header("Accept-Ranges", "bytes");
     if (rr.kind == RangeRequest::Kind::Ignore) {
-        res.set_content_provider(size_t(length), content_type,
-                                 [produce](size_t off, size_t len, httplib::DataSink& sink) { return produce(off, len, sink); });
+        res.set_content_provider(
+            size_t(length), content_type,
+            [produce](size_t off, size_t len, httplib::DataSink& sink) { return produce(off, len, sink); });
         return;
     }
     if (rr.kind == RangeRequest::Kind::Unsatisfiable) {
@@ -49,8 +52,9 @@ void set_ranged_body(httplib::Response& res, uint64_t length, const std::string&
     res.status = 206;
     if (rr.ranges.size() == 1) {
         const ByteRange r = rr.ranges[0];
-        res.set_header("Content-Range",
-                       "bytes " + std::to_string(r.first) + "-" + std::to_string(r.last) + "/" + std::to_string(length));
+        res.set_header(
+            "Content-Range",
+            "bytes " + std::to_string(r.first) + "-" + std::to_string(r.last) + "/" + std::to_string(length));
         res.set_content_provider(size_t(r.size()), content_type,
                                  [produce, r](size_t off, size_t len, httplib::DataSink& sink) {
                                      return produce(r.first + off, len, sink);
@@ -104,4 +108,4 @@ void set_ranged_body(httplib::Response& res, uint64_t length, const std::string&
         });
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -7,7 +7,10 @@
 #include <functional>
 #include <string>
 
-namespace httplib { struct Response; class DataSink; }
+namespace httplib {
+struct Response;
+class DataSink;
+}   // namespace httplib
 
 namespace motex::server {
 
@@ -24,4 +27,4 @@ void set_ranged_body(httplib::Response& res, uint64_t length, const std::string&
 bool write_window(httplib::DataSink& sink, uint64_t offset, uint64_t length,
                   const std::function<bool(httplib::DataSink&)>& generate);
 
-}  // namespace motex::server
+}   // namespace motex::server

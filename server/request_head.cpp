@@ -32,7 +32,7 @@ std::optional<uint64_t> decimal(std::string_view s) {
     return v;
 }
 
-}  // namespace
+}   // namespace
 
 size_t find_head_end(std::string_view d) {
     for (size_t i = d.find('\n'); i != std::string_view::npos; i = d.find('\n', i + 1)) {
@@ -100,8 +100,10 @@ HeadVerdict check_request_head(std::string_view head, const HeadLimits& limits) 
                 return reject(400, "bad_request", "invalid Content-Length");
             content_length = n;
         } else if (iequals(name, "Range")) {
-            if (range_seen) v.range.reset();   // two Range fields: ignored
-            else v.range = std::string(value);
+            if (range_seen)
+                v.range.reset();   // two Range fields: ignored
+            else
+                v.range = std::string(value);
             range_seen = true;
             continue;   // taken out: server/ranged_body.h answers it
         }
@@ -111,8 +113,7 @@ HeadVerdict check_request_head(std::string_view head, const HeadLimits& limits) 
         return reject(400, "bad_request", "Content-Length and Transfer-Encoding are exclusive");
     if (range_seen && !v.range) v.range.reset();
     if (content_length && *content_length > limit && !upload)   // uploads: the handler checks auth first
-        return reject(413, "too_large",
-                      "the request body is over the limit of " + std::to_string(limit) + " bytes");
+        return reject(413, "too_large", "the request body is over the limit of " + std::to_string(limit) + " bytes");
     const bool expects_body = method == "POST" || method == "PUT" || method == "PATCH" || method == "DELETE";
     if (expects_body && !content_length && !chunked) v.head.append("Content-Length: 0\r\n");
     if (chunked) v.body_cap = limit + limit / 8 + (64 << 10);   // chunk framing on top of the data
@@ -121,4 +122,4 @@ HeadVerdict check_request_head(std::string_view head, const HeadLimits& limits) 
     return v;
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -24,17 +24,17 @@ namespace motex::server {
 struct HeadLimits {
     size_t max_header_bytes = 64 << 10;
     size_t max_header_count = 100;
-    uint64_t max_body_bytes = 1 << 20;        // every request but uploads
+    uint64_t max_body_bytes = 1 << 20;   // every request but uploads
     uint64_t max_upload_bytes = uint64_t(512) << 20;
 };
 
 struct HeadVerdict {
-    int status = 0;                    // 0: accepted; else the error status to answer with
-    std::string code, message;         // the JSON error's code and message
-    std::string head;                  // accepted: the head to give httplib
-    std::optional<std::string> range;  // the Range value, if any (one field)
-    uint64_t body_cap = UINT64_MAX;    // bytes of body (as sent) httplib may read
-    uint64_t body_limit = 0;           // the limit the cap enforces, for the 413 message
+    int status = 0;                     // 0: accepted; else the error status to answer with
+    std::string code, message;          // the JSON error's code and message
+    std::string head;                   // accepted: the head to give httplib
+    std::optional<std::string> range;   // the Range value, if any (one field)
+    uint64_t body_cap = UINT64_MAX;     // bytes of body (as sent) httplib may read
+    uint64_t body_limit = 0;            // the limit the cap enforces, for the 413 message
 };
 
 // Where the head ends: the index just past the empty line ("\r\n\r\n" or "\n\n"), or npos.
@@ -52,4 +52,4 @@ struct RequestContext {
 };
 RequestContext& request_context();
 
-}  // namespace motex::server
+}   // namespace motex::server

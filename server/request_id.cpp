@@ -15,4 +15,4 @@ std::string new_request_id() {
 
 std::string& current_request_id() { return ConnectionContext::current().request_id; }
 
-}  // namespace motex::server
+}   // namespace motex::server

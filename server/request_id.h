@@ -8,4 +8,4 @@ namespace motex::server {
 std::string new_request_id();
 std::string& current_request_id();   // of this connection (ConnectionContext); set by the pre-routing handler
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -71,4 +71,4 @@ size_t ResponseCache::bytes() const {
     return bytes_;
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -27,9 +27,9 @@ namespace motex::server {
 
 struct CachedResponse {
     std::vector<uint8_t> body;
-    std::string end_cursor;   // X-Motex-Cursor
-    uint64_t next_index = 0;  // X-Motex-Next-Index
-    uint64_t frames = 0;      // FRAME messages in body (metrics)
+    std::string end_cursor;    // X-Motex-Cursor
+    uint64_t next_index = 0;   // X-Motex-Next-Index
+    uint64_t frames = 0;       // FRAME messages in body (metrics)
 };
 
 class ResponseCache {
@@ -61,4 +61,4 @@ private:
     uint64_t hits_ = 0, misses_ = 0;
 };
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -59,7 +59,7 @@ const char* kNoViewerPage =
     "<code>--web-root</code>) to get it here.</p><p>API: <a href=\"/v1/textures\">/v1/textures</a>, "
     "<a href=\"/metrics\">/metrics</a>, <a href=\"/healthz\">/healthz</a>.</p></body></html>\n";
 
-}  // namespace
+}   // namespace
 
 fs::path find_web_root(const std::string& flag) {
     auto ok = [](const fs::path& p) {
@@ -92,7 +92,7 @@ LoadLimits upload_limits(const Config& c) {
     l.max_output_bytes = c.max_upload_output_bytes;
     return l;
 }
-}  // namespace
+}   // namespace
 
 HttpApi::HttpApi(Deps deps)
     : d_(std::move(deps)),
@@ -198,14 +198,14 @@ void HttpApi::install(httplib::Server& svr) {
         if (request_context().body_over_limit) {   // a chunked body ran past its cap
             res.status = 413;
             res.set_header("Connection", "close");
-            return send_error(res, 413, "too_large",
-                              "the request body is over the limit of " +
-                                  std::to_string(request_context().body_limit) + " bytes");
+            return send_error(
+                res, 413, "too_large",
+                "the request body is over the limit of " + std::to_string(request_context().body_limit) + " bytes");
         }
         if (!res.body.empty()) return;
         std::string msg = res.status == 413 ? "the request body is over the upload limit"
-                          : res.status == 404 ? "no such endpoint"
-                                              : "request failed";
+            : res.status == 404             ? "no such endpoint"
+                                            : "request failed";
         send_error(res, res.status, default_code(res.status), msg);
     });
     svr.set_exception_handler([this](const Request&, Response& res, std::exception_ptr ep) {
@@ -214,8 +214,7 @@ void HttpApi::install(httplib::Server& svr) {
             if (ep) std::rethrow_exception(ep);
         } catch (const std::exception& e) {
             what = e.what();
-        } catch (...) {
-        }
+        } catch (...) {}
         d_.log("req=" + request_info().id + " internal error: " + what);
         send_error(res, 500, "internal", "internal error: " + what);
     });
@@ -226,10 +225,10 @@ void HttpApi::install(httplib::Server& svr) {
 
     svr.Get("/healthz", wrap([](const Request&, Response& res) { send_json(res, 200, R"({"status":"ok"})"); }));
     svr.Get("/readyz", wrap([this](const Request&, Response& res) {
-        if (d_.shutdown.stopping()) return send_error(res, 503, "unavailable", "motexd is shutting down");
-        if (!ready_) return send_error(res, 503, "unavailable", "motexd is loading its library");
-        send_json(res, 200, dump({{"status", "ready"}, {"textures", d_.library.size()}}));
-    }));
+                if (d_.shutdown.stopping()) return send_error(res, 503, "unavailable", "motexd is shutting down");
+                if (!ready_) return send_error(res, 503, "unavailable", "motexd is loading its library");
+                send_json(res, 200, dump({{"status", "ready"}, {"textures", d_.library.size()}}));
+            }));
     svr.Get("/metrics", bind(&HttpApi::metrics));
 
     const std::string id = "([^/]*)";
@@ -259,12 +258,12 @@ void HttpApi::install(httplib::Server& svr) {
     if (!d_.web_root.empty()) {
         auto files = std::make_shared<StaticFiles>(d_.web_root);   // server/static_files.h
         svr.Get("/.*", wrap([files](const Request& req, Response& res) {
-            if (!files->serve(req.path, res)) throw ApiError(404, "not_found", "no such file");
-        }));
+                    if (!files->serve(req.path, res)) throw ApiError(404, "not_found", "no such file");
+                }));
         d_.log("serving the viewer from " + d_.web_root.string());
     } else {
         svr.Get("/", [](const Request&, Response& res) { res.set_content(kNoViewerPage, "text/html; charset=utf-8"); });
     }
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

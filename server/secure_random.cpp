@@ -37,4 +37,4 @@ std::string random_hex(size_t bytes) {
     return out;
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -9,6 +9,6 @@ namespace motex::server {
 
 void secure_random_bytes(void* out, size_t n);   // throws std::system_error if the kernel fails
 uint64_t secure_random_u64();
-std::string random_hex(size_t bytes);            // 2 * bytes lowercase hex digits
+std::string random_hex(size_t bytes);   // 2 * bytes lowercase hex digits
 
-}  // namespace motex::server
+}   // namespace motex::server

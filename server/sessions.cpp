@@ -147,7 +147,8 @@ void Sessions::forget(const Session& s) {
 void Sessions::reaper() {
     std::unique_lock lock(mutex_);
     while (!stop_) {
-        auto period = std::min<std::chrono::steady_clock::duration>(std::chrono::seconds(1), idle_ / 4 + std::chrono::milliseconds(10));
+        auto period = std::min<std::chrono::steady_clock::duration>(std::chrono::seconds(1),
+                                                                    idle_ / 4 + std::chrono::milliseconds(10));
         cv_.wait_for(lock, period, [this] { return stop_; });
         if (stop_) break;
         lock.unlock();
@@ -156,4 +157,4 @@ void Sessions::reaper() {
     }
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

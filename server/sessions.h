@@ -40,14 +40,14 @@ class Session {
 public:
     Session(std::shared_ptr<Entry> entry, std::unique_ptr<Player> player, uint64_t seed, std::string client);
 
-    std::string id;                           // set once by Sessions::create, before it is shared
-    const std::shared_ptr<Entry> entry;       // the texture version this session plays
+    std::string id;                       // set once by Sessions::create, before it is shared
+    const std::shared_ptr<Entry> entry;   // the texture version this session plays
     const uint64_t seed;
-    const std::string client;                 // remote address that created it (per-client limit)
+    const std::string client;   // remote address that created it (per-client limit)
 
-    std::atomic<bool> streaming{false};       // a live stream or frames response is using the player
-    std::atomic<bool> closed{false};          // deleted or expired
-    std::atomic<int64_t> last_used{0};        // steady_clock ticks
+    std::atomic<bool> streaming{false};   // a live stream or frames response is using the player
+    std::atomic<bool> closed{false};      // deleted or expired
+    std::atomic<int64_t> last_used{0};    // steady_clock ticks
 
     void touch() { last_used = std::chrono::steady_clock::now().time_since_epoch().count(); }
 
@@ -59,7 +59,7 @@ public:
     // Sets the encoding for the frames that follow; returns the cursor they start at.
     // delta_frames: fill grid keys/deltas; frame_data false: terms only (encoding=weights).
     Cursor start_stream(bool delta_frames, bool frame_data = true);
-    void request_transition(uint32_t to);     // UsageError from Player when `to` cannot be reached
+    void request_transition(uint32_t to);   // UsageError from Player when `to` cannot be reached
 
 private:
     mutable std::mutex mutex_;
@@ -110,5 +110,4 @@ private:
     std::thread reaper_;
 };
 
-
-}  // namespace motex::server
+}   // namespace motex::server

@@ -20,12 +20,16 @@ namespace {
 
 json session_json(const Session& s) {
     const Cursor c = s.cursor();
-    return {{"session", s.id}, {"texture", s.entry->id}, {"version", s.entry->texture->version()},
-            {"seed", std::to_string(s.seed)}, {"index", c.index}, {"cursor", encode_cursor(c)},
+    return {{"session", s.id},
+            {"texture", s.entry->id},
+            {"version", s.entry->texture->version()},
+            {"seed", std::to_string(s.seed)},
+            {"index", c.index},
+            {"cursor", encode_cursor(c)},
             {"streaming", s.streaming.load()}};
 }
 
-}  // namespace
+}   // namespace
 
 std::shared_ptr<Session> HttpApi::session(const std::string& id) const {
     check_id(id, "session");
@@ -33,8 +37,9 @@ std::shared_ptr<Session> HttpApi::session(const std::string& id) const {
     if (!s) throw not_found("session", id);
     if (s->entry->removed) {
         d_.sessions.remove(id);
-        throw ApiError(410, "gone", "session '" + id + "' played texture '" + s->entry->id +
-                                        "', which was deleted; the session is closed");
+        throw ApiError(
+            410, "gone",
+            "session '" + id + "' played texture '" + s->entry->id + "', which was deleted; the session is closed");
     }
     return s;
 }
@@ -103,7 +108,8 @@ void HttpApi::session_stream(const Request& req, Response& res) {
     const proto::FrameEncoding encoding = encoding_param(req, *s->entry);
     auto claim = std::make_shared<SessionClaim>(s);   // 409 if already streamed
     auto slot = acquire_stream_slot();
-    const Cursor start = s->start_stream(encoding == proto::FrameEncoding::Delta, encoding != proto::FrameEncoding::Weights);
+    const Cursor start =
+        s->start_stream(encoding == proto::FrameEncoding::Delta, encoding != proto::FrameEncoding::Weights);
     proto::Hello hello = stream_hello(*s->entry, start, s->seed, fps, encoding);
     hello.session = s->id;
     frames_.live(res, std::move(claim), start, hello, std::move(slot));
@@ -135,4 +141,4 @@ void HttpApi::delete_session(const Request& req, Response& res) {
     send_json(res, 200, dump({{"deleted", id}}));
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -31,7 +31,7 @@ void address_of(const sockaddr_storage& a, std::string& ip, int& port) {
     ip = text;
 }
 
-}  // namespace
+}   // namespace
 
 int poll_socket(int sock, short events, int timeout_ms) {
     pollfd p{sock, events, 0};
@@ -120,7 +120,8 @@ ssize_t SocketStream::write(const char* ptr, size_t size) {
             continue;
         } else if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
             // A frames response gives up its writer slot if this lasts (server/writer_gate.h).
-            if (WriterGate::wait_writable(sock_, write_timeout_ms_, conn_->held_gate) <= 0) return -1;   // stalled reader
+            if (WriterGate::wait_writable(sock_, write_timeout_ms_, conn_->held_gate) <= 0)
+                return -1;   // stalled reader
         } else {
             return -1;
         }
@@ -140,4 +141,4 @@ void SocketStream::get_local_ip_and_port(std::string& ip, int& port) const {
     if (::getsockname(sock_, reinterpret_cast<sockaddr*>(&a), &len) == 0) address_of(a, ip, port);
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

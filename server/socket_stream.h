@@ -45,9 +45,9 @@ public:
 
 private:
     ssize_t read_raw(char* ptr, size_t size);
-    std::string pending_;          // served first (a rewritten head)
+    std::string pending_;   // served first (a rewritten head)
     size_t pending_off_ = 0;
-    size_t head_left_ = 0;         // bytes of pending_ that are head, not body
+    size_t head_left_ = 0;   // bytes of pending_ that are head, not body
     uint64_t body_left_ = UINT64_MAX;
     bool* over_ = nullptr;
 
@@ -101,5 +101,4 @@ bool SocketStream::read_head(std::string& head, size_t max_bytes, bool& too_larg
     }
 }
 
-
-}  // namespace motex::server
+}   // namespace motex::server

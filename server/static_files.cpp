@@ -36,7 +36,7 @@ bool inside(const fs::path& root, const fs::path& inner) {
     return true;
 }
 
-}  // namespace
+}   // namespace
 
 StaticFiles::StaticFiles(const fs::path& root) {
     std::error_code ec;
@@ -62,4 +62,4 @@ bool StaticFiles::serve(const std::string& path, httplib::Response& res) const {
     return true;
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -6,7 +6,9 @@
 #include <filesystem>
 #include <string>
 
-namespace httplib { struct Response; }
+namespace httplib {
+struct Response;
+}
 
 namespace motex::server {
 
@@ -21,4 +23,4 @@ private:
     std::filesystem::path root_;   // canonical
 };
 
-}  // namespace motex::server
+}   // namespace motex::server

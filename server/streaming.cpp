@@ -126,8 +126,9 @@ bool play_stream(StreamWriter& w, const StreamPlan& plan, Shutdown& shutdown) {
     if (!w.flush()) return false;
 
     const bool paced = plan.fps > 0;
-    const auto period = paced ? std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(1.0 / plan.fps))
-                              : clock::duration::zero();
+    const auto period = paced
+        ? std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(1.0 / plan.fps))
+        : clock::duration::zero();
     // A stream that fell behind (a stalled core, a slow reader) catches up by sending the frames
     // it owes back to back, so a client's timeline recovers; past a second behind, it restarts
     // its schedule instead, so a burst never exceeds a second of frames.
@@ -140,8 +141,10 @@ bool play_stream(StreamWriter& w, const StreamPlan& plan, Shutdown& shutdown) {
     bool cursor_just_sent = false;
     for (;;) {
         const char* reason = nullptr;
-        if (shutdown.stopping()) reason = proto::kEndShutdown;
-        else if (plan.stop_reason) reason = plan.stop_reason();
+        if (shutdown.stopping())
+            reason = proto::kEndShutdown;
+        else if (plan.stop_reason)
+            reason = plan.stop_reason();
         if (!reason && plan.count && sent >= plan.count) reason = proto::kEndComplete;
         if (reason) {
             w.end(reason, plan.cursor(), !cursor_just_sent);
@@ -170,7 +173,7 @@ bool play_stream(StreamWriter& w, const StreamPlan& plan, Shutdown& shutdown) {
     }
 }
 
-}  // namespace
+}   // namespace
 
 bool run_stream(httplib::DataSink& sink, const StreamPlan& plan, Metrics& metrics, Shutdown& shutdown) {
     StreamWriter w(sink, metrics);
@@ -186,4 +189,4 @@ uint64_t measure_stream(const StreamPlan& plan) {
     return w.measured();
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -19,7 +19,9 @@
 #include "core/runtime/player.h"
 #include "proto/stream.h"
 
-namespace httplib { class DataSink; }
+namespace httplib {
+class DataSink;
+}
 
 namespace motex::server {
 
@@ -85,11 +87,11 @@ struct StreamPlan {
     std::function<Cursor()> cursor;             // cursor for the frame after the last one returned
     std::function<const char*()> stop_reason;   // non-null: end now with this END reason
     std::string hello_json;
-    uint64_t count = 0;                         // frames to send; 0 = endless (live)
-    double fps = 0;                             // pacing; 0 = as fast as the socket takes it
-    uint32_t cursor_every = 30;                 // frames between CURSOR messages
+    uint64_t count = 0;                                            // frames to send; 0 = endless (live)
+    double fps = 0;                                                // pacing; 0 = as fast as the socket takes it
+    uint32_t cursor_every = 30;                                    // frames between CURSOR messages
     proto::FrameEncoding encoding = proto::FrameEncoding::Draco;   // delta: the texture has a grid
-    uint32_t frame_count = 0;                   // the texture's source frames (weights)
+    uint32_t frame_count = 0;                                      // the texture's source frames (weights)
 };
 
 // Runs a whole stream on `sink`; calls sink.done() when it ends cleanly. Returns false if the
@@ -99,4 +101,4 @@ bool run_stream(httplib::DataSink& sink, const StreamPlan& plan, Metrics& metric
 // copying frames. `plan` must be a finite stream with its own player.
 uint64_t measure_stream(const StreamPlan& plan);
 
-}  // namespace motex::server
+}   // namespace motex::server

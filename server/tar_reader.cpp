@@ -111,7 +111,8 @@ std::vector<fs::path> extract_obj_tar(std::span<const uint8_t> bytes, const fs::
                 }
             } else {
                 check_path(name, pos);
-                throw TarError("tar: member '" + name + "' is not a regular file (type '" + std::string(1, type) + "')");
+                throw TarError("tar: member '" + name + "' is not a regular file (type '" + std::string(1, type) +
+                               "')");
             }
             pos = next;
         }
@@ -126,4 +127,4 @@ std::vector<fs::path> extract_obj_tar(std::span<const uint8_t> bytes, const fs::
     return written;
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -23,4 +23,4 @@ bool is_tar(std::span<const uint8_t> bytes);
 // types (.mtl, pax headers) are skipped. Throws TarError if no .obj was found.
 std::vector<std::filesystem::path> extract_obj_tar(std::span<const uint8_t> bytes, const std::filesystem::path& dir);
 
-}  // namespace motex::server
+}   // namespace motex::server

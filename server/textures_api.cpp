@@ -33,7 +33,10 @@ void HttpApi::get_texture(const Request& req, Response& res) {
     j["metadata"] = t.metadata();
     json tr = json::array();
     for (const Transition& x : t.transitions())
-        tr.push_back({{"from", x.from}, {"landing", x.landing}, {"steps", x.steps}, {"kind", to_string(x.kind)},
+        tr.push_back({{"from", x.from},
+                      {"landing", x.landing},
+                      {"steps", x.steps},
+                      {"kind", to_string(x.kind)},
                       {"cost", x.cost}});
     j["transition_count"] = t.transitions().size();
     j["transitions"] = tr;
@@ -74,7 +77,8 @@ void HttpApi::texture_frames(const Request& req, Response& res) {
         throw bad_parameter("format", "format must be stream, pc2 or glb");
     const proto::FrameEncoding encoding = encoding_param(req, *e);
     if (encoding != proto::FrameEncoding::Draco && format != "stream")
-        throw bad_parameter("encoding", std::string("encoding=") + proto::to_string(encoding) + " is for format=stream only");
+        throw bad_parameter("encoding",
+                            std::string("encoding=") + proto::to_string(encoding) + " is for format=stream only");
     auto cursor = cursor_param(req, *tex);
     auto player = make_player(tex, d_.morph_cache, cursor, seed);
     const Cursor start = player->cursor();
@@ -95,7 +99,7 @@ void HttpApi::texture_export(const Request&, Response& res, const std::string& f
     // A glb holds the source frames once (positions and normals: 24 bytes per vertex each) and
     // <= 4 sparse weights per output frame (8 bytes each, plus key time and index): bound that.
     const uint64_t glb_estimate = uint64_t(tex->frame_count()) * tex->vertex_count() * 24 +
-                                  uint64_t(tex->triangles().size()) * 4 + uint64_t(n) * 52;
+        uint64_t(tex->triangles().size()) * 4 + uint64_t(n) * 52;
     if (format == "glb" && glb_estimate > d_.config.max_glb_bytes)
         throw ApiError(413, "too_large",
                        "a glb of " + std::to_string(n) + " frames would be about " + std::to_string(glb_estimate) +
@@ -124,13 +128,15 @@ void HttpApi::texture_export(const Request&, Response& res, const std::string& f
     try {
         bytes = std::make_shared<const std::vector<uint8_t>>(weights_glb(*tex, terms, options));
     } catch (const UsageError& err) {   // e.g. more source frames than three.js can draw as targets
-        throw ApiError(422, "unsupported", std::string("format=glb: ") + err.what() + " (use format=pc2 or stream)", "format");
+        throw ApiError(422, "unsupported", std::string("format=glb: ") + err.what() + " (use format=pc2 or stream)",
+                       "format");
     }
-    set_ranged_body(res, bytes->size(), "model/gltf-binary",
-                    [bytes, slot](uint64_t off, uint64_t len, httplib::DataSink& sink) {
-                        return sink.write(reinterpret_cast<const char*>(bytes->data() + off), size_t(len));
-                    },
-                    d_.config.max_ranges);
+    set_ranged_body(
+        res, bytes->size(), "model/gltf-binary",
+        [bytes, slot](uint64_t off, uint64_t len, httplib::DataSink& sink) {
+            return sink.write(reinterpret_cast<const char*>(bytes->data() + off), size_t(len));
+        },
+        d_.config.max_ranges);
 }
 
 void HttpApi::texture_stream(const Request& req, Response& res) {
@@ -163,8 +169,12 @@ void HttpApi::reload(const Request& req, Response& res) {
     auto r = d_.library.reload();
     d_.log("library: reload: " + std::to_string(r.loaded) + " loaded, " + std::to_string(r.removed) + " removed, " +
            std::to_string(r.failed) + " failed");
-    send_json(res, 200, dump({{"loaded", r.loaded}, {"unchanged", r.unchanged}, {"removed", r.removed},
-                              {"failed", r.failed}, {"textures", d_.library.size()}}));
+    send_json(res, 200,
+              dump({{"loaded", r.loaded},
+                    {"unchanged", r.unchanged},
+                    {"removed", r.removed},
+                    {"failed", r.failed},
+                    {"textures", d_.library.size()}}));
 }
 
 void HttpApi::get_job(const Request& req, Response& res) {
@@ -175,4 +185,4 @@ void HttpApi::get_job(const Request& req, Response& res) {
     send_json(res, 200, dump(job->to_json()));
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -14,4 +14,4 @@ bool token_equal(std::string_view presented, std::string_view expected) {
     return diff == 0;
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -8,4 +8,4 @@ namespace motex::server {
 
 bool token_equal(std::string_view presented, std::string_view expected);
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -66,11 +66,12 @@ std::shared_ptr<Job> UploadBuilder::submit(const std::string& tid, std::vector<u
         jb.set_stage("build", 0.05);
         BuildParams params;
         params.threads = build_threads;
-        MtexContents contents = build_texture(seq, params, [this, &jb](std::string_view stage, double done, double total) {
-            double frac = total > 0 ? std::clamp(done / total, 0.0, 1.0) : 0.0;
-            jb.set_stage(stage, 0.05 + 0.85 * frac);
-            return !d_.shutdown.stopping();
-        });
+        MtexContents contents =
+            build_texture(seq, params, [this, &jb](std::string_view stage, double done, double total) {
+                double frac = total > 0 ? std::clamp(done / total, 0.0, 1.0) : 0.0;
+                jb.set_stage(stage, 0.05 + 0.85 * frac);
+                return !d_.shutdown.stopping();
+            });
         jb.set_stage("write", 0.92);
         auto e = d_.library.put(tid, serialize_mtex(contents));
         d_.log("library: built " + tid + " version " + e->texture->version());
@@ -79,4 +80,4 @@ std::shared_ptr<Job> UploadBuilder::submit(const std::string& tid, std::vector<u
     return job;
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

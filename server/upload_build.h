@@ -23,10 +23,10 @@ public:
     struct Deps {
         JobQueue& jobs;
         Library& library;
-        Shutdown& shutdown;                       // a build stops at its next progress report
+        Shutdown& shutdown;   // a build stops at its next progress report
         std::function<void(const std::string&)> log;
-        int build_threads = 0;                    // per build (0: all cores)
-        LoadLimits limits;                        // what one upload may make the builder allocate (--max-upload-*)
+        int build_threads = 0;   // per build (0: all cores)
+        LoadLimits limits;       // what one upload may make the builder allocate (--max-upload-*)
     };
     explicit UploadBuilder(Deps deps) : d_(std::move(deps)) {}
 
@@ -38,4 +38,4 @@ private:
     Deps d_;
 };
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -27,7 +27,8 @@ void HttpApi::put_texture(const Request& rq, Response& rs, const httplib::Conten
         if (rq.has_header("Content-Length")) {
             auto len = parse_u64(rq.get_header_value("Content-Length"));
             if (len && *len > max_upload)
-                throw ApiError(413, "too_large", "the upload is over the limit of " + std::to_string(max_upload) + " bytes");
+                throw ApiError(413, "too_large",
+                               "the upload is over the limit of " + std::to_string(max_upload) + " bytes");
         }
     } catch (const ApiError&) {
         // Rejected before reading: discard a moderate body so the client gets to read the
@@ -86,4 +87,4 @@ void HttpApi::put_texture(const Request& rq, Response& rs, const httplib::Conten
     send_json(rs, 202, dump(job->to_json()));
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

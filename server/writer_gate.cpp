@@ -11,7 +11,7 @@ namespace motex::server {
 namespace {
 // The gate whose slot this connection's writer holds, if any.
 WriterGate*& held_gate() { return ConnectionContext::current().held_gate; }
-}
+}   // namespace
 
 WriterGate::WriterGate(size_t slots, std::chrono::milliseconds grace)
     : unlimited_(slots == 0), grace_ms_(int(grace.count())), free_(slots) {}
@@ -78,4 +78,4 @@ int WriterGate::wait_writable(int sock, int timeout_ms, WriterGate*& held) {
     return r;
 }
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -67,4 +67,4 @@ private:
     Waiter* tail_ = nullptr;
 };
 
-}  // namespace motex::server
+}   // namespace motex::server

@@ -16,8 +16,8 @@ struct CraftedGltf {
 
     // Key times (seconds) of the weight animation; values 0, 1, 0, 1...
     explicit CraftedGltf(std::vector<float> times = {0.0f, 1.0f}, float coordinate = 1.0f) {
-        std::vector<float> floats = {0, 0, 0, coordinate, 0, 0, 0, coordinate, 0,   // base triangle
-                                     0, 0, 0.5f, 0, 0, 0.5f, 0, 0, 0.5f};          // target: +z
+        std::vector<float> floats = {0, 0, 0,    coordinate, 0, 0,    0, coordinate, 0,       // base triangle
+                                     0, 0, 0.5f, 0,          0, 0.5f, 0, 0,          0.5f};   // target: +z
         for (float t : times) floats.push_back(t);
         for (size_t k = 0; k < times.size(); ++k) floats.push_back(float(k % 2));
         bin.resize(floats.size() * 4);
@@ -27,20 +27,34 @@ struct CraftedGltf {
                 {"scene", 0},
                 {"scenes", {{{"nodes", {0}}}}},
                 {"nodes", {{{"mesh", 0}}}},
-                {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"targets", {{{"POSITION", 1}}}}}}},
-                             {"weights", {0.0}}}}},
+                {"meshes",
+                 {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"targets", {{{"POSITION", 1}}}}}}},
+                   {"weights", {0.0}}}}},
                 {"buffers", {{{"byteLength", bin.size()}}}},
-                {"bufferViews", {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
-                                 {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 36}},
-                                 {{"buffer", 0}, {"byteOffset", 72}, {"byteLength", keys * 4}},
-                                 {{"buffer", 0}, {"byteOffset", 72 + keys * 4}, {"byteLength", keys * 4}}}},
+                {"bufferViews",
+                 {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
+                  {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 36}},
+                  {{"buffer", 0}, {"byteOffset", 72}, {"byteLength", keys * 4}},
+                  {{"buffer", 0}, {"byteOffset", 72 + keys * 4}, {"byteLength", keys * 4}}}},
                 {"accessors",
-                 {{{"bufferView", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"},
-                   {"min", {0, 0, 0}}, {"max", {coordinate, coordinate, 0}}},
-                  {{"bufferView", 1}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"},
-                   {"min", {0, 0, 0.5}}, {"max", {0, 0, 0.5}}},
-                  {{"bufferView", 2}, {"componentType", 5126}, {"count", keys}, {"type", "SCALAR"},
-                   {"min", {times.front()}}, {"max", {times.back()}}},
+                 {{{"bufferView", 0},
+                   {"componentType", 5126},
+                   {"count", 3},
+                   {"type", "VEC3"},
+                   {"min", {0, 0, 0}},
+                   {"max", {coordinate, coordinate, 0}}},
+                  {{"bufferView", 1},
+                   {"componentType", 5126},
+                   {"count", 3},
+                   {"type", "VEC3"},
+                   {"min", {0, 0, 0.5}},
+                   {"max", {0, 0, 0.5}}},
+                  {{"bufferView", 2},
+                   {"componentType", 5126},
+                   {"count", keys},
+                   {"type", "SCALAR"},
+                   {"min", {times.front()}},
+                   {"max", {times.back()}}},
                   {{"bufferView", 3}, {"componentType", 5126}, {"count", keys}, {"type", "SCALAR"}}}},
                 {"animations",
                  {{{"channels", {{{"sampler", 0}, {"target", {{"node", 0}, {"path", "weights"}}}}}},
@@ -77,4 +91,4 @@ struct CraftedGltf {
     }
 };
 
-}  // namespace motex::test
+}   // namespace motex::test

@@ -103,4 +103,4 @@ inline uint64_t peak_rss(pid_t pid) {
     return 0;
 }
 
-}  // namespace motex::test
+}   // namespace motex::test

@@ -64,11 +64,14 @@ public:
         : library_(library) {
         ::signal(SIGPIPE, SIG_IGN);   // a server closing early (413) must not kill the test
         static int counter = 0;
-        port_file_ = library.parent_path() / ("motexd-" + std::to_string(::getpid()) + "-" + std::to_string(counter) + ".port");
-        log_file_ = library.parent_path() / ("motexd-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".log");
+        port_file_ =
+            library.parent_path() / ("motexd-" + std::to_string(::getpid()) + "-" + std::to_string(counter) + ".port");
+        log_file_ =
+            library.parent_path() / ("motexd-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".log");
         fs::remove(port_file_);
-        std::vector<std::string> argv_s = {binary("motexd").string(), "--library", library.string(), "--port", "0",
-                                           "--port-file", port_file_.string()};
+        std::vector<std::string> argv_s = {
+            binary("motexd").string(), "--library", library.string(), "--port", "0", "--port-file",
+            port_file_.string()};
         // 400 threads unless the test sets its own.
         if (std::find(args.begin(), args.end(), "--threads") == args.end()) {
             argv_s.push_back("--threads");
@@ -187,9 +190,9 @@ private:
 struct StreamResult {
     int status = 0;
     httplib::Headers headers;
-    std::string raw;                        // every byte received
+    std::string raw;   // every byte received
     std::vector<proto::Message> messages;
-    std::string error;                      // decoder / transport error
+    std::string error;   // decoder / transport error
     std::vector<const proto::Message*> of(proto::MsgType t) const {
         std::vector<const proto::Message*> out;
         for (auto& m : messages)
@@ -268,4 +271,4 @@ inline void check_error(const httplib::Result& r, int status, const std::string&
     if (!parameter.empty()) CHECK(j["error"].value("parameter", "") == parameter);
 }
 
-}  // namespace motex::test
+}   // namespace motex::test

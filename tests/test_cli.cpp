@@ -15,7 +15,7 @@ namespace fs = std::filesystem;
 
 namespace {
 std::string motex_cmd() { return test::binary("motex").string(); }
-}  // namespace
+}   // namespace
 
 TEST_CASE("motex demo -> build -> info -> synth -> analyze -> plot") {
     test::TempDir tmp("cli");
@@ -43,10 +43,14 @@ TEST_CASE("motex demo -> build -> info -> synth -> analyze -> plot") {
 
     // The same seed gives the same file; PC2 and GLB hold N frames.
     for (const char* ext : {"a.pc2", "b.pc2"})
-        REQUIRE(test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 300 --seed 9 -o " + (tmp / ext).string()).status == 0);
+        REQUIRE(test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 300 --seed 9 -o " +
+                          (tmp / ext).string())
+                    .status == 0);
     CHECK(test::read_text(tmp / "a.pc2") == test::read_text(tmp / "b.pc2"));
     CHECK(read_pc2((tmp / "a.pc2").string(), topo, 30).frame_count == 300);
-    REQUIRE(test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 50 --seed 9 -o " + (tmp / "c.glb").string()).status == 0);
+    REQUIRE(
+        test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 50 --seed 9 -o " + (tmp / "c.glb").string())
+            .status == 0);
     CHECK(read_gltf_morph((tmp / "c.glb").string(), 30).frame_count >= 50);
     if (fs::exists(fs::path(MOTEX_SOURCE_DIR) / "tests" / "node" / "node_modules" / "gltf-validator")) {
         const fs::path script = fs::path(MOTEX_SOURCE_DIR) / "tests" / "gltf_validate.mjs";
@@ -56,14 +60,19 @@ TEST_CASE("motex demo -> build -> info -> synth -> analyze -> plot") {
     } else {
         WARN("glTF-Validator not installed (tests/node): synthesized GLB not validated");
     }
-    REQUIRE(test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 5 --seed 9 -o " + (tmp / "objs").string()).status == 0);
+    REQUIRE(
+        test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 5 --seed 9 -o " + (tmp / "objs").string())
+            .status == 0);
     CHECK(std::distance(fs::directory_iterator(tmp / "objs"), fs::directory_iterator()) == 5);
 
     // A cursor continues exactly: 100 + 200 frames == 300 frames.
-    r = test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 100 --seed 9 --print-cursor -o " + (tmp / "p1.pc2").string());
+    r = test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 100 --seed 9 --print-cursor -o " +
+                  (tmp / "p1.pc2").string());
     REQUIRE(r.status == 0);
     std::string cursor = r.output.substr(0, r.output.find_first_of("\r\n"));
-    REQUIRE(test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 200 --cursor " + cursor + " -o " + (tmp / "p2.pc2").string()).status == 0);
+    REQUIRE(test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 200 --cursor " + cursor + " -o " +
+                      (tmp / "p2.pc2").string())
+                .status == 0);
     auto whole = read_pc2((tmp / "a.pc2").string(), topo, 30);
     auto p1 = read_pc2((tmp / "p1.pc2").string(), topo, 30), p2 = read_pc2((tmp / "p2.pc2").string(), topo, 30);
     std::vector<float> joined = p1.positions;

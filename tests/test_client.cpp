@@ -22,7 +22,7 @@ double max_error(const MeshSequence& a, const MeshSequence& b, double diagonal) 
     return e / diagonal;
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("motex fetch gets the frames motex synth makes, and continues from its cursor") {
     TempDir tmp("client");
@@ -38,8 +38,11 @@ TEST_CASE("motex fetch gets the frames motex synth makes, and continues from its
     INFO(r.output);
     REQUIRE(r.status == 0);
     const std::string cursor = r.output.substr(0, r.output.find_first_of("\r\n"));
-    REQUIRE(run(motex_cmd() + " fetch " + url + " --frames 80 --cursor " + cursor + " -q -o " + (tmp / "b.pc2").string()).status == 0);
-    REQUIRE(run(motex_cmd() + " synth " + mtex + " --frames 200 --seed 5 -o " + (tmp / "ref.pc2").string()).status == 0);
+    REQUIRE(
+        run(motex_cmd() + " fetch " + url + " --frames 80 --cursor " + cursor + " -q -o " + (tmp / "b.pc2").string())
+            .status == 0);
+    REQUIRE(run(motex_cmd() + " synth " + mtex + " --frames 200 --seed 5 -o " + (tmp / "ref.pc2").string()).status ==
+            0);
     REQUIRE(run(motex_cmd() + " synth " + mtex + " --frames 1 --seed 5 -o " + (tmp / "topo").string()).status == 0);
 
     const fs::path first_obj = *fs::directory_iterator(tmp / "topo");
@@ -65,8 +68,8 @@ TEST_CASE("motex play reports a live stream and stops after --seconds") {
     CHECK(r.status == 0);
     CHECK(r.output.find("fps") != std::string::npos);
 
-    r = run(motex_cmd() + " fetch http://127.0.0.1:" + std::to_string(d.port()) + "/v1/textures/nope --frames 5 -q -o " +
-            (tmp / "x.pc2").string());
+    r = run(motex_cmd() + " fetch http://127.0.0.1:" + std::to_string(d.port()) +
+            "/v1/textures/nope --frames 5 -q -o " + (tmp / "x.pc2").string());
     CHECK(r.status != 0);
     CHECK(r.output.find("nope") != std::string::npos);
 }

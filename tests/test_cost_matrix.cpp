@@ -26,7 +26,10 @@ MeshSequence random_sequence(uint32_t frames, uint32_t vertices, uint32_t seed) 
     s.vertex_count = vertices;
     s.name = "random-" + std::to_string(seed);
     s.positions.resize(size_t(frames) * vertices * 3);
-    struct V { float base[3], amp[3], freq, phase, jitter; bool still; };
+    struct V {
+        float base[3], amp[3], freq, phase, jitter;
+        bool still;
+    };
     std::vector<V> vs(vertices);
     for (auto& v : vs) {
         for (int k = 0; k < 3; ++k) {
@@ -98,15 +101,15 @@ void check_against_reference(const MeshSequence& seq, const CostParams& params, 
             }
             ++mismatches;
             if (mismatches <= 5)
-                UNSCOPED_INFO("pair (" << i << ", " << j << "): optimized " << opt(i, j) << ", reference "
-                                       << ref(i, j) << " (P " << t.position << " U " << t.velocity << " A "
-                                       << t.acceleration << " R " << t.reversal << ")");
+                UNSCOPED_INFO("pair (" << i << ", " << j << "): optimized " << opt(i, j) << ", reference " << ref(i, j)
+                                       << " (P " << t.position << " U " << t.velocity << " A " << t.acceleration
+                                       << " R " << t.reversal << ")");
         }
     CHECK(mismatches == 0);
     CHECK(boundary <= 2);
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("kinematics follow the definition", "[cost]") {
     MeshSequence s;
@@ -152,7 +155,9 @@ TEST_CASE("kinematics follow the definition", "[cost]") {
 }
 
 TEST_CASE("optimized cost matrix matches the reference", "[cost]") {
-    struct Case { uint32_t frames, vertices; };
+    struct Case {
+        uint32_t frames, vertices;
+    };
     const Case cases[] = {{2, 1}, {2, 7}, {3, 5}, {3, 33}, {17, 1}, {17, 100}, {17, 257}, {40, 301}};
     CostParams params;
     uint32_t seed = 1;
@@ -305,13 +310,14 @@ TEST_CASE("progress is reported and cancellation stops the computation", "[cost]
         std::mutex mu;
         std::vector<double> done;
         bool stage_ok = true, total_ok = true;
-        const CostMatrix m = compute_cost_matrix(seq, CostParams{}, threads, [&](std::string_view stage, double d, double t) {
-            std::lock_guard<std::mutex> lock(mu);
-            stage_ok = stage_ok && stage == "cost matrix";
-            total_ok = total_ok && t == total;
-            done.push_back(d);
-            return true;
-        });
+        const CostMatrix m =
+            compute_cost_matrix(seq, CostParams{}, threads, [&](std::string_view stage, double d, double t) {
+                std::lock_guard<std::mutex> lock(mu);
+                stage_ok = stage_ok && stage == "cost matrix";
+                total_ok = total_ok && t == total;
+                done.push_back(d);
+                return true;
+            });
         CHECK(stage_ok);
         CHECK(total_ok);
         REQUIRE(done.size() >= 3);

@@ -29,7 +29,8 @@ TEST_CASE("cursor round-trips every field") {
     Cursor c = sample();
     std::string text = encode_cursor(c);
     CHECK(text.size() == 87);   // 49 bytes of state + a 16-byte MAC
-    CHECK(text.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_") == std::string::npos);
+    CHECK(text.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_") ==
+          std::string::npos);
     CHECK(decode_cursor(text) == c);
     Cursor d;
     CHECK(decode_cursor(encode_cursor(d)) == d);
@@ -58,7 +59,7 @@ namespace {
 struct KeyGuard {
     ~KeyGuard() { set_cursor_key(default_cursor_key()); }
 };
-}  // namespace
+}   // namespace
 
 TEST_CASE("cursor: a cursor made with another key is rejected, one made with the same key resumes") {
     KeyGuard guard;

@@ -32,7 +32,7 @@ double mean_step(const MeshSequence& s) {
     return sum / (s.frame_count - 1);
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("demo names are listed and unknown ones rejected", "[demo]") {
     const char* const* names = demo_names();
@@ -52,7 +52,10 @@ TEST_CASE("demo names are listed and unknown ones rejected", "[demo]") {
 }
 
 TEST_CASE("demos are deterministic, valid and sized as documented", "[demo]") {
-    struct Expect { const char* name; uint32_t frames, min_vertices, max_vertices; };
+    struct Expect {
+        const char* name;
+        uint32_t frames, min_vertices, max_vertices;
+    };
     for (const Expect& x : {Expect{"flag", 120, 900, 1100}, Expect{"tree", 90, 300, 2000}}) {
         INFO(x.name);
         const MeshSequence a = make_demo(x.name), b = make_demo(x.name);
@@ -78,7 +81,10 @@ TEST_CASE("demos are deterministic, valid and sized as documented", "[demo]") {
 
 // The hard one-shots are timed relative to their length (--frames stretches the motion).
 TEST_CASE("hard one-shot demos are deterministic, valid and sized as documented", "[demo]") {
-    struct Expect { const char* name; uint32_t frames, min_vertices, max_vertices; };
+    struct Expect {
+        const char* name;
+        uint32_t frames, min_vertices, max_vertices;
+    };
     for (const Expect& x : {Expect{"collapse", 53, 3000, 10000}, Expect{"performer", 175, 5000, 10000},
                             Expect{"drape", 90, 3000, 10000}}) {
         INFO(x.name);

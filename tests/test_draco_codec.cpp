@@ -62,7 +62,7 @@ float max_abs_diff(const std::vector<float>& a, const std::vector<float>& b) {
     return m;
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("frame round trip: error within the quantization bound, order kept") {
     const uint32_t n = 5000;
@@ -76,8 +76,8 @@ TEST_CASE("frame round trip: error within the quantization bound, order kept") {
         REQUIRE(dec.size() == p.size());
         const float err = max_abs_diff(p, dec);
         const float bound = range / float(1u << bits);
-        std::printf("bits %2d: %6zu bytes (%.2f bits/vertex), max error %.3g = %.3f of bound range/2^bits\n",
-                    bits, enc.size(), enc.size() * 8.0 / n, err, err / bound);
+        std::printf("bits %2d: %6zu bytes (%.2f bits/vertex), max error %.3g = %.3f of bound range/2^bits\n", bits,
+                    enc.size(), enc.size() * 8.0 / n, err, err / bound);
         CHECK(err <= bound);
         // Order: every decoded point is the nearest to its own source vertex's slot.
         for (uint32_t i = 0; i < n; ++i)
@@ -180,7 +180,9 @@ TEST_CASE("bad input throws and never crashes") {
         for (size_t i = 0; i < buf->size(); i += 7) {
             std::vector<uint8_t> b = *buf;
             b[i] ^= 0x5a;
-            try { (void)decode_mesh(b); } catch (const std::runtime_error&) {}
+            try {
+                (void)decode_mesh(b);
+            } catch (const std::runtime_error&) {}
         }
     }
 }

@@ -53,7 +53,8 @@ int free_port() {
 }
 
 void replace_all(std::string& s, const std::string& from, const std::string& to) {
-    for (size_t p = s.find(from); p != std::string::npos; p = s.find(from, p + to.size())) s.replace(p, from.size(), to);
+    for (size_t p = s.find(from); p != std::string::npos; p = s.find(from, p + to.size()))
+        s.replace(p, from.size(), to);
 }
 
 // docker/nginx.conf with the replicas, the listen address and the paths made local.
@@ -144,7 +145,7 @@ struct Received {
     int connections = 0;
 };
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("a stream through nginx survives kill -9 of its replica, frame-exact", "[failover][server]") {
     if (!fs::exists(kNginx)) test::skip_missing(kNginx);

@@ -27,7 +27,8 @@ double diagonal(const float* p, size_t floats) {
         lo[i % 3] = std::min(lo[i % 3], double(p[i]));
         hi[i % 3] = std::max(hi[i % 3], double(p[i]));
     }
-    return std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+    return std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                     (hi[2] - lo[2]) * (hi[2] - lo[2]));
 }
 
 // Count 1..4, distinct ascending frames below frame_count, non-zero weights summing to 1.
@@ -65,7 +66,8 @@ struct Checker {
     size_t frames = 0, synthesized = 0;
     bool kinds[3] = {false, false, false};
     explicit Checker(std::shared_ptr<const MotionTexture> t)
-        : tex(std::move(t)), src{tex->positions().data(), tex->frame_count(), tex->vertex_count()},
+        : tex(std::move(t)),
+          src{tex->positions().data(), tex->frame_count(), tex->vertex_count()},
           diag(diagonal(tex->positions().data(), tex->positions().size())) {}
 
     void check(const PlayedFrame& f) {
@@ -217,7 +219,8 @@ double hermite(const FrameView& s, const Transition& t, uint32_t k, size_t i) {
     const double h01 = -2 * u * u * u + 3 * u * u, h11 = (u * u * u - u * u) * T;
     auto p = [&](uint32_t f) { return double(s.frame(f)[i]); };
     const double v0 = t.from == 0 ? p(1) - p(0) : p(t.from) - p(t.from - 1);
-    const double v1 = t.landing + 1 == s.frame_count ? p(t.landing) - p(t.landing - 1) : p(t.landing + 1) - p(t.landing);
+    const double v1 =
+        t.landing + 1 == s.frame_count ? p(t.landing) - p(t.landing - 1) : p(t.landing + 1) - p(t.landing);
     return h00 * p(t.from) + h10 * v0 + h01 * p(t.landing) + h11 * v1;
 }
 
@@ -238,11 +241,12 @@ void check_spline(const Circles& c, const Transition& t) {
         check_well_formed(terms, s.frame_count);
         const float* out = mid.data() + (k - 1) * s.floats_per_frame();
         CHECK(rebuild_error(s, terms, out) <= 1e-6 * diag);
-        for (size_t i = 0; i < s.floats_per_frame(); ++i) REQUIRE(std::fabs(out[i] - hermite(s, t, k, i)) <= 1e-6 * diag);
+        for (size_t i = 0; i < s.floats_per_frame(); ++i)
+            REQUIRE(std::fabs(out[i] - hermite(s, t, k, i)) <= 1e-6 * diag);
     }
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("terms_of: source frames, cuts, steps out of range") {
     const Transition cut{10, 30, 1, TransitionKind::Cut};
@@ -258,15 +262,19 @@ TEST_CASE("terms_of: source frames, cuts, steps out of range") {
 TEST_CASE("terms_of: a spline's four frames, from == 0 and landing == last") {
     Circles c;
     const uint32_t last = c.frames - 1;
-    CHECK(frames_of(terms_of(c.frames, {10, 40, 6, TransitionKind::Spline}, 3)) == std::vector<uint32_t>{9, 10, 40, 41});
+    CHECK(frames_of(terms_of(c.frames, {10, 40, 6, TransitionKind::Spline}, 3)) ==
+          std::vector<uint32_t>{9, 10, 40, 41});
     // from == 0: v0 = p[1] - p[0]; landing == last: v1 = p[last] - p[last-1].
     CHECK(frames_of(terms_of(c.frames, {0, 40, 6, TransitionKind::Spline}, 3)) == std::vector<uint32_t>{0, 1, 40, 41});
-    CHECK(frames_of(terms_of(c.frames, {10, last, 6, TransitionKind::Spline}, 3)) == std::vector<uint32_t>{9, 10, last - 1, last});
+    CHECK(frames_of(terms_of(c.frames, {10, last, 6, TransitionKind::Spline}, 3)) ==
+          std::vector<uint32_t>{9, 10, last - 1, last});
     // Ascending even when landing is before from (a way back).
-    CHECK(frames_of(terms_of(c.frames, {last, 0, 8, TransitionKind::Spline}, 5)) == std::vector<uint32_t>{0, 1, last - 1, last});
-    for (const Transition& t : {Transition{10, 40, 6, TransitionKind::Spline}, Transition{0, 40, 6, TransitionKind::Spline},
-                                Transition{10, last, 6, TransitionKind::Spline}, Transition{last, 0, 8, TransitionKind::Spline},
-                                Transition{0, last, 20, TransitionKind::Spline}})
+    CHECK(frames_of(terms_of(c.frames, {last, 0, 8, TransitionKind::Spline}, 5)) ==
+          std::vector<uint32_t>{0, 1, last - 1, last});
+    for (const Transition& t :
+         {Transition{10, 40, 6, TransitionKind::Spline}, Transition{0, 40, 6, TransitionKind::Spline},
+          Transition{10, last, 6, TransitionKind::Spline}, Transition{last, 0, 8, TransitionKind::Spline},
+          Transition{0, last, 20, TransitionKind::Spline}})
         check_spline(c, t);
 }
 
@@ -275,13 +283,15 @@ TEST_CASE("terms_of: equal frames merge (from - 1 == landing, from == landing, f
     // from - 1 == landing: landing + 1 == from as well, so two frames remain.
     CHECK(frames_of(terms_of(c.frames, {10, 9, 4, TransitionKind::Spline}, 2)) == std::vector<uint32_t>{9, 10});
     CHECK(frames_of(terms_of(c.frames, {10, 10, 4, TransitionKind::Spline}, 2)) == std::vector<uint32_t>{9, 10, 11});
-    CHECK(frames_of(terms_of(c.frames, {10, 11, 4, TransitionKind::Spline}, 2)) == std::vector<uint32_t>{9, 10, 11, 12});
+    CHECK(frames_of(terms_of(c.frames, {10, 11, 4, TransitionKind::Spline}, 2)) ==
+          std::vector<uint32_t>{9, 10, 11, 12});
     // A blend whose two windows are the same frames: that frame, weight 1.
     const Transition same{10, 14, 4, TransitionKind::Blend};
     for (uint16_t k = 1; k < 4; ++k) CHECK(terms_of(c.frames, same, k) == FrameTerms::source(10 + k));
-    for (const Transition& t : {Transition{10, 9, 4, TransitionKind::Spline}, Transition{10, 10, 4, TransitionKind::Spline},
-                                Transition{10, 11, 4, TransitionKind::Spline}, Transition{1, 0, 5, TransitionKind::Spline},
-                                Transition{c.frames - 1, c.frames - 2, 5, TransitionKind::Spline}})
+    for (const Transition& t :
+         {Transition{10, 9, 4, TransitionKind::Spline}, Transition{10, 10, 4, TransitionKind::Spline},
+          Transition{10, 11, 4, TransitionKind::Spline}, Transition{1, 0, 5, TransitionKind::Spline},
+          Transition{c.frames - 1, c.frames - 2, 5, TransitionKind::Spline}})
         check_spline(c, t);
 }
 
@@ -314,7 +324,8 @@ TEST_CASE("terms_of: blend steps are the two playing windows, smoothstep weighte
         CHECK(terms.term[0].weight == Approx(1 - w).margin(1e-7));
         CHECK(terms.term[1].weight == Approx(w).margin(1e-7));
         check_well_formed(terms, c.frames);
-        CHECK(rebuild_error(s, terms, mid.data() + (k - 1) * s.floats_per_frame()) <= 1e-6 * diagonal(c.pos.data(), c.pos.size()));
+        CHECK(rebuild_error(s, terms, mid.data() + (k - 1) * s.floats_per_frame()) <=
+              1e-6 * diagonal(c.pos.data(), c.pos.size()));
     }
 }
 
@@ -406,4 +417,6 @@ TEST_CASE("frame terms: pdance") { check_texture(shared("pdance"), "pdance"); }
 TEST_CASE("frame terms: morph-sphere glTF") {
     check_texture(shared("morph-sphere/gltf/AnimatedMorphSphere.gltf"), "morph-sphere");
 }
-TEST_CASE("frame terms: morph-cube glTF") { check_texture(shared("morph-cube/gltf/AnimatedMorphCube.gltf"), "morph-cube"); }
+TEST_CASE("frame terms: morph-cube glTF") {
+    check_texture(shared("morph-cube/gltf/AnimatedMorphCube.gltf"), "morph-cube");
+}

@@ -28,7 +28,8 @@ const fs::path kSource = MOTEX_SOURCE_DIR;
 fs::path flag_mtex(const test::TempDir& dir) {
     auto tex = test::demo_texture("flag");
     const fs::path p = dir / "flag.mtex";
-    std::ofstream(p, std::ios::binary).write(reinterpret_cast<const char*>(tex->bytes().data()), std::streamsize(tex->bytes().size()));
+    std::ofstream(p, std::ios::binary)
+        .write(reinterpret_cast<const char*>(tex->bytes().data()), std::streamsize(tex->bytes().size()));
     return p;
 }
 
@@ -46,7 +47,11 @@ struct Glb {
     std::vector<uint8_t> bin;
 };
 Glb split(const std::vector<uint8_t>& b) {
-    auto u32 = [&](size_t at) { uint32_t v; std::memcpy(&v, b.data() + at, 4); return v; };
+    auto u32 = [&](size_t at) {
+        uint32_t v;
+        std::memcpy(&v, b.data() + at, 4);
+        return v;
+    };
     REQUIRE(b.size() >= 28);
     REQUIRE(u32(0) == 0x46546C67);
     REQUIRE(u32(8) == b.size());
@@ -115,7 +120,7 @@ float max_frame_diff(const MeshSequence& a, uint32_t fa, const MeshSequence& b, 
     return d;
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("synth -o x.glb: 2,000 frames read back equal synth's PC2 at keys 0, 1, 999, 1999", "[gltf_weights]") {
     test::TempDir tmp("glb-weights");
@@ -164,7 +169,8 @@ TEST_CASE("synth -o x.glb of 2,000 frames passes the Khronos glTF-Validator with
     synth(mtex, "-n 2000 --seed 3", tmp / "out.glb");
     synth(mtex, "-n 300 --seed 4 --no-normals --loop", tmp / "loop.glb");
     for (const char* f : {"out.glb", "loop.glb"}) {
-        const auto r = test::run("node '" + (kSource / "tests" / "gltf_validate.mjs").string() + "' '" + (tmp / f).string() + "'");
+        const auto r =
+            test::run("node '" + (kSource / "tests" / "gltf_validate.mjs").string() + "' '" + (tmp / f).string() + "'");
         INFO(r.output);
         CHECK(r.status == 0);
         CHECK(r.output.find(" 0 errors, 0 warnings") != std::string::npos);
@@ -190,7 +196,8 @@ TEST_CASE("three.js GLTFLoader under Node reads synth's GLB: morph targets and d
     CHECK(j["vertices"] == tex->vertex_count());
 }
 
-TEST_CASE("synth --loop: the frame after the last is the first, reached by an on-demand transition", "[gltf_weights][loop]") {
+TEST_CASE("synth --loop: the frame after the last is the first, reached by an on-demand transition",
+          "[gltf_weights][loop]") {
     test::TempDir tmp("glb-weights-loop");
     const fs::path mtex = flag_mtex(tmp);
     for (const char* seed : {"1", "4", "9"}) {
@@ -211,9 +218,9 @@ TEST_CASE("synth --loop: the frame after the last is the first, reached by an on
         // Within the longest on-demand transition of N (exactly N when a landing falls there).
         CHECK(loop.frame_count + 64 >= 300);
         CHECK(loop.frame_count <= 300 + 64);
-        CHECK(max_frame_diff(loop, 0, plain, 0) == 0);        // the same start as without --loop
-        CHECK(max_frame_diff(next, 0, loop, 0) == 0);         // the cursor after the last frame plays frame 0
-        CHECK(max_frame_diff(next, 1, loop, 1) == 0);         // and then frame 1
+        CHECK(max_frame_diff(loop, 0, plain, 0) == 0);   // the same start as without --loop
+        CHECK(max_frame_diff(next, 0, loop, 0) == 0);    // the cursor after the last frame plays frame 0
+        CHECK(max_frame_diff(next, 1, loop, 1) == 0);    // and then frame 1
         // Before the loop point the output is the plain walk.
         CHECK(max_frame_diff(loop, 200, plain, 200) == 0);
     }
@@ -242,7 +249,8 @@ TEST_CASE("weights_glb refuses what three.js cannot draw and malformed terms, wi
         weights_glb(big, one);
         FAIL("no error");
     } catch (const UsageError& e) {
-        CHECK_THAT(e.what(), Catch::Contains("2049 source frames") && Catch::Contains("2048") && Catch::Contains("three.js"));
+        CHECK_THAT(e.what(),
+                   Catch::Contains("2049 source frames") && Catch::Contains("2048") && Catch::Contains("three.js"));
     }
     const GlbBasis small = basis_of(5, pos, tris);
     CHECK_NOTHROW(weights_glb(basis_of(kMaxGlbSourceFrames, pos, tris), one));
@@ -277,8 +285,10 @@ TEST_CASE("weights_glb: sparse and dense weights decode to the same frames; a bl
     dense.sparse_weights = false;
     const auto a = weights_glb(*tex, frames), b = weights_glb(*tex, frames, dense);
     CHECK(a.size() < b.size());
-    std::ofstream(tmp / "a.glb", std::ios::binary).write(reinterpret_cast<const char*>(a.data()), std::streamsize(a.size()));
-    std::ofstream(tmp / "b.glb", std::ios::binary).write(reinterpret_cast<const char*>(b.data()), std::streamsize(b.size()));
+    std::ofstream(tmp / "a.glb", std::ios::binary)
+        .write(reinterpret_cast<const char*>(a.data()), std::streamsize(a.size()));
+    std::ofstream(tmp / "b.glb", std::ios::binary)
+        .write(reinterpret_cast<const char*>(b.data()), std::streamsize(b.size()));
     const MeshSequence sa = read_gltf_morph((tmp / "a.glb").string(), tex->fps());
     const MeshSequence sb = read_gltf_morph((tmp / "b.glb").string(), tex->fps());
     REQUIRE(sa.frame_count == frames.size());
@@ -287,7 +297,8 @@ TEST_CASE("weights_glb: sparse and dense weights decode to the same frames; a bl
     const float tolerance = 1e-6f * diagonal_of(*tex);
     for (uint32_t f = 0; f < 10; ++f) {
         float d = 0;
-        for (size_t i = 0; i < sa.floats_per_frame(); ++i) d = std::max(d, std::fabs(sa.frame(f)[i] - tex->frame(f)[i]));
+        for (size_t i = 0; i < sa.floats_per_frame(); ++i)
+            d = std::max(d, std::fabs(sa.frame(f)[i] - tex->frame(f)[i]));
         CHECK(d <= tolerance);
     }
     float d = 0;

@@ -21,7 +21,7 @@ std::vector<int32_t> quantized(const Grid& g, const float* p, uint32_t v) {
     return q;
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("grid: every vertex is within max_error of its grid point") {
     const float lo[3] = {-1, 0, 2};

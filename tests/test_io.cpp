@@ -36,13 +36,12 @@ MeshSequence small_sequence(uint32_t frames) {
     for (uint32_t f = 0; f < frames; ++f)
         for (uint32_t v = 0; v < 9; ++v)
             seq.positions.insert(seq.positions.end(),
-                                 {float(v % 3) * 0.5f, float(v / 3) * 0.5f, 0.1f * std::sin(0.7f * float(f) + float(v)) + 1e-3f * float(f)});
+                                 {float(v % 3) * 0.5f, float(v / 3) * 0.5f,
+                                  0.1f * std::sin(0.7f * float(f) + float(v)) + 1e-3f * float(f)});
     return seq;
 }
 
-void write_text(const fs::path& p, const std::string& text) {
-    std::ofstream(p, std::ios::binary) << text;
-}
+void write_text(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
 
 std::vector<char> read_bytes(const fs::path& p) {
     std::ifstream in(p, std::ios::binary);
@@ -74,14 +73,16 @@ float max_abs_diff(const std::vector<float>& a, const std::vector<float>& b) {
     return d;
 }
 
-}  // namespace
+}   // namespace
 
 // ---------------------------------------------------------------- natural sort
 
 TEST_CASE("natural sort orders digit runs by value", "[io]") {
-    std::vector<std::string> names = {"10.obj", "2.obj", "1.obj", "frame_10.obj", "frame_9.obj", "0003.obj", "0001.obj"};
+    std::vector<std::string> names = {"10.obj",      "2.obj",    "1.obj",   "frame_10.obj",
+                                      "frame_9.obj", "0003.obj", "0001.obj"};
     natural_sort(names);
-    CHECK(names == std::vector<std::string>{"0001.obj", "1.obj", "2.obj", "0003.obj", "10.obj", "frame_9.obj", "frame_10.obj"});
+    CHECK(names ==
+          std::vector<std::string>{"0001.obj", "1.obj", "2.obj", "0003.obj", "10.obj", "frame_9.obj", "frame_10.obj"});
     CHECK(natural_less("a2b", "a10a"));
     CHECK(natural_less("a", "a1"));
     CHECK_FALSE(natural_less("a1", "a1"));
@@ -215,7 +216,7 @@ Pc2Files write_pc2_files(const TempDir& tmp, const MeshSequence& seq) {
     return {tmp / "anim.pc2", tmp / "topology" / "frame_00001.obj"};
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("PC2 round trip is exact", "[io][pc2]") {
     TempDir tmp("pc2-roundtrip");
@@ -265,8 +266,9 @@ TEST_CASE("bad PC2 files are rejected naming the offset", "[io][pc2]") {
         write_bytes(files.pc2, bytes);
         InputError e = input_error(read);
         CHECK(e.location() == "offset " + std::to_string(bytes.size()));
-        CHECK_THAT(e.message(), Catch::Contains("need " + std::to_string(bytes.size() + 10) + " bytes") &&
-                                    Catch::Contains("file has " + std::to_string(bytes.size())));
+        CHECK_THAT(e.message(),
+                   Catch::Contains("need " + std::to_string(bytes.size() + 10) + " bytes") &&
+                       Catch::Contains("file has " + std::to_string(bytes.size())));
     }
     SECTION("trailing data") {
         bytes.resize(bytes.size() + 4);
@@ -297,24 +299,27 @@ namespace {
 // single weights sampler; `edit` adjusts the JSON before it is written. Returns its path.
 fs::path write_morph_gltf(const TempDir& tmp, const std::string& interpolation, const std::vector<float>& weights,
                           const std::function<void(nlohmann::json&, std::vector<float>&)>& edit = {}) {
-    std::vector<float> data = {0, 0, 0, 1, 0, 0, 0, 1, 0,    // base positions: offset 0
-                               1, 0, 0, 1, 0, 0, 1, 0, 0,    // target deltas: offset 36
-                               0, 1};                        // key times: offset 72
-    data.insert(data.end(), weights.begin(), weights.end()); // weights: offset 80
+    std::vector<float> data = {0, 0, 0, 1, 0, 0, 0, 1, 0,      // base positions: offset 0
+                               1, 0, 0, 1, 0, 0, 1, 0, 0,      // target deltas: offset 36
+                               0, 1};                          // key times: offset 72
+    data.insert(data.end(), weights.begin(), weights.end());   // weights: offset 80
     nlohmann::json g = {
         {"asset", {{"version", "2.0"}}},
         {"buffers", {{{"uri", "morph.bin"}, {"byteLength", 0}}}},
-        {"bufferViews", {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 72}},
-                         {{"buffer", 0}, {"byteOffset", 72}, {"byteLength", 8}},
-                         {{"buffer", 0}, {"byteOffset", 80}, {"byteLength", weights.size() * 4}}}},
-        {"accessors", {{{"bufferView", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"}},
-                       {{"bufferView", 0}, {"byteOffset", 36}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"}},
-                       {{"bufferView", 1}, {"componentType", 5126}, {"count", 2}, {"type", "SCALAR"}},
-                       {{"bufferView", 2}, {"componentType", 5126}, {"count", weights.size()}, {"type", "SCALAR"}}}},
+        {"bufferViews",
+         {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 72}},
+          {{"buffer", 0}, {"byteOffset", 72}, {"byteLength", 8}},
+          {{"buffer", 0}, {"byteOffset", 80}, {"byteLength", weights.size() * 4}}}},
+        {"accessors",
+         {{{"bufferView", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"}},
+          {{"bufferView", 0}, {"byteOffset", 36}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"}},
+          {{"bufferView", 1}, {"componentType", 5126}, {"count", 2}, {"type", "SCALAR"}},
+          {{"bufferView", 2}, {"componentType", 5126}, {"count", weights.size()}, {"type", "SCALAR"}}}},
         {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"targets", {{{"POSITION", 1}}}}}}}}}},
         {"nodes", {{{"mesh", 0}}}},
-        {"animations", {{{"channels", {{{"sampler", 0}, {"target", {{"node", 0}, {"path", "weights"}}}}}},
-                         {"samplers", {{{"input", 2}, {"output", 3}, {"interpolation", interpolation}}}}}}}};
+        {"animations",
+         {{{"channels", {{{"sampler", 0}, {"target", {{"node", 0}, {"path", "weights"}}}}}},
+           {"samplers", {{{"input", 2}, {"output", 3}, {"interpolation", interpolation}}}}}}}};
     if (edit) edit(g, data);
     g["buffers"][0]["byteLength"] = data.size() * 4;
     std::ofstream(tmp / "morph.bin", std::ios::binary)
@@ -330,7 +335,7 @@ std::vector<float> vertex0_x(const MeshSequence& seq) {
     return x;
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("glTF weight samplers interpolate as the spec says", "[io][gltf]") {
     TempDir tmp("gltf-samplers");
@@ -347,7 +352,8 @@ TEST_CASE("glTF weight samplers interpolate as the spec says", "[io][gltf]") {
     }
     SECTION("CUBICSPLINE holds in-tangent, value, out-tangent per key") {
         // p(s) = h10 * 2 + h01 * 1 + h11 * 2 = 2s^3 - 3s^2 + 2s over the 1 s interval.
-        std::vector<float> x = vertex0_x(read_gltf_morph(write_morph_gltf(tmp, "CUBICSPLINE", {0, 0, 2, 2, 1, 0}).string(), 4));
+        std::vector<float> x =
+            vertex0_x(read_gltf_morph(write_morph_gltf(tmp, "CUBICSPLINE", {0, 0, 2, 2, 1, 0}).string(), 4));
         REQUIRE(x.size() == 5);
         for (int k = 0; k < 5; ++k) {
             const double s = k / 4.0;
@@ -368,7 +374,8 @@ TEST_CASE("glTF weight samplers interpolate as the spec says", "[io][gltf]") {
             uint8_t w[4] = {0, 255, 0, 0};
             std::memcpy(&data[80 / 4], w, 4);
             g["bufferViews"][2]["byteLength"] = 2;
-            g["accessors"][3] = {{"bufferView", 2}, {"componentType", 5121}, {"normalized", true}, {"count", 2}, {"type", "SCALAR"}};
+            g["accessors"][3] = {
+                {"bufferView", 2}, {"componentType", 5121}, {"normalized", true}, {"count", 2}, {"type", "SCALAR"}};
         });
         CHECK(vertex0_x(read_gltf_morph(path.string(), 2)) == std::vector<float>{0, 0.5f, 1});
     }
@@ -383,9 +390,13 @@ TEST_CASE("glTF weight samplers interpolate as the spec says", "[io][gltf]") {
             data.insert(data.end(), value, value + 3);
             g["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", at * 4}, {"byteLength", 4}});
             g["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", at * 4 + 4}, {"byteLength", 12}});
-            g["accessors"][1] = {{"componentType", 5126}, {"count", 3}, {"type", "VEC3"},
-                                 {"sparse", {{"count", 1}, {"indices", {{"bufferView", 3}, {"componentType", 5125}}},
-                                             {"values", {{"bufferView", 4}}}}}};
+            g["accessors"][1] = {{"componentType", 5126},
+                                 {"count", 3},
+                                 {"type", "VEC3"},
+                                 {"sparse",
+                                  {{"count", 1},
+                                   {"indices", {{"bufferView", 3}, {"componentType", 5125}}},
+                                   {"values", {{"bufferView", 4}}}}}};
         });
         MeshSequence seq = read_gltf_morph(path.string(), 1);
         REQUIRE(seq.frame_count == 2);
@@ -393,8 +404,9 @@ TEST_CASE("glTF weight samplers interpolate as the spec says", "[io][gltf]") {
     }
     SECTION("node world transform, parents included") {
         auto path = write_morph_gltf(tmp, "STEP", {0, 1}, [](nlohmann::json& g, std::vector<float>&) {
-            g["nodes"] = {{{"mesh", 0}, {"scale", {2, 2, 2}}},
-                          {{"children", {0}}, {"translation", {0, 0, 5}}, {"rotation", {0, 0, 0.70710678, 0.70710678}}}};
+            g["nodes"] = {
+                {{"mesh", 0}, {"scale", {2, 2, 2}}},
+                {{"children", {0}}, {"translation", {0, 0, 5}}, {"rotation", {0, 0, 0.70710678, 0.70710678}}}};
         });
         MeshSequence seq = read_gltf_morph(path.string(), 1);
         // Vertex 1 (1, 0, 0) at frame 1 is (2, 0, 0) morphed: scaled 2 -> (4, 0, 0), turned 90 degrees about z -> (0, 4, 0), moved up 5.
@@ -409,18 +421,25 @@ TEST_CASE("unsupported or broken glTF is rejected", "[io][gltf]") {
     auto broken = [&](const std::function<void(nlohmann::json&, std::vector<float>&)>& edit) {
         return input_error([&] { read_gltf_morph(write_morph_gltf(tmp, "LINEAR", {0, 1}, edit).string()); });
     };
-    CHECK_THAT(broken([](nlohmann::json& g, std::vector<float>&) { g["meshes"][0]["primitives"][0]["mode"] = 1; }).message(),
-               Catch::Contains("triangles only"));
+    CHECK_THAT(
+        broken([](nlohmann::json& g, std::vector<float>&) { g["meshes"][0]["primitives"][0]["mode"] = 1; }).message(),
+        Catch::Contains("triangles only"));
     CHECK_THAT(broken([](nlohmann::json& g, std::vector<float>&) { g.erase("animations"); }).message(),
                Catch::Contains("no animation"));
-    CHECK_THAT(broken([](nlohmann::json& g, std::vector<float>&) { g["meshes"][0]["primitives"][0].erase("targets"); }).message(),
+    CHECK_THAT(broken([](nlohmann::json& g, std::vector<float>&) {
+                   g["meshes"][0]["primitives"][0].erase("targets");
+               }).message(),
                Catch::Contains("no mesh primitive with POSITION morph targets"));
-    CHECK_THAT(broken([](nlohmann::json& g, std::vector<float>&) { g["animations"][0]["samplers"][0]["interpolation"] = "CUBICSPLINE"; }).message(),
+    CHECK_THAT(broken([](nlohmann::json& g, std::vector<float>&) {
+                   g["animations"][0]["samplers"][0]["interpolation"] = "CUBICSPLINE";
+               }).message(),
                Catch::Contains("expected 2 keys x 3"));
     CHECK_THAT(broken([](nlohmann::json& g, std::vector<float>&) { g["accessors"][1]["count"] = 30; }).message(),
                Catch::Contains("past the end"));
-    CHECK_THAT(broken([](nlohmann::json& g, std::vector<float>&) { g["extensionsRequired"] = {"KHR_draco_mesh_compression"};
-                                                                     g["extensionsUsed"] = {"KHR_draco_mesh_compression"}; }).message(),
+    CHECK_THAT(broken([](nlohmann::json& g, std::vector<float>&) {
+                   g["extensionsRequired"] = {"KHR_draco_mesh_compression"};
+                   g["extensionsUsed"] = {"KHR_draco_mesh_compression"};
+               }).message(),
                Catch::Contains("KHR_draco_mesh_compression"));
     CHECK(input_error([&] { read_gltf_morph((tmp / "none.glb").string()); }).file() == (tmp / "none.glb").string());
 }
@@ -431,7 +450,11 @@ TEST_CASE("GLB written by write_glb plays back the frames", "[io][gltf]") {
     const std::vector<uint8_t> bytes = glb_bytes(seq);
     // Container: magic, version 2, total length, JSON chunk then BIN chunk, 4-aligned.
     REQUIRE(bytes.size() > 28);
-    auto u32 = [&](size_t at) { uint32_t v; std::memcpy(&v, bytes.data() + at, 4); return v; };
+    auto u32 = [&](size_t at) {
+        uint32_t v;
+        std::memcpy(&v, bytes.data() + at, 4);
+        return v;
+    };
     CHECK(u32(0) == 0x46546C67);
     CHECK(u32(4) == 2);
     CHECK(u32(8) == bytes.size());
@@ -496,7 +519,8 @@ TEST_CASE("load_animation picks the reader by input and validates", "[io]") {
     write_text(tmp / "notes.txt", "x");
     CHECK_THAT(input_error([&] { load_animation((tmp / "notes.txt").string(), options); }).message(),
                Catch::Contains("unknown input type"));
-    CHECK(input_error([&] { load_animation((tmp / "missing").string(), options); }).file() == (tmp / "missing").string());
+    CHECK(input_error([&] { load_animation((tmp / "missing").string(), options); }).file() ==
+          (tmp / "missing").string());
 
     // validate() runs: one frame is not an animation.
     fs::create_directories(tmp / "single");
@@ -560,7 +584,7 @@ void check_gltf_against_frames(const fs::path& root, const std::string& gltf) {
     CHECK(max_abs_diff(at30.positions, obj.positions) < 1e-4f);
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("shared data: morph-sphere glTF matches its baked frames", "[io][data][gltf]") {
     const auto root = motex::test::require_shared_data("morph-sphere");

@@ -52,7 +52,7 @@ LoadLimits server_limits() {   // motexd's defaults for uploads
     return l;
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("hostile glTF: a crafted file loads as expected before it is edited", "[io]") {
     test::TempDir tmp("io-hostile");

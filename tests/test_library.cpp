@@ -23,7 +23,7 @@ void write_file(const fs::path& p, const std::vector<uint8_t>& b) {
     std::ofstream f(p, std::ios::binary);
     f.write(reinterpret_cast<const char*>(b.data()), std::streamsize(b.size()));
 }
-}  // namespace
+}   // namespace
 
 TEST_CASE("put adds, replaces and writes DIR/<id>.mtex; remove ends every version", "[library]") {
     test::TempDir dir("library_put");

@@ -27,7 +27,7 @@ struct Circles {
     FrameView view() const { return {pos.data(), frames, vertices}; }
 };
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("spline frames start and end on the joined source frames") {
     Circles c;
@@ -82,7 +82,8 @@ TEST_CASE("far jumps get longer transitions, within the source's acceleration") 
     limits.speed_band = 0;
     MorphPlan near = plan_matched(src, 20, 18, TransitionMode::Spline, limits);
     MorphPlan far = plan_matched(src, 20, 27, TransitionMode::Spline, limits);
-    INFO("far: steps " << far.transition.steps << " accel " << far.max_accel << " of " << limits.max_accel << " flips " << far.flip_share);
+    INFO("far: steps " << far.transition.steps << " accel " << far.max_accel << " of " << limits.max_accel << " flips "
+                       << far.flip_share);
     REQUIRE(near.within_limits);
     REQUIRE(far.within_limits);
     CHECK(far.transition.steps >= near.transition.steps);

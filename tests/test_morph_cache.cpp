@@ -19,7 +19,7 @@ std::vector<Transition> morphs(const MotionTexture& tex) {
     return out;
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("morph cache: an entry larger than the whole cache is refused, nothing is computed") {
     auto tex = test::demo_texture("tree");

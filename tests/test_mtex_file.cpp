@@ -31,8 +31,7 @@ MtexContents sample_contents() {
     c.triangles = {0, 1, 4, 0, 4, 3, 1, 2, 5, 1, 5, 4};
     for (uint32_t f = 0; f < c.frame_count; ++f)
         for (uint32_t v = 0; v < c.vertex_count; ++v)
-            c.positions.insert(c.positions.end(),
-                               {float(v % 3), float(v / 3), 0.1f * std::sin(float(f) + float(v))});
+            c.positions.insert(c.positions.end(), {float(v % 3), float(v / 3), 0.1f * std::sin(float(f) + float(v))});
     for (uint32_t i = 0; i < c.frame_count; ++i)
         for (uint32_t j = 0; j < c.frame_count; ++j) c.cost.push_back(float(i > j ? i - j : j - i));
     // Deliberately unsorted; frame 2 has none.
@@ -49,7 +48,10 @@ MtexContents sample_contents() {
     return c;
 }
 
-struct Entry { size_t entry; uint64_t offset, size; };
+struct Entry {
+    size_t entry;
+    uint64_t offset, size;
+};
 
 Entry find_section(const std::vector<uint8_t>& b, uint32_t id) {
     uint32_t count;
@@ -70,7 +72,9 @@ Entry find_section(const std::vector<uint8_t>& b, uint32_t id) {
 }
 
 template <class T>
-void poke(std::vector<uint8_t>& b, size_t at, T v) { std::memcpy(b.data() + at, &v, sizeof v); }
+void poke(std::vector<uint8_t>& b, size_t at, T v) {
+    std::memcpy(b.data() + at, &v, sizeof v);
+}
 
 // Recomputes the content hash so a deliberate corruption reaches the structural checks.
 void rehash(std::vector<uint8_t>& b) {
@@ -101,9 +105,11 @@ void expect_rejected(std::vector<uint8_t> b, const std::string& needle) {
 }
 
 template <class T>
-std::vector<T> vec(std::span<const T> s) { return {s.begin(), s.end()}; }
+std::vector<T> vec(std::span<const T> s) {
+    return {s.begin(), s.end()};
+}
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("round trip: every accessor returns what was serialized") {
     const MtexContents c = sample_contents();
@@ -172,7 +178,8 @@ TEST_CASE("layout: sections are 64-byte aligned and the header is as documented"
     CHECK(version == kMtexFormatVersion);
     CHECK(count == 10);
     CHECK(size == bytes.size());
-    for (uint32_t id : {L::kMeta, L::kTris, L::kPos, L::kCost, L::kTrns, L::kTidx, L::kPlay, L::kFofs, L::kFdrc, L::kTdrc})
+    for (uint32_t id :
+         {L::kMeta, L::kTris, L::kPos, L::kCost, L::kTrns, L::kTidx, L::kPlay, L::kFofs, L::kFdrc, L::kTdrc})
         CHECK(find_section(bytes, id).offset % 64 == 0);
     CHECK(std::memcmp(bytes.data() + find_section(bytes, L::kMeta).offset, "{", 1) == 0);
 }
@@ -226,9 +233,7 @@ TEST_CASE("open() maps a written file") {
     CHECK(tex->name() == "sample");
     CHECK(MotionTexture::open(path)->name() == "other");
 
-    SECTION("missing file") {
-        CHECK_THROWS_AS(MotionTexture::open((dir / "nope.mtex").string()), InputError);
-    }
+    SECTION("missing file") { CHECK_THROWS_AS(MotionTexture::open((dir / "nope.mtex").string()), InputError); }
     SECTION("a directory") { CHECK_THROWS_AS(MotionTexture::open(dir.path.string()), InputError); }
     SECTION("an empty file") {
         write_file_atomic((dir / "empty.mtex").string(), {});
@@ -247,8 +252,9 @@ TEST_CASE("header corruption is reported") {
     SECTION("truncated after the header") {
         for (size_t n : {size_t(40), size_t(100), good.size() / 2, good.size() - 1}) {
             auto b = std::vector<uint8_t>(good.begin(), good.begin() + long(n));
-            expect_rejected(b, "file is truncated: header says " + std::to_string(good.size()) +
-                                   " bytes, file has " + std::to_string(n));
+            expect_rejected(b,
+                            "file is truncated: header says " + std::to_string(good.size()) + " bytes, file has " +
+                                std::to_string(n));
         }
     }
     SECTION("trailing bytes") {
@@ -279,7 +285,8 @@ TEST_CASE("a flipped byte anywhere after the header fails the content hash") {
     auto b = good;
     b[L::kHeaderSize + 5] ^= 0x40;
     expect_rejected(b, "content hash mismatch");
-    for (uint32_t id : {L::kMeta, L::kTris, L::kPos, L::kCost, L::kTrns, L::kTidx, L::kPlay, L::kFofs, L::kFdrc, L::kTdrc}) {
+    for (uint32_t id :
+         {L::kMeta, L::kTris, L::kPos, L::kCost, L::kTrns, L::kTidx, L::kPlay, L::kFofs, L::kFdrc, L::kTdrc}) {
         const Entry e = find_section(good, id);
         INFO("section " << L::fourcc_name(id));
         REQUIRE(e.size > 0);
@@ -298,40 +305,139 @@ TEST_CASE("structural corruption (hash recomputed) is reported") {
                 fofs = find_section(good, L::kFofs), play = find_section(good, L::kPlay),
                 tdrc = find_section(good, L::kTdrc), meta = find_section(good, L::kMeta);
 
-    SECTION("section table too long") { poke<uint32_t>(b, 12, 1000000); needle = "section table of 1000000 entries"; }
-    SECTION("missing section") { poke<uint32_t>(b, tdrc.entry, L::fourcc("XXXX")); needle = "missing section TDRC"; }
-    SECTION("duplicate section") { poke<uint32_t>(b, tdrc.entry, L::kTris); needle = "duplicate section TRIS"; }
-    SECTION("misaligned section") { poke<uint64_t>(b, pos.entry + 8, pos.offset + 4); needle = "not 64-byte aligned"; }
-    SECTION("section past the end") { poke<uint64_t>(b, tdrc.entry + 16, good.size()); needle = "runs past the end"; }
-    SECTION("section over the table") { poke<uint64_t>(b, meta.entry + 8, 0); needle = "overlaps the header"; }
-    SECTION("overlapping sections") { poke<uint64_t>(b, tris.entry + 16, pos.offset - tris.offset + 12); needle = "overlaps section"; }
-    SECTION("section size inconsistent with counts") { replace_text(b, "\"frame_count\":6", "\"frame_count\":7"); needle = "section POS is"; }
-    SECTION("TRIS size") { poke<uint64_t>(b, tris.entry + 16, tris.size - 4); needle = "not a multiple of 12"; }
-    SECTION("POS size") { poke<uint64_t>(b, pos.entry + 16, pos.size - 12); needle = "section POS is"; }
-    SECTION("triangle index out of range") { poke<uint32_t>(b, tris.offset + 16, 6); needle = "triangle 1 uses vertex 6 of 6"; }
-    SECTION("NaN in positions") { poke<float>(b, pos.offset + 4 * 20, std::numeric_limits<float>::quiet_NaN()); needle = "in frame 1 is not a finite number"; }
-    SECTION("infinity in positions") { poke<float>(b, pos.offset, INFINITY); needle = "in frame 0 is not a finite number"; }
-    SECTION("transition from out of range") { poke<uint32_t>(b, trns.offset + 60, 6); needle = "transition 3: from frame 6 out of range"; }
-    SECTION("transition landing out of range") { poke<uint32_t>(b, trns.offset + 4, 99); needle = "transition 0: landing frame 99 out of range"; }
-    SECTION("transition steps 0") { poke<uint16_t>(b, trns.offset + 28, 0); needle = "transition 1: steps is 0"; }
-    SECTION("transition kind unknown") { poke<uint8_t>(b, trns.offset + 10, 7); needle = "transition 0: unknown kind 7"; }
+    SECTION("section table too long") {
+        poke<uint32_t>(b, 12, 1000000);
+        needle = "section table of 1000000 entries";
+    }
+    SECTION("missing section") {
+        poke<uint32_t>(b, tdrc.entry, L::fourcc("XXXX"));
+        needle = "missing section TDRC";
+    }
+    SECTION("duplicate section") {
+        poke<uint32_t>(b, tdrc.entry, L::kTris);
+        needle = "duplicate section TRIS";
+    }
+    SECTION("misaligned section") {
+        poke<uint64_t>(b, pos.entry + 8, pos.offset + 4);
+        needle = "not 64-byte aligned";
+    }
+    SECTION("section past the end") {
+        poke<uint64_t>(b, tdrc.entry + 16, good.size());
+        needle = "runs past the end";
+    }
+    SECTION("section over the table") {
+        poke<uint64_t>(b, meta.entry + 8, 0);
+        needle = "overlaps the header";
+    }
+    SECTION("overlapping sections") {
+        poke<uint64_t>(b, tris.entry + 16, pos.offset - tris.offset + 12);
+        needle = "overlaps section";
+    }
+    SECTION("section size inconsistent with counts") {
+        replace_text(b, "\"frame_count\":6", "\"frame_count\":7");
+        needle = "section POS is";
+    }
+    SECTION("TRIS size") {
+        poke<uint64_t>(b, tris.entry + 16, tris.size - 4);
+        needle = "not a multiple of 12";
+    }
+    SECTION("POS size") {
+        poke<uint64_t>(b, pos.entry + 16, pos.size - 12);
+        needle = "section POS is";
+    }
+    SECTION("triangle index out of range") {
+        poke<uint32_t>(b, tris.offset + 16, 6);
+        needle = "triangle 1 uses vertex 6 of 6";
+    }
+    SECTION("NaN in positions") {
+        poke<float>(b, pos.offset + 4 * 20, std::numeric_limits<float>::quiet_NaN());
+        needle = "in frame 1 is not a finite number";
+    }
+    SECTION("infinity in positions") {
+        poke<float>(b, pos.offset, INFINITY);
+        needle = "in frame 0 is not a finite number";
+    }
+    SECTION("transition from out of range") {
+        poke<uint32_t>(b, trns.offset + 60, 6);
+        needle = "transition 3: from frame 6 out of range";
+    }
+    SECTION("transition landing out of range") {
+        poke<uint32_t>(b, trns.offset + 4, 99);
+        needle = "transition 0: landing frame 99 out of range";
+    }
+    SECTION("transition steps 0") {
+        poke<uint16_t>(b, trns.offset + 28, 0);
+        needle = "transition 1: steps is 0";
+    }
+    SECTION("transition kind unknown") {
+        poke<uint8_t>(b, trns.offset + 10, 7);
+        needle = "transition 0: unknown kind 7";
+    }
     // Records the structure allows but playback cannot synthesize (issue 10: SEGV in synthesize).
-    SECTION("blend window before frame 0") { poke<uint32_t>(b, trns.offset + 4, 0); needle = "transition 0 (0 -> 0, 2 steps, blend): the blend's landing is fewer than steps - 1"; }
-    SECTION("65535 steps") { poke<uint16_t>(b, trns.offset + 8, 65535); needle = "steps the texture's playback.max_steps allows"; }
-    SECTION("transitions out of order") { poke<uint32_t>(b, trns.offset + 20 + 4, 2); needle = "out of order"; }
-    SECTION("TIDX not monotonic") { poke<uint32_t>(b, tidx.offset + 8, 0); needle = "TIDX is not monotonic at frame 2"; }
-    SECTION("TIDX points at the wrong frame") { poke<uint32_t>(b, tidx.offset + 4, 0); needle = "TIDX range of frame 1"; }
-    SECTION("TIDX past the end") { poke<uint32_t>(b, tidx.offset + 24, 5); needle = "TIDX points past"; }
-    SECTION("FOFS not monotonic") { poke<uint64_t>(b, fofs.offset + 16, 0); needle = "FOFS is not monotonic at frame 2"; }
-    SECTION("FOFS past FDRC end") { poke<uint64_t>(b, fofs.offset + 48, 1u << 20); needle = "FOFS ends at 1048576 but FDRC is"; }
-    SECTION("PLAY value") { poke<uint8_t>(b, play.offset + 1, 2); needle = "PLAY value 2"; }
-    SECTION("META not JSON") { b[meta.offset + 1] = '#'; needle = "META is not valid JSON"; }
-    SECTION("META missing name") { replace_text(b, "\"name\"", "\"nAme\""); needle = "META lacks \"name\""; }
-    SECTION("META missing params") { replace_text(b, "\"params\"", "\"paramz\""); needle = "META lacks \"params\""; }
-    SECTION("META missing stats") { replace_text(b, "\"stats\"", "\"statz\""); needle = "META lacks \"stats\""; }
-    SECTION("META missing vertex_count") { replace_text(b, "\"vertex_count\"", "\"vertex_kount\""); needle = "META lacks \"vertex_count\""; }
-    SECTION("META bad count") { replace_text(b, "\"vertex_count\":6", "\"vertex_count\":0"); needle = "must be a positive 32-bit integer"; }
-    SECTION("META bad fps") { replace_text(b, "\"fps\":24.0", "\"fps\":-4.0"); needle = "\"fps\" must be a positive number"; }
+    SECTION("blend window before frame 0") {
+        poke<uint32_t>(b, trns.offset + 4, 0);
+        needle = "transition 0 (0 -> 0, 2 steps, blend): the blend's landing is fewer than steps - 1";
+    }
+    SECTION("65535 steps") {
+        poke<uint16_t>(b, trns.offset + 8, 65535);
+        needle = "steps the texture's playback.max_steps allows";
+    }
+    SECTION("transitions out of order") {
+        poke<uint32_t>(b, trns.offset + 20 + 4, 2);
+        needle = "out of order";
+    }
+    SECTION("TIDX not monotonic") {
+        poke<uint32_t>(b, tidx.offset + 8, 0);
+        needle = "TIDX is not monotonic at frame 2";
+    }
+    SECTION("TIDX points at the wrong frame") {
+        poke<uint32_t>(b, tidx.offset + 4, 0);
+        needle = "TIDX range of frame 1";
+    }
+    SECTION("TIDX past the end") {
+        poke<uint32_t>(b, tidx.offset + 24, 5);
+        needle = "TIDX points past";
+    }
+    SECTION("FOFS not monotonic") {
+        poke<uint64_t>(b, fofs.offset + 16, 0);
+        needle = "FOFS is not monotonic at frame 2";
+    }
+    SECTION("FOFS past FDRC end") {
+        poke<uint64_t>(b, fofs.offset + 48, 1u << 20);
+        needle = "FOFS ends at 1048576 but FDRC is";
+    }
+    SECTION("PLAY value") {
+        poke<uint8_t>(b, play.offset + 1, 2);
+        needle = "PLAY value 2";
+    }
+    SECTION("META not JSON") {
+        b[meta.offset + 1] = '#';
+        needle = "META is not valid JSON";
+    }
+    SECTION("META missing name") {
+        replace_text(b, "\"name\"", "\"nAme\"");
+        needle = "META lacks \"name\"";
+    }
+    SECTION("META missing params") {
+        replace_text(b, "\"params\"", "\"paramz\"");
+        needle = "META lacks \"params\"";
+    }
+    SECTION("META missing stats") {
+        replace_text(b, "\"stats\"", "\"statz\"");
+        needle = "META lacks \"stats\"";
+    }
+    SECTION("META missing vertex_count") {
+        replace_text(b, "\"vertex_count\"", "\"vertex_kount\"");
+        needle = "META lacks \"vertex_count\"";
+    }
+    SECTION("META bad count") {
+        replace_text(b, "\"vertex_count\":6", "\"vertex_count\":0");
+        needle = "must be a positive 32-bit integer";
+    }
+    SECTION("META bad fps") {
+        replace_text(b, "\"fps\":24.0", "\"fps\":-4.0");
+        needle = "\"fps\" must be a positive number";
+    }
     rehash(b);
     expect_rejected(b, needle);
 }
@@ -345,8 +451,8 @@ TEST_CASE("error messages name the file and the offset") {
         (void)MotionTexture::from_bytes(b, "x.mtex");
         FAIL("accepted");
     } catch (const InputError& e) {
-        CHECK(std::string(e.what()) == "x.mtex:offset " + std::to_string(tris.offset + 8) +
-                                           ": triangle 0 uses vertex 100 of 6");
+        CHECK(std::string(e.what()) ==
+              "x.mtex:offset " + std::to_string(tris.offset + 8) + ": triangle 0 uses vertex 100 of 6");
     }
 }
 
@@ -398,7 +504,7 @@ MtexContents sample_with_grid() {
     return c;
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("delta sections: round trip, and corruption is reported") {
     const MtexContents c = sample_with_grid();
@@ -422,13 +528,34 @@ TEST_CASE("delta sections: round trip, and corruption is reported") {
     auto b = good;
     std::string needle;
     const Entry gkof = find_section(good, L::kGkof), gdof = find_section(good, L::kGdof);
-    SECTION("a missing delta section") { poke<uint32_t>(b, gdof.entry, L::fourcc("XDOF")); needle = "found 3 of the sections"; }
-    SECTION("grid metadata missing") { replace_text(b, "\"grid\"", "\"grix\""); needle = "and no grid"; }
-    SECTION("bad grid step") { replace_text(b, "\"step\":0.01", "\"step\":-0.1"); needle = "META \"grid\""; }
-    SECTION("GKOF size") { poke<uint64_t>(b, gkof.entry + 16, gkof.size - 8); needle = "section GKOF is"; }
-    SECTION("GDOF not monotonic") { poke<uint64_t>(b, gdof.offset + 16, 0); needle = "GDOF is not monotonic at frame 2"; }
-    SECTION("GKOF end") { poke<uint64_t>(b, gkof.offset + 48, 1u << 20); needle = "GKOF does not end"; }
-    SECTION("an empty key frame") { poke<uint64_t>(b, gkof.offset + 8, 0); needle = "no key frame for frame 0"; }
+    SECTION("a missing delta section") {
+        poke<uint32_t>(b, gdof.entry, L::fourcc("XDOF"));
+        needle = "found 3 of the sections";
+    }
+    SECTION("grid metadata missing") {
+        replace_text(b, "\"grid\"", "\"grix\"");
+        needle = "and no grid";
+    }
+    SECTION("bad grid step") {
+        replace_text(b, "\"step\":0.01", "\"step\":-0.1");
+        needle = "META \"grid\"";
+    }
+    SECTION("GKOF size") {
+        poke<uint64_t>(b, gkof.entry + 16, gkof.size - 8);
+        needle = "section GKOF is";
+    }
+    SECTION("GDOF not monotonic") {
+        poke<uint64_t>(b, gdof.offset + 16, 0);
+        needle = "GDOF is not monotonic at frame 2";
+    }
+    SECTION("GKOF end") {
+        poke<uint64_t>(b, gkof.offset + 48, 1u << 20);
+        needle = "GKOF does not end";
+    }
+    SECTION("an empty key frame") {
+        poke<uint64_t>(b, gkof.offset + 8, 0);
+        needle = "no key frame for frame 0";
+    }
     rehash(b);
     expect_rejected(b, needle);
 }

@@ -27,8 +27,12 @@ MtexContents contents(uint32_t frames, uint32_t vertices = 6) {
     c.frame_count = frames;
     c.vertex_count = vertices;
     c.fps = 24;
-    c.metadata = {{"name", "crafted"}, {"fps", 24}, {"params", nlohmann::json::object()},
-                  {"stats", nlohmann::json::object()}, {"frame_count", frames}, {"vertex_count", vertices}};
+    c.metadata = {{"name", "crafted"},
+                  {"fps", 24},
+                  {"params", nlohmann::json::object()},
+                  {"stats", nlohmann::json::object()},
+                  {"frame_count", frames},
+                  {"vertex_count", vertices}};
     c.triangles = {0, 1, 4, 0, 4, 3, 1, 2, 5, 1, 5, 4};
     for (uint32_t f = 0; f < frames; ++f)
         for (uint32_t v = 0; v < vertices; ++v)
@@ -58,7 +62,7 @@ void expect_rejected(const MtexContents& c, const std::string& needle) {
     }
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("hostile mtex: transition records that synthesize() cannot play are rejected on open") {
     auto c = contents(6);
@@ -101,7 +105,9 @@ TEST_CASE("hostile mtex: transition records that synthesize() cannot play are re
     expect_rejected(c, needle);
 }
 
-TEST_CASE("hostile mtex: a one-frame texture is rejected (a spline's tangents, or the morph out of its dead end, read frame 1)") {
+TEST_CASE(
+    "hostile mtex: a one-frame texture is rejected (a spline's tangents, or the morph out of its dead end, read frame "
+    "1)") {
     auto c = contents(1);
     c.transitions = {{0, 0, 2, TransitionKind::Spline, 0, 1, 1}};
     expect_rejected(c, "at least 2 frames");
@@ -112,23 +118,56 @@ TEST_CASE("hostile mtex: a one-frame texture is rejected (a spline's tangents, o
 TEST_CASE("hostile mtex: META playback and draco outside the builder's ranges are rejected") {
     auto c = contents(6);
     std::string needle;
-    SECTION("max_steps 65535") { c.metadata["playback"] = {{"max_steps", 65535}}; needle = "playback.max_steps"; }
-    SECTION("max_steps 0") { c.metadata["playback"] = {{"max_steps", 0}}; needle = "playback.max_steps"; }
-    SECTION("max_steps not an integer") { c.metadata["playback"] = {{"max_steps", 2.5}}; needle = "an integer"; }
-    SECTION("max_accel negative") { c.metadata["playback"] = {{"max_accel", -1}}; needle = "playback.max_accel"; }
-    SECTION("max_accel a string") { c.metadata["playback"] = {{"max_accel", "0"}}; needle = "playback.max_accel"; }
-    SECTION("leave_probability 2") { c.metadata["playback"] = {{"leave_probability", 2}}; needle = "playback.leave_probability"; }
-    SECTION("unknown mode") { c.metadata["playback"] = {{"mode", "teleport"}}; needle = "playback.mode"; }
-    SECTION("playback not an object") { c.metadata["playback"] = 3; needle = "\"playback\" must be an object"; }
-    SECTION("draco quantization 99") { c.metadata["draco"] = {{"quantization_bits", 99}}; needle = "draco.quantization_bits"; }
-    SECTION("draco speed a string") { c.metadata["draco"] = {{"speed", "fast"}}; needle = "draco.speed"; }
-    SECTION("fps 1e6") { c.fps = 1e6f; needle = "\"fps\" is above"; }
+    SECTION("max_steps 65535") {
+        c.metadata["playback"] = {{"max_steps", 65535}};
+        needle = "playback.max_steps";
+    }
+    SECTION("max_steps 0") {
+        c.metadata["playback"] = {{"max_steps", 0}};
+        needle = "playback.max_steps";
+    }
+    SECTION("max_steps not an integer") {
+        c.metadata["playback"] = {{"max_steps", 2.5}};
+        needle = "an integer";
+    }
+    SECTION("max_accel negative") {
+        c.metadata["playback"] = {{"max_accel", -1}};
+        needle = "playback.max_accel";
+    }
+    SECTION("max_accel a string") {
+        c.metadata["playback"] = {{"max_accel", "0"}};
+        needle = "playback.max_accel";
+    }
+    SECTION("leave_probability 2") {
+        c.metadata["playback"] = {{"leave_probability", 2}};
+        needle = "playback.leave_probability";
+    }
+    SECTION("unknown mode") {
+        c.metadata["playback"] = {{"mode", "teleport"}};
+        needle = "playback.mode";
+    }
+    SECTION("playback not an object") {
+        c.metadata["playback"] = 3;
+        needle = "\"playback\" must be an object";
+    }
+    SECTION("draco quantization 99") {
+        c.metadata["draco"] = {{"quantization_bits", 99}};
+        needle = "draco.quantization_bits";
+    }
+    SECTION("draco speed a string") {
+        c.metadata["draco"] = {{"speed", "fast"}};
+        needle = "draco.speed";
+    }
+    SECTION("fps 1e6") {
+        c.fps = 1e6f;
+        needle = "\"fps\" is above";
+    }
     expect_rejected(c, needle);
 }
 
 TEST_CASE("playback_params clamps whatever it reads to the builder's ranges") {
-    nlohmann::json meta = {{"playback",
-                            {{"max_steps", 65535}, {"leave_probability", 7}, {"max_accel", -3}, {"mode", 12}}}};
+    nlohmann::json meta = {
+        {"playback", {{"max_steps", 65535}, {"leave_probability", 7}, {"max_accel", -3}, {"mode", 12}}}};
     PlaybackParams p = playback_params(meta);
     CHECK(p.limits.max_steps == kMaxTransitionSteps);
     CHECK(p.leave_probability == 1.0f);

@@ -27,7 +27,7 @@ std::vector<Step> play(Player& p, int n) {
     return out;
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("same texture and seed give the same frames; other seeds diverge") {
     auto tex = test::demo_texture("flag");

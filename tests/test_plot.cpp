@@ -43,7 +43,7 @@ std::vector<float> ramp(uint32_t n) {   // cost(i, j) = |i - j|, growing away fr
     return c;
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("plot is a PNG of the documented size", "[plot]") {
     const uint32_t n = 10;
@@ -64,8 +64,8 @@ TEST_CASE("plot is a PNG of the documented size", "[plot]") {
     CHECK(plot_layout(n, PlotOptions{3}).size == 30);
     CHECK(decode(plot_cost_matrix_png(cost, n, {}, PlotOptions{3})).w == 30);
     CHECK(plot_layout(512).size == 512);
-    CHECK(plot_layout(600).size == 300);     // 2 frames per pixel
-    CHECK(plot_layout(2000).size == 500);    // 4 frames per pixel
+    CHECK(plot_layout(600).size == 300);    // 2 frames per pixel
+    CHECK(plot_layout(2000).size == 500);   // 4 frames per pixel
     CHECK(plot_layout(1).size == 512);
 }
 

@@ -55,7 +55,7 @@ void check_sample(const std::vector<Message>& m) {
     CHECK(m[3].text() == R"({"reason":"complete","cursor":"abcDEF_-","next_index":8})");
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("preamble and header layout are exactly as STREAM.md says") {
     std::string s;
@@ -93,9 +93,7 @@ TEST_CASE("frame header is 28 little-endian bytes") {
     CHECK(FrameHeader::read(prefix + 8) == h);
 }
 
-TEST_CASE("round trip through a whole buffer") {
-    check_sample(decode_all(sample_stream()));
-}
+TEST_CASE("round trip through a whole buffer") { check_sample(decode_all(sample_stream())); }
 
 TEST_CASE("incremental decode with 1-byte pieces") {
     std::string s = sample_stream();
@@ -271,10 +269,17 @@ TEST_CASE("HELLO round trip: to_json and from_json agree field by field", "[prot
 TEST_CASE("HELLO bytes are those of the hand-built object it replaced", "[proto][hello]") {
     // What the server built by hand for frames?n=N before proto/hello.h.
     const float tex_fps = 29.97f;
-    const nlohmann::json old = {{"proto", kVersion}, {"texture", "flag"}, {"version", "v1"},
-                                {"frames", 48u}, {"vertices", 561u}, {"texture_fps", tex_fps},
-                                {"fps", tex_fps}, {"seed", std::to_string(42ull)}, {"start_index", uint64_t(7)},
-                                {"count", int64_t(10)}, {"encoding", kEncodingDraco}};
+    const nlohmann::json old = {{"proto", kVersion},
+                                {"texture", "flag"},
+                                {"version", "v1"},
+                                {"frames", 48u},
+                                {"vertices", 561u},
+                                {"texture_fps", tex_fps},
+                                {"fps", tex_fps},
+                                {"seed", std::to_string(42ull)},
+                                {"start_index", uint64_t(7)},
+                                {"count", int64_t(10)},
+                                {"encoding", kEncodingDraco}};
     Hello h;
     h.texture = "flag";
     h.version = "v1";

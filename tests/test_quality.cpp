@@ -17,8 +17,8 @@ namespace {
 // out here and checked, with the same targets, by the [!mayfail] cases below, which report
 // them without failing the suite.
 struct Gaps {
-    bool ks_accel = false;           // one-shots whose way back is a long morph
-    bool coverage_period = false;    // loops with very few transition locations
+    bool ks_accel = false;          // one-shots whose way back is a long morph
+    bool coverage_period = false;   // loops with very few transition locations
 };
 
 const uint64_t kSeeds[] = {1ull, 2ull, 3ull, 12345678901234ull};
@@ -59,7 +59,7 @@ std::shared_ptr<const MotionTexture> shared(const std::string& sub) {
     return test::build_in_memory(load_animation(path.string(), {}));
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("quality: demo flag") { check_quality(test::demo_texture("flag"), "flag"); }
 TEST_CASE("quality: demo tree") { check_quality(test::demo_texture("tree"), "tree"); }

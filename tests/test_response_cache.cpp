@@ -13,7 +13,7 @@ std::shared_ptr<const CachedResponse> body_of(size_t bytes, uint64_t frames = 1)
     r->frames = frames;
     return r;
 }
-}  // namespace
+}   // namespace
 
 TEST_CASE("a disabled cache admits and keeps nothing", "[response_cache]") {
     ResponseCache c(0);
@@ -31,7 +31,7 @@ TEST_CASE("a key is admitted on its second request, then hits", "[response_cache
     CHECK(c.get("k") == nullptr);
     CHECK(c.admit("k", 100) == nullptr);   // first: only remembered
     CHECK(c.get("k") == nullptr);
-    auto token = c.admit("k", 100);        // second: capture it
+    auto token = c.admit("k", 100);   // second: capture it
     REQUIRE(token != nullptr);
     c.put("k", body_of(100, 7));
     token.reset();

@@ -56,7 +56,7 @@ json wait_job(httplib::Client& c, const std::string& id) {
     return j;
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("api: every bad input is a JSON 4xx and changes nothing") {
     Fixture fx;
@@ -72,7 +72,8 @@ TEST_CASE("api: every bad input is a JSON 4xx and changes nothing") {
     check_error(c.Get("/v1/jobs/nope"), 404);
     check_error(c.Get("/v1/nothing-here"), 404);
 
-    for (std::string bad : std::vector<std::string>{"..", ".hidden", "a%2Fb", "a%00b", "sp%20ace", std::string(129, 'x')}) {
+    for (std::string bad :
+         std::vector<std::string>{"..", ".hidden", "a%2Fb", "a%00b", "sp%20ace", std::string(129, 'x')}) {
         INFO(bad);
         check_error(c.Get(("/v1/textures/" + bad).c_str()), 400, "id");
         check_error(c.Get(("/v1/textures/" + bad + "/frames?n=3").c_str()), 400, "id");
@@ -137,7 +138,8 @@ TEST_CASE("api: auth — missing or wrong token is 401 and nothing changes") {
     check_error(r, 401);
     CHECK(r->has_header("WWW-Authenticate"));
     check_error(c.Put("/v1/textures/flag", bearer("wrong"), body, "application/octet-stream"), 401);
-    check_error(c.Put("/v1/textures/new", {{"Authorization", "Basic " + kToken}}, body, "application/octet-stream"), 401);
+    check_error(c.Put("/v1/textures/new", {{"Authorization", "Basic " + kToken}}, body, "application/octet-stream"),
+                401);
     check_error(c.Delete("/v1/textures/flag", bearer("s3cret-tokeN")), 401);
     check_error(c.Post("/v1/library/reload", bearer(""), "", "application/json"), 401);
     CHECK(json_of(c.Get("/v1/textures")) == before);
@@ -209,7 +211,8 @@ TEST_CASE("api: bad, oversized and cut uploads leave nothing behind") {
 
     // Not a valid .mtex (truncated, then corrupted).
     auto bytes = demo_mtex();
-    check_error(c.Put("/v1/textures/bad", bearer(), str(bytes).substr(0, bytes.size() / 2), "application/octet-stream"), 400);
+    check_error(c.Put("/v1/textures/bad", bearer(), str(bytes).substr(0, bytes.size() / 2), "application/octet-stream"),
+                400);
     auto corrupt = bytes;
     corrupt[corrupt.size() / 2] ^= 0xFF;
     check_error(c.Put("/v1/textures/bad", bearer(), str(corrupt), "application/octet-stream"), 400);
@@ -229,7 +232,7 @@ TEST_CASE("api: bad, oversized and cut uploads leave nothing behind") {
         a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
         REQUIRE(::connect(s, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
         std::string head = "PUT /v1/textures/cut HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " + kToken +
-                           "\r\nContent-Length: " + std::to_string(bytes.size()) + "\r\n\r\n";
+            "\r\nContent-Length: " + std::to_string(bytes.size()) + "\r\n\r\n";
         ::send(s, head.data(), head.size(), MSG_NOSIGNAL);
         ::send(s, bytes.data(), bytes.size() / 3, MSG_NOSIGNAL);
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
@@ -340,7 +343,8 @@ TEST_CASE("api: uploads of a tar of OBJ frames and of a glb are built by jobs") 
     check_error(c.Put("/v1/textures/evil", bearer(), read_text(fx.dir / "up.tar"), "application/x-tar"), 400, "body");
     REQUIRE(run("cd " + fx.dir.path.string() + " && tar -cPf abs.tar " + (fx.dir / "evil.obj").string()).status == 0);
     check_error(c.Put("/v1/textures/evil", bearer(), read_text(fx.dir / "abs.tar"), "application/x-tar"), 400, "body");
-    REQUIRE(run("cd " + fx.dir.path.string() + " && ln -sf evil.obj link.obj && tar -cf link.tar link.obj").status == 0);
+    REQUIRE(run("cd " + fx.dir.path.string() + " && ln -sf evil.obj link.obj && tar -cf link.tar link.obj").status ==
+            0);
     check_error(c.Put("/v1/textures/evil", bearer(), read_text(fx.dir / "link.tar"), "application/x-tar"), 400, "body");
     CHECK(!fs::exists(fx.lib / "evil.mtex"));
 

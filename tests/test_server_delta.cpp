@@ -39,7 +39,7 @@ std::vector<std::vector<float>> decode_all(const StreamResult& r, proto::FrameDe
     return out;
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("delta: frames decode to the default encoding's animation, in a third of the bytes") {
     Fixture fx;
@@ -118,7 +118,8 @@ TEST_CASE("delta: a cut live stream resumed from its cursor on another motexd re
         dec.frame(m->frame_header(), m->draco());
         got.push_back(dec.grid_positions());
     }
-    auto rest = read_stream(c2, "/v1/textures/flag/frames?n=" + std::to_string(300 - next) + "&encoding=delta&cursor=" + cursor);
+    auto rest = read_stream(
+        c2, "/v1/textures/flag/frames?n=" + std::to_string(300 - next) + "&encoding=delta&cursor=" + cursor);
     REQUIRE(rest.status == 200);
     dec.hello(rest.hello());
     auto rf = rest.frames();

@@ -25,7 +25,7 @@ struct Fixture {
     }
 };
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("frames: decoded Draco frames match the texture's source frames") {
     Fixture fx;
@@ -117,9 +117,8 @@ TEST_CASE("frames: a cut stream resumed from a cursor equals the uncut stream, o
 
     for (auto* c : {&c1, &c2}) {
         // Live stream, cut after 75 frames (client drops the connection).
-        auto cut = read_stream(*c, "/v1/textures/flag/stream?seed=5&fps=120", [](const StreamResult& r) {
-            return r.frames().size() >= 130;
-        });
+        auto cut = read_stream(*c, "/v1/textures/flag/stream?seed=5&fps=120",
+                               [](const StreamResult& r) { return r.frames().size() >= 130; });
         REQUIRE(cut.status == 200);
         auto got = frame_list(cut);
         REQUIRE(got.size() == 130);
@@ -200,7 +199,8 @@ TEST_CASE("textures: list, detail, topology, heatmap, metrics, health") {
     CHECK(topo->get_header_value("X-Motex-Version") == fx.tex->version());
     auto want = fx.tex->encoded_topology();
     CHECK(topo->body == std::string(reinterpret_cast<const char*>(want.data()), want.size()));
-    auto mesh = decode_mesh(std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(topo->body.data()), topo->body.size()));
+    auto mesh =
+        decode_mesh(std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(topo->body.data()), topo->body.size()));
     CHECK(mesh.triangles.size() == fx.tex->triangles().size());
 
     auto png = c.Get("/v1/textures/flag/heatmap.png");

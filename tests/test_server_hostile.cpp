@@ -42,7 +42,7 @@ json error_of(const RawResponse& r) {
     return j["error"];
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("hostile: a 200 MB chunked POST is refused with 413 at the body limit, RSS stays flat") {
     Fixture fx;
@@ -50,8 +50,9 @@ TEST_CASE("hostile: a 200 MB chunked POST is refused with 413 at the body limit,
     const uint64_t before = peak_rss(d.pid());
     RawConn conn(d.port());
     REQUIRE(conn.ok());
-    REQUIRE(conn.send("POST /v1/sessions HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
-                      "Transfer-Encoding: chunked\r\n\r\n"));
+    REQUIRE(
+        conn.send("POST /v1/sessions HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                  "Transfer-Encoding: chunked\r\n\r\n"));
     const std::string chunk = "100000\r\n" + std::string(0x100000, ' ') + "\r\n";   // 1 MiB of JSON whitespace
     size_t sent = 0;
     while (sent < (size_t(200) << 20) && !conn.readable(0) && conn.send(chunk)) sent += 0x100000;
@@ -225,8 +226,10 @@ TEST_CASE("hostile: frames?format=pc2 streams in bounded memory; glb is capped")
 
     const uint64_t before = peak_rss(d.pid());
     size_t got = 0;
-    auto big = c.Get("/v1/textures/flag/frames?n=10000&format=pc2&seed=3",
-                     [&](const char*, size_t n) { got += n; return true; });
+    auto big = c.Get("/v1/textures/flag/frames?n=10000&format=pc2&seed=3", [&](const char*, size_t n) {
+        got += n;
+        return true;
+    });
     REQUIRE(big);
     CHECK(big->status == 200);
     CHECK(got == 32 + 10000 * v * 12);
@@ -422,7 +425,8 @@ TEST_CASE("hostile: pipelined requests and bodies survive the head rewrite") {
     conn.send("POST /v1/sessions HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: " +
               std::to_string(body.size()) + "\r\n\r\n" + body +
               "POST /v1/sessions HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
-              "Transfer-Encoding: chunked\r\n\r\n" + "5\r\n{\"tex\r\n" + "16\r\nture\":\"flag\",\"seed\":5}\r\n0\r\n\r\n" +
+              "Transfer-Encoding: chunked\r\n\r\n" +
+              "5\r\n{\"tex\r\n" + "16\r\nture\":\"flag\",\"seed\":5}\r\n0\r\n\r\n" +
               "GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
     std::string raw = conn.read_all();
     size_t created = 0;

@@ -51,7 +51,7 @@ json upload_and_wait(httplib::Client& c, const std::string& id, const std::vecto
     return j;
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("server hostile: a .glb whose buffer uri names /etc/passwd fails without leaking anything") {
     Fixture fx;
@@ -67,7 +67,7 @@ TEST_CASE("server hostile: a .glb whose buffer uri names /etc/passwd fails witho
         CHECK_THAT(error, Catch::Contains("outside the glTF's folder"));
         CHECK_THAT(error, !Catch::Contains(passwd_size));   // the size let a second upload fit the file exactly
         CHECK_THAT(error, !Catch::Contains("passwd"));
-        CHECK_THAT(error, !Catch::Contains("/tmp"));        // nor where the upload was unpacked
+        CHECK_THAT(error, !Catch::Contains("/tmp"));   // nor where the upload was unpacked
     }
     check_error(c.Get("/v1/textures/stolen"), 404);
 }

@@ -58,7 +58,8 @@ TEST_CASE("byte ranges: multipart length matches the parts") {
     std::vector<ByteRange> rs{{0, 9}, {20, 29}};
     uint64_t n = multipart_length("B", "application/x", rs, 100);
     std::string body;
-    for (auto& r : rs) body += multipart_part_header("B", "application/x", r, 100) + std::string(r.size(), 'x') + "\r\n";
+    for (auto& r : rs)
+        body += multipart_part_header("B", "application/x", r, 100) + std::string(r.size(), 'x') + "\r\n";
     body += multipart_trailer("B");
     CHECK(n == body.size());
     CHECK(body.find("Content-Range: bytes 20-29/100\r\n") != std::string::npos);

@@ -27,16 +27,15 @@ httplib::Result post_json(httplib::Client& c, const std::string& path, const jso
     return c.Post(path.c_str(), body.dump(), "application/json");
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("stream: paced at fps, a CURSOR every fps frames, indices contiguous") {
     Fixture fx;
     Motexd d(fx.lib);
     auto c = d.client();
     auto t0 = clock_type::now();
-    auto r = read_stream(c, "/v1/textures/flag/stream?seed=9&fps=40", [](const StreamResult& s) {
-        return s.frames().size() >= 60;
-    });
+    auto r = read_stream(c, "/v1/textures/flag/stream?seed=9&fps=40",
+                         [](const StreamResult& s) { return s.frames().size() >= 60; });
     double secs = std::chrono::duration<double>(clock_type::now() - t0).count();
     REQUIRE(r.status == 200);
     CHECK(r.headers.find("Content-Type")->second == "application/vnd.motex.stream");
@@ -90,8 +89,10 @@ TEST_CASE("stream: 200 concurrent live streams all succeed") {
             auto c = d.client();
             auto r = read_stream(c, "/v1/textures/flag/stream?fps=60&seed=" + std::to_string(i),
                                  [](const StreamResult& s) { return s.frames().size() >= 30; });
-            if (r.status == 200 && r.frames().size() == 30 && r.error.empty()) ++ok;
-            else errors[size_t(i)] = "status " + std::to_string(r.status) + " " + r.error;
+            if (r.status == 200 && r.frames().size() == 30 && r.error.empty())
+                ++ok;
+            else
+                errors[size_t(i)] = "status " + std::to_string(r.status) + " " + r.error;
         });
     }
     for (auto& t : threads) t.join();

@@ -108,7 +108,7 @@ double max_diff(const std::vector<std::vector<float>>& a, const std::vector<std:
     return worst;
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("weights: frames weighed on the exact basis are the pc2 frames, and the draco stream within quantization") {
     Fixture fx;
@@ -352,7 +352,8 @@ TEST_CASE("weights: motex fetch and motex play reconstruct from the basis; fetch
     const std::string motex = binary("motex").string();
     const std::string url = "http://127.0.0.1:" + std::to_string(d.port()) + "/v1/textures/flag";
     const std::string mtex = (fx.lib / "flag.mtex").string();
-    auto r = run(motex + " fetch " + url + " --frames 500 --seed 11 --encoding weights -q -o " + (fx.dir / "w.pc2").string());
+    auto r = run(motex + " fetch " + url + " --frames 500 --seed 11 --encoding weights -q -o " +
+                 (fx.dir / "w.pc2").string());
     INFO(r.output);
     REQUIRE(r.status == 0);
     REQUIRE(run(motex + " synth " + mtex + " --frames 500 --seed 11 -o " + (fx.dir / "ref.pc2").string()).status == 0);

@@ -18,7 +18,7 @@ std::shared_ptr<Entry> demo_entry() {
     return e;
 }
 std::shared_ptr<MorphCache> cache() { return std::make_shared<MorphCache>(size_t(16) << 20); }
-}  // namespace
+}   // namespace
 
 TEST_CASE("create, get, remove; ids are unguessable capabilities", "[sessions]") {
     Sessions all(10, 3600, 5);

@@ -8,9 +8,7 @@ namespace fs = std::filesystem;
 using namespace motex;
 
 // Hidden ("[.]"): not discovered by ctest, run below as a child process.
-TEST_CASE("a test that cannot run here", "[.][skip-child]") {
-    test::skip_missing("/nonexistent/motex-skip-probe");
-}
+TEST_CASE("a test that cannot run here", "[.][skip-child]") { test::skip_missing("/nonexistent/motex-skip-probe"); }
 
 TEST_CASE("skip_missing exits 77 with the reason and no pass summary", "[support]") {
     const fs::path self = fs::read_symlink("/proc/self/exe");

@@ -48,7 +48,7 @@ fs::path require_shared_data(const std::string& sub) {
 TempDir::TempDir(const std::string& tag) {
     static std::atomic<int> counter{0};
     path = fs::path(MOTEX_BINARY_DIR) / "test-tmp" /
-           (tag + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+        (tag + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
     fs::remove_all(path);
     fs::create_directories(path);
 }
@@ -92,7 +92,7 @@ std::string read_text(const fs::path& p) {
     return ss.str();
 }
 
-}  // namespace motex::test
+}   // namespace motex::test
 
 #include <map>
 #include <mutex>
@@ -115,4 +115,4 @@ std::shared_ptr<const MotionTexture> demo_texture(const std::string& name, int f
     return slot;
 }
 
-}  // namespace motex::test
+}   // namespace motex::test

@@ -34,7 +34,10 @@ struct TempDir {
 std::filesystem::path binary(const std::string& name);
 
 // Runs a shell command; returns exit status and captures stdout+stderr.
-struct RunResult { int status; std::string output; };
+struct RunResult {
+    int status;
+    std::string output;
+};
 RunResult run(const std::string& command);
 
 std::string read_text(const std::filesystem::path& p);
@@ -43,7 +46,7 @@ std::string read_text(const std::filesystem::path& p);
 // default 1). CI's sanitizer phases set 0.25: the same code paths, fewer repetitions.
 int scaled(int n);
 
-}  // namespace motex::test
+}   // namespace motex::test
 
 #include <memory>
 
@@ -58,4 +61,4 @@ std::shared_ptr<const MotionTexture> demo_texture(const std::string& name, int f
 // Any sequence built into an in-memory texture.
 std::shared_ptr<const MotionTexture> build_in_memory(const MeshSequence& seq, const BuildParams& params = {});
 
-}  // namespace motex::test
+}   // namespace motex::test

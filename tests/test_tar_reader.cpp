@@ -40,7 +40,7 @@ size_t files_in(const fs::path& d) {
 
 const std::string kObj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("a tar of .obj frames is extracted flat; other files are skipped", "[tar]") {
     std::vector<uint8_t> tar;
@@ -60,7 +60,12 @@ TEST_CASE("a tar of .obj frames is extracted flat; other files are skipped", "[t
 }
 
 TEST_CASE("hostile members are refused and nothing is kept", "[tar]") {
-    struct Case { const char* what; std::string name; char type; const char* message; };
+    struct Case {
+        const char* what;
+        std::string name;
+        char type;
+        const char* message;
+    };
     const Case cases[] = {
         {"dot-dot", "../evil.obj", '0', "'..'"},
         {"dot-dot inside", "a/../../evil.obj", '0', "'..'"},

@@ -83,7 +83,8 @@ TEST_CASE("simulated walk: a walk with no random decision is periodic, one with 
     std::vector<Transition> forced{{39, 0, 5, TransitionKind::Spline, 0, 1.0f, 1.0f}};
     CHECK(simulate_walk(40, forced, playable, 0.5, 2000, 4).periodic_runs == 4);
     std::vector<Transition> many;
-    for (uint32_t a = 4; a < 36; a += 4) many.push_back({a, a < 20 ? a + 12 : a - 16, 1, TransitionKind::Cut, 0, 1.0f, 1.0f});
+    for (uint32_t a = 4; a < 36; a += 4)
+        many.push_back({a, a < 20 ? a + 12 : a - 16, 1, TransitionKind::Cut, 0, 1.0f, 1.0f});
     many.push_back({39, 0, 5, TransitionKind::Spline, 0, 1.0f, 1.0f});
     CHECK(simulate_walk(40, many, playable, 0.5, 2000, 4).periodic_runs == 0);
 }

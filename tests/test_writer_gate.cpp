@@ -22,7 +22,7 @@ void wait_for_waiters(const WriterGate& gate, size_t n) {
     REQUIRE(gate.waiting() == n);
 }
 
-}  // namespace
+}   // namespace
 
 TEST_CASE("writer gate: slots are handed to waiters in arrival order") {
     WriterGate gate(1);

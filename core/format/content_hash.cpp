@@ -15,7 +15,7 @@ ContentHash from_xxh(XXH128_hash_t h) {
     std::memcpy(out.bytes.data(), c.digest, 16);
     return out;
 }
-}  // namespace
+}   // namespace
 
 std::string ContentHash::hex() const {
     static const char digits[] = "0123456789abcdef";
@@ -33,9 +33,7 @@ uint64_t ContentHash::id() const {
     return v;
 }
 
-ContentHash content_hash(std::span<const uint8_t> data) {
-    return from_xxh(XXH3_128bits(data.data(), data.size()));
-}
+ContentHash content_hash(std::span<const uint8_t> data) { return from_xxh(XXH3_128bits(data.data(), data.size())); }
 
 ContentHasher::ContentHasher() : state_(XXH3_createState()) {
     if (!state_) throw std::bad_alloc();
@@ -52,4 +50,4 @@ ContentHash ContentHasher::finish() const {
     return from_xxh(XXH3_128bits_digest(static_cast<const XXH3_state_t*>(state_)));
 }
 
-}  // namespace motex
+}   // namespace motex

@@ -33,4 +33,4 @@ private:
     void* state_;   // XXH3_state_t, kept opaque so <xxhash.h> stays out of this header
 };
 
-}  // namespace motex
+}   // namespace motex

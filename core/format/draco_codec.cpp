@@ -18,22 +18,19 @@ namespace {
 void check_settings(const DracoSettings& s) {
     if (s.quantization_bits < 0 || s.quantization_bits > 30)
         throw UsageError("Draco quantization bits must be 0..30, got " + std::to_string(s.quantization_bits));
-    if (s.speed < 0 || s.speed > 10)
-        throw UsageError("Draco speed must be 0..10, got " + std::to_string(s.speed));
+    if (s.speed < 0 || s.speed > 10) throw UsageError("Draco speed must be 0..10, got " + std::to_string(s.speed));
 }
 
 // One float32x3 POSITION attribute, identity-mapped: point i is vertex i, no deduplication.
 void add_positions(draco::PointCloud& pc, const float* positions, uint32_t vertex_count) {
     pc.set_num_points(vertex_count);
     draco::GeometryAttribute ga;
-    ga.Init(draco::GeometryAttribute::POSITION, nullptr, 3, draco::DT_FLOAT32, false,
-            sizeof(float) * 3, 0);
+    ga.Init(draco::GeometryAttribute::POSITION, nullptr, 3, draco::DT_FLOAT32, false, sizeof(float) * 3, 0);
     const int id = pc.AddAttribute(ga, /*identity_mapping=*/true, vertex_count);
     if (id < 0) throw std::runtime_error("Draco: cannot add the position attribute");
     // Identity mapping + packed xyz: the attribute buffer is exactly our array, so one copy
     // does what SetAttributeValue per point would.
-    if (vertex_count > 0)
-        pc.attribute(id)->buffer()->Write(0, positions, size_t(vertex_count) * 3 * sizeof(float));
+    if (vertex_count > 0) pc.attribute(id)->buffer()->Write(0, positions, size_t(vertex_count) * 3 * sizeof(float));
 }
 
 void add_faces(draco::Mesh& mesh, uint32_t vertex_count, std::span<const uint32_t> triangles) {
@@ -46,8 +43,8 @@ void add_faces(draco::Mesh& mesh, uint32_t vertex_count, std::span<const uint32_
         for (int c = 0; c < 3; ++c) {
             const uint32_t v = triangles[3 * f + c];
             if (v >= vertex_count)
-                throw UsageError("face " + std::to_string(f) + " uses vertex " + std::to_string(v) +
-                                 " but there are " + std::to_string(vertex_count));
+                throw UsageError("face " + std::to_string(f) + " uses vertex " + std::to_string(v) + " but there are " +
+                                 std::to_string(vertex_count));
             face[c] = draco::PointIndex(v);
         }
         mesh.SetFace(draco::FaceIndex(uint32_t(f)), face);
@@ -73,8 +70,8 @@ std::vector<uint8_t> to_bytes(const draco::EncoderBuffer& buf) {
     throw std::runtime_error(std::string("Draco ") + what + ": " + st.error_msg_string());
 }
 
-std::vector<uint8_t> encode_mesh(const float* positions, uint32_t vertex_count,
-                                 std::span<const uint32_t> triangles, const DracoSettings& s, int method) {
+std::vector<uint8_t> encode_mesh(const float* positions, uint32_t vertex_count, std::span<const uint32_t> triangles,
+                                 const DracoSettings& s, int method) {
     check_settings(s);
     draco::Mesh mesh;
     add_positions(mesh, positions, vertex_count);
@@ -194,7 +191,7 @@ Decoded decode(std::span<const uint8_t> data) {
     }
 }
 
-}  // namespace
+}   // namespace
 
 std::vector<uint8_t> encode_frame(const float* positions, uint32_t vertex_count, const DracoSettings& s) {
     check_settings(s);
@@ -215,8 +212,7 @@ std::vector<uint8_t> encode_int_frame(const int32_t* values, uint32_t vertex_cou
     ga.Init(draco::GeometryAttribute::POSITION, nullptr, 3, draco::DT_INT32, false, sizeof(int32_t) * 3, 0);
     const int id = pc.AddAttribute(ga, /*identity_mapping=*/true, vertex_count);
     if (id < 0) throw std::runtime_error("Draco: cannot add the position attribute");
-    if (vertex_count > 0)
-        pc.attribute(id)->buffer()->Write(0, values, size_t(vertex_count) * 3 * sizeof(int32_t));
+    if (vertex_count > 0) pc.attribute(id)->buffer()->Write(0, values, size_t(vertex_count) * 3 * sizeof(int32_t));
     draco::Encoder enc;
     enc.SetSpeedOptions(speed, speed);
     enc.SetEncodingMethod(draco::POINT_CLOUD_SEQUENTIAL_ENCODING);
@@ -226,8 +222,8 @@ std::vector<uint8_t> encode_int_frame(const int32_t* values, uint32_t vertex_cou
     return to_bytes(buf);
 }
 
-std::vector<uint8_t> encode_topology(const float* positions, uint32_t vertex_count,
-                                     std::span<const uint32_t> triangles, const DracoSettings& s) {
+std::vector<uint8_t> encode_topology(const float* positions, uint32_t vertex_count, std::span<const uint32_t> triangles,
+                                     const DracoSettings& s) {
     // Draco cannot decode a sequential mesh without faces; a point cloud says the same thing.
     if (triangles.empty()) return encode_frame(positions, vertex_count, s);
     return encode_mesh(positions, vertex_count, triangles, s, draco::MESH_SEQUENTIAL_ENCODING);
@@ -238,9 +234,7 @@ std::vector<uint8_t> encode_mesh_edgebreaker(const float* positions, uint32_t ve
     return encode_mesh(positions, vertex_count, triangles, s, draco::MESH_EDGEBREAKER_ENCODING);
 }
 
-std::vector<float> decode_positions(std::span<const uint8_t> draco) {
-    return read_positions(*decode(draco).pc);
-}
+std::vector<float> decode_positions(std::span<const uint8_t> draco) { return read_positions(*decode(draco).pc); }
 
 std::vector<int32_t> decode_int_positions(std::span<const uint8_t> draco) {
     Decoded d = decode(draco);
@@ -268,4 +262,4 @@ DecodedMesh decode_mesh(std::span<const uint8_t> draco) {
     return out;
 }
 
-}  // namespace motex
+}   // namespace motex

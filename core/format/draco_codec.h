@@ -32,8 +32,8 @@ std::vector<uint8_t> encode_frame(const float* positions, uint32_t vertex_count,
 // Faces + positions -> Draco mesh, sequential encoding (keeps vertex and face order).
 // Every vertex is kept, referenced by a face or not, and degenerate faces are kept as given.
 // With no faces it writes a point cloud (Draco cannot decode a face-less mesh).
-std::vector<uint8_t> encode_topology(const float* positions, uint32_t vertex_count,
-                                     std::span<const uint32_t> triangles, const DracoSettings& s);
+std::vector<uint8_t> encode_topology(const float* positions, uint32_t vertex_count, std::span<const uint32_t> triangles,
+                                     const DracoSettings& s);
 
 // Analysis only (bench): the same mesh with edgebreaker connectivity coding. Smaller, but the
 // decoded vertex order differs from the input (and isolated vertices may be dropped).
@@ -47,9 +47,12 @@ std::vector<uint8_t> encode_int_frame(const int32_t* values, uint32_t vertex_cou
 // Decoders (used by tests, the CLI client and analysis). Throw std::runtime_error on bad data.
 // They refuse buffers claiming more than 2^22 points or 2^23 faces before decoding, since
 // Draco allocates whatever a (corrupt) count asks for.
-std::vector<float> decode_positions(std::span<const uint8_t> draco);   // point cloud or mesh
+std::vector<float> decode_positions(std::span<const uint8_t> draco);         // point cloud or mesh
 std::vector<int32_t> decode_int_positions(std::span<const uint8_t> draco);   // exact integers
-struct DecodedMesh { std::vector<float> positions; std::vector<uint32_t> triangles; };
+struct DecodedMesh {
+    std::vector<float> positions;
+    std::vector<uint32_t> triangles;
+};
 DecodedMesh decode_mesh(std::span<const uint8_t> draco);   // a point cloud decodes with no faces
 
-}  // namespace motex
+}   // namespace motex

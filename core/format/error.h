@@ -13,7 +13,9 @@ class InputError : public std::runtime_error {
 public:
     InputError(std::string file, std::string location, const std::string& message)
         : std::runtime_error(format(file, location, message)),
-          file_(std::move(file)), location_(std::move(location)), message_(message) {}
+          file_(std::move(file)),
+          location_(std::move(location)),
+          message_(message) {}
 
     const std::string& file() const { return file_; }
     const std::string& location() const { return location_; }   // "line 12", "offset 1024", "" if whole file
@@ -37,4 +39,4 @@ public:
     using std::invalid_argument::invalid_argument;
 };
 
-}  // namespace motex
+}   // namespace motex

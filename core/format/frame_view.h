@@ -14,4 +14,4 @@ struct FrameView {
     size_t floats_per_frame() const { return size_t(vertex_count) * 3; }
 };
 
-}  // namespace motex
+}   // namespace motex

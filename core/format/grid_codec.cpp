@@ -89,4 +89,4 @@ std::vector<float> GridReconstructor::positions() const {
     return out;
 }
 
-}  // namespace motex
+}   // namespace motex

@@ -34,7 +34,7 @@ struct Grid {
     void quantize(const float* positions, uint32_t vertex_count, int32_t* out) const;
     void dequantize(const int32_t* q, uint32_t vertex_count, float* out) const;
 
-    nlohmann::json to_json() const;        // {"origin": [x, y, z], "step": s, "max_error": e}
+    nlohmann::json to_json() const;                   // {"origin": [x, y, z], "step": s, "max_error": e}
     static Grid from_json(const nlohmann::json& j);   // throws std::runtime_error when malformed
 };
 
@@ -66,4 +66,4 @@ private:
     std::vector<int32_t> q_;
 };
 
-}  // namespace motex
+}   // namespace motex

@@ -18,4 +18,4 @@ std::string fourcc_name(uint32_t id) {
     return s;
 }
 
-}  // namespace motex::mtex_layout
+}   // namespace motex::mtex_layout

@@ -44,14 +44,14 @@ inline constexpr size_t kTableEntrySize = 24;
 inline constexpr size_t kAlign = 64;
 constexpr uint32_t fourcc(const char (&s)[5]) {
     return uint32_t(uint8_t(s[0])) | uint32_t(uint8_t(s[1])) << 8 | uint32_t(uint8_t(s[2])) << 16 |
-           uint32_t(uint8_t(s[3])) << 24;
+        uint32_t(uint8_t(s[3])) << 24;
 }
-inline constexpr uint32_t kMeta = fourcc("META"), kTris = fourcc("TRIS"), kPos = fourcc("POS "),
-                          kCost = fourcc("COST"), kTrns = fourcc("TRNS"), kTidx = fourcc("TIDX"),
-                          kPlay = fourcc("PLAY"), kFofs = fourcc("FOFS"), kFdrc = fourcc("FDRC"),
-                          kTdrc = fourcc("TDRC"), kGkof = fourcc("GKOF"), kGkey = fourcc("GKEY"),
-                          kGdof = fourcc("GDOF"), kGdlt = fourcc("GDLT");
+inline constexpr uint32_t kMeta = fourcc("META"), kTris = fourcc("TRIS"), kPos = fourcc("POS "), kCost = fourcc("COST"),
+                          kTrns = fourcc("TRNS"), kTidx = fourcc("TIDX"), kPlay = fourcc("PLAY"),
+                          kFofs = fourcc("FOFS"), kFdrc = fourcc("FDRC"), kTdrc = fourcc("TDRC"),
+                          kGkof = fourcc("GKOF"), kGkey = fourcc("GKEY"), kGdof = fourcc("GDOF"),
+                          kGdlt = fourcc("GDLT");
 std::string fourcc_name(uint32_t id);   // "POS ", or hex when not printable
-}  // namespace mtex_layout
+}   // namespace mtex_layout
 
-}  // namespace motex
+}   // namespace motex

@@ -11,4 +11,4 @@ const char* to_string(TransitionKind k) {
     return "unknown";
 }
 
-}  // namespace motex
+}   // namespace motex

@@ -8,9 +8,9 @@
 namespace motex {
 
 enum class TransitionKind : uint8_t {
-    Cut = 0,     // no synthesized frames (steps == 1)
-    Spline = 1,  // cubic Hermite spline from (x_from, v_from) to (x_landing, v_landing)
-    Blend = 2,   // both sequences keep playing while they cross-fade: frames from+k and landing-steps+k
+    Cut = 0,      // no synthesized frames (steps == 1)
+    Spline = 1,   // cubic Hermite spline from (x_from, v_from) to (x_landing, v_landing)
+    Blend = 2,    // both sequences keep playing while they cross-fade: frames from+k and landing-steps+k
 };
 
 const char* to_string(TransitionKind k);
@@ -21,8 +21,8 @@ struct Transition {
     uint16_t steps = 1;     // frames from `from` to `landing`; steps - 1 are synthesized
     TransitionKind kind = TransitionKind::Cut;
     uint8_t reserved = 0;
-    float cost = 0;         // cost-matrix value that selected it (lower is smoother)
-    float weight = 1;       // relative probability among the choices at `from`
+    float cost = 0;     // cost-matrix value that selected it (lower is smoother)
+    float weight = 1;   // relative probability among the choices at `from`
     uint32_t synthesized() const { return steps - 1u; }
     // Same frames played (cost and weight aside).
     bool same_path(const Transition& o) const {
@@ -31,4 +31,4 @@ struct Transition {
 };
 static_assert(sizeof(Transition) == 20, "Transition is a file record");
 
-}  // namespace motex
+}   // namespace motex

@@ -8,4 +8,4 @@ namespace motex {
 // Largest |coordinate| accepted: keeps squared distances (the cost matrix) finite in float.
 inline constexpr double kMaxCoordinate = 1e15;
 
-}  // namespace motex
+}   // namespace motex

@@ -33,12 +33,12 @@ bool inside_folder(FolderAccess& a, const std::string& path) {
     std::error_code ec;
     const std::string p = std::filesystem::weakly_canonical(std::filesystem::path(path), ec).string();
     const bool ok = path.size() > prefix.size() && path[prefix.size()] != '/' && !ec && p.size() > prefix.size() &&
-                    p.compare(0, prefix.size(), prefix) == 0;
+        p.compare(0, prefix.size(), prefix) == 0;
     if (!ok && a.refused.empty()) a.refused = path;
     return ok;
 }
 
-}  // namespace
+}   // namespace
 
 bool folder_file_exists(const std::string& path, void* user) {
     std::error_code ec;
@@ -74,4 +74,4 @@ std::vector<uint8_t> read_file_bytes(const std::string& path) {
     return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-}  // namespace motex
+}   // namespace motex

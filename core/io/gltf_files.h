@@ -27,4 +27,4 @@ bool folder_write(std::string* err, const std::string& path, const std::vector<u
 // A whole regular file (the glTF itself, which the caller names), as bytes.
 std::vector<uint8_t> read_file_bytes(const std::string& path);
 
-}  // namespace motex
+}   // namespace motex

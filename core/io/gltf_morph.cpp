@@ -26,7 +26,7 @@
 // here, in a namespace of our own, so the classes and code always match.
 #define tinygltf motex_tinygltf
 #define TINYGLTF_IMPLEMENTATION
-#define TINYGLTF_NO_STB_IMAGE         // positions only: images are never decoded
+#define TINYGLTF_NO_STB_IMAGE   // positions only: images are never decoded
 #define TINYGLTF_NO_STB_IMAGE_WRITE
 #define TINYGLTF_NO_EXTERNAL_IMAGE
 #include <tiny_gltf.h>
@@ -57,12 +57,14 @@ Model load_model(std::span<const uint8_t> bytes, const std::string& file, const 
     Model model;
     std::string err, warn;
     const bool glb = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
-    const bool ok = glb ? loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), access.root)
-                        : loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()),
-                                                     unsigned(bytes.size()), access.root);
+    const bool ok = glb
+        ? loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), access.root)
+        : loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()),
+                                     unsigned(bytes.size()), access.root);
     if (!ok && !access.refused.empty())   // say only that it was refused: nothing about the file named
-        throw InputError(file, "buffers", "a buffer's uri names a file outside the glTF's folder (only files next to "
-                                          "the glTF, or data: URIs, are read)");
+        throw InputError(file, "buffers",
+                         "a buffer's uri names a file outside the glTF's folder (only files next to "
+                         "the glTF, or data: URIs, are read)");
     while (!err.empty() && std::isspace((unsigned char)err.back())) err.pop_back();
     if (!ok) throw InputError(file, "", "cannot load glTF: " + (err.empty() ? std::string("unknown error") : err));
     for (const std::string& ext : model.extensionsRequired)
@@ -74,13 +76,28 @@ Model load_model(std::span<const uint8_t> bytes, const std::string& file, const 
 // One component at `p`, converted to a real number as glTF says (normalized integers map to
 // [0,1] or [-1,1]; other integers keep their value, as KHR_mesh_quantization allows).
 double component(const unsigned char* p, int type, bool normalized) {
-    auto load = [p](auto v) { std::memcpy(&v, p, sizeof v); return v; };
+    auto load = [p](auto v) {
+        std::memcpy(&v, p, sizeof v);
+        return v;
+    };
     switch (type) {
         case TINYGLTF_COMPONENT_TYPE_FLOAT: return load(float{});
-        case TINYGLTF_COMPONENT_TYPE_BYTE: { double v = load(int8_t{}); return normalized ? std::max(v / 127.0, -1.0) : v; }
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: { double v = load(uint8_t{}); return normalized ? v / 255.0 : v; }
-        case TINYGLTF_COMPONENT_TYPE_SHORT: { double v = load(int16_t{}); return normalized ? std::max(v / 32767.0, -1.0) : v; }
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { double v = load(uint16_t{}); return normalized ? v / 65535.0 : v; }
+        case TINYGLTF_COMPONENT_TYPE_BYTE: {
+            double v = load(int8_t{});
+            return normalized ? std::max(v / 127.0, -1.0) : v;
+        }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: {
+            double v = load(uint8_t{});
+            return normalized ? v / 255.0 : v;
+        }
+        case TINYGLTF_COMPONENT_TYPE_SHORT: {
+            double v = load(int16_t{});
+            return normalized ? std::max(v / 32767.0, -1.0) : v;
+        }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+            double v = load(uint16_t{});
+            return normalized ? v / 65535.0 : v;
+        }
         case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return load(uint32_t{});
         default: return std::numeric_limits<double>::quiet_NaN();   // read_accessor rejects other types first
     }
@@ -93,7 +110,8 @@ const unsigned char* view_bytes(const Model& m, int view, size_t offset, size_t 
         throw InputError(file, where, "buffer view " + std::to_string(view) + " does not exist");
     const tinygltf::BufferView& bv = m.bufferViews[size_t(view)];
     if (bv.buffer < 0 || size_t(bv.buffer) >= m.buffers.size())
-        throw InputError(file, indexed("bufferViews", size_t(view)), "buffer " + std::to_string(bv.buffer) + " does not exist");
+        throw InputError(file, indexed("bufferViews", size_t(view)),
+                         "buffer " + std::to_string(bv.buffer) + " does not exist");
     const std::vector<unsigned char>& data = m.buffers[size_t(bv.buffer)].data;
     if (bv.byteOffset > data.size() || bv.byteLength > data.size() - bv.byteOffset)
         throw InputError(file, indexed("bufferViews", size_t(view)), "extends past the end of its buffer");
@@ -114,15 +132,16 @@ std::vector<T> read_accessor(const Model& m, int index, int components, const st
     if (tinygltf::GetNumComponentsInType(uint32_t(a.type)) != components)
         throw InputError(file, where, "expected " + std::to_string(components) + " components per element");
     const int ct = a.componentType;
-    if (ct != TINYGLTF_COMPONENT_TYPE_FLOAT && ct != TINYGLTF_COMPONENT_TYPE_BYTE && ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
-        ct != TINYGLTF_COMPONENT_TYPE_SHORT && ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
-        ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+    if (ct != TINYGLTF_COMPONENT_TYPE_FLOAT && ct != TINYGLTF_COMPONENT_TYPE_BYTE &&
+        ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && ct != TINYGLTF_COMPONENT_TYPE_SHORT &&
+        ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT && ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
         throw InputError(file, where, "component type " + std::to_string(ct) + " is not allowed in glTF 2.0");
     const int csize = tinygltf::GetComponentSizeInBytes(uint32_t(ct));
 
     const size_t element = size_t(csize) * size_t(components);
     if (uint64_t(a.count) > max_count)
-        throw InputError(file, where, "count " + std::to_string(a.count) + " is above the limit of " + std::to_string(max_count));
+        throw InputError(file, where,
+                         "count " + std::to_string(a.count) + " is above the limit of " + std::to_string(max_count));
     const unsigned char* p = nullptr;
     size_t stride = element;
     if (a.bufferView >= 0 && a.count > 0) {   // bounds first: the data must exist before we allocate for it
@@ -136,14 +155,16 @@ std::vector<T> read_accessor(const Model& m, int index, int components, const st
     if (p) {
         for (size_t e = 0; e < a.count; ++e)
             for (int c = 0; c < components; ++c)
-                out[e * size_t(components) + size_t(c)] = T(component(p + e * stride + size_t(c) * size_t(csize), ct, a.normalized));
+                out[e * size_t(components) + size_t(c)] =
+                    T(component(p + e * stride + size_t(c) * size_t(csize), ct, a.normalized));
     }
     if (a.sparse.isSparse) {
         const auto& s = a.sparse;
         const int it = s.indices.componentType;
         const int isize = tinygltf::GetComponentSizeInBytes(uint32_t(it));
-        if (s.count <= 0 || size_t(s.count) > a.count || (it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
-                             it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT))
+        if (s.count <= 0 || size_t(s.count) > a.count ||
+            (it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+             it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT))
             throw InputError(file, where + ".sparse", "bad sparse count or index type");
         const unsigned char* idx = view_bytes(m, s.indices.bufferView, size_t(s.indices.byteOffset),
                                               size_t(s.count) * size_t(isize), file, where + ".sparse.indices");
@@ -165,7 +186,8 @@ glm::dmat4 local_transform(const tinygltf::Node& n) {
     if (n.matrix.size() == 16) return glm::make_mat4(n.matrix.data());   // both column-major
     glm::dmat4 m(1.0);
     if (n.translation.size() == 3) m = glm::translate(m, glm::make_vec3(n.translation.data()));
-    if (n.rotation.size() == 4) m *= glm::mat4_cast(glm::dquat(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]));
+    if (n.rotation.size() == 4)
+        m *= glm::mat4_cast(glm::dquat(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]));
     if (n.scale.size() == 3) m = glm::scale(m, glm::make_vec3(n.scale.data()));
     return m;
 }
@@ -182,7 +204,8 @@ glm::dmat4 world_transform(const Model& m, int node, const std::string& file) {
     glm::dmat4 world(1.0);
     size_t depth = 0;
     for (int n = node; n >= 0; n = parent[size_t(n)]) {
-        if (++depth > m.nodes.size()) throw InputError(file, indexed("nodes", size_t(node)), "node hierarchy has a cycle");
+        if (++depth > m.nodes.size())
+            throw InputError(file, indexed("nodes", size_t(node)), "node hierarchy has a cycle");
         world = local_transform(m.nodes[size_t(n)]) * world;
     }
     return world;
@@ -222,8 +245,8 @@ struct WeightTrack {
                     const double out_tangent = values[(k * 3 + 2) * targets + j];
                     const double in_tangent = values[((k + 1) * 3) * targets + j];
                     const double s2 = s * s, s3 = s2 * s;
-                    w[j] = (2 * s3 - 3 * s2 + 1) * a + (s3 - 2 * s2 + s) * dt * out_tangent +
-                           (-2 * s3 + 3 * s2) * b + (s3 - s2) * dt * in_tangent;
+                    w[j] = (2 * s3 - 3 * s2 + 1) * a + (s3 - 2 * s2 + s) * dt * out_tangent + (-2 * s3 + 3 * s2) * b +
+                        (s3 - s2) * dt * in_tangent;
                     break;
                 }
             }
@@ -234,8 +257,8 @@ struct WeightTrack {
 
 // What a sampled frame needs: the morph basis, the faces and the node's transform.
 struct MorphSource {
-    std::vector<float> base;                  // vertices x 3
-    std::vector<std::vector<float>> targets;  // per target: vertices x 3 displacements
+    std::vector<float> base;                   // vertices x 3
+    std::vector<std::vector<float>> targets;   // per target: vertices x 3 displacements
     std::vector<uint32_t> triangles;
     glm::dmat4 world{1.0};
     WeightTrack track;
@@ -262,7 +285,8 @@ MorphSource load_morph_source(std::span<const uint8_t> bytes, const std::string&
                 }
     if (!prim) throw InputError(file, "", "no mesh primitive with POSITION morph targets");
     if (prim->mode != TINYGLTF_MODE_TRIANGLES)
-        throw InputError(file, prim_where, "primitive mode " + std::to_string(prim->mode) + " is not supported (triangles only)");
+        throw InputError(file, prim_where,
+                         "primitive mode " + std::to_string(prim->mode) + " is not supported (triangles only)");
 
     auto position = prim->attributes.find("POSITION");
     if (position == prim->attributes.end()) throw InputError(file, prim_where, "primitive has no POSITION");
@@ -271,16 +295,17 @@ MorphSource load_morph_source(std::span<const uint8_t> bytes, const std::string&
     if (vertices == 0) throw InputError(file, prim_where, "primitive has no vertices");
     // Each target is a full copy of the positions: bound them together before reading them.
     if (double(prim->targets.size()) * double(vertices) * 12 > double(limits.max_output_bytes))
-        throw InputError(file, prim_where, std::to_string(prim->targets.size()) + " morph targets of " +
-                                               std::to_string(vertices) + " vertices exceed the limit of " +
-                                               std::to_string(limits.max_output_bytes) + " bytes");
+        throw InputError(file, prim_where,
+                         std::to_string(prim->targets.size()) + " morph targets of " + std::to_string(vertices) +
+                             " vertices exceed the limit of " + std::to_string(limits.max_output_bytes) + " bytes");
     for (const auto& target : prim->targets) {
         auto p = target.find("POSITION");
         src.targets.push_back(p == target.end() ? std::vector<float>(src.base.size(), 0.0f)
                                                 : read_accessor<float>(m, p->second, 3, file, limits.max_vertices));
         if (src.targets.back().size() != src.base.size())
-            throw InputError(file, prim_where, "morph target " + std::to_string(src.targets.size() - 1) +
-                                                   " has a different vertex count than POSITION");
+            throw InputError(file, prim_where,
+                             "morph target " + std::to_string(src.targets.size() - 1) +
+                                 " has a different vertex count than POSITION");
     }
 
     if (prim->indices >= 0) {
@@ -290,7 +315,8 @@ MorphSource load_morph_source(std::span<const uint8_t> bytes, const std::string&
             throw InputError(file, indexed("accessors", size_t(prim->indices)), "indices must be unsigned integers");
         for (double i : idx) {
             if (!(i >= 0 && i < double(vertices)))
-                throw InputError(file, indexed("accessors", size_t(prim->indices)), "vertex index " + std::to_string(i) + " out of range");
+                throw InputError(file, indexed("accessors", size_t(prim->indices)),
+                                 "vertex index " + std::to_string(i) + " out of range");
             src.triangles.push_back(uint32_t(i));
         }
     } else {
@@ -322,15 +348,19 @@ MorphSource load_morph_source(std::span<const uint8_t> bytes, const std::string&
 
     WeightTrack& track = src.track;
     track.targets = src.targets.size();
-    if (sampler->interpolation == "LINEAR") track.kind = WeightTrack::Kind::Linear;
-    else if (sampler->interpolation == "STEP") track.kind = WeightTrack::Kind::Step;
-    else if (sampler->interpolation == "CUBICSPLINE") track.kind = WeightTrack::Kind::Cubic;
-    else throw InputError(file, sampler_where, "unknown interpolation " + sampler->interpolation);
+    if (sampler->interpolation == "LINEAR")
+        track.kind = WeightTrack::Kind::Linear;
+    else if (sampler->interpolation == "STEP")
+        track.kind = WeightTrack::Kind::Step;
+    else if (sampler->interpolation == "CUBICSPLINE")
+        track.kind = WeightTrack::Kind::Cubic;
+    else
+        throw InputError(file, sampler_where, "unknown interpolation " + sampler->interpolation);
     // Keys: at most one per output frame and target plus slack.
     const uint64_t max_keys = limits.max_frames * 4 + limits.max_vertices;
     track.times = read_accessor<float>(m, sampler->input, 1, file, max_keys);
-    track.values = read_accessor<float>(m, sampler->output, 1, file,
-                                        max_keys * 3 * std::max<uint64_t>(track.targets, 1));
+    track.values =
+        read_accessor<float>(m, sampler->output, 1, file, max_keys * 3 * std::max<uint64_t>(track.targets, 1));
     if (track.times.empty()) throw InputError(file, sampler_where, "animation has no keys");
     for (size_t k = 0; k < track.times.size(); ++k)
         if (!std::isfinite(track.times[k]) || track.times[k] < 0 || (k > 0 && track.times[k] < track.times[k - 1]))
@@ -368,7 +398,7 @@ MeshSequence sample(const MorphSource& src, const std::vector<double>& times, fl
     return seq;
 }
 
-}  // namespace
+}   // namespace
 
 MeshSequence read_gltf_morph_bytes(std::span<const uint8_t> bytes, const std::string& name, const std::string& folder,
                                    float fps, const LoadLimits& limits) {
@@ -388,9 +418,10 @@ MeshSequence read_gltf_morph_bytes(std::span<const uint8_t> bytes, const std::st
 MeshSequence read_gltf_morph(const std::string& path, float fps, const LoadLimits& limits) {
     if (!(fps > 0) || !std::isfinite(fps)) throw UsageError("fps must be a positive number");
     const std::vector<uint8_t> bytes = read_file_bytes(path);
-    return read_gltf_morph_bytes(bytes, path, std::filesystem::path(path).parent_path().empty()
-                                                  ? std::string(".")
-                                                  : std::filesystem::path(path).parent_path().string(),
+    return read_gltf_morph_bytes(bytes, path,
+                                 std::filesystem::path(path).parent_path().empty()
+                                     ? std::string(".")
+                                     : std::filesystem::path(path).parent_path().string(),
                                  fps, limits);
 }
 
@@ -403,4 +434,4 @@ MeshSequence read_gltf_morph(const std::string& path, const std::vector<double>&
     return sample(load_morph_source(bytes, path, folder.empty() ? "." : folder.string(), limits), times, fps);
 }
 
-}  // namespace motex
+}   // namespace motex

@@ -31,4 +31,4 @@ MeshSequence read_gltf_morph_bytes(std::span<const uint8_t> bytes, const std::st
 // Same, sampled at the given times (seconds); `fps` is stored in the result.
 MeshSequence read_gltf_morph(const std::string& path, const std::vector<double>& times, float fps);
 
-}  // namespace motex
+}   // namespace motex

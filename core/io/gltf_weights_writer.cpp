@@ -37,8 +37,11 @@ struct Bin {
         return int(accessors.size()) - 1;
     }
     int accessor(int view, size_t offset, int component, size_t count, const char* type) {
-        return accessor({{"bufferView", view}, {"byteOffset", offset}, {"componentType", component},
-                         {"count", count}, {"type", type}});
+        return accessor({{"bufferView", view},
+                         {"byteOffset", offset},
+                         {"componentType", component},
+                         {"count", count},
+                         {"type", type}});
     }
 };
 
@@ -54,13 +57,15 @@ void set_bounds(nlohmann::json& accessor, const float* xyz, size_t vertices) {
 
 // Smooth vertex normals of one frame: area-weighted face normals, unit length. A vertex with
 // none (unreferenced, or only degenerate faces) takes `fallback`'s, or +z without one.
-void vertex_normals(const float* p, size_t vertices, std::span<const uint32_t> tris, const float* fallback, float* out) {
+void vertex_normals(const float* p, size_t vertices, std::span<const uint32_t> tris, const float* fallback,
+                    float* out) {
     std::vector<double> acc(vertices * 3, 0.0);
     for (size_t t = 0; t + 2 < tris.size(); t += 3) {
         const float *a = p + 3 * size_t(tris[t]), *b = p + 3 * size_t(tris[t + 1]), *c = p + 3 * size_t(tris[t + 2]);
         const double e1[3] = {double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]};
         const double e2[3] = {double(c[0]) - a[0], double(c[1]) - a[1], double(c[2]) - a[2]};
-        const double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+        const double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                             e1[0] * e2[1] - e1[1] * e2[0]};
         for (int j = 0; j < 3; ++j)
             for (int k = 0; k < 3; ++k) acc[3 * size_t(tris[t + size_t(j)]) + size_t(k)] += n[k];
     }
@@ -87,7 +92,8 @@ void check_terms(std::span<const FrameTerms> frames, uint32_t basis_frames) {
         for (int i = 0; i < t.count; ++i) {
             const FrameTerm& x = t.term[size_t(i)];
             if (x.frame >= basis_frames) throw bad("source frame " + std::to_string(x.frame) + " is out of range");
-            if (i > 0 && x.frame <= t.term[size_t(i) - 1].frame) throw bad("source frames are not distinct and ascending");
+            if (i > 0 && x.frame <= t.term[size_t(i) - 1].frame)
+                throw bad("source frames are not distinct and ascending");
             if (!std::isfinite(x.weight)) throw bad("weight is not finite");
         }
     }
@@ -118,7 +124,7 @@ std::vector<uint8_t> glb_container(const nlohmann::json& gltf, const std::vector
     return out;
 }
 
-}  // namespace
+}   // namespace
 
 std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTerms> frames, const GlbOptions& options) {
     const uint32_t F = basis.frame_count;
@@ -141,13 +147,15 @@ std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTer
     int indices;
     if (V <= 0xFFFF) {
         std::vector<uint16_t> idx(basis.triangles.begin(), basis.triangles.end());
-        indices = b.accessor(b.view(idx.data(), idx.size() * 2, kElementArrayBuffer), 0, kUnsignedShort, idx.size(), "SCALAR");
+        indices = b.accessor(b.view(idx.data(), idx.size() * 2, kElementArrayBuffer), 0, kUnsignedShort, idx.size(),
+                             "SCALAR");
     } else {
         indices = b.accessor(b.view(basis.triangles.data(), basis.triangles.size() * 4, kElementArrayBuffer), 0,
                              kUnsignedInt, basis.triangles.size(), "SCALAR");
     }
     const float* p0 = basis.positions;
-    nlohmann::json pos = {{"bufferView", b.view(p0, per * 4, kArrayBuffer)}, {"componentType", kFloat}, {"count", V}, {"type", "VEC3"}};
+    nlohmann::json pos = {
+        {"bufferView", b.view(p0, per * 4, kArrayBuffer)}, {"componentType", kFloat}, {"count", V}, {"type", "VEC3"}};
     set_bounds(pos, p0, V);
     nlohmann::json attributes = {{"POSITION", b.accessor(pos)}};
 
@@ -174,7 +182,11 @@ std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTer
         const int dview = b.view(d.data(), d.size() * 4, kArrayBuffer, 12);
         std::vector<nlohmann::json> moved(targets);
         for (size_t t = 0; t < targets; ++t) {
-            moved[t] = {{"bufferView", dview}, {"byteOffset", t * per * 4}, {"componentType", kFloat}, {"count", V}, {"type", "VEC3"}};
+            moved[t] = {{"bufferView", dview},
+                        {"byteOffset", t * per * 4},
+                        {"componentType", kFloat},
+                        {"count", V},
+                        {"type", "VEC3"}};
             set_bounds(moved[t], d.data() + t * per, V);
         }
         int nview = -1;
@@ -200,8 +212,12 @@ std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTer
         // Keys: frame k at k / fps; its terms on frames > 0 are its non-zero target weights.
         std::vector<float> times(frames.size());
         for (size_t k = 0; k < frames.size(); ++k) times[k] = float(double(k) / double(fps));
-        nlohmann::json in = {{"bufferView", b.view(times.data(), times.size() * 4)}, {"componentType", kFloat},
-                             {"count", times.size()}, {"type", "SCALAR"}, {"min", {times.front()}}, {"max", {times.back()}}};
+        nlohmann::json in = {{"bufferView", b.view(times.data(), times.size() * 4)},
+                             {"componentType", kFloat},
+                             {"count", times.size()},
+                             {"type", "SCALAR"},
+                             {"min", {times.front()}},
+                             {"max", {times.back()}}};
         const int input = b.accessor(in);
         const size_t values = frames.size() * targets;
         int output;
@@ -210,13 +226,15 @@ std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTer
             std::vector<float> w;
             for (size_t k = 0; k < frames.size(); ++k)
                 for (const FrameTerm& x : frames[k])
-                    if (x.frame > 0 && x.weight != 0) at.push_back(uint32_t(k * targets + x.frame - 1)), w.push_back(x.weight);
+                    if (x.frame > 0 && x.weight != 0)
+                        at.push_back(uint32_t(k * targets + x.frame - 1)), w.push_back(x.weight);
             if (values > 0xFFFFFFFFu) throw UsageError("GLB weights: too many keys x targets for u32 sparse indices");
             nlohmann::json out = {{"componentType", kFloat}, {"count", values}, {"type", "SCALAR"}};
             if (!at.empty()) {   // none: an accessor without a view is all zeros
-                out["sparse"] = {{"count", at.size()},
-                                 {"indices", {{"bufferView", b.view(at.data(), at.size() * 4)}, {"componentType", kUnsignedInt}}},
-                                 {"values", {{"bufferView", b.view(w.data(), w.size() * 4)}}}};
+                out["sparse"] = {
+                    {"count", at.size()},
+                    {"indices", {{"bufferView", b.view(at.data(), at.size() * 4)}, {"componentType", kUnsignedInt}}},
+                    {"values", {{"bufferView", b.view(w.data(), w.size() * 4)}}}};
             }
             output = b.accessor(out);
         } else {
@@ -238,7 +256,8 @@ std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTer
     return glb_container(gltf, b.bytes);
 }
 
-std::vector<uint8_t> weights_glb(const MotionTexture& tex, std::span<const FrameTerms> frames, const GlbOptions& options) {
+std::vector<uint8_t> weights_glb(const MotionTexture& tex, std::span<const FrameTerms> frames,
+                                 const GlbOptions& options) {
     GlbBasis basis;
     basis.positions = tex.positions().data();
     basis.frame_count = tex.frame_count();
@@ -272,4 +291,4 @@ void write_glb(const MeshSequence& seq, const std::string& path, const GlbOption
     write_file_atomic(path, glb_bytes(seq, options));
 }
 
-}  // namespace motex
+}   // namespace motex

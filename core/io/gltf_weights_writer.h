@@ -47,14 +47,16 @@ struct GlbBasis {
     std::span<const uint32_t> triangles;
     std::string name;
     float fps = 30;
-    std::string version;          // written to asset.extras.motex ("" : none)
+    std::string version;   // written to asset.extras.motex ("" : none)
 };
 
 // One key per element of `frames`. Throws UsageError for: no frames, no faces, more than
 // kMaxGlbSourceFrames source frames, terms that are not 1..4 distinct ascending frames of the
 // basis with finite weights, a file over 4 GiB.
-std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTerms> frames, const GlbOptions& options = {});
-std::vector<uint8_t> weights_glb(const MotionTexture& tex, std::span<const FrameTerms> frames, const GlbOptions& options = {});
+std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTerms> frames,
+                                 const GlbOptions& options = {});
+std::vector<uint8_t> weights_glb(const MotionTexture& tex, std::span<const FrameTerms> frames,
+                                 const GlbOptions& options = {});
 void write_weights_glb(const std::string& path, const MotionTexture& tex, std::span<const FrameTerms> frames,
                        const GlbOptions& options = {});
 
@@ -63,4 +65,4 @@ void write_weights_glb(const std::string& path, const MotionTexture& tex, std::s
 std::vector<uint8_t> glb_bytes(const MeshSequence& seq, const GlbOptions& options = {});
 void write_glb(const MeshSequence& seq, const std::string& path, const GlbOptions& options = {});
 
-}  // namespace motex
+}   // namespace motex

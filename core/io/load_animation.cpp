@@ -52,7 +52,7 @@ void check_coordinates(const MeshSequence& seq, const std::string& input) {
         }
 }
 
-}  // namespace
+}   // namespace
 
 MeshSequence load_animation(const std::string& input, const LoadOptions& options) {
     if (!(options.fps > 0) || !std::isfinite(options.fps)) throw UsageError("fps must be a positive number");
@@ -73,4 +73,4 @@ void save_animation(const MeshSequence& seq, const std::string& output) {
     write_obj_sequence(seq, output);
 }
 
-}  // namespace motex
+}   // namespace motex

@@ -8,9 +8,9 @@
 namespace motex {
 
 struct LoadOptions {
-    float fps = 30.0f;          // frame rate of OBJ/PC2 input, sampling rate of glTF
-    std::string topology;       // base OBJ for PC2 input
-    LoadLimits limits;          // checked before the big allocations (glTF) and after loading
+    float fps = 30.0f;      // frame rate of OBJ/PC2 input, sampling rate of glTF
+    std::string topology;   // base OBJ for PC2 input
+    LoadLimits limits;      // checked before the big allocations (glTF) and after loading
 };
 
 // Throws InputError for bad input, including input beyond `options.limits` and coordinates
@@ -21,4 +21,4 @@ MeshSequence load_animation(const std::string& input, const LoadOptions& options
 // Writes by extension: .pc2, .glb, or otherwise a folder of OBJ frames.
 void save_animation(const MeshSequence& seq, const std::string& output);
 
-}  // namespace motex
+}   // namespace motex

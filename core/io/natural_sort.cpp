@@ -21,7 +21,7 @@ int compare_numbers(std::string_view a, size_t& i, std::string_view b, size_t& j
     return na.compare(nb);
 }
 
-}  // namespace
+}   // namespace
 
 bool natural_less(std::string_view a, std::string_view b) {
     size_t i = 0, j = 0;
@@ -38,9 +38,8 @@ bool natural_less(std::string_view a, std::string_view b) {
 }
 
 void natural_sort(std::vector<std::string>& names) {
-    std::sort(names.begin(), names.end(), [](const std::string& a, const std::string& b) {
-        return natural_less(a, b);
-    });
+    std::sort(names.begin(), names.end(),
+              [](const std::string& a, const std::string& b) { return natural_less(a, b); });
 }
 
-}  // namespace motex
+}   // namespace motex

@@ -12,4 +12,4 @@ namespace motex {
 bool natural_less(std::string_view a, std::string_view b);
 void natural_sort(std::vector<std::string>& names);
 
-}  // namespace motex
+}   // namespace motex

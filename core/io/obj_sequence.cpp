@@ -103,8 +103,9 @@ void check_face_lines(const std::string& text, const std::string& file, size_t v
             const std::string_view index = tok.substr(0, tok.find('/'));   // v, v/vt, v//vn, v/vt/vn
             int64_t idx = 0;
             auto [end, ec] = std::from_chars(index.data(), index.data() + index.size(), idx);
-            if (ec == std::errc::result_out_of_range || (ec == std::errc() && end == index.data() + index.size() &&
-                                                         (idx == 0 || (idx < 0 ? uint64_t(0) - uint64_t(idx) : uint64_t(idx)) > vertex_count)))
+            if (ec == std::errc::result_out_of_range ||
+                (ec == std::errc() && end == index.data() + index.size() &&
+                 (idx == 0 || (idx < 0 ? uint64_t(0) - uint64_t(idx) : uint64_t(idx)) > vertex_count)))
                 throw InputError(file, InputError::at_line(line_no),
                                  "vertex index " + std::string(index) + " out of range (" +
                                      std::to_string(vertex_count) + " vertices)");
@@ -177,15 +178,18 @@ void check_same_topology(const ObjFrame& frame, const ObjFrame& first, const std
                          const std::string& first_file) {
     const std::string first_name = fs::path(first_file).filename().string();
     if (frame.positions.size() != first.positions.size())
-        throw InputError(file, "", "has " + std::to_string(frame.positions.size() / 3) + " vertices, first frame (" +
-                                       first_name + ") has " + std::to_string(first.positions.size() / 3));
+        throw InputError(file, "",
+                         "has " + std::to_string(frame.positions.size() / 3) + " vertices, first frame (" + first_name +
+                             ") has " + std::to_string(first.positions.size() / 3));
     if (frame.triangles.size() != first.triangles.size())
-        throw InputError(file, "", "has " + std::to_string(frame.triangles.size() / 3) + " faces, first frame (" +
-                                       first_name + ") has " + std::to_string(first.triangles.size() / 3));
+        throw InputError(file, "",
+                         "has " + std::to_string(frame.triangles.size() / 3) + " faces, first frame (" + first_name +
+                             ") has " + std::to_string(first.triangles.size() / 3));
     auto diff = std::mismatch(frame.triangles.begin(), frame.triangles.end(), first.triangles.begin());
     if (diff.first != frame.triangles.end())
-        throw InputError(file, "", "face " + std::to_string((diff.first - frame.triangles.begin()) / 3) +
-                                       " differs from the first frame (" + first_name + ")");
+        throw InputError(file, "",
+                         "face " + std::to_string((diff.first - frame.triangles.begin()) / 3) +
+                             " differs from the first frame (" + first_name + ")");
 }
 
 // The folder's own name, also for "dir/" and ".".
@@ -207,7 +211,7 @@ std::string frame_file_name(uint32_t f) {
     return name;
 }
 
-}  // namespace
+}   // namespace
 
 MeshSequence read_obj_sequence(const std::string& dir, float fps) {
     std::error_code ec;
@@ -296,4 +300,4 @@ void write_obj_sequence(const MeshSequence& seq, const std::string& dir) {
     while (fs::remove(fs::path(dir) / frame_file_name(stale))) ++stale;
 }
 
-}  // namespace motex
+}   // namespace motex

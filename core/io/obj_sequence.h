@@ -16,4 +16,4 @@ MeshSequence read_obj_text(const std::string& text, const std::string& name);
 // Writes frames as DIR/frame_00001.obj ... (creates DIR).
 void write_obj_sequence(const MeshSequence& seq, const std::string& dir);
 
-}  // namespace motex
+}   // namespace motex

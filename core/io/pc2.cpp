@@ -30,7 +30,7 @@ struct Header {
 };
 static_assert(sizeof(Header) == kHeaderBytes);
 
-}  // namespace
+}   // namespace
 
 MeshSequence read_pc2(const std::string& pc2_path, const std::string& topology_obj, float fps) {
     std::ifstream in(pc2_path, std::ios::binary);
@@ -39,19 +39,19 @@ MeshSequence read_pc2(const std::string& pc2_path, const std::string& topology_o
     const uint64_t size = std::filesystem::file_size(pc2_path, ec);
     if (ec) throw InputError(pc2_path, "", "cannot read: " + ec.message());
     if (size < kHeaderBytes)
-        throw InputError(pc2_path, InputError::at_offset(size),
-                         "truncated header: expected " + std::to_string(kHeaderBytes) + " bytes, file has " +
-                             std::to_string(size));
+        throw InputError(
+            pc2_path, InputError::at_offset(size),
+            "truncated header: expected " + std::to_string(kHeaderBytes) + " bytes, file has " + std::to_string(size));
     Header h;
     in.read(reinterpret_cast<char*>(&h), kHeaderBytes);
     if (std::memcmp(h.magic, kMagic, sizeof kMagic) != 0)
         throw InputError(pc2_path, InputError::at_offset(0), "not a PC2 file (magic is not \"POINTCACHE2\")");
     if (h.version != 1)
-        throw InputError(pc2_path, InputError::at_offset(12), "unsupported version " + std::to_string(h.version) + " (expected 1)");
+        throw InputError(pc2_path, InputError::at_offset(12),
+                         "unsupported version " + std::to_string(h.version) + " (expected 1)");
     if (h.points <= 0)
         throw InputError(pc2_path, InputError::at_offset(16), "bad point count " + std::to_string(h.points));
-    if (!std::isfinite(h.start_frame))
-        throw InputError(pc2_path, InputError::at_offset(20), "non-finite start frame");
+    if (!std::isfinite(h.start_frame)) throw InputError(pc2_path, InputError::at_offset(20), "non-finite start frame");
     if (!(h.sample_rate > 0) || !std::isfinite(h.sample_rate))
         throw InputError(pc2_path, InputError::at_offset(24), "sample rate must be a positive number");
     if (h.samples <= 0)
@@ -62,17 +62,17 @@ MeshSequence read_pc2(const std::string& pc2_path, const std::string& topology_o
     if (size < expected)
         throw InputError(pc2_path, InputError::at_offset(size),
                          "truncated: " + std::to_string(h.samples) + " samples x " + std::to_string(h.points) +
-                             " points need " + std::to_string(expected) + " bytes, file has " +
-                             std::to_string(size));
+                             " points need " + std::to_string(expected) + " bytes, file has " + std::to_string(size));
     if (size > expected)
-        throw InputError(pc2_path, InputError::at_offset(expected),
-                         "trailing data: expected " + std::to_string(expected) + " bytes, file has " +
-                             std::to_string(size));
+        throw InputError(
+            pc2_path, InputError::at_offset(expected),
+            "trailing data: expected " + std::to_string(expected) + " bytes, file has " + std::to_string(size));
 
     MeshSequence topology = read_obj(topology_obj);
     if (topology.vertex_count != uint32_t(h.points))
-        throw InputError(pc2_path, "", "has " + std::to_string(h.points) + " points, topology " + topology_obj +
-                                           " has " + std::to_string(topology.vertex_count) + " vertices");
+        throw InputError(pc2_path, "",
+                         "has " + std::to_string(h.points) + " points, topology " + topology_obj + " has " +
+                             std::to_string(topology.vertex_count) + " vertices");
 
     MeshSequence seq;
     seq.name = std::filesystem::path(pc2_path).stem().string();
@@ -105,8 +105,6 @@ std::vector<uint8_t> pc2_bytes(const MeshSequence& seq) {
     return out;
 }
 
-void write_pc2(const MeshSequence& seq, const std::string& path) {
-    write_file_atomic(path, pc2_bytes(seq));
-}
+void write_pc2(const MeshSequence& seq, const std::string& path) { write_file_atomic(path, pc2_bytes(seq)); }
 
-}  // namespace motex
+}   // namespace motex

@@ -15,4 +15,4 @@ MeshSequence read_pc2(const std::string& pc2_path, const std::string& topology_o
 void write_pc2(const MeshSequence& seq, const std::string& path);
 std::vector<uint8_t> pc2_bytes(const MeshSequence& seq);   // the same file, in memory
 
-}  // namespace motex
+}   // namespace motex

@@ -19,4 +19,4 @@ std::array<uint8_t, kPc2HeaderBytes> pc2_header(uint32_t points, uint32_t sample
     return h;
 }
 
-}  // namespace motex
+}   // namespace motex

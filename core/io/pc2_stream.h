@@ -9,6 +9,8 @@ namespace motex {
 constexpr uint64_t kPc2HeaderBytes = 32;
 std::array<uint8_t, kPc2HeaderBytes> pc2_header(uint32_t points, uint32_t samples);
 // Header plus samples x points x 12 bytes.
-constexpr uint64_t pc2_size(uint32_t points, uint64_t samples) { return kPc2HeaderBytes + uint64_t(points) * 12 * samples; }
+constexpr uint64_t pc2_size(uint32_t points, uint64_t samples) {
+    return kPc2HeaderBytes + uint64_t(points) * 12 * samples;
+}
 
-}  // namespace motex
+}   // namespace motex

@@ -48,4 +48,4 @@ void write_file_atomic(const std::string& path, std::span<const uint8_t> bytes) 
     }
 }
 
-}  // namespace motex
+}   // namespace motex

@@ -11,4 +11,4 @@ namespace motex {
 // Throws std::runtime_error naming the file and the system error; leaves no temp file behind.
 void write_file_atomic(const std::string& path, std::span<const uint8_t> bytes);
 
-}  // namespace motex
+}   // namespace motex

@@ -76,7 +76,7 @@ std::vector<std::vector<uint8_t>> encode_each(uint32_t count, int threads, const
     return out;
 }
 
-}  // namespace
+}   // namespace
 
 MtexContents build_texture(const MeshSequence& seq, const BuildParams& params, const ProgressFn& progress) {
     validate(seq, seq.name.empty() ? "input" : seq.name);
@@ -154,8 +154,10 @@ MtexContents build_texture(const MeshSequence& seq, const BuildParams& params, c
         {"face_count", seq.triangles.size() / 3},
         {"params", to_json(params)},
         {"playback", to_json(playback)},
-        {"draco", {{"quantization_bits", params.draco.quantization_bits}, {"speed", params.draco.speed},
-                   {"method", "point_cloud_sequential"}}},
+        {"draco",
+         {{"quantization_bits", params.draco.quantization_bits},
+          {"speed", params.draco.speed},
+          {"method", "point_cloud_sequential"}}},
         {"stats",
          {{"diagonal", stats.diagonal},
           {"rms_step", stats.rms_step},
@@ -174,7 +176,8 @@ MtexContents build_texture(const MeshSequence& seq, const BuildParams& params, c
           {"playable_frames", playable},
           {"encoded_bytes", encoded_bytes},
           {"bits_per_vertex", vertex_frames > 0 ? 8.0 * double(encoded_bytes) / vertex_frames : 0.0},
-          {"delta_bits_per_vertex", seq.frame_count > 1 ? 8.0 * double(step_bytes) / (vertex_frames - seq.vertex_count) : 0.0},
+          {"delta_bits_per_vertex",
+           seq.frame_count > 1 ? 8.0 * double(step_bytes) / (vertex_frames - seq.vertex_count) : 0.0},
           {"key_bits_per_vertex", vertex_frames > 0 ? 8.0 * double(key_bytes) / vertex_frames : 0.0},
           {"cost_matrix_seconds", cost_seconds},
           {"transition_seconds", transition_seconds},
@@ -184,20 +187,18 @@ MtexContents build_texture(const MeshSequence& seq, const BuildParams& params, c
     // How playback gets back from the end of a one-shot clip (a long morph reads as a pause).
     nlohmann::json way_back = nlohmann::json::array();
     for (const Transition& x : m.transitions)
-        if (x.from + 1 == seq.frame_count) way_back.push_back({{"landing", x.landing}, {"steps", x.steps}, {"kind", to_string(x.kind)}});
+        if (x.from + 1 == seq.frame_count)
+            way_back.push_back({{"landing", x.landing}, {"steps", x.steps}, {"kind", to_string(x.kind)}});
     m.metadata["stats"]["loop"] = graph.loop;
     m.metadata["stats"]["way_back"] = way_back;
-    m.metadata["stats"]["walk"] = {{"leave_probability", graph.leave_probability},
-                                   {"coverage", graph.walk.coverage},
-                                   {"worst_stretch", graph.walk.worst_stretch},
-                                   {"worst_stretch_start", graph.walk.worst_start},
-                                   {"synthesized_share", graph.walk.synthesized_share},
-                                   {"surprise_per_1000_frames", graph.walk.surprise},
-                                   {"periodic_runs", graph.walk.periodic_runs},
-                                   {"rarest_frame", graph.walk.rarest},
-                                   {"rarest_visits", graph.walk.rarest_visits}};
+    m.metadata["stats"]["walk"] = {
+        {"leave_probability", graph.leave_probability},      {"coverage", graph.walk.coverage},
+        {"worst_stretch", graph.walk.worst_stretch},         {"worst_stretch_start", graph.walk.worst_start},
+        {"synthesized_share", graph.walk.synthesized_share}, {"surprise_per_1000_frames", graph.walk.surprise},
+        {"periodic_runs", graph.walk.periodic_runs},         {"rarest_frame", graph.walk.rarest},
+        {"rarest_visits", graph.walk.rarest_visits}};
     if (grid.valid()) m.metadata["grid"] = grid.to_json();
     return m;
 }
 
-}  // namespace motex
+}   // namespace motex

@@ -16,13 +16,13 @@
 namespace motex {
 
 struct TransitionParams {
-    TransitionMode mode = TransitionMode::Auto;  // Auto: per transition, the kind that measures best
-    float spacing = 0.0f;        // min frames between transition locations; 0: about frames / 12
-    int max_choices = 3;         // transitions offered at one location
-    int max_locations = 0;       // 0: no limit beyond spacing
-    float min_jump = 0.0f;       // min |landing - from| in frames; 0: max(2, frames / 15)
-    float accel_budget = 1.0f;   // synthesized frames keep accel <= this x the source's max
-    float flip_margin = 0.01f;   // ... and reversal share <= the source's max + this
+    TransitionMode mode = TransitionMode::Auto;   // Auto: per transition, the kind that measures best
+    float spacing = 0.0f;                         // min frames between transition locations; 0: about frames / 12
+    int max_choices = 3;                          // transitions offered at one location
+    int max_locations = 0;                        // 0: no limit beyond spacing
+    float min_jump = 0.0f;                        // min |landing - from| in frames; 0: max(2, frames / 15)
+    float accel_budget = 1.0f;                    // synthesized frames keep accel <= this x the source's max
+    float flip_margin = 0.01f;                    // ... and reversal share <= the source's max + this
     int max_steps = 64;
     // Chance of taking a transition at a location; 0: chosen at build time by simulating the walk
     // (the largest that keeps synthesized frames a small share of the output).
@@ -44,4 +44,4 @@ nlohmann::json to_json(const BuildParams& p);
 // Builds the contents of a .mtex. Throws InputError (bad sequence), Cancelled (progress returned false).
 MtexContents build_texture(const MeshSequence& seq, const BuildParams& params, const ProgressFn& progress = {});
 
-}  // namespace motex
+}   // namespace motex

@@ -150,7 +150,8 @@ inline void kernel(const float* fi, const float* const* fj, uint32_t len_rt, flo
         const F axi = S::load(a + 6 * len), ayi = S::load(a + 7 * len), azi = S::load(a + 8 * len);
         for (int g = 0; g < G; ++g) {
             const float* b = q[g] + v;
-            const F dx = S::sub(S::load(b), xi), dy = S::sub(S::load(b + len), yi), dz = S::sub(S::load(b + 2 * len), zi);
+            const F dx = S::sub(S::load(b), xi), dy = S::sub(S::load(b + len), yi),
+                    dz = S::sub(S::load(b + 2 * len), zi);
             const F p = S::fmadd(dz, dz, S::fmadd(dy, dy, S::mul(dx, dx)));
             ps[g] = S::add(ps[g], p);
             const auto valid = S::gt(p, thr);
@@ -219,7 +220,7 @@ void process_tile(const PhaseBuffer& buf, uint32_t c1, uint32_t bi, uint32_t bj,
     }
 }
 
-}  // namespace
+}   // namespace
 
 CostMatrix compute_cost_matrix(const MeshSequence& seq, const CostParams& params, int threads,
                                const ProgressFn& progress) {
@@ -335,7 +336,8 @@ CostMatrix detail::compute_cost_matrix(const MeshSequence& seq, const CostParams
                     } else if (item < builds) {
                         const uint32_t p = k - 1;
                         PhaseBuffer& buf = buffers[p % 2];
-                        for (uint32_t f = uint32_t(item) * kFramesPerItem; f < std::min(n, uint32_t(item + 1) * kFramesPerItem); ++f)
+                        for (uint32_t f = uint32_t(item) * kFramesPerItem;
+                             f < std::min(n, uint32_t(item + 1) * kFramesPerItem); ++f)
                             moving[f] += fill_frame(seq, l, buf, l.phase_end(p), f, threshold, vel, acc);
                     } else {
                         const uint32_t p = k - 2;
@@ -383,4 +385,4 @@ CostMatrix detail::compute_cost_matrix(const MeshSequence& seq, const CostParams
     return out;
 }
 
-}  // namespace motex
+}   // namespace motex

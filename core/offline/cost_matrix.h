@@ -39,12 +39,12 @@ namespace motex {
 // distances are divided by the source's RMS per-frame vertex displacement ("one step"),
 // so position cost 1 means "about one frame of motion apart".
 struct CostParams {
-    float position_weight = 1.0f;      // mean_v |p_i - p_j|^2 / step^2
-    float velocity_weight = 1.0f;      // max_v |u_i - u_j|^2, u = unit velocity, 0 if not moving (0..4)
-    float acceleration_weight = 1.0f;  // mean_v |a_i - a_j|^2 / step^2
-    float reversal_weight = 4.0f;      // added when more than reversal_share of moving vertices move against the morph
-    float reversal_share = 0.20f;      //   direction (p_j - p_i) at frame i
-    float moving_threshold = 0.1f;     // a vertex is "moving" if its speed > this x the RMS step
+    float position_weight = 1.0f;       // mean_v |p_i - p_j|^2 / step^2
+    float velocity_weight = 1.0f;       // max_v |u_i - u_j|^2, u = unit velocity, 0 if not moving (0..4)
+    float acceleration_weight = 1.0f;   // mean_v |a_i - a_j|^2 / step^2
+    float reversal_weight = 4.0f;       // added when more than reversal_share of moving vertices move against the morph
+    float reversal_share = 0.20f;       //   direction (p_j - p_i) at frame i
+    float moving_threshold = 0.1f;      // a vertex is "moving" if its speed > this x the RMS step
 };
 
 // Per-frame kinematics derived from a sequence: positions, velocities, unit velocities and
@@ -53,7 +53,7 @@ struct CostParams {
 struct Kinematics {
     uint32_t frame_count = 0;
     uint32_t vertex_count = 0;
-    float step = 1.0f;          // RMS per-frame vertex displacement (>0)
+    float step = 1.0f;                 // RMS per-frame vertex displacement (>0)
     std::vector<float> velocity;       // same layout as MeshSequence::positions
     std::vector<float> acceleration;   // same layout
 };
@@ -82,17 +82,17 @@ CostMatrix reference_cost_matrix(const MeshSequence& seq, const CostParams& para
 // The terms of cost(i, j) as the reference computes them (double precision), for tests and
 // diagnostics. `k` must be kinematics(seq).
 struct CostTerms {
-    double position = 0;       // P
-    double velocity = 0;       // U
-    double acceleration = 0;   // A
-    double reversal = 0;       // R_ij
-    uint32_t moving = 0;       // vertices moving at i (the denominator of R_ij)
-    uint32_t against = 0;      // vertices counted against the morph (the numerator of R_ij)
+    double position = 0;             // P
+    double velocity = 0;             // U
+    double acceleration = 0;         // A
+    double reversal = 0;             // R_ij
+    uint32_t moving = 0;             // vertices moving at i (the denominator of R_ij)
+    uint32_t against = 0;            // vertices counted against the morph (the numerator of R_ij)
     bool reversal_applied = false;   // R_ij > reversal_share
-    double total = 0;          // cost(i, j)
+    double total = 0;                // cost(i, j)
 };
-CostTerms reference_cost_terms(const MeshSequence& seq, const Kinematics& k, const CostParams& params,
-                               uint32_t i, uint32_t j);
+CostTerms reference_cost_terms(const MeshSequence& seq, const Kinematics& k, const CostParams& params, uint32_t i,
+                               uint32_t j);
 
 namespace detail {
 // Velocity and acceleration of frame f for vertices [v0, v1) (3 * (v1 - v0) floats each, xyz
@@ -109,6 +109,6 @@ double step_sum(const MeshSequence& seq, uint32_t f);
 float step_from_sum(const MeshSequence& seq, double sum);
 // u = v / |v| and true if |v| > threshold, else u = 0 and false.
 bool unit_velocity(const float v[3], float threshold, float u[3]);
-}  // namespace detail
+}   // namespace detail
 
-}  // namespace motex
+}   // namespace motex

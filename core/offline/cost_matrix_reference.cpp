@@ -13,9 +13,9 @@ namespace {
 struct RefData {
     const MeshSequence& seq;
     const Kinematics& k;
-    std::vector<float> unit;          // unit velocities, same layout as positions
-    std::vector<uint32_t> moving;     // per frame: vertices moving
-    float threshold;                  // moving_threshold * step
+    std::vector<float> unit;        // unit velocities, same layout as positions
+    std::vector<uint32_t> moving;   // per frame: vertices moving
+    float threshold;                // moving_threshold * step
 };
 
 RefData prepare(const MeshSequence& seq, const Kinematics& k, const CostParams& params) {
@@ -73,15 +73,15 @@ CostTerms terms(const RefData& d, const CostParams& params, uint32_t i, uint32_t
     t.reversal = t.moving ? double(against) / double(t.moving) : 0.0;
     t.reversal_applied = t.reversal > double(params.reversal_share);
     t.total = double(params.position_weight) * t.position + double(params.velocity_weight) * t.velocity +
-              double(params.acceleration_weight) * t.acceleration +
-              (t.reversal_applied ? double(params.reversal_weight) * t.reversal : 0.0);
+        double(params.acceleration_weight) * t.acceleration +
+        (t.reversal_applied ? double(params.reversal_weight) * t.reversal : 0.0);
     return t;
 }
 
-}  // namespace
+}   // namespace
 
-CostTerms reference_cost_terms(const MeshSequence& seq, const Kinematics& k, const CostParams& params,
-                               uint32_t i, uint32_t j) {
+CostTerms reference_cost_terms(const MeshSequence& seq, const Kinematics& k, const CostParams& params, uint32_t i,
+                               uint32_t j) {
     // Rebuilds the unit velocities of every frame: O(frames x vertices) per call.
     const RefData d = prepare(seq, k, params);
     return terms(d, params, i, j);
@@ -99,4 +99,4 @@ CostMatrix reference_cost_matrix(const MeshSequence& seq, const CostParams& para
     return out;
 }
 
-}  // namespace motex
+}   // namespace motex

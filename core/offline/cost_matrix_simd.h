@@ -44,8 +44,12 @@ struct Simd {
     static F fmadd(F a, F b, F c) { return _mm512_fmadd_ps(a, b, c); }
     static F max(F a, F b) { return _mm512_max_ps(a, b); }
     static M gt(F a, F b) { return _mm512_cmp_ps_mask(a, b, _CMP_GT_OQ); }
-    static uint32_t count_lt0(M m, F a) { return uint32_t(std::popcount(uint32_t(_mm512_mask_cmp_ps_mask(m, a, zero(), _CMP_LT_OQ)))); }
-    static uint32_t count_gt0(M m, F a) { return uint32_t(std::popcount(uint32_t(_mm512_mask_cmp_ps_mask(m, a, zero(), _CMP_GT_OQ)))); }
+    static uint32_t count_lt0(M m, F a) {
+        return uint32_t(std::popcount(uint32_t(_mm512_mask_cmp_ps_mask(m, a, zero(), _CMP_LT_OQ))));
+    }
+    static uint32_t count_gt0(M m, F a) {
+        return uint32_t(std::popcount(uint32_t(_mm512_mask_cmp_ps_mask(m, a, zero(), _CMP_GT_OQ))));
+    }
     // (Not _mm512_reduce_*_ps: GCC 12 warns about them with -Wmaybe-uninitialized.)
     static __m256 high(F v) { return _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(v), 1)); }
     static float hsum(F v) { return hsum256(_mm256_add_ps(_mm512_castps512_ps256(v), high(v))); }
@@ -66,10 +70,12 @@ struct Simd {
     static F max(F a, F b) { return _mm256_max_ps(a, b); }
     static M gt(F a, F b) { return _mm256_cmp_ps(a, b, _CMP_GT_OQ); }
     static uint32_t count_lt0(M m, F a) {
-        return uint32_t(std::popcount(uint32_t(_mm256_movemask_ps(_mm256_and_ps(m, _mm256_cmp_ps(a, zero(), _CMP_LT_OQ))))));
+        return uint32_t(
+            std::popcount(uint32_t(_mm256_movemask_ps(_mm256_and_ps(m, _mm256_cmp_ps(a, zero(), _CMP_LT_OQ))))));
     }
     static uint32_t count_gt0(M m, F a) {
-        return uint32_t(std::popcount(uint32_t(_mm256_movemask_ps(_mm256_and_ps(m, _mm256_cmp_ps(a, zero(), _CMP_GT_OQ))))));
+        return uint32_t(
+            std::popcount(uint32_t(_mm256_movemask_ps(_mm256_and_ps(m, _mm256_cmp_ps(a, zero(), _CMP_GT_OQ))))));
     }
     static float hsum(F v) { return hsum256(v); }
     static float hmax(F v) { return hmax256(v); }
@@ -96,4 +102,4 @@ struct Simd {
 };
 #endif
 
-}  // namespace motex::detail::cost_simd
+}   // namespace motex::detail::cost_simd

@@ -83,7 +83,7 @@ bool unit_velocity(const float v[3], float threshold, float u[3]) {
     return false;
 }
 
-}  // namespace detail
+}   // namespace detail
 
 float kinematic_step(const MeshSequence& seq) {
     const uint32_t n = seq.frame_count;
@@ -107,4 +107,4 @@ Kinematics kinematics(const MeshSequence& seq) {
     return k;
 }
 
-}  // namespace motex
+}   // namespace motex

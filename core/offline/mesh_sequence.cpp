@@ -10,7 +10,8 @@ namespace motex {
 
 void validate(const MeshSequence& seq, const std::string& source) {
     if (seq.vertex_count == 0) throw InputError(source, "", "no vertices");
-    if (seq.frame_count < 2) throw InputError(source, "", "need at least 2 frames, got " + std::to_string(seq.frame_count));
+    if (seq.frame_count < 2)
+        throw InputError(source, "", "need at least 2 frames, got " + std::to_string(seq.frame_count));
     if (seq.positions.size() != size_t(seq.frame_count) * seq.vertex_count * 3)
         throw InputError(source, "", "position buffer size does not match frames x vertices");
     if (seq.triangles.size() % 3 != 0) throw InputError(source, "", "triangle index count is not a multiple of 3");
@@ -47,4 +48,4 @@ Bounds bounds(const MeshSequence& seq) {
     return b;
 }
 
-}  // namespace motex
+}   // namespace motex

@@ -34,4 +34,4 @@ struct Bounds {
 };
 Bounds bounds(const MeshSequence& seq);
 
-}  // namespace motex
+}   // namespace motex

@@ -40,8 +40,7 @@ void check_contents(const MtexContents& c) {
     need(std::isfinite(c.fps) && c.fps > 0, "fps must be positive");
     need(c.metadata.is_object(), "metadata must be a JSON object");
     need(c.metadata.contains("name") && c.metadata["name"].is_string(), "metadata lacks a \"name\" string");
-    for (const char* k : {"params", "stats"})
-        need(c.metadata.contains(k), std::string("metadata lacks \"") + k + "\"");
+    for (const char* k : {"params", "stats"}) need(c.metadata.contains(k), std::string("metadata lacks \"") + k + "\"");
     need(c.triangles.size() % 3 == 0, "triangle index count is not a multiple of 3");
     need(std::all_of(c.triangles.begin(), c.triangles.end(), [&](uint32_t v) { return v < V; }),
          "triangle index out of range");
@@ -72,7 +71,7 @@ std::span<const uint8_t> raw(const std::vector<T>& v) {
     return {reinterpret_cast<const uint8_t*>(v.data()), v.size() * sizeof(T)};
 }
 
-}  // namespace
+}   // namespace
 
 std::vector<uint8_t> serialize_mtex(const MtexContents& c) {
     check_contents(c);
@@ -157,4 +156,4 @@ std::vector<uint8_t> serialize_mtex(const MtexContents& c) {
     return out;
 }
 
-}  // namespace motex
+}   // namespace motex

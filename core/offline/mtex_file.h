@@ -15,18 +15,17 @@
 
 namespace motex {
 
-
 // Everything a .mtex holds, owned, before serialization.
 struct MtexContents {
-    nlohmann::json metadata;              // must hold "name", "fps", build "params" and "stats"
+    nlohmann::json metadata;   // must hold "name", "fps", build "params" and "stats"
     uint32_t frame_count = 0;
     uint32_t vertex_count = 0;
     float fps = 30;
     std::vector<uint32_t> triangles;
-    std::vector<float> positions;         // frame_count * vertex_count * 3
-    std::vector<float> cost;              // frame_count^2
-    std::vector<Transition> transitions;  // any order; serialization sorts by (from, landing)
-    std::vector<uint8_t> playable;        // frame_count
+    std::vector<float> positions;                       // frame_count * vertex_count * 3
+    std::vector<float> cost;                            // frame_count^2
+    std::vector<Transition> transitions;                // any order; serialization sorts by (from, landing)
+    std::vector<uint8_t> playable;                      // frame_count
     std::vector<std::vector<uint8_t>> encoded_frames;   // frame_count Draco buffers
     std::vector<uint8_t> encoded_topology;
     // Delta frames: both empty (no grid), or frame_count buffers each, and metadata "grid".
@@ -38,4 +37,4 @@ struct MtexContents {
 // META's "fps", "frame_count" and "vertex_count" are taken from the struct fields.
 std::vector<uint8_t> serialize_mtex(const MtexContents& contents);
 
-}  // namespace motex
+}   // namespace motex

@@ -14,4 +14,4 @@ public:
     const char* what() const noexcept override { return "cancelled"; }
 };
 
-}  // namespace motex
+}   // namespace motex

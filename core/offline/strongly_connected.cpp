@@ -15,7 +15,10 @@ std::vector<int> strongly_connected_components(uint32_t n, const std::vector<std
     std::vector<uint8_t> on_stack(n, 0);
     std::vector<uint32_t> stack;
     int next_index = 0, next_comp = 0;
-    struct Frame { uint32_t v; size_t edge; };
+    struct Frame {
+        uint32_t v;
+        size_t edge;
+    };
     std::vector<Frame> call;
     for (uint32_t root = 0; root < n; ++root) {
         if (index[root] >= 0) continue;
@@ -55,7 +58,7 @@ std::vector<int> strongly_connected_components(uint32_t n, const std::vector<std
     return comp;
 }
 
-}  // namespace
+}   // namespace
 
 void restrict_to_strongly_connected(uint32_t n, std::vector<Transition>& transitions, std::vector<uint8_t>& playable) {
     std::vector<std::vector<uint32_t>> out(n);
@@ -72,4 +75,4 @@ void restrict_to_strongly_connected(uint32_t n, std::vector<Transition>& transit
     std::erase_if(transitions, [&](const Transition& t) { return !playable[t.from] || !playable[t.landing]; });
 }
 
-}  // namespace motex
+}   // namespace motex

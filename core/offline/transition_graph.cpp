@@ -16,7 +16,7 @@ struct Candidate {
     uint32_t from, match;
 };
 
-}  // namespace
+}   // namespace
 
 TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost, const TransitionParams& params,
                                    const MorphLimits& limits, const ProgressFn& progress) {
@@ -142,7 +142,8 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
             const float pace = std::max(limits.typical_speed, limits.speed_floor);
             const double need = pace > 0 ? 3.0 * gap / pace : 0.0;
             // Never past max_record_steps (core/runtime/playback_params.h), the bound MotionTexture::open checks.
-            far.max_steps = uint16_t(std::clamp<double>(std::max<double>(limits.max_steps, need), 1, std::min<uint32_t>({1000, 2 * n, 4u * limits.max_steps})));
+            far.max_steps = uint16_t(std::clamp<double>(std::max<double>(limits.max_steps, need), 1,
+                                                        std::min<uint32_t>({1000, 2 * n, 4u * limits.max_steps})));
             const uint32_t half = std::max<uint32_t>(1, n / 2);
             if (!tries.back().within_limits) {
                 tries.push_back(plan_to(src, last, 0, params.mode, far));
@@ -179,7 +180,8 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
             for (const MorphPlan& p : tries) {
                 if (!p.within_limits || exits.size() >= max_choices) continue;
                 bool distinct = true;
-                for (const Transition& t : exits) distinct &= std::fabs(float(t.landing) - float(p.transition.landing)) >= spacing / 2;
+                for (const Transition& t : exits)
+                    distinct &= std::fabs(float(t.landing) - float(p.transition.landing)) >= spacing / 2;
                 if (!distinct) continue;
                 exits.push_back(p.transition);
                 exits.back().weight = 1.0f / ((1.0f + p.transition.cost) * float(p.transition.steps));
@@ -287,4 +289,4 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
     return g;
 }
 
-}  // namespace motex
+}   // namespace motex

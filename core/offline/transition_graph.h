@@ -32,11 +32,11 @@ struct TransitionGraph {
     // Statistics for the metadata.
     uint32_t locations = 0;
     uint32_t candidates_planned = 0;
-    uint32_t rejected = 0;            // planned but not smooth enough
-    uint32_t forced_over_limits = 0;  // kept although over the limits (only to avoid a dead end)
-    bool loop = false;                // the clip's last -> first step is one of its own steps
-    float leave_probability = 0.5f;   // chosen so synthesized frames stay a minority (see walk)
-    WalkFigures walk;                 // the simulated walk with the final graph
+    uint32_t rejected = 0;             // planned but not smooth enough
+    uint32_t forced_over_limits = 0;   // kept although over the limits (only to avoid a dead end)
+    bool loop = false;                 // the clip's last -> first step is one of its own steps
+    float leave_probability = 0.5f;    // chosen so synthesized frames stay a minority (see walk)
+    WalkFigures walk;                  // the simulated walk with the final graph
 };
 
 TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost, const TransitionParams& params,
@@ -52,4 +52,4 @@ void balance_weights(uint32_t frame_count, std::vector<Transition>& transitions,
 void restrict_to_strongly_connected(uint32_t frame_count, std::vector<Transition>& transitions,
                                     std::vector<uint8_t>& playable);
 
-}  // namespace motex
+}   // namespace motex

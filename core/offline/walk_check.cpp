@@ -26,7 +26,7 @@ bool periodic(const std::vector<uint64_t>& tokens) {
     return false;
 }
 
-}  // namespace
+}   // namespace
 
 WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const std::vector<uint8_t>& playable,
                           double leave, uint64_t frames, int runs) {
@@ -66,7 +66,10 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
                 double r = uniform() * total;
                 const Transition* pick = choices.back();
                 for (const Transition* t : choices) {
-                    if (r < t->weight) { pick = t; break; }
+                    if (r < t->weight) {
+                        pick = t;
+                        break;
+                    }
                     r -= t->weight;
                 }
                 const uint64_t s = std::min<uint64_t>(pick->steps - 1u, frames - out);
@@ -107,4 +110,4 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
     return w;
 }
 
-}  // namespace motex
+}   // namespace motex

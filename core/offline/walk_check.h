@@ -30,4 +30,4 @@ struct WalkFigures {
 WalkFigures simulate_walk(uint32_t frame_count, const std::vector<Transition>& transitions,
                           const std::vector<uint8_t>& playable, double leave_probability, uint64_t frames, int runs);
 
-}  // namespace motex
+}   // namespace motex

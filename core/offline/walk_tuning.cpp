@@ -66,7 +66,7 @@ float spacing_of(uint32_t n, const TransitionParams& params) {
     return params.spacing > 0 ? params.spacing : std::max(2.0f, float(n) / 12.0f);
 }
 
-}  // namespace
+}   // namespace
 
 void tune_walk(uint32_t n, TransitionGraph& g, const TransitionParams& params) {
     constexpr uint64_t kFrames = 2000;
@@ -117,7 +117,8 @@ void tune_walk(uint32_t n, TransitionGraph& g, const TransitionParams& params) {
         // Over-visited: choices landing in the hot stretch lose weight. Under-visited: choices
         // landing shortly before the rarest frame gain it.
         const bool hot = g.walk.worst_stretch > 1.6;
-        const uint32_t lo = hot ? g.walk.worst_start : uint32_t(std::max(0.0f, float(g.walk.rarest) - spacing_of(n, params)));
+        const uint32_t lo =
+            hot ? g.walk.worst_start : uint32_t(std::max(0.0f, float(g.walk.rarest) - spacing_of(n, params)));
         const uint32_t hi = hot ? lo + window : g.walk.rarest + 1;
         const float factor = hot ? 0.4f : 2.5f;
         bool changed = false;
@@ -138,6 +139,6 @@ void tune_walk(uint32_t n, TransitionGraph& g, const TransitionParams& params) {
     g.leave_probability = float(leave);
 }
 
-}  // namespace detail
+}   // namespace detail
 
-}  // namespace motex
+}   // namespace motex

@@ -14,4 +14,4 @@ inline constexpr double kMinVisits = 5;
 // Balances the weights of g.transitions, picks g.leave_probability and fills g.walk.
 void tune_walk(uint32_t frame_count, TransitionGraph& g, const TransitionParams& params);
 
-}  // namespace motex::detail
+}   // namespace motex::detail

@@ -17,7 +17,7 @@ namespace {
 
 constexpr uint8_t kCursorVersion = 1;
 constexpr size_t kBody = 1 + 1 + 2 + 8 + 8 + 8 + 4 + 4 + 2 + 4 + 4 + 2 + 1;   // fields below
-constexpr size_t kMac = 16;                                                      // HMAC-SHA256, truncated
+constexpr size_t kMac = 16;                                                   // HMAC-SHA256, truncated
 constexpr size_t kSize = kBody + kMac;
 constexpr char kDefaultKey[] = "motex cursor key: built-in, for local playback only";
 
@@ -40,13 +40,15 @@ constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwx
 
 struct Writer {
     uint8_t* p;
-    template <class T> void put(T v) {
+    template <class T>
+    void put(T v) {
         for (size_t i = 0; i < sizeof(T); ++i) *p++ = uint8_t(uint64_t(v) >> (8 * i));
     }
 };
 struct Reader {
     const uint8_t* p;
-    template <class T> T get() {
+    template <class T>
+    T get() {
         uint64_t v = 0;
         for (size_t i = 0; i < sizeof(T); ++i) v |= uint64_t(*p++) << (8 * i);
         return T(v);
@@ -62,7 +64,7 @@ int decode_char(char c) {
     return -1;
 }
 
-}  // namespace
+}   // namespace
 
 std::string encode_cursor(const Cursor& c) {
     uint8_t buf[kSize];
@@ -121,8 +123,7 @@ Cursor decode_cursor(std::string_view text) {
     mac(buf, expected);
     if (CRYPTO_memcmp(expected, buf + kBody, kMac) != 0)
         throw CursorError("cursor MAC mismatch (corrupted, forged, or made with another key)");
-    if (version != kCursorVersion)
-        throw CursorError("cursor version " + std::to_string(version) + " is not supported");
+    if (version != kCursorVersion) throw CursorError("cursor version " + std::to_string(version) + " is not supported");
     c.flags = r.get<uint8_t>();
     c.step = r.get<uint16_t>();
     c.texture = r.get<uint64_t>();
@@ -177,4 +178,4 @@ std::string read_cursor_key_file(const std::string& path) {
     return key;
 }
 
-}  // namespace motex
+}   // namespace motex

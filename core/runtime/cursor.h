@@ -19,20 +19,19 @@ inline constexpr uint8_t kCursorOnDemand = 4;     // `transition` was asked for 
 
 // The next item playback will emit at stream index `index`.
 struct Cursor {
-    uint64_t texture = 0;        // MotionTexture::version_id()
+    uint64_t texture = 0;   // MotionTexture::version_id()
     uint64_t seed = 0;
-    uint64_t index = 0;          // stream index of the next frame
-    uint32_t frame = 0;          // next source frame (when step == 0)
-    Transition transition;       // active transition (when step > 0)
-    uint16_t step = 0;           // 0: next is source `frame`; k: next is synthesized frame k of `transition`
-    uint8_t flags = 0;           // kCursor* bits below
-    uint16_t run = 0;            // normal (frame to frame + 1) steps that led to `frame`, capped
-    uint32_t pending = kNoFrame; // on-demand transition target not yet started
+    uint64_t index = 0;            // stream index of the next frame
+    uint32_t frame = 0;            // next source frame (when step == 0)
+    Transition transition;         // active transition (when step > 0)
+    uint16_t step = 0;             // 0: next is source `frame`; k: next is synthesized frame k of `transition`
+    uint8_t flags = 0;             // kCursor* bits below
+    uint16_t run = 0;              // normal (frame to frame + 1) steps that led to `frame`, capped
+    uint32_t pending = kNoFrame;   // on-demand transition target not yet started
     // Equal when they resume at the same state (a transition's cost and weight are not state).
     bool operator==(const Cursor& o) const {
-        return texture == o.texture && seed == o.seed && index == o.index && frame == o.frame &&
-               step == o.step && flags == o.flags && run == o.run && pending == o.pending &&
-               transition.same_path(o.transition);
+        return texture == o.texture && seed == o.seed && index == o.index && frame == o.frame && step == o.step &&
+            flags == o.flags && run == o.run && pending == o.pending && transition.same_path(o.transition);
     }
 };
 
@@ -45,9 +44,9 @@ Cursor decode_cursor(std::string_view text);
 // (what the `motex` CLI, which plays locally, uses): cursors a server makes with its own key
 // are rejected by a process with another. Set it before any thread encodes cursors.
 inline constexpr size_t kMinCursorKeyBytes = 16;
-void set_cursor_key(std::string_view key);          // throws std::invalid_argument if too short
-std::string default_cursor_key();                   // the built-in key
-std::string random_cursor_key();                    // 32 bytes from the OS (getrandom)
+void set_cursor_key(std::string_view key);   // throws std::invalid_argument if too short
+std::string default_cursor_key();            // the built-in key
+std::string random_cursor_key();             // 32 bytes from the OS (getrandom)
 // A key file's content without trailing whitespace (so `openssl rand -hex 32 > f` works).
 // Throws std::runtime_error naming the file if it cannot be read or is shorter than the minimum.
 std::string read_cursor_key_file(const std::string& path);
@@ -57,4 +56,4 @@ public:
     using std::runtime_error::runtime_error;
 };
 
-}  // namespace motex
+}   // namespace motex

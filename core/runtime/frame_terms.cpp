@@ -63,11 +63,12 @@ FrameTerms finish(Raw& r) {
     return out;
 }
 
-}  // namespace
+}   // namespace
 
 FrameTerms terms_of(uint32_t frame_count, const Transition& t, uint16_t step) {
     if (step > t.steps)
-        throw std::out_of_range("step " + std::to_string(step) + " of a transition of " + std::to_string(t.steps) + " steps");
+        throw std::out_of_range("step " + std::to_string(step) + " of a transition of " + std::to_string(t.steps) +
+                                " steps");
     if (step == 0) return FrameTerms::source(t.from);
     if (step == t.steps) return FrameTerms::source(t.landing);
     const double T = t.steps, u = double(step) / T, u2 = u * u, u3 = u2 * u;
@@ -86,21 +87,20 @@ FrameTerms terms_of(uint32_t frame_count, const Transition& t, uint16_t step) {
             if (t.from > 0) {   // v0 = p[from] - p[from-1]: the step the viewer saw arrive
                 r.add(t.from, h00 + h10);
                 r.add(t.from - 1, -h10);
-            } else {            // v0 = p[1] - p[0]
+            } else {   // v0 = p[1] - p[0]
                 r.add(0, h00 - h10);
                 r.add(1, h10);
             }
             if (t.landing + 1 < frame_count) {   // v1 = p[landing+1] - p[landing]: the step after
                 r.add(t.landing, h01 - h11);
                 r.add(t.landing + 1, h11);
-            } else {                             // v1 = p[landing] - p[landing-1]
+            } else {   // v1 = p[landing] - p[landing-1]
                 r.add(t.landing, h01 + h11);
                 r.add(t.landing - 1, -h11);
             }
             break;
         }
-        case TransitionKind::Cut:
-            throw std::out_of_range("a cut has no synthesized step");
+        case TransitionKind::Cut: throw std::out_of_range("a cut has no synthesized step");
     }
     return finish(r);
 }
@@ -132,9 +132,8 @@ void apply(const FrameView& src, const FrameTerms& terms, float* out) {
             for (size_t i = 0; i < m; ++i)
                 out[i] = float(w[0] * p[0][i] + w[1] * p[1][i] + w[2] * p[2][i] + w[3] * p[3][i]);
             return;
-        default:
-            throw std::invalid_argument("frame terms: count " + std::to_string(terms.count) + " is not 1 .. 4");
+        default: throw std::invalid_argument("frame terms: count " + std::to_string(terms.count) + " is not 1 .. 4");
     }
 }
 
-}  // namespace motex
+}   // namespace motex

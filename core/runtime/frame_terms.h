@@ -60,4 +60,4 @@ FrameTerms terms_of(uint32_t frame_count, const Transition& t, uint16_t step);
 // the same bits), rounded once to float. The one weighted sum: synthesize() uses it.
 void apply(const FrameView& src, const FrameTerms& terms, float* out);
 
-}  // namespace motex
+}   // namespace motex

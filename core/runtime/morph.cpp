@@ -84,8 +84,9 @@ MorphPlan measure(const FrameView& src, const Transition& t, const MorphLimits& 
         const uint32_t nv = src.vertex_count;
         const float v0 = t.from > 0 ? mean_step_length(src.frame(t.from - 1), src.frame(t.from), nv)
                                     : mean_step_length(src.frame(0), src.frame(1), nv);
-        const float v1 = t.landing + 1 < src.frame_count ? mean_step_length(src.frame(t.landing), src.frame(t.landing + 1), nv)
-                                                         : mean_step_length(src.frame(t.landing - 1), src.frame(t.landing), nv);
+        const float v1 = t.landing + 1 < src.frame_count
+            ? mean_step_length(src.frame(t.landing), src.frame(t.landing + 1), nv)
+            : mean_step_length(src.frame(t.landing - 1), src.frame(t.landing), nv);
         double moved = 0, expected = 0, allowed = 0;
         for (uint32_t k = 0; k < t.steps; ++k) {
             const float u = (float(k) + 0.5f) / float(t.steps), local = (1 - u) * v0 + u * v1;
@@ -134,8 +135,13 @@ MorphPlan search(const FrameView& src, uint32_t from, TransitionMode mode, const
         return p.within_limits;
     };
     const uint32_t nv = src.vertex_count;
-    auto speed_in = [&](uint32_t f) { return f > 0 ? mean_step_length(src.frame(f - 1), src.frame(f), nv) : mean_step_length(src.frame(0), src.frame(1), nv); };
-    auto speed_out = [&](uint32_t f) { return f + 1 < src.frame_count ? mean_step_length(src.frame(f), src.frame(f + 1), nv) : speed_in(f); };
+    auto speed_in = [&](uint32_t f) {
+        return f > 0 ? mean_step_length(src.frame(f - 1), src.frame(f), nv)
+                     : mean_step_length(src.frame(0), src.frame(1), nv);
+    };
+    auto speed_out = [&](uint32_t f) {
+        return f + 1 < src.frame_count ? mean_step_length(src.frame(f), src.frame(f + 1), nv) : speed_in(f);
+    };
     const float v0 = limits.speed_band > 0 ? speed_in(from) : 0.0f;
     // Every length up to 10, then about 10 % apart: long morphs need not be exact to the frame.
     for (uint32_t steps = 1; steps <= limits.max_steps; steps += steps < 10 ? 1 : std::max(1u, steps / 10)) {
@@ -185,7 +191,7 @@ MorphPlan search(const FrameView& src, uint32_t from, TransitionMode mode, const
     return best;
 }
 
-}  // namespace
+}   // namespace
 
 MorphPlan plan_to(const FrameView& src, uint32_t from, uint32_t landing, TransitionMode mode,
                   const MorphLimits& limits) {
@@ -201,4 +207,4 @@ MorphPlan plan_matched(const FrameView& src, uint32_t from, uint32_t match, Tran
     });
 }
 
-}  // namespace motex
+}   // namespace motex

@@ -13,7 +13,7 @@
 namespace motex {
 
 enum class TransitionMode : uint8_t {
-    Auto = 0,    // per transition, whichever of spline and blend measures better
+    Auto = 0,   // per transition, whichever of spline and blend measures better
     Spline = 1,
     Blend = 2,   // splines only where a blend has no window (e.g. leaving a one-shot's last frame)
 };
@@ -26,9 +26,9 @@ struct MorphLimits {
     // Tempo: a transition's mean vertex speed stays within [1 / speed_band, speed_band] x the
     // source's speed around its ends (0: not checked; textures built before it).
     float speed_band = 0;
-    float speed_floor = 0;      // speeds below this (near-still source) count as equal
-    float typical_speed = 0;    // the source's mean vertex speed: a long morph may always move this fast
-    uint16_t max_steps = 64;    // longest transition considered
+    float speed_floor = 0;     // speeds below this (near-still source) count as equal
+    float typical_speed = 0;   // the source's mean vertex speed: a long morph may always move this fast
+    uint16_t max_steps = 64;   // longest transition considered
 };
 MorphLimits morph_limits(const MotionStats& stats, float accel_budget, float flip_margin, int max_steps);
 
@@ -41,9 +41,9 @@ std::vector<float> synthesize(const FrameView& src, const Transition& t);
 
 struct MorphPlan {
     Transition transition;
-    float max_accel = 0;       // over the joined chain from-1 .. landing+1
+    float max_accel = 0;   // over the joined chain from-1 .. landing+1
     float flip_share = 0;
-    float speed_ratio = 1;     // mean vertex speed of its steps over the source's around its ends
+    float speed_ratio = 1;   // mean vertex speed of its steps over the source's around its ends
     bool within_limits = false;
 };
 
@@ -59,4 +59,4 @@ MorphPlan plan_to(const FrameView& src, uint32_t from, uint32_t landing, Transit
 MorphPlan plan_matched(const FrameView& src, uint32_t from, uint32_t match, TransitionMode mode,
                        const MorphLimits& limits);
 
-}  // namespace motex
+}   // namespace motex

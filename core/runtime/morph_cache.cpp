@@ -27,7 +27,7 @@ size_t MorphGridFrames::bytes() const {
 
 struct MorphCache::Entry {
     std::shared_future<std::shared_ptr<const MorphFrames>> frames;
-    size_t bytes = 0;      // once computed (0 while computing)
+    size_t bytes = 0;   // once computed (0 while computing)
     uint64_t last_used = 0;
 };
 
@@ -89,7 +89,7 @@ MorphGridFrames compute_grid(const MotionTexture& texture, const MorphFrames& m)
     return g;
 }
 
-}  // namespace
+}   // namespace
 
 void MorphCache::evict_locked(size_t need, const std::string& keep) {
     // Least recently used finished entries first; players keep their own shared_ptr.
@@ -113,7 +113,8 @@ void MorphCache::admit(std::unique_lock<std::mutex>& lock, size_t bytes, const s
             if (bytes_ + reserved_ + bytes <= max_bytes_ || reserved_ == 0) break;   // else: in-flight work frees room
         }
         if (turn_.wait_until(lock, deadline) == std::cv_status::timeout)
-            throw MorphBusy("morph cache: " + std::to_string(computing_) + " transitions are being computed; try again");
+            throw MorphBusy("morph cache: " + std::to_string(computing_) +
+                            " transitions are being computed; try again");
     }
     ++computing_;
     peak_ = std::max(peak_, computing_);
@@ -129,7 +130,8 @@ void MorphCache::release(size_t bytes) {
 void MorphCache::ensure_grid(const MotionTexture& texture, const MorphFrames& frames, const std::string& key) {
     if (!texture.has_grid() || frames.grid()) return;
     std::call_once(frames.grid_once_, [&] {
-        const size_t need = estimate_bytes(texture, frames.transition, true) - estimate_bytes(texture, frames.transition, false);
+        const size_t need =
+            estimate_bytes(texture, frames.transition, true) - estimate_bytes(texture, frames.transition, false);
         {
             std::unique_lock lock(mutex_);
             admit(lock, need, key);   // throws: call_once lets a later request retry
@@ -157,7 +159,7 @@ void MorphCache::ensure_grid(const MotionTexture& texture, const MorphFrames& fr
 std::shared_ptr<const MorphFrames> MorphCache::get(const MotionTexture& texture, const Transition& t, bool grid) {
     std::string key = texture.version();
     key += ':' + std::to_string(t.from) + ':' + std::to_string(t.landing) + ':' + std::to_string(t.steps) + ':' +
-           std::to_string(int(t.kind));
+        std::to_string(int(t.kind));
     std::promise<std::shared_ptr<const MorphFrames>> promise;
     std::shared_ptr<Entry> entry;
     const size_t need = estimate_bytes(texture, t, false);
@@ -232,4 +234,4 @@ size_t MorphCache::entries() const {
     return map_.size();
 }
 
-}  // namespace motex
+}   // namespace motex

@@ -31,9 +31,9 @@ struct MorphGridFrames {
 
 struct MorphFrames {
     Transition transition;
-    std::vector<float> positions;                 // (steps - 1) frames
-    std::vector<std::vector<uint8_t>> encoded;    // Draco point clouds, one per synthesized frame
-    size_t bytes() const;                         // without the grid frames
+    std::vector<float> positions;                // (steps - 1) frames
+    std::vector<std::vector<uint8_t>> encoded;   // Draco point clouds, one per synthesized frame
+    size_t bytes() const;                        // without the grid frames
 
     // The delta frames, or null until a player that sends them asked for this transition
     // (MorphCache::get with grid = true): streams in the default encoding never pay for them.
@@ -88,4 +88,4 @@ private:
     std::atomic<uint64_t> hits_{0}, misses_{0};
 };
 
-}  // namespace motex
+}   // namespace motex

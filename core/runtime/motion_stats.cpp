@@ -47,7 +47,7 @@ Reversals count_reversals(const float* a, const float* b, const float* c, uint32
     return r;
 }
 
-}  // namespace
+}   // namespace
 
 float flip_share(const float* a, const float* b, const float* c, uint32_t vertex_count, float moving_speed) {
     const Reversals r = count_reversals(a, b, c, vertex_count, moving_speed);
@@ -107,7 +107,8 @@ bool plays_as_loop(const FrameView& src) {
     const uint32_t n = src.frame_count, nv = src.vertex_count;
     if (n < 4) return false;
     float max_step = 0, max_accel = 0;
-    for (uint32_t f = 0; f + 1 < n; ++f) max_step = std::max(max_step, mean_step_length(src.frame(f), src.frame(f + 1), nv));
+    for (uint32_t f = 0; f + 1 < n; ++f)
+        max_step = std::max(max_step, mean_step_length(src.frame(f), src.frame(f + 1), nv));
     for (uint32_t f = 1; f + 1 < n; ++f)
         max_accel = std::max(max_accel, max_second_difference(src.frame(f - 1), src.frame(f), src.frame(f + 1), nv));
     const float wrap = mean_step_length(src.frame(n - 1), src.frame(0), nv);
@@ -145,12 +146,13 @@ MotionStats source_stats(const FrameView& src) {
     for (uint32_t f = 0; f + 1 < n; ++f) speed += mean_step_length(src.frame(f), src.frame(f + 1), nv);
     s.mean_speed = n > 1 ? float(speed / (n - 1)) : 0.0f;
     for (uint32_t f = 1; f + 1 < n; ++f) {
-        s.max_accel = std::max(s.max_accel, max_second_difference(src.frame(f - 1), src.frame(f), src.frame(f + 1), nv));
-        s.max_flip_share = std::max(s.max_flip_share,
-                                    reversal_share(src.frame(f - 1), src.frame(f), src.frame(f + 1), nv, s.moving_speed));
+        s.max_accel =
+            std::max(s.max_accel, max_second_difference(src.frame(f - 1), src.frame(f), src.frame(f + 1), nv));
+        s.max_flip_share = std::max(
+            s.max_flip_share, reversal_share(src.frame(f - 1), src.frame(f), src.frame(f + 1), nv, s.moving_speed));
     }
     if (!(s.max_accel > 0)) s.max_accel = s.rms_step;
     return s;
 }
 
-}  // namespace motex
+}   // namespace motex

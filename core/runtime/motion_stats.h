@@ -42,13 +42,13 @@ inline constexpr float kCoverageOfDiagonal = 1e-3f;         // an output frame "
 bool plays_as_loop(const FrameView& src);
 
 struct MotionStats {
-    float rms_step = 0;        // RMS per-frame vertex displacement
-    float moving_speed = 0;    // kReversalMovingOfDiagonal x diagonal: reversals count every moving vertex
-    float max_accel = 0;       // largest accel over interior frames
-    float max_flip_share = 0;  // largest flips over interior frames
-    float diagonal = 0;        // bounding-box diagonal over all frames
-    float mean_speed = 0;      // mean over steps of the mean vertex step length
+    float rms_step = 0;         // RMS per-frame vertex displacement
+    float moving_speed = 0;     // kReversalMovingOfDiagonal x diagonal: reversals count every moving vertex
+    float max_accel = 0;        // largest accel over interior frames
+    float max_flip_share = 0;   // largest flips over interior frames
+    float diagonal = 0;         // bounding-box diagonal over all frames
+    float mean_speed = 0;       // mean over steps of the mean vertex step length
 };
 MotionStats source_stats(const FrameView& src);
 
-}  // namespace motex
+}   // namespace motex

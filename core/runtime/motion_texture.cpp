@@ -65,12 +65,13 @@ struct Checker {
     }
     void expect_size(const SectionRef& s, const char* name, u128 expected, const char* what) const {
         if (u128(s.size) != expected)
-            fail(s.entry + 16, std::string("section ") + name + " is " + std::to_string(s.size) +
-                                   " bytes, expected " + std::to_string(uint64_t(expected)) + " (" + what + ")");
+            fail(s.entry + 16,
+                 std::string("section ") + name + " is " + std::to_string(s.size) + " bytes, expected " +
+                     std::to_string(uint64_t(expected)) + " (" + what + ")");
     }
 };
 
-}  // namespace
+}   // namespace
 
 std::string transition_problem(const Transition& t, uint32_t frame_count, uint16_t max_steps) {
     if (t.from >= frame_count || t.landing >= frame_count) return "frame out of range";
@@ -89,7 +90,8 @@ std::string transition_problem(const Transition& t, uint32_t frame_count, uint16
         case TransitionKind::Blend:
             if (t.steps < 2) return "a blend needs at least 2 steps";
             if (uint64_t(t.from) + t.steps - 1 >= frame_count) return "the blend runs past the last frame";
-            if (uint64_t(t.landing) + 1 < t.steps) return "the blend's landing is fewer than steps - 1 frames from the start";
+            if (uint64_t(t.landing) + 1 < t.steps)
+                return "the blend's landing is fewer than steps - 1 frames from the start";
             break;
         default: return "unknown kind";
     }
@@ -106,17 +108,20 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
 
     // Header.
     if (file_size < kHeaderSize)
-        ck.fail(file_size, "file is " + std::to_string(file_size) + " bytes, shorter than the " +
-                               std::to_string(kHeaderSize) + "-byte .mtex header");
+        ck.fail(file_size,
+                "file is " + std::to_string(file_size) + " bytes, shorter than the " + std::to_string(kHeaderSize) +
+                    "-byte .mtex header");
     if (std::memcmp(base, kMagic, sizeof kMagic) != 0) ck.fail(0, "bad magic: not a .mtex file");
     const uint32_t format = load<uint32_t>(base + 8);
     if (format != kMtexFormatVersion)
-        ck.fail(8, "unsupported .mtex format version " + std::to_string(format) + " (this build reads version " +
-                       std::to_string(kMtexFormatVersion) + ")");
+        ck.fail(8,
+                "unsupported .mtex format version " + std::to_string(format) + " (this build reads version " +
+                    std::to_string(kMtexFormatVersion) + ")");
     const uint64_t declared = load<uint64_t>(base + 16);
     if (declared != file_size)
-        ck.fail(16, std::string(declared > file_size ? "file is truncated" : "file has trailing bytes") +
-                        ": header says " + std::to_string(declared) + " bytes, file has " + std::to_string(file_size));
+        ck.fail(16,
+                std::string(declared > file_size ? "file is truncated" : "file has trailing bytes") + ": header says " +
+                    std::to_string(declared) + " bytes, file has " + std::to_string(file_size));
     if (reinterpret_cast<uintptr_t>(base) % 8 != 0)   // mmap is page-aligned, vectors 16-aligned
         ck.fail(0, "image is not 8-byte aligned in memory");
     ContentHash stored;
@@ -142,8 +147,9 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
             ck.fail(e + 8, "section " + name + " offset " + std::to_string(s.offset) + " is not 64-byte aligned");
         if (s.offset < table_end) ck.fail(e + 8, "section " + name + " overlaps the header or section table");
         if (s.size > file_size || s.offset > file_size - s.size)
-            ck.fail(e + 16, "section " + name + " (offset " + std::to_string(s.offset) + ", " +
-                                std::to_string(s.size) + " bytes) runs past the end of the file");
+            ck.fail(e + 16,
+                    "section " + name + " (offset " + std::to_string(s.offset) + ", " + std::to_string(s.size) +
+                        " bytes) runs past the end of the file");
         if (!found.emplace(id, s).second) ck.fail(e, "duplicate section " + name);
         extents.emplace_back(s.offset, e);
     }
@@ -151,9 +157,9 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
     for (size_t i = 1; i < extents.size(); ++i) {
         const uint64_t prev_end = extents[i - 1].first + load<uint64_t>(base + extents[i - 1].second + 16);
         if (extents[i].first < prev_end)
-            ck.fail(extents[i].second + 8, "section " + fourcc_name(load<uint32_t>(base + extents[i].second)) +
-                                               " overlaps section " +
-                                               fourcc_name(load<uint32_t>(base + extents[i - 1].second)));
+            ck.fail(extents[i].second + 8,
+                    "section " + fourcc_name(load<uint32_t>(base + extents[i].second)) + " overlaps section " +
+                        fourcc_name(load<uint32_t>(base + extents[i - 1].second)));
     }
     const auto optional_section = [&](uint32_t id) -> const SectionRef* {
         auto it = found.find(id);
@@ -164,10 +170,9 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
         if (it == found.end()) ck.fail(12, "missing section " + fourcc_name(id));
         return it->second;
     };
-    const SectionRef &meta = section(kMeta), &tris = section(kTris), &pos = section(kPos),
-                     &cost = section(kCost), &trns = section(kTrns), &tidx = section(kTidx),
-                     &play = section(kPlay), &fofs = section(kFofs), &fdrc = section(kFdrc),
-                     &tdrc = section(kTdrc);
+    const SectionRef &meta = section(kMeta), &tris = section(kTris), &pos = section(kPos), &cost = section(kCost),
+                     &trns = section(kTrns), &tidx = section(kTidx), &play = section(kPlay), &fofs = section(kFofs),
+                     &fdrc = section(kFdrc), &tdrc = section(kTdrc);
 
     // META: the counts every other section is checked against.
     const char* meta_text = reinterpret_cast<const char*>(base + meta.offset);
@@ -195,7 +200,8 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
     const auto& fps = field("fps");
     if (!fps.is_number() || !std::isfinite(fps.get<double>()) || fps.get<double>() <= 0)
         ck.fail(meta.offset, "META \"fps\" must be a positive number");
-    if (fps.get<double>() > kMaxTextureFps) ck.fail(meta.offset, "META \"fps\" is above " + std::to_string(int(kMaxTextureFps)));
+    if (fps.get<double>() > kMaxTextureFps)
+        ck.fail(meta.offset, "META \"fps\" is above " + std::to_string(int(kMaxTextureFps)));
     fps_ = fps.get<float>();
     // Fields that drive work at playback: limits of on-demand planning, Draco settings.
     if (const std::string e = playback_error(metadata_); !e.empty()) ck.fail(meta.offset, "META " + e);
@@ -203,11 +209,14 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
         const auto small_int = [&](const char* key, int lo, int hi) {
             auto v = d->find(key);
             if (v != d->end() && (!v->is_number_integer() || v->get<int64_t>() < lo || v->get<int64_t>() > hi))
-                ck.fail(meta.offset, std::string("META \"draco.") + key + "\" must be an integer in [" +
-                                         std::to_string(lo) + ", " + std::to_string(hi) + "]");
+                ck.fail(meta.offset,
+                        std::string("META \"draco.") + key + "\" must be an integer in [" + std::to_string(lo) + ", " +
+                            std::to_string(hi) + "]");
         };
         if (!d->is_object()) ck.fail(meta.offset, "META \"draco\" must be an object");
-        small_int("quantization_bits", 8, 24);   // the builder's range (motex build --quantization): more bits make Draco's entropy tables 2^bits long
+        small_int(
+            "quantization_bits", 8,
+            24);   // the builder's range (motex build --quantization): more bits make Draco's entropy tables 2^bits long
         small_int("speed", 0, 10);
     }
     (void)field("params");
@@ -217,7 +226,8 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
     // The builder's minimum: playback reads a frame's neighbours (spline tangents, the on-demand
     // morph out of a dead end), so a one-frame image would read past its data.
     if (frame_count_ < 2)
-        ck.fail(meta.offset, "META \"frame_count\" is " + std::to_string(frame_count_) + ": a texture needs at least 2 frames");
+        ck.fail(meta.offset,
+                "META \"frame_count\" is " + std::to_string(frame_count_) + ": a texture needs at least 2 frames");
     const u128 F = frame_count_, V = vertex_count_;
     const uint16_t max_steps = max_record_steps(playback_params(metadata_).limits.max_steps, frame_count_);
 
@@ -245,15 +255,16 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
     // Records.
     for (size_t i = 0; i < triangles_.size(); ++i)
         if (triangles_[i] >= vertex_count_)
-            ck.fail(tris.offset + 4 * i, "triangle " + std::to_string(i / 3) + " uses vertex " +
-                                             std::to_string(triangles_[i]) + " of " + std::to_string(vertex_count_));
+            ck.fail(tris.offset + 4 * i,
+                    "triangle " + std::to_string(i / 3) + " uses vertex " + std::to_string(triangles_[i]) + " of " +
+                        std::to_string(vertex_count_));
     // The loaders' bound (core/io/load_limits.h): splines of larger coordinates overflow Draco's
     // integer quantization (a crash in its entropy coder, found by fuzz/fuzz_mtex_open).
     for (size_t i = 0; i < positions_.size(); ++i)
         if (!std::isfinite(positions_[i]) || std::fabs(positions_[i]) > kMaxCoordinate)
-            ck.fail(pos.offset + 4 * i, "coordinate " + std::to_string(positions_[i]) + " in frame " +
-                                            std::to_string(i / (size_t(vertex_count_) * 3)) +
-                                            " is not a finite number within +-1e15");
+            ck.fail(pos.offset + 4 * i,
+                    "coordinate " + std::to_string(positions_[i]) + " in frame " +
+                        std::to_string(i / (size_t(vertex_count_) * 3)) + " is not a finite number within +-1e15");
     for (size_t i = 0; i < playable_.size(); ++i)
         if (playable_[i] > 1) ck.fail(play.offset + i, "PLAY value " + std::to_string(playable_[i]) + " is not 0 or 1");
 
@@ -269,10 +280,10 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
             ck.fail(at + 10, which + ": unknown kind " + std::to_string(unsigned(t.kind)));
         // Playback synthesizes these frames: they must exist for this texture (see feasible).
         if (const std::string why = transition_problem(t, frame_count_, max_steps); !why.empty())
-            ck.fail(at + 8, which + " (" + std::to_string(t.from) + " -> " + std::to_string(t.landing) + ", " +
-                                std::to_string(t.steps) + " steps, " + to_string(t.kind) + "): " + why);
-        if (!std::isfinite(t.weight) || t.weight < 0)
-            ck.fail(at + 16, which + ": weight must be a finite number >= 0");
+            ck.fail(at + 8,
+                    which + " (" + std::to_string(t.from) + " -> " + std::to_string(t.landing) + ", " +
+                        std::to_string(t.steps) + " steps, " + to_string(t.kind) + "): " + why);
+        if (!std::isfinite(t.weight) || t.weight < 0) ck.fail(at + 16, which + ": weight must be a finite number >= 0");
         if (i > 0) {
             const Transition& p = transitions_[i - 1];
             if (t.from < p.from || (t.from == p.from && t.landing < p.landing))
@@ -283,12 +294,12 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
     for (size_t f = 0; f < frame_count_; ++f) {
         const uint32_t lo = transition_index_[f], hi = transition_index_[f + 1];
         if (hi < lo) ck.fail(tidx.offset + 4 * (f + 1), "TIDX is not monotonic at frame " + std::to_string(f + 1));
-        if (hi > transitions_.size())
-            ck.fail(tidx.offset + 4 * (f + 1), "TIDX points past the last transition");
+        if (hi > transitions_.size()) ck.fail(tidx.offset + 4 * (f + 1), "TIDX points past the last transition");
         for (uint32_t i = lo; i < hi; ++i)
             if (transitions_[i].from != f)
-                ck.fail(tidx.offset + 4 * f, "TIDX range of frame " + std::to_string(f) + " holds transition " +
-                                                 std::to_string(i) + " from frame " + std::to_string(transitions_[i].from));
+                ck.fail(tidx.offset + 4 * f,
+                        "TIDX range of frame " + std::to_string(f) + " holds transition " + std::to_string(i) +
+                            " from frame " + std::to_string(transitions_[i].from));
     }
     if (transition_index_[frame_count_] != transitions_.size())
         ck.fail(tidx.offset + 4 * uint64_t(frame_count_), "TIDX does not end at the transition count");
@@ -303,29 +314,31 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
                     std::to_string(fdrc.size) + " bytes");
 
     // Delta frames: all four sections and META "grid", or none of them.
-    const SectionRef *gkof = optional_section(kGkof), *gkey = optional_section(kGkey),
-                     *gdof = optional_section(kGdof), *gdlt = optional_section(kGdlt);
+    const SectionRef *gkof = optional_section(kGkof), *gkey = optional_section(kGkey), *gdof = optional_section(kGdof),
+                     *gdlt = optional_section(kGdlt);
     const int grid_sections = (gkof != nullptr) + (gkey != nullptr) + (gdof != nullptr) + (gdlt != nullptr);
     const bool grid_meta = metadata_.contains("grid");
     if (grid_sections != 0 && (grid_sections != 4 || !grid_meta))
-        ck.fail(12, "delta frames need sections GKOF, GKEY, GDOF, GDLT and META \"grid\"; found " +
-                        std::to_string(grid_sections) + " of the sections" + (grid_meta ? "" : " and no grid"));
+        ck.fail(12,
+                "delta frames need sections GKOF, GKEY, GDOF, GDLT and META \"grid\"; found " +
+                    std::to_string(grid_sections) + " of the sections" + (grid_meta ? "" : " and no grid"));
     if (grid_sections == 4) {
         try {
             grid_ = Grid::from_json(metadata_["grid"]);
         } catch (const std::exception& e) {
             ck.fail(meta.offset, std::string("META \"grid\": ") + e.what());
         }
-        const auto offsets = [&](const SectionRef& ofs, const SectionRef& data, const char* oname,
-                                 const char* dname) {
+        const auto offsets = [&](const SectionRef& ofs, const SectionRef& data, const char* oname, const char* dname) {
             ck.expect_size(ofs, oname, (F + 1) * 8, "frame_count + 1 u64");
             auto o = ck.view<uint64_t>(ofs);
             if (o[0] != 0) ck.fail(ofs.offset, std::string(oname) + " does not start at 0");
             for (size_t f = 0; f < frame_count_; ++f)
                 if (o[f + 1] < o[f])
-                    ck.fail(ofs.offset + 8 * (f + 1), std::string(oname) + " is not monotonic at frame " + std::to_string(f + 1));
+                    ck.fail(ofs.offset + 8 * (f + 1),
+                            std::string(oname) + " is not monotonic at frame " + std::to_string(f + 1));
             if (o[frame_count_] != data.size)
-                ck.fail(ofs.offset + 8 * uint64_t(frame_count_), std::string(oname) + " does not end at the size of " + dname);
+                ck.fail(ofs.offset + 8 * uint64_t(frame_count_),
+                        std::string(oname) + " does not end at the size of " + dname);
             return o;
         };
         key_offsets_ = offsets(*gkof, *gkey, "GKOF", "GKEY");
@@ -377,11 +390,12 @@ namespace {
 // Buffer f of a blob section indexed by an offset table of frame_count + 1 entries.
 std::span<const uint8_t> blob(std::span<const uint8_t> data, std::span<const uint64_t> offsets, uint32_t f,
                               const char* what) {
-    if (size_t(f) + 1 >= offsets.size()) throw std::out_of_range(std::string(what) + ": frame " + std::to_string(f) + " out of range");
+    if (size_t(f) + 1 >= offsets.size())
+        throw std::out_of_range(std::string(what) + ": frame " + std::to_string(f) + " out of range");
     return data.subspan(offsets[f], offsets[f + 1] - offsets[f]);
 }
 
-}  // namespace
+}   // namespace
 
 std::span<const uint8_t> MotionTexture::encoded_frame(uint32_t f) const {
     return blob(encoded_frames_, frame_offsets_, f, "encoded_frame");
@@ -402,4 +416,4 @@ std::span<const Transition> MotionTexture::transitions_from(uint32_t f) const {
     return transitions_.subspan(transition_index_[f], transition_index_[f + 1] - transition_index_[f]);
 }
 
-}  // namespace motex
+}   // namespace motex

@@ -59,15 +59,15 @@ public:
     std::span<const uint8_t> encoded_key(uint32_t f) const;
     std::span<const uint8_t> encoded_step(uint32_t f) const;
 
-    std::span<const float> cost_matrix() const { return cost_; }      // n x n row-major
-    std::span<const Transition> transitions() const { return transitions_; }  // sorted by from
-    std::span<const Transition> transitions_from(uint32_t f) const;   // throws std::out_of_range
-    bool playable(uint32_t f) const { return playable_[f] != 0; }     // in the strongly connected set
+    std::span<const float> cost_matrix() const { return cost_; }               // n x n row-major
+    std::span<const Transition> transitions() const { return transitions_; }   // sorted by from
+    std::span<const Transition> transitions_from(uint32_t f) const;            // throws std::out_of_range
+    bool playable(uint32_t f) const { return playable_[f] != 0; }              // in the strongly connected set
 
     // Build parameters, statistics, source description, Draco settings (JSON object).
     const nlohmann::json& metadata() const { return metadata_; }
 
-    std::span<const uint8_t> bytes() const { return bytes_; }          // the whole .mtex image
+    std::span<const uint8_t> bytes() const { return bytes_; }   // the whole .mtex image
     size_t size_bytes() const { return bytes_.size(); }
 
     struct Storage;   // owner of the bytes (mmap or vector); defined in motion_texture.cpp
@@ -91,9 +91,9 @@ private:
     std::span<const uint8_t> keys_, steps_;
     std::span<const float> cost_;
     std::span<const Transition> transitions_;
-    std::span<const uint32_t> transition_index_;  // frame_count + 1 offsets into transitions_
+    std::span<const uint32_t> transition_index_;   // frame_count + 1 offsets into transitions_
     std::span<const uint8_t> playable_;
     nlohmann::json metadata_;
 };
 
-}  // namespace motex
+}   // namespace motex

@@ -30,7 +30,7 @@ double number(const nlohmann::json& j, const char* key, double fallback, double 
 
 constexpr double kFloatMax = 3.4e38;
 
-}  // namespace
+}   // namespace
 
 PlaybackParams playback_params(const nlohmann::json& metadata) {
     PlaybackParams p;
@@ -57,26 +57,24 @@ std::string playback_error(const nlohmann::json& metadata) {
     if (it == metadata.end()) return "";
     if (!it->is_object()) return "\"playback\" must be an object";
     const auto& j = *it;
-    if (auto m = j.find("mode"); m != j.end() &&
-        (!m->is_string() || (*m != "auto" && *m != "spline" && *m != "blend")))
+    if (auto m = j.find("mode"); m != j.end() && (!m->is_string() || (*m != "auto" && *m != "spline" && *m != "blend")))
         return "\"playback.mode\" must be \"auto\", \"spline\" or \"blend\"";
     const auto check = [&](const char* key, double lo, double hi, bool integer) -> std::string {
         auto v = j.find(key);
         if (v == j.end()) return "";
         const bool ok = v->is_number() && std::isfinite(v->get<double>()) && v->get<double>() >= lo &&
-                        v->get<double>() <= hi && (!integer || v->is_number_integer());
+            v->get<double>() <= hi && (!integer || v->is_number_integer());
         if (ok) return "";
         return "\"playback." + std::string(key) + "\" must be " + (integer ? "an integer" : "a number") + " in [" +
-               nlohmann::json(lo).dump() + ", " + nlohmann::json(hi).dump() + "], not " + v->dump();
+            nlohmann::json(lo).dump() + ", " + nlohmann::json(hi).dump() + "], not " + v->dump();
     };
-    for (const std::string& e : {check("max_steps", 1, kMaxTransitionSteps, true),
-                                 check("leave_probability", 0, 1, false), check("max_accel", 0, kFloatMax, false),
-                                 check("max_flip_share", 0, kFloatMax, false),
-                                 check("moving_speed", 0, kFloatMax, false), check("speed_band", 0, 100, false),
-                                 check("speed_floor", 0, kFloatMax, false),
-                                 check("typical_speed", 0, kFloatMax, false)})
+    for (const std::string& e :
+         {check("max_steps", 1, kMaxTransitionSteps, true), check("leave_probability", 0, 1, false),
+          check("max_accel", 0, kFloatMax, false), check("max_flip_share", 0, kFloatMax, false),
+          check("moving_speed", 0, kFloatMax, false), check("speed_band", 0, 100, false),
+          check("speed_floor", 0, kFloatMax, false), check("typical_speed", 0, kFloatMax, false)})
         if (!e.empty()) return e;
     return "";
 }
 
-}  // namespace motex
+}   // namespace motex

@@ -38,4 +38,4 @@ inline PlaybackParams playback_params(const MotionTexture& t) { return playback_
 // Why META's "playback" block is not one the builder could have written ("" when it is, or absent).
 std::string playback_error(const nlohmann::json& metadata);
 
-}  // namespace motex
+}   // namespace motex

@@ -36,7 +36,7 @@ uint32_t start_frame(const MotionTexture& tex, uint64_t seed) {
     return 0;
 }
 
-}  // namespace
+}   // namespace
 
 namespace {
 // Planning measures every length up to max_steps in both kinds: about steps^2 x vertices
@@ -65,7 +65,7 @@ Transition plan_on_demand(const MotionTexture& texture, const PlaybackParams& p,
     }
     return t;
 }
-}  // namespace
+}   // namespace
 
 Transition plan_on_demand(const MotionTexture& texture, uint32_t from, uint32_t target) {
     return plan_on_demand(texture, playback_params(texture), from, target);
@@ -86,7 +86,8 @@ Player::Player(std::shared_ptr<const MotionTexture> texture, std::shared_ptr<Mor
     if (c.frame >= n) throw CursorError("cursor frame out of range");
     if (c.pending != kNoFrame && (c.pending >= n || !tex.playable(c.pending)))
         throw CursorError("cursor names an invalid transition target");
-    if (c.flags & ~(kCursorCutLanding | kCursorLanding | kCursorOnDemand)) throw CursorError("cursor has unknown flags");
+    if (c.flags & ~(kCursorCutLanding | kCursorLanding | kCursorOnDemand))
+        throw CursorError("cursor has unknown flags");
     const bool in_transition = c.step > 0 || (c.flags & (kCursorCutLanding | kCursorLanding));
     if (!in_transition) {
         if (!tex.playable(c.frame)) throw CursorError("cursor frame is not playable");
@@ -97,8 +98,8 @@ Player::Player(std::shared_ptr<const MotionTexture> texture, std::shared_ptr<Mor
     // (graph transitions exist in TRNS, below; on-demand ones within the planning cap).
     // Graph transitions: the bound open() checks TRNS with (a one-shot's way back may be longer
     // than max_steps); the record itself is looked up below.
-    const uint16_t max_steps = (c.flags & kCursorOnDemand) ? on_demand_max_steps(tex, params_)
-                                                           : max_record_steps(params_.limits.max_steps, n);
+    const uint16_t max_steps =
+        (c.flags & kCursorOnDemand) ? on_demand_max_steps(tex, params_) : max_record_steps(params_.limits.max_steps, n);
     if (const std::string why = transition_problem(t, n, max_steps); !why.empty())
         throw CursorError("cursor names an invalid transition: " + why);
     if (c.step >= t.steps) throw CursorError("cursor step out of range");
@@ -185,7 +186,8 @@ const PlayedFrame& Player::next() {
 
 // (A player switched to delta frames mid-transition needs them for this one too.)
 const MorphFrames& Player::morph(const Transition& t, bool grid) {
-    if (!morph_ || !morph_->transition.same_path(t) || (grid && !morph_->grid())) morph_ = cache_->get(*texture_, t, grid);
+    if (!morph_ || !morph_->transition.same_path(t) || (grid && !morph_->grid()))
+        morph_ = cache_->get(*texture_, t, grid);
     return *morph_;
 }
 
@@ -219,8 +221,8 @@ void Player::decide_after(uint32_t f) {
     const bool dead_end = f + 1 >= n || !tex.playable(f + 1);
     auto choices = tex.transitions_from(f);
     const uint64_t at = state_.index - 1;
-    if (!choices.empty() && (dead_end || (arrived_normally &&
-                                          uniform(state_.seed, at, 0) < params_.leave_probability))) {
+    if (!choices.empty() &&
+        (dead_end || (arrived_normally && uniform(state_.seed, at, 0) < params_.leave_probability))) {
         double total = 0;
         for (const Transition& t : choices) total += t.weight;
         double r = uniform(state_.seed, at, 1) * total;
@@ -245,4 +247,4 @@ void Player::decide_after(uint32_t f) {
     state_.run = uint16_t(std::min<int>(state_.run + 1, kRunCap));
 }
 
-}  // namespace motex
+}   // namespace motex

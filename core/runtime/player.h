@@ -14,18 +14,18 @@
 namespace motex {
 
 struct PlayedFrame {
-    uint64_t index = 0;               // stream index
-    uint32_t source_frame = kNoFrame; // source frame, or kNoFrame for a synthesized frame
-    bool transition_start = false;    // first frame of a transition (synthesized or a cut's landing)
-    bool on_demand = false;           // part of a transition asked for with request_transition
-    Transition transition;            // the transition this frame belongs to, if any
-    uint16_t step = 0;                // 1 .. steps-1 for synthesized frames
-    const float* positions = nullptr; // vertex_count xyz; valid until the next call to next()
+    uint64_t index = 0;                 // stream index
+    uint32_t source_frame = kNoFrame;   // source frame, or kNoFrame for a synthesized frame
+    bool transition_start = false;      // first frame of a transition (synthesized or a cut's landing)
+    bool on_demand = false;             // part of a transition asked for with request_transition
+    Transition transition;              // the transition this frame belongs to, if any
+    uint16_t step = 0;                  // 1 .. steps-1 for synthesized frames
+    const float* positions = nullptr;   // vertex_count xyz; valid until the next call to next()
     // positions as a weighted sum of source frames (core/runtime/frame_terms.h): {(source_frame, 1)}, or
     // terms_of(frame_count, transition, step) for a synthesized frame; positions are computed
     // from exactly these float weights. Part of the determinism contract.
     FrameTerms terms;
-    std::span<const uint8_t> encoded; // Draco point cloud; valid until the next call to next()
+    std::span<const uint8_t> encoded;   // Draco point cloud; valid until the next call to next()
     // Delta frames (with set_delta_frames(true), else empty): this frame as a key, and the
     // difference from the frame this player returned before it (empty for the first frame).
     std::span<const uint8_t> grid_key;
@@ -41,7 +41,7 @@ public:
     Player(std::shared_ptr<const MotionTexture> texture, std::shared_ptr<MorphCache> cache, const Cursor& cursor);
 
     const PlayedFrame& next();
-    Cursor cursor() const { return state_; }     // resumes at the frame next() returns next
+    Cursor cursor() const { return state_; }   // resumes at the frame next() returns next
     // Morphs to source frame `target` as soon as possible (after the current source frame).
     // Throws UsageError if target is out of range or not playable.
     void request_transition(uint32_t target);
@@ -76,4 +76,4 @@ private:
 // Plans an on-demand transition the way Player does (for tests and the daemon).
 Transition plan_on_demand(const MotionTexture& texture, uint32_t from, uint32_t target);
 
-}  // namespace motex
+}   // namespace motex

@@ -141,7 +141,7 @@ QualityReport finish(const Source& src, Series out, const std::vector<uint8_t>& 
     return r;
 }
 
-}  // namespace
+}   // namespace
 
 QualityReport analyze_playback(std::shared_ptr<const MotionTexture> texture, uint64_t seed, uint64_t frames) {
     const MotionTexture& tex = *texture;
@@ -205,12 +205,12 @@ std::string way_back_summary(const nlohmann::json& metadata) {
     std::string out = "way back from the last frame:";
     for (const auto& w : st["way_back"])
         out += " to frame " + std::to_string(w.value("landing", 0u)) + " in " + std::to_string(w.value("steps", 0u)) +
-               " steps (" + w.value("kind", std::string("?")) + "),";
+            " steps (" + w.value("kind", std::string("?")) + "),";
     if (out.back() == ',') out.pop_back();
     const auto walk = st.value("walk", nlohmann::json::object());
     char buf[160];
-    std::snprintf(buf, sizeof buf, "; walk: leave probability %.2f, %.0f%% synthesized", walk.value("leave_probability", 0.0),
-                  100 * walk.value("synthesized_share", 0.0));
+    std::snprintf(buf, sizeof buf, "; walk: leave probability %.2f, %.0f%% synthesized",
+                  walk.value("leave_probability", 0.0), 100 * walk.value("synthesized_share", 0.0));
     return out + buf;
 }
 
@@ -219,8 +219,11 @@ nlohmann::json to_json(const QualityReport& r) {
             {"frames", r.frames},
             {"source_loop", r.source_loop},
             {"accel", {{"source", r.source_max_accel}, {"output", r.output_max_accel}, {"ratio", r.accel_ratio}}},
-            {"flips", {{"source", r.source_flips}, {"output", r.output_flips}, {"excess", r.output_flips - r.source_flips},
-                       {"moving_threshold_of_diagonal", 1e-4}}},
+            {"flips",
+             {{"source", r.source_flips},
+              {"output", r.output_flips},
+              {"excess", r.output_flips - r.source_flips},
+              {"moving_threshold_of_diagonal", 1e-4}}},
             {"coverage", r.coverage},
             {"source_frames_used", r.source_frames_used},
             {"speed", {{"source", r.source_speed}, {"output", r.output_speed}, {"ratio", r.speed_ratio}}},
@@ -233,4 +236,4 @@ nlohmann::json to_json(const QualityReport& r) {
             {"synthesized_frames", r.synthesized_frames}};
 }
 
-}  // namespace motex
+}   // namespace motex

@@ -26,18 +26,19 @@ namespace motex {
 struct QualityReport {
     uint64_t seed = 0;
     uint64_t frames = 0;
-    bool source_loop = false;         // the source plays as a loop (its wrap is a step)
+    bool source_loop = false;   // the source plays as a loop (its wrap is a step)
     double source_max_accel = 0, output_max_accel = 0, accel_ratio = 0;
     double source_flips = 0, output_flips = 0;   // reversal shares (every vertex moving > 1e-4 d)
     double coverage = 0;
-    uint32_t source_frames_used = 0;  // source frames matched within 1e-3 d
+    uint32_t source_frames_used = 0;   // source frames matched within 1e-3 d
     double source_speed = 0, output_speed = 0, speed_ratio = 0;
     double synthesized_share = 0;
     double ks_accel = 0, ks_speed = 0;
-    uint64_t period = 0;              // 0: no fixed period
-    double worst_stretch = 0;         // most, over stretches of frames/4, of (share of output source frames) / (share of frames)
-    bool finite = true;               // no NaN or infinity in any output frame
-    uint64_t transitions = 0;         // transitions taken
+    uint64_t period = 0;   // 0: no fixed period
+    double worst_stretch =
+        0;                // most, over stretches of frames/4, of (share of output source frames) / (share of frames)
+    bool finite = true;   // no NaN or infinity in any output frame
+    uint64_t transitions = 0;   // transitions taken
     uint64_t synthesized_frames = 0;
 };
 
@@ -55,4 +56,4 @@ std::string way_back_summary(const nlohmann::json& metadata);
 // Two-sample Kolmogorov-Smirnov statistic: the largest gap between the empirical CDFs.
 double ks_statistic(std::vector<double> a, std::vector<double> b);
 
-}  // namespace motex
+}   // namespace motex

@@ -59,8 +59,11 @@ MeshSequence make_flag(int frames) {
 
     // Waves travel away from the pole; their frequencies are incommensurate and a slow gust
     // modulates them, so no two frames of the clip repeat and its end does not meet its start.
-    struct Wave { double amplitude, wavenumber, omega, skew; };
-    const Wave waves[] = {{1.0, 7.0, 5.3, 0.6}, {0.45, 11.0, 5.3 * std::sqrt(2.0), -1.1}, {0.2, 16.0, 5.3 * 1.618034, 2.3}};
+    struct Wave {
+        double amplitude, wavenumber, omega, skew;
+    };
+    const Wave waves[] = {
+        {1.0, 7.0, 5.3, 0.6}, {0.45, 11.0, 5.3 * std::sqrt(2.0), -1.1}, {0.2, 16.0, 5.3 * 1.618034, 2.3}};
     for (int f = 0; f < frames; ++f) {
         const double t = f / double(kFps);
         const double gust = 0.7 + 0.3 * std::sin(2 * kPi * 0.11 * t + 0.5);
@@ -97,8 +100,8 @@ struct Tube {
 // A vertex of the tree at rest, and what its motion depends on.
 struct TreeVertex {
     Vec3 rest;
-    int branch;        // -1 for the trunk
-    double along;      // 0 at the branch's base, 1 at its tip
+    int branch;     // -1 for the trunk
+    double along;   // 0 at the branch's base, 1 at its tip
 };
 
 void add_tube(const Tube& tube, int branch, std::vector<TreeVertex>& verts, std::vector<uint32_t>& tris) {
@@ -123,7 +126,8 @@ void add_tube(const Tube& tube, int branch, std::vector<TreeVertex>& verts, std:
     }
     for (int r = 0; r + 1 < tube.rings; ++r)
         for (int k = 0; k < tube.sides; ++k) {
-            const uint32_t a = first + uint32_t(r * tube.sides + k), b = first + uint32_t(r * tube.sides + (k + 1) % tube.sides);
+            const uint32_t a = first + uint32_t(r * tube.sides + k),
+                           b = first + uint32_t(r * tube.sides + (k + 1) % tube.sides);
             add_quad(tris, a, b, b + uint32_t(tube.sides), a + uint32_t(tube.sides));
         }
 }
@@ -138,7 +142,8 @@ MeshSequence make_tree(int frames) {
     add_tube({{0, 0, 0}, {0, 1, 0}, kTrunkHeight, 0.09, 0.03, 14, 10}, -1, verts, tris);
     for (int b = 0; b < kBranches; ++b) {
         const double height = 0.6 + 0.2 * b, azimuth = b * kGoldenAngle, elevation = (35 + 2.5 * b) * kPi / 180;
-        const Vec3 dir{std::cos(elevation) * std::cos(azimuth), std::sin(elevation), std::cos(elevation) * std::sin(azimuth)};
+        const Vec3 dir{std::cos(elevation) * std::cos(azimuth), std::sin(elevation),
+                       std::cos(elevation) * std::sin(azimuth)};
         add_tube({{0, height, 0}, dir, 0.7 - 0.05 * b, 0.035, 0.01, 7, 6}, b, verts, tris);
     }
 
@@ -161,15 +166,15 @@ MeshSequence make_tree(int frames) {
             if (tv.branch >= 0) {   // branches flutter on their own, more towards the tips
                 const double omega = 7.0 + 0.9 * tv.branch, phase = 1.7 * tv.branch;
                 const double tip = tv.along * tv.along * (0.3 + wind);
-                p = p + Vec3{0.02 * tip * std::sin(1.3 * omega * t + phase), 0.04 * tip * std::sin(omega * t + phase),
-                             0.02 * tip * std::cos(1.1 * omega * t + 2 * phase)};
+                p = p +
+                    Vec3{0.02 * tip * std::sin(1.3 * omega * t + phase), 0.04 * tip * std::sin(omega * t + phase),
+                         0.02 * tip * std::cos(1.1 * omega * t + 2 * phase)};
             }
             store(out, v, p);
         }
     }
     return seq;
 }
-
 
 // ---------------------------------------------------------------- one-shots that end elsewhere
 
@@ -217,7 +222,8 @@ MeshSequence make_collapse(int frames) {
             // Bend along an arc in the x-y plane: a point at height h on the axis goes to the arc.
             const double h = std::clamp(p.y, 0.0, kHeight), k = theta / kHeight;
             const double a = k * h;
-            const Vec3 axis_point = std::abs(k) < 1e-9 ? Vec3{0, h, 0} : Vec3{(1 - std::cos(a)) / k, std::sin(a) / k, 0};
+            const Vec3 axis_point =
+                std::abs(k) < 1e-9 ? Vec3{0, h, 0} : Vec3{(1 - std::cos(a)) / k, std::sin(a) / k, 0};
             Vec3 off{p.x, p.y - h, p.z};
             off = rotate(rotate(off, {0, 1, 0}, twist * h / kHeight), {0, 0, 1}, -a);
             const double s = h / kHeight, calm = 1 - smoothstep(0.1, 0.5, u);
@@ -232,19 +238,22 @@ MeshSequence make_collapse(int frames) {
 // "performer": a figure of ~9k vertices, 175 frames: it dances, pauses almost still, dances
 // differently while drifting and turning, and ends elsewhere (like a captured performance).
 MeshSequence make_performer(int frames) {
-    struct Part { Tube tube; int joint; };   // joint: which angle set moves it
+    struct Part {
+        Tube tube;
+        int joint;
+    };   // joint: which angle set moves it
     std::vector<TreeVertex> verts;
     std::vector<uint32_t> tris;
     const Part parts[] = {
-        {{{0, 0.9, 0}, {0, 1, 0}, 0.65, 0.17, 0.15, 40, 32}, 0},       // torso
-        {{{0, 1.6, 0}, {0, 1, 0}, 0.25, 0.10, 0.02, 16, 24}, 1},       // head
-        {{{0.2, 1.45, 0}, {1, -0.2, 0}, 0.3, 0.05, 0.045, 24, 20}, 2},  // upper arms
+        {{{0, 0.9, 0}, {0, 1, 0}, 0.65, 0.17, 0.15, 40, 32}, 0},         // torso
+        {{{0, 1.6, 0}, {0, 1, 0}, 0.25, 0.10, 0.02, 16, 24}, 1},         // head
+        {{{0.2, 1.45, 0}, {1, -0.2, 0}, 0.3, 0.05, 0.045, 24, 20}, 2},   // upper arms
         {{{-0.2, 1.45, 0}, {-1, -0.2, 0}, 0.3, 0.05, 0.045, 24, 20}, 3},
-        {{{0.49, 1.39, 0}, {1, -0.2, 0}, 0.28, 0.04, 0.03, 24, 20}, 4},  // forearms
+        {{{0.49, 1.39, 0}, {1, -0.2, 0}, 0.28, 0.04, 0.03, 24, 20}, 4},   // forearms
         {{{-0.49, 1.39, 0}, {-1, -0.2, 0}, 0.28, 0.04, 0.03, 24, 20}, 5},
-        {{{0.1, 0.9, 0}, {0, -1, 0}, 0.45, 0.07, 0.055, 30, 20}, 6},     // thighs
+        {{{0.1, 0.9, 0}, {0, -1, 0}, 0.45, 0.07, 0.055, 30, 20}, 6},   // thighs
         {{{-0.1, 0.9, 0}, {0, -1, 0}, 0.45, 0.07, 0.055, 30, 20}, 7},
-        {{{0.1, 0.45, 0}, {0, -1, 0}, 0.43, 0.05, 0.04, 30, 20}, 8},     // shins
+        {{{0.1, 0.45, 0}, {0, -1, 0}, 0.43, 0.05, 0.04, 30, 20}, 8},   // shins
         {{{-0.1, 0.45, 0}, {0, -1, 0}, 0.43, 0.05, 0.04, 30, 20}, 9},
     };
     for (const Part& p : parts) add_tube(p.tube, p.joint, verts, tris);
@@ -262,8 +271,8 @@ MeshSequence make_performer(int frames) {
         const double hip_r = 0.35 * osc(3.9, 0.2), hip_l = -0.35 * osc(3.9, 0.2) + 0.2 * style;
         const double knee_r = 0.4 + 0.3 * osc(6.4, 1.0), knee_l = 0.4 + 0.3 * osc(6.4, 4.1);
         const double bob = 0.04 * osc(6.4, 0.5), lean = 0.15 * osc(2.6, 0.7) + 0.25 * style;
-        const double turn = 1.2 * smoothstep(0.5, 1.0, u);                       // slow turn
-        const Vec3 drift{0.6 * smoothstep(0.45, 1.0, u), bob, 0.2 * u};           // slow drift
+        const double turn = 1.2 * smoothstep(0.5, 1.0, u);                // slow turn
+        const Vec3 drift{0.6 * smoothstep(0.45, 1.0, u), bob, 0.2 * u};   // slow drift
         float* out = seq.frame(uint32_t(f));
         for (size_t v = 0; v < verts.size(); ++v) {
             const TreeVertex& tv = verts[v];
@@ -301,8 +310,8 @@ MeshSequence make_drape(int frames) {
     const double T = frames / double(kFps);
     for (int f = 0; f < frames; ++f) {
         const double t = f / double(kFps), u = t / T;
-        const double drop = 1.2 * smoothstep(0.0, 0.35, u);      // the sheet comes down on the ball
-        const double slide = 0.25 * smoothstep(0.3, 0.9, u);     // and slides off to one side
+        const double drop = 1.2 * smoothstep(0.0, 0.35, u);    // the sheet comes down on the ball
+        const double slide = 0.25 * smoothstep(0.3, 0.9, u);   // and slides off to one side
         float* out = seq.frame(uint32_t(f));
         for (int r = 0; r < kN; ++r)
             for (int c = 0; c < kN; ++c) {
@@ -323,7 +332,7 @@ MeshSequence make_drape(int frames) {
 
 constexpr const char* kNames[] = {"flag", "tree", "collapse", "performer", "drape", nullptr};
 
-}  // namespace
+}   // namespace
 
 MeshSequence make_demo(const std::string& name, int frames) {
     if (name == "flag") return make_flag(frames > 0 ? frames : 120);
@@ -338,4 +347,4 @@ MeshSequence make_demo(const std::string& name, int frames) {
 
 const char* const* demo_names() { return kNames; }
 
-}  // namespace motex
+}   // namespace motex

@@ -16,4 +16,4 @@ namespace motex {
 MeshSequence make_demo(const std::string& name, int frames = 0);
 const char* const* demo_names();   // null-terminated list
 
-}  // namespace motex
+}   // namespace motex

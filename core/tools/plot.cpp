@@ -21,15 +21,14 @@ constexpr uint32_t kTarget = 512;
 constexpr uint32_t kMaxSize = 16384;
 
 // Viridis, sampled at 9 points.
-constexpr uint8_t kViridis[9][3] = {{68, 1, 84},    {71, 44, 122},  {59, 81, 139},  {44, 113, 142}, {33, 144, 141},
-                                    {39, 173, 129}, {92, 200, 99},  {170, 220, 50}, {253, 231, 37}};
+constexpr uint8_t kViridis[9][3] = {{68, 1, 84},    {71, 44, 122}, {59, 81, 139},  {44, 113, 142}, {33, 144, 141},
+                                    {39, 173, 129}, {92, 200, 99}, {170, 220, 50}, {253, 231, 37}};
 
 void colour(double t, uint8_t* rgb) {
     t = std::clamp(t, 0.0, 1.0) * 8.0;
     const int k = std::min(7, int(t));
     const double w = t - k;
-    for (int c = 0; c < 3; ++c)
-        rgb[c] = uint8_t(std::lround(kViridis[k][c] * (1.0 - w) + kViridis[k + 1][c] * w));
+    for (int c = 0; c < 3; ++c) rgb[c] = uint8_t(std::lround(kViridis[k][c] * (1.0 - w) + kViridis[k + 1][c] * w));
 }
 
 // 1st and 99th percentiles of the finite, positive off-diagonal values (sampled for big n).
@@ -53,7 +52,7 @@ std::pair<double, double> percentile_range(std::span<const float> cost, uint32_t
     return {lo, hi};
 }
 
-}  // namespace
+}   // namespace
 
 PlotLayout plot_layout(uint32_t n, const PlotOptions& options) {
     PlotLayout l;
@@ -99,7 +98,8 @@ std::vector<uint8_t> plot_cost_matrix_png(std::span<const float> cost, uint32_t 
 
     // A diagonal cell holding only the diagonal entry (last cell when n % k == 1) shows 0.
     for (uint32_t r = 0; r < cells; ++r)
-        if (std::isinf(cell[size_t(r) * cells + r]) && (r + 1) * k > n && r * k + 1 == n) cell[size_t(r) * cells + r] = 0;
+        if (std::isinf(cell[size_t(r) * cells + r]) && (r + 1) * k > n && r * k + 1 == n)
+            cell[size_t(r) * cells + r] = 0;
 
     // Not a structured binding: clang 14 (the sanitizer/fuzz builds) cannot capture one in a lambda.
     const auto range = percentile_range(cost, n);
@@ -108,7 +108,7 @@ std::vector<uint8_t> plot_cost_matrix_png(std::span<const float> cost, uint32_t 
     const double log_lo = lo > 0 ? std::log(lo) : 0.0;
     const double log_span = (hi > lo && lo > 0) ? std::log(hi) - log_lo : 0.0;
     auto shade = [&](float c) {
-        if (!(c > 0)) return 0.0;                  // zero (diagonal) and negative: darkest
+        if (!(c > 0)) return 0.0;   // zero (diagonal) and negative: darkest
         if (std::isinf(c)) return 1.0;
         if (log_span <= 0) return hi > 0 && double(c) >= hi ? 0.5 : 0.0;
         return (std::log(double(c)) - log_lo) / log_span;
@@ -123,7 +123,8 @@ std::vector<uint8_t> plot_cost_matrix_png(std::span<const float> cost, uint32_t 
             colour(shade(cell[size_t(r) * cells + c]), px);
             for (uint32_t x = 0; x < s; ++x) std::copy(px, px + 3, &line[(size_t(c) * s + x) * 3]);
         }
-        for (uint32_t y = 0; y < s; ++y) std::copy(line.begin(), line.end(), rgb.begin() + ptrdiff_t((size_t(r) * s + y) * w * 3));
+        for (uint32_t y = 0; y < s; ++y)
+            std::copy(line.begin(), line.end(), rgb.begin() + ptrdiff_t((size_t(r) * s + y) * w * 3));
     }
 
     // Transition marks: a cross centred on the cell, arms long enough to see when scaled down.
@@ -156,4 +157,4 @@ std::vector<uint8_t> plot_cost_matrix_png(std::span<const float> cost, uint32_t 
     return png;
 }
 
-}  // namespace motex
+}   // namespace motex

@@ -20,14 +20,13 @@
 namespace motex {
 
 struct PlotOptions {
-    int scale = 0;               // pixels per frame; 0 = fit about 512 px
+    int scale = 0;   // pixels per frame; 0 = fit about 512 px
 };
 
 // PNG bytes. Row i, column j = cost(i, j); a transition is marked at (from, landing - steps).
 // Throws UsageError if cost.size() < n * n, n == 0, or the image would exceed 16384 px a side.
 std::vector<uint8_t> plot_cost_matrix_png(std::span<const float> cost, uint32_t n,
-                                          std::span<const Transition> transitions,
-                                          const PlotOptions& options = {});
+                                          std::span<const Transition> transitions, const PlotOptions& options = {});
 
 // Where things land in the picture, for callers that annotate it (and the tests).
 struct PlotLayout {
@@ -42,4 +41,4 @@ PlotLayout plot_layout(uint32_t n, const PlotOptions& options = {});
 // Colour of transition marks (RGB).
 inline constexpr uint8_t kPlotMark[3] = {255, 0, 0};
 
-}  // namespace motex
+}   // namespace motex
