@@ -153,9 +153,13 @@ void long_walks(Checker& c, int frames) {
         Player a(c.tex, cache, seed), b(c.tex, std::make_shared<MorphCache>(), seed);
         std::vector<FrameTerms> seq;
         std::vector<Cursor> mid;   // cursors whose next frame is step >= 2 of a transition
+        bool any_mid = false;
         for (int i = 0; i < frames; ++i) {
             const Cursor cur = a.cursor();
-            if (cur.step >= 2 && mid.size() < 24 && i % 5 == 0) mid.push_back(cur);
+            // Every fifth frame's cursor inside a transition, and the first one whatever its index
+            // (a short walk, MOTEX_TEST_SCALE, may hold only a few transitions).
+            if (cur.step >= 2 && mid.size() < 24 && (mid.empty() || i % 5 == 0)) mid.push_back(cur);
+            any_mid = any_mid || cur.step >= 2;
             const PlayedFrame& fa = a.next();
             c.check(fa);
             seq.push_back(fa.terms);
@@ -164,7 +168,8 @@ void long_walks(Checker& c, int frames) {
             REQUIRE(std::memcmp(fb.positions, fa.positions, c.src.floats_per_frame() * sizeof(float)) == 0);
         }
         INFO("seed " << seed);
-        CHECK(!mid.empty());
+        CHECK(mid.empty() == !any_mid);
+        if (frames >= 3000) CHECK(any_mid);   // full-length walks always pass through transitions
         for (const Cursor& cur : mid) {
             Player r(c.tex, std::make_shared<MorphCache>(), decode_cursor(encode_cursor(cur)));
             for (uint64_t i = cur.index; i < std::min<uint64_t>(seq.size(), cur.index + 150); ++i) {
