@@ -47,7 +47,8 @@ foreach(src ${MOTEX_FUZZ_SOURCES})
   endif()
 endforeach()
 # The stream target runs the CLI's stream parser.
-target_sources(fuzz_stream PRIVATE ${PROJECT_SOURCE_DIR}/cli/stream_client.cpp)
+target_sources(fuzz_stream PRIVATE ${PROJECT_SOURCE_DIR}/cli/stream_client.cpp ${PROJECT_SOURCE_DIR}/cli/stream_url.cpp
+  ${PROJECT_SOURCE_DIR}/cli/stream_resume.cpp)
 
 # Writes the seed corpora (small inputs made with the project's own writers) into fuzz/corpus/.
 add_executable(fuzz_make_seeds make_seeds.cpp)
