@@ -42,7 +42,7 @@ motex::Cursor forged(const uint8_t* p, const uint8_t* end) {
     c.transition.from = take<uint32_t>(p, end);
     c.transition.landing = take<uint32_t>(p, end);
     c.transition.steps = take<uint16_t>(p, end);
-    c.transition.kind = motex::TransitionKind(take<uint8_t>(p, end) % 3);
+    c.transition.kind = motex::TransitionKind(take<uint8_t>(p, end) % (uint8_t(motex::kLastTransitionKind) + 1));
     return c;
 }
 

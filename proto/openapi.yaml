@@ -124,7 +124,7 @@ components:
         from: {type: integer}
         landing: {type: integer}
         steps: {type: integer}
-        kind: {type: string, enum: [cut, spline, blend]}
+        kind: {type: string, enum: [cut, spline, blend, braked]}
         cost: {type: number}
     TextureDetail:
       allOf:

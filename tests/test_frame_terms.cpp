@@ -64,7 +64,7 @@ struct Checker {
     FrameView src;
     double diag = 1, worst = 0;
     size_t frames = 0, synthesized = 0;
-    bool kinds[3] = {false, false, false};
+    bool kinds[size_t(kLastTransitionKind) + 1] = {};
     explicit Checker(std::shared_ptr<const MotionTexture> t)
         : tex(std::move(t)),
           src{tex->positions().data(), tex->frame_count(), tex->vertex_count()},
@@ -317,6 +317,42 @@ TEST_CASE("terms_of: steps == 2") {
     CHECK(b.term[1].weight == 0.5f);
 }
 
+TEST_CASE("terms_of: a braked transition slows evenly to rest, then splines from rest") {
+    Circles c;
+    const FrameView s = c.view();
+    const Transition t{50, 30, 12, TransitionKind::Braked};   // brakes over 4 steps
+    REQUIRE(t.braking_steps() == 4u);
+    REQUIRE(feasible(s, t));
+    std::vector<float> mid = synthesize(s, t);
+    const size_t m = s.floats_per_frame();
+    const float *x = s.frame(50), *prev = s.frame(49);
+    for (uint16_t k = 1; k < 12; ++k) {
+        const FrameTerms terms = terms_of(c.frames, t, k);
+        check_well_formed(terms, c.frames);
+        CHECK(terms.count <= 4);
+        CHECK(rebuild_error(s, terms, mid.data() + (k - 1) * m) <= 1e-6 * diagonal(c.pos.data(), c.pos.size()));
+        if (k <= 4) {   // braking: two frames, x_from + g v_from with g = k - k^2 / 8
+            CHECK(frames_of(terms) == std::vector<uint32_t>{49, 50});
+            const double g = k - k * k / 8.0;
+            for (size_t i = 0; i < m; ++i)
+                CHECK(mid[(k - 1) * m + i] == Approx(x[i] + g * (x[i] - prev[i])).margin(1e-5));
+        }
+    }
+    // The steps shrink to rest at the end of braking: the last braking step is 1/8 of v_from,
+    // and the spline leaves from rest (its steps grow).
+    auto step = [&](const float* a, const float* b) {
+        double sum = 0;
+        for (size_t i = 0; i < m; ++i) sum += double(b[i] - a[i]) * (b[i] - a[i]);
+        return std::sqrt(sum);
+    };
+    const double v = step(prev, x);
+    CHECK(step(mid.data() + 2 * m, mid.data() + 3 * m) == Approx(v / 8).epsilon(1e-3));
+    CHECK(step(mid.data() + 3 * m, mid.data() + 4 * m) < step(mid.data() + 5 * m, mid.data() + 6 * m));
+    // Leaving frame 0 uses v0 = p[1] - p[0] as splines do; too short a transition is refused.
+    check_well_formed(terms_of(c.frames, {0, 30, 9, TransitionKind::Braked}, 2), c.frames);
+    CHECK_FALSE(feasible(s, Transition{50, 30, 2, TransitionKind::Braked}));
+}
+
 TEST_CASE("terms_of: blend steps are the two playing windows, smoothstep weighted") {
     Circles c;
     const Transition t{10, 40, 5, TransitionKind::Blend};
@@ -375,7 +411,7 @@ TEST_CASE("frame terms: demo performer") { check_texture(test::demo_texture("per
 TEST_CASE("frame terms: demo drape") { check_texture(test::demo_texture("drape"), "drape"); }
 
 TEST_CASE("frame terms: the demos' graphs have cuts, splines and blends, and all are covered") {
-    bool kinds[3] = {false, false, false};
+    bool kinds[size_t(kLastTransitionKind) + 1] = {};
     size_t demos = 0;
     for (const char* const* name = demo_names(); *name; ++name, ++demos) {
         Checker c(test::demo_texture(*name));

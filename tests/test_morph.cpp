@@ -138,3 +138,31 @@ TEST_CASE("a long transition moves at the source's speed") {
     CHECK_FALSE(slow.within_limits);
     CHECK(measure(src, slow.transition, loose).within_limits);
 }
+
+TEST_CASE("a way back from an end still moving away comes to rest first (braked), sooner than a spline") {
+    // A one-shot fall from rest (critically damped) still settling at its last frame: every
+    // vertex still moves down, a little, and the way back goes up.
+    const uint32_t frames = 60, vertices = 100;
+    std::vector<float> pos(size_t(frames) * vertices * 3);
+    for (uint32_t f = 0; f < frames; ++f)
+        for (uint32_t v = 0; v < vertices; ++v) {
+            float* p = &pos[(size_t(f) * vertices + v) * 3];
+            p[0] = float(v) / vertices;
+            const float t = float(f) / 8.0f;
+            p[1] = (1.0f + 0.2f * float(v) / vertices) * (1.0f + t) * std::exp(-t);
+            p[2] = 0;
+        }
+    const FrameView src{pos.data(), frames, vertices};
+    const MorphLimits limits = morph_limits(source_stats(src), 1.0f, 0.01f, 200);
+    const MorphPlan automatic = plan_to(src, frames - 1, 0, TransitionMode::Auto, limits);
+    INFO(to_string(automatic.transition.kind) << " " << automatic.transition.steps << " steps, flips "
+                                              << automatic.flip_share << ", speed " << automatic.speed_ratio);
+    REQUIRE(automatic.within_limits);
+    CHECK(automatic.transition.kind == TransitionKind::Braked);
+    CHECK(automatic.flip_share <= limits.max_flip_share);
+    // A plain spline of that length turns the falling vertices round at speed.
+    Transition plain = automatic.transition;
+    plain.kind = TransitionKind::Spline;
+    const MorphPlan spline = measure(src, plain, limits);
+    CHECK(spline.flip_share > limits.max_flip_share);
+}

@@ -7,6 +7,7 @@ const char* to_string(TransitionKind k) {
         case TransitionKind::Cut: return "cut";
         case TransitionKind::Spline: return "spline";
         case TransitionKind::Blend: return "blend";
+        case TransitionKind::Braked: return "braked";
     }
     return "unknown";
 }

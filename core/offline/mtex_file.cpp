@@ -52,7 +52,7 @@ void check_contents(const MtexContents& c) {
     need(c.grid_keys.empty() || (c.grid_keys.size() == F && c.metadata.contains("grid")),
          "delta frames need frame_count keys, frame_count steps and metadata \"grid\"");
     for (const Transition& t : c.transitions)
-        need(t.from < F && t.landing < F && t.steps >= 1 && uint8_t(t.kind) <= uint8_t(TransitionKind::Blend),
+        need(t.from < F && t.landing < F && t.steps >= 1 && uint8_t(t.kind) <= uint8_t(kLastTransitionKind),
              "transition " + std::to_string(t.from) + "->" + std::to_string(t.landing) + " is invalid");
 }
 

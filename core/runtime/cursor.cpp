@@ -136,7 +136,7 @@ Cursor decode_cursor(std::string_view text) {
     c.transition.landing = r.get<uint32_t>();
     c.transition.steps = r.get<uint16_t>();
     uint8_t kind = r.get<uint8_t>();
-    if (kind > uint8_t(TransitionKind::Blend)) throw CursorError("cursor names an unknown transition kind");
+    if (kind > uint8_t(kLastTransitionKind)) throw CursorError("cursor names an unknown transition kind");
     c.transition.kind = TransitionKind(kind);
     return c;
 }

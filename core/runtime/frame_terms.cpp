@@ -63,6 +63,30 @@ FrameTerms finish(Raw& r) {
     return out;
 }
 
+// a x_from + b v_from, with v_from = p[from] - p[from-1], the step the viewer saw arrive
+// (p[1] - p[0] when leaving frame 0).
+void add_start(Raw& r, const Transition& t, double a, double b) {
+    if (t.from > 0) {
+        r.add(t.from, a + b);
+        r.add(t.from - 1, -b);
+    } else {
+        r.add(0, a - b);
+        r.add(1, b);
+    }
+}
+
+// a x_landing + b v_landing, with v_landing = p[landing+1] - p[landing], the step after
+// (p[landing] - p[landing-1] when landing on the last frame).
+void add_end(Raw& r, const Transition& t, uint32_t frame_count, double a, double b) {
+    if (t.landing + 1 < frame_count) {
+        r.add(t.landing, a - b);
+        r.add(t.landing + 1, b);
+    } else {
+        r.add(t.landing, a + b);
+        r.add(t.landing - 1, -b);
+    }
+}
+
 }   // namespace
 
 FrameTerms terms_of(uint32_t frame_count, const Transition& t, uint16_t step) {
@@ -84,20 +108,22 @@ FrameTerms terms_of(uint32_t frame_count, const Transition& t, uint16_t step) {
             // Hermite basis; the tangents are per step, so scaled by the steps they span.
             const double h00 = 2 * u3 - 3 * u2 + 1, h10 = (u3 - 2 * u2 + u) * T;
             const double h01 = -2 * u3 + 3 * u2, h11 = (u3 - u2) * T;
-            if (t.from > 0) {   // v0 = p[from] - p[from-1]: the step the viewer saw arrive
-                r.add(t.from, h00 + h10);
-                r.add(t.from - 1, -h10);
-            } else {   // v0 = p[1] - p[0]
-                r.add(0, h00 - h10);
-                r.add(1, h10);
+            add_start(r, t, h00, h10);
+            add_end(r, t, frame_count, h01, h11);
+            break;
+        }
+        case TransitionKind::Braked: {
+            const uint32_t brake = t.braking_steps();
+            if (step <= brake) {   // x_from + g v_from, g' slowing evenly from 1 to 0
+                const double k = step;
+                add_start(r, t, 1, k - k * k / (2.0 * brake));
+                break;
             }
-            if (t.landing + 1 < frame_count) {   // v1 = p[landing+1] - p[landing]: the step after
-                r.add(t.landing, h01 - h11);
-                r.add(t.landing + 1, h11);
-            } else {   // v1 = p[landing] - p[landing-1]
-                r.add(t.landing, h01 + h11);
-                r.add(t.landing - 1, -h11);
-            }
+            // From rest at x_from + brake/2 v_from (zero tangent) to (x_landing, v_landing).
+            const double T2 = t.steps - brake, v = double(step - brake) / T2, v2 = v * v, v3 = v2 * v;
+            const double h00 = 2 * v3 - 3 * v2 + 1, h01 = -2 * v3 + 3 * v2, h11 = (v3 - v2) * T2;
+            add_start(r, t, h00, h00 * brake / 2.0);
+            add_end(r, t, frame_count, h01, h11);
             break;
         }
         case TransitionKind::Cut: throw std::out_of_range("a cut has no synthesized step");

@@ -49,7 +49,9 @@ struct FrameTerms {
 //   blend k of T:  (from + k, 1 - w), (landing - T + k, w) with w = smoothstep(k / T);
 //   spline k of T: h00 p[from] + h10 v0 + h01 p[landing] + h11 v1 (cubic Hermite), the end
 //     tangents v0 = p[from] - p[from-1] (from == 0: p[1] - p[0]) and v1 = p[landing+1] -
-//     p[landing] (landing == last: p[landing] - p[landing-1]) expanded into frame weights.
+//     p[landing] (landing == last: p[landing] - p[landing-1]) expanded into frame weights;
+//   braked k of T, B = T / 3: k <= B: p[from] + (k - k^2 / 2B) v0; then the spline from rest at
+//     p[from] + B/2 v0 (zero tangent) to p[landing], v1 over the T - B steps left.
 // Equal frames merged, zero weights dropped, sorted by frame. O(1). The transition must be one
 // that feasible() accepts on such a clip (frame_count >= 2); throws std::out_of_range when
 // `step` > t.steps.

@@ -35,6 +35,7 @@ bool feasible(const FrameView& src, const Transition& t) {
     switch (t.kind) {
         case TransitionKind::Cut: return t.steps == 1;
         case TransitionKind::Spline: return t.steps >= 2;
+        case TransitionKind::Braked: return t.steps >= 3 && n >= 2;
         case TransitionKind::Blend:
             // frames from+1 .. from+steps-1 and landing-steps+1 .. landing-1 must exist
             return t.steps >= 2 && t.from + t.steps - 1 < n && t.landing + 1 >= t.steps;
@@ -121,10 +122,12 @@ MorphPlan search(const FrameView& src, uint32_t from, TransitionMode mode, const
     MorphPlan best;
     float best_excess = std::numeric_limits<float>::max();
     bool have = false;
-    bool all_slow = true;   // every kind measured at this length was smooth but too slow
+    bool all_slow = true;        // every kind measured at this length was smooth but too slow
+    bool turned_round = false;   // the spline at this length reversed too many vertices
     auto consider = [&](const Transition& t) -> bool {
         if (!feasible(src, t)) return false;
         MorphPlan p = measure(src, t, limits);
+        if (t.kind == TransitionKind::Spline) turned_round = p.flip_share > limits.max_flip_share;
         all_slow &= p.speed_ratio < 1 && p.max_accel <= limits.max_accel && p.flip_share <= limits.max_flip_share;
         float e = excess(p, limits);
         if (!have || e < best_excess || (e == best_excess && p.max_accel < best.max_accel)) {
@@ -177,7 +180,14 @@ MorphPlan search(const FrameView& src, uint32_t from, TransitionMode mode, const
             // Splines also stand in where a blend has no window (leaving the last frame).
             if (mode != TransitionMode::Blend || !blend_possible) {
                 t.kind = TransitionKind::Spline;
-                fit |= consider(t);
+                const bool spline_fit = consider(t);
+                fit |= spline_fit;
+                // Turned round at speed (ends still moving away from the landing): come to
+                // rest first, at this length.
+                if (!spline_fit && steps >= 3 && turned_round) {
+                    t.kind = TransitionKind::Braked;
+                    fit |= consider(t);
+                }
             }
         }
         if (fit) break;   // `best` holds the better-measuring kind at this length

@@ -93,6 +93,10 @@ std::string transition_problem(const Transition& t, uint32_t frame_count, uint16
             if (uint64_t(t.landing) + 1 < t.steps)
                 return "the blend's landing is fewer than steps - 1 frames from the start";
             break;
+        case TransitionKind::Braked:
+            if (t.steps < 3) return "a braked transition needs at least 3 steps";
+            if (frame_count < 2) return "a braked transition needs a texture of at least 2 frames";
+            break;
         default: return "unknown kind";
     }
     FrameView src{nullptr, frame_count, 1};
@@ -276,7 +280,7 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
         if (t.landing >= frame_count_)
             ck.fail(at + 4, which + ": landing frame " + std::to_string(t.landing) + " out of range");
         if (t.steps == 0) ck.fail(at + 8, which + ": steps is 0");
-        if (uint8_t(t.kind) > uint8_t(TransitionKind::Blend))
+        if (uint8_t(t.kind) > uint8_t(kLastTransitionKind))
             ck.fail(at + 10, which + ": unknown kind " + std::to_string(unsigned(t.kind)));
         // Playback synthesizes these frames: they must exist for this texture (see feasible).
         if (const std::string why = transition_problem(t, frame_count_, max_steps); !why.empty())
