@@ -15,6 +15,25 @@ TEST_CASE("strongly connected set: a one-shot clip with a jump back keeps the lo
     CHECK(ts[0].from == 9);
 }
 
+TEST_CASE("strongly connected set: a landing on a location does not reach that location's transitions") {
+    // 12 frames (a one-shot): 11 -> 5 lands on 5, whose 5 -> 0 playback may take only after a
+    // normal step 4 -> 5, and nothing returns before 5: frames 0..4 are not playable, 5 -> 0 is
+    // dropped (drape at 45 frames: a third of its frames unreachable, coverage 0.60).
+    std::vector<Transition> ts{{11, 5, 3, TransitionKind::Spline}, {5, 0, 4, TransitionKind::Spline}};
+    std::vector<uint8_t> playable, leavable;
+    restrict_to_strongly_connected(12, ts, playable, &leavable);
+    for (uint32_t f = 0; f < 12; ++f) CHECK(playable[f] == (f >= 5));
+    REQUIRE(ts.size() == 1);
+    CHECK(ts[0].from == 11);
+    CHECK_FALSE(leavable[5]);   // only ever reached by a landing
+    for (uint32_t f = 6; f < 12; ++f) CHECK(leavable[f]);
+    // Leaving 6 instead (reached normally after the landing on 5): 0..5 join the set.
+    std::vector<Transition> ok{{11, 5, 3, TransitionKind::Spline}, {6, 0, 4, TransitionKind::Spline}};
+    restrict_to_strongly_connected(12, ok, playable, &leavable);
+    for (uint32_t f = 0; f < 12; ++f) CHECK(playable[f]);
+    CHECK(ok.size() == 2);
+}
+
 TEST_CASE("demo textures: no dead ends and every playable frame has a way forward") {
     for (const char* name : {"flag", "tree"}) {
         auto tex = test::demo_texture(name);

@@ -60,19 +60,45 @@ std::vector<int> strongly_connected_components(uint32_t n, const std::vector<std
 
 }   // namespace
 
-void restrict_to_strongly_connected(uint32_t n, std::vector<Transition>& transitions, std::vector<uint8_t>& playable) {
-    std::vector<std::vector<uint32_t>> out(n);
-    for (uint32_t f = 0; f + 1 < n; ++f) out[f].push_back(f + 1);
-    for (const Transition& t : transitions) out[t.from].push_back(t.landing);
-    std::vector<int> comp = strongly_connected_components(n, out);
-    std::map<int, uint32_t> sizes;
-    for (int c : comp) ++sizes[c];
+void restrict_to_strongly_connected(uint32_t n, std::vector<Transition>& transitions, std::vector<uint8_t>& playable,
+                                    std::vector<uint8_t>* leavable) {
+    // Playback's state is a frame and how it got there: node 2f is f reached by a normal step
+    // (its transitions may be taken), node 2f + 1 is f reached by a transition's landing (only
+    // the normal step on; core/runtime/player.cpp). The last frame is a dead end, left however
+    // it was reached. A landing on a location does not reach that location's transitions.
+    std::vector<std::vector<uint32_t>> out(2 * size_t(n));
+    for (uint32_t f = 0; f + 1 < n; ++f) {
+        out[2 * f].push_back(2 * (f + 1));
+        out[2 * f + 1].push_back(2 * (f + 1));
+    }
+    for (const Transition& t : transitions) {
+        if (t.from >= n || t.landing >= n) continue;
+        out[2 * t.from].push_back(2 * t.landing + 1);
+        if (t.from + 1 == n) out[2 * t.from + 1].push_back(2 * t.landing + 1);
+    }
+    std::vector<int> comp = strongly_connected_components(2 * n, out);
+    // The component with the most distinct frames.
+    std::map<int, uint32_t> frames;
+    for (uint32_t f = 0; f < n; ++f) {
+        ++frames[comp[2 * f]];
+        if (comp[2 * f + 1] != comp[2 * f]) ++frames[comp[2 * f + 1]];
+    }
     int best = comp.empty() ? 0 : comp[0];
-    for (auto [c, size] : sizes)
-        if (size > sizes[best]) best = c;
+    for (auto [c, count] : frames)
+        if (count > frames[best]) best = c;
+    const bool cycle = frames[best] > 1;
     playable.assign(n, 0);
-    for (uint32_t f = 0; f < n; ++f) playable[f] = comp[f] == best && sizes[best] > 1;
-    std::erase_if(transitions, [&](const Transition& t) { return !playable[t.from] || !playable[t.landing]; });
+    std::vector<uint8_t> normal(n, 0);
+    for (uint32_t f = 0; f < n; ++f) {
+        normal[f] = cycle && comp[2 * f] == best;
+        playable[f] = cycle && (normal[f] || comp[2 * f + 1] == best);
+    }
+    std::erase_if(transitions, [&](const Transition& t) {
+        if (t.from >= n || t.landing >= n) return true;
+        const bool leaves = normal[t.from] || (t.from + 1 == n && playable[t.from]);
+        return !leaves || comp[2 * t.landing + 1] != best;
+    });
+    if (leavable) *leavable = std::move(normal);
 }
 
 }   // namespace motex

@@ -208,8 +208,8 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
             so_far.push_back(t);
             lands_at_start |= t.landing <= 1;
         }
-    std::vector<uint8_t> reached;
-    restrict_to_strongly_connected(n, so_far, reached);
+    std::vector<uint8_t> playable_so_far, reached;   // reached: by a normal step, so it can leave
+    restrict_to_strongly_connected(n, so_far, playable_so_far, &reached);
     if (!lands_at_start && n > 3) {
         std::vector<Candidate> froms;
         for (uint32_t a = 1; a < n; ++a)
@@ -228,7 +228,8 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
 
     for (auto& [a, choices] : at)
         for (const Transition& t : choices) g.transitions.push_back(t);
-    restrict_to_strongly_connected(n, g.transitions, g.playable);
+    std::vector<uint8_t> leavable;   // playable frames reached by a normal step: where to leave from
+    restrict_to_strongly_connected(n, g.transitions, g.playable, &leavable);
     detail::tune_walk(n, g, params);
     // Frames the walk rarely reaches (e.g. a one-shot's opening, when no way back lands there)
     // get a transition into them from a frame it does reach, a few rounds.
@@ -237,7 +238,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
         if (r + 1 >= n) break;
         std::vector<Candidate> froms;
         for (uint32_t a = 1; a < n; ++a) {
-            if (!g.playable[a] || std::fabs(float(a) - float(r)) < min_jump) continue;
+            if (!leavable[a] || std::fabs(float(a) - float(r)) < min_jump) continue;
             size_t choices = 0;
             for (const Transition& t : g.transitions) choices += t.from == a;
             if (choices < max_choices) froms.push_back({cost(a, r), a, r});
@@ -254,7 +255,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
             added = true;
         }
         if (!added) break;
-        restrict_to_strongly_connected(n, g.transitions, g.playable);
+        restrict_to_strongly_connected(n, g.transitions, g.playable, &leavable);
         detail::tune_walk(n, g, params);
     }
     // Too few locations for a random walk (it settles into a fixed period, or the likeliest
@@ -267,7 +268,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
         size_t added = 0;
         for (; i < reserve.size() && added < 2; ++i) {
             const Transition& t = reserve[i];
-            if (!g.playable[t.from] || !g.playable[t.landing]) continue;
+            if (!leavable[t.from] || !g.playable[t.landing]) continue;
             bool apart = true;
             for (const Transition& o : g.transitions) apart &= std::fabs(float(o.from) - float(t.from)) >= spacing;
             if (!apart) continue;
@@ -279,7 +280,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
         std::sort(g.transitions.begin(), g.transitions.end(), [](const Transition& x, const Transition& y) {
             return x.from != y.from ? x.from < y.from : x.landing < y.landing;
         });
-        restrict_to_strongly_connected(n, g.transitions, g.playable);
+        restrict_to_strongly_connected(n, g.transitions, g.playable, &leavable);
         detail::tune_walk(n, g, params);
     }
     std::vector<uint32_t> locations;

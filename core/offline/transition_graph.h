@@ -48,8 +48,11 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
 void balance_weights(uint32_t frame_count, std::vector<Transition>& transitions, const std::vector<uint8_t>& playable,
                      float leave_probability);
 
-// Marks the largest strongly connected set of frames; drops transitions leaving it.
+// Marks the largest strongly connected set of frames, as playback moves through them (a
+// transition is taken only after a normal step into its `from`); drops transitions leaving
+// it. `leavable` (optional): the frames of that set playback reaches by a normal step, where
+// a new transition would be taken.
 void restrict_to_strongly_connected(uint32_t frame_count, std::vector<Transition>& transitions,
-                                    std::vector<uint8_t>& playable);
+                                    std::vector<uint8_t>& playable, std::vector<uint8_t>* leavable = nullptr);
 
 }   // namespace motex
