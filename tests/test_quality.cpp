@@ -19,6 +19,7 @@ namespace {
 struct Gaps {
     bool ks_accel = false;          // one-shots whose way back is a long morph
     bool coverage_period = false;   // loops with very few transition locations
+    bool tempo = false;             // one-shots still settling at their end: a slow way back
 };
 
 const uint64_t kSeeds[] = {1ull, 2ull, 3ull, 12345678901234ull};
@@ -31,10 +32,10 @@ void check_quality(std::shared_ptr<const MotionTexture> tex, const std::string& 
         CHECK(r.accel_ratio <= 1.2);
         CHECK(r.output_flips <= r.source_flips + 0.01);
         if (!gaps.coverage_period) CHECK(r.coverage >= 0.95);
-        CHECK(r.speed_ratio >= 0.8);
+        if (!gaps.tempo) CHECK(r.speed_ratio >= 0.8);
         CHECK(r.speed_ratio <= 1.25);
         if (!gaps.ks_accel) CHECK(r.ks_accel <= 0.2);
-        CHECK(r.ks_speed <= 0.2 + (gaps.ks_accel ? 0.02 : 0.0));
+        if (!gaps.tempo) CHECK(r.ks_speed <= 0.2 + (gaps.ks_accel ? 0.02 : 0.0));
         if (!gaps.coverage_period) CHECK(r.period == 0);
         CHECK(r.worst_stretch <= 2.0);   // no attractor
         CHECK(r.transitions > 0);
@@ -48,6 +49,7 @@ void check_gap(std::shared_ptr<const MotionTexture> tex, const std::string& name
         INFO(name << " seed " << seed << ": " << to_json(r).dump());
         CHECK(r.ks_accel <= 0.2);
         CHECK(r.ks_speed <= 0.2);
+        CHECK(r.speed_ratio >= 0.8);
         CHECK(r.coverage >= 0.95);
         CHECK(r.period == 0);
     }
@@ -75,6 +77,22 @@ TEST_CASE("quality: demo drape") { check_quality(test::demo_texture("drape"), "d
 TEST_CASE("quality gap: demo collapse", "[!mayfail]") { check_gap(test::demo_texture("collapse"), "collapse"); }
 TEST_CASE("quality gap: demo performer", "[!mayfail]") { check_gap(test::demo_texture("performer"), "performer"); }
 TEST_CASE("quality gap: demo drape", "[!mayfail]") { check_gap(test::demo_texture("drape"), "drape"); }
+// Hard cases the defaults were not tuned on: the same demos, other lengths.
+// A cloth that falls in 45 frames is still settling at its end (its way back has to come to rest
+// first, a braked transition; and its way into frame 0 used to leave from a frame reached only by
+// a landing: coverage 0.60).
+TEST_CASE("quality: demo drape, 45 frames (still settling at the end)") {
+    check_quality(test::demo_texture("drape", 45), "drape-45", {true, false, true});
+}
+TEST_CASE("quality gap: demo drape, 45 frames", "[!mayfail]") {
+    check_gap(test::demo_texture("drape", 45), "drape-45");
+}
+// A 40-frame flag whose opening (the wave building up) no way back reaches at the source's
+// tempo: frames 0-9 were not playable (coverage 0.78); a slower way in now reaches them.
+TEST_CASE("quality: demo flag, 40 frames (an opening unlike the rest)") {
+    check_quality(test::demo_texture("flag", 40), "flag-40", {true, false});
+}
+TEST_CASE("quality gap: demo flag, 40 frames", "[!mayfail]") { check_gap(test::demo_texture("flag", 40), "flag-40"); }
 
 TEST_CASE("quality: horse-gallop") {
     if (auto tex = shared("horse-gallop")) check_quality(tex, "horse-gallop");

@@ -222,6 +222,18 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
             tries.back().transition.cost = froms[i].cost;
         }
         auto [p, fit] = best_of(tries);
+        if (!fit) {
+            // None at the source's tempo (an opening unlike the rest, e.g. a wave still building
+            // up): a slower way in beats losing the opening; the walk takes it rarely.
+            MorphLimits crawl = limits;
+            crawl.slow_band = 3;
+            tries.clear();
+            for (size_t i = 0; i < froms.size() && i < 4; ++i) {
+                tries.push_back(plan_to(src, froms[i].from, 0, params.mode, crawl));
+                tries.back().transition.cost = froms[i].cost;
+            }
+            std::tie(p, fit) = best_of(tries);
+        }
         if (fit) accept(p);
     }
     g.candidates_planned = uint32_t(planned);

@@ -99,7 +99,8 @@ MorphPlan measure(const FrameView& src, const Transition& t, const MorphLimits& 
         const double slow = std::max(moved, floor) / std::max(expected, floor);
         const double fast = std::max(moved, floor) / std::max(allowed, floor);
         plan.speed_ratio = float(fast > 1 ? fast : slow < 1 ? slow : 1.0);
-        if (fast > limits.speed_band || slow * limits.speed_band < 1) plan.within_limits = false;
+        const float slow_band = limits.slow_band > 0 ? limits.slow_band : limits.speed_band;
+        if (fast > limits.speed_band || slow * slow_band < 1) plan.within_limits = false;
     }
     return plan;
 }

@@ -28,6 +28,9 @@ struct MorphLimits {
     float speed_band = 0;
     float speed_floor = 0;     // speeds below this (near-still source) count as equal
     float typical_speed = 0;   // the source's mean vertex speed: a long morph may always move this fast
+    // Slower than 1 / slow_band x the source's speed around its ends is too slow (0: speed_band).
+    // Only the build widens it, for a way into frames nothing else reaches; not stored.
+    float slow_band = 0;
     uint16_t max_steps = 64;   // longest transition considered
 };
 MorphLimits morph_limits(const MotionStats& stats, float accel_budget, float flip_margin, int max_steps);
