@@ -35,6 +35,7 @@ bool feasible(const FrameView& src, const Transition& t) {
     switch (t.kind) {
         case TransitionKind::Cut: return t.steps == 1;
         case TransitionKind::Spline: return t.steps >= 2;
+        case TransitionKind::Braked: return t.steps >= 3 && n >= 2;
         case TransitionKind::Blend:
             // frames from+1 .. from+steps-1 and landing-steps+1 .. landing-1 must exist
             return t.steps >= 2 && t.from + t.steps - 1 < n && t.landing + 1 >= t.steps;
@@ -98,7 +99,8 @@ MorphPlan measure(const FrameView& src, const Transition& t, const MorphLimits& 
         const double slow = std::max(moved, floor) / std::max(expected, floor);
         const double fast = std::max(moved, floor) / std::max(allowed, floor);
         plan.speed_ratio = float(fast > 1 ? fast : slow < 1 ? slow : 1.0);
-        if (fast > limits.speed_band || slow * limits.speed_band < 1) plan.within_limits = false;
+        const float slow_band = limits.slow_band > 0 ? limits.slow_band : limits.speed_band;
+        if (fast > limits.speed_band || slow * slow_band < 1) plan.within_limits = false;
     }
     return plan;
 }
@@ -121,10 +123,12 @@ MorphPlan search(const FrameView& src, uint32_t from, TransitionMode mode, const
     MorphPlan best;
     float best_excess = std::numeric_limits<float>::max();
     bool have = false;
-    bool all_slow = true;   // every kind measured at this length was smooth but too slow
+    bool all_slow = true;        // every kind measured at this length was smooth but too slow
+    bool turned_round = false;   // the spline at this length reversed too many vertices
     auto consider = [&](const Transition& t) -> bool {
         if (!feasible(src, t)) return false;
         MorphPlan p = measure(src, t, limits);
+        if (t.kind == TransitionKind::Spline) turned_round = p.flip_share > limits.max_flip_share;
         all_slow &= p.speed_ratio < 1 && p.max_accel <= limits.max_accel && p.flip_share <= limits.max_flip_share;
         float e = excess(p, limits);
         if (!have || e < best_excess || (e == best_excess && p.max_accel < best.max_accel)) {
@@ -177,7 +181,14 @@ MorphPlan search(const FrameView& src, uint32_t from, TransitionMode mode, const
             // Splines also stand in where a blend has no window (leaving the last frame).
             if (mode != TransitionMode::Blend || !blend_possible) {
                 t.kind = TransitionKind::Spline;
-                fit |= consider(t);
+                const bool spline_fit = consider(t);
+                fit |= spline_fit;
+                // Turned round at speed (ends still moving away from the landing): come to
+                // rest first, at this length.
+                if (!spline_fit && steps >= 3 && turned_round) {
+                    t.kind = TransitionKind::Braked;
+                    fit |= consider(t);
+                }
             }
         }
         if (fit) break;   // `best` holds the better-measuring kind at this length
