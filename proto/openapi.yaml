@@ -16,6 +16,19 @@ info:
     ends the streams of every version of it, those replaced before included. Of concurrent PUTs
     of a new id exactly one answers 201, the others 200 (`replaced: true`).
 
+    Cross-origin pages (CORS, motexd `--cors-origins LIST`: comma list of origins or `*`;
+    default none): for a `/v1` request whose `Origin` is listed, every answer carries
+    `Access-Control-Allow-Origin` (that origin, or `*` when the list holds `*`), `Vary: Origin`,
+    `Access-Control-Allow-Methods: GET, HEAD, POST, PUT, DELETE, OPTIONS`,
+    `Access-Control-Allow-Headers: Authorization, Content-Type, Range, If-None-Match`,
+    `Access-Control-Expose-Headers` (X-Motex-Seed, X-Motex-Version, X-Motex-Cursor,
+    X-Motex-Next-Index, X-Motex-Start-Index, X-Request-Id, ETag, Location, Retry-After,
+    Content-Range, Accept-Ranges, Content-Length) and `Access-Control-Max-Age: 600`. A preflight
+    `OPTIONS` on any `/v1` path is 204 for a listed origin (no token needed) and 403
+    `origin_not_allowed` for another (no CORS fields); an unlisted origin's other requests are
+    answered as usual, without CORS fields. CORS never replaces the token: writes still answer
+    401/403 without it. Without `--cors-origins`, no CORS fields and `OPTIONS` is 404.
+
     Request limits (motexd flags, README "The daemon"), answered before any body is buffered:
     a head over --max-header-bytes or with more than --max-header-count fields is 431; a request
     body with a Content-Encoding is 415 (never inflated); a body over --max-body-bytes
@@ -103,7 +116,7 @@ components:
           properties:
             code:
               type: string
-              description: bad_parameter, bad_request, bad_texture, bad_archive, bad_input, not_found, gone, unauthorized, forbidden, conflict, too_large, unsupported_media_type, range_not_satisfiable, header_too_large, too_many_headers, too_many_sessions, unavailable, internal
+              description: bad_parameter, bad_request, bad_texture, bad_archive, bad_input, not_found, gone, unauthorized, forbidden, conflict, too_large, unsupported_media_type, range_not_satisfiable, origin_not_allowed, header_too_large, too_many_headers, too_many_sessions, unavailable, internal
             parameter: {type: string, description: "The parameter at fault (n, seed, fps, cursor, id, texture, to, body, format, session)"}
             message: {type: string}
             request_id: {type: string, description: "The X-Request-Id of the request"}

@@ -1,6 +1,9 @@
 #include "server/config.h"
 
 #include <CLI/CLI.hpp>
+#include <stdexcept>
+
+#include "server/cors.h"
 
 namespace motex::server {
 
@@ -20,6 +23,20 @@ void add_options(CLI::App& app, Config& c) {
                    "File holding the cursors' MAC key (>= 16 bytes), the same on every replica; "
                    "without it a random key: cursors resume only on this process")
         ->envname("MOTEXD_CURSOR_KEY_FILE");
+    app.add_option("--cors-origins", c.cors_origins,
+                   "Page origins allowed to read the API from a browser: comma list of scheme://host[:port], "
+                   "or *; default none (no CORS headers). Writes still need the token")
+        ->envname("MOTEXD_CORS_ORIGINS")
+        ->check(
+            [](const std::string& v) {
+                try {
+                    CorsPolicy::parse(v);
+                    return std::string();
+                } catch (const std::invalid_argument& e) {
+                    return std::string(e.what());
+                }
+            },
+            "ORIGINS");
 
     app.add_option("--max-frames", c.max_frames, "Max n of a frames request")
         ->envname("MOTEXD_MAX_FRAMES")

@@ -21,6 +21,7 @@ struct Config {
     std::string web_root;          // static viewer; empty: MOTEX_WEB_ROOT / <exe>/../web/dist / source tree
     std::string port_file;         // write the bound port here (for --port 0)
     std::string cursor_key_file;   // MAC key of cursors, shared by replicas; empty: a random key per process
+    std::string cors_origins;      // page origins allowed to read /v1 (comma list, "*"); empty: no CORS (server/cors.h)
 
     // Limits.
     int64_t max_frames = 10000;   // n of frames?n=N

@@ -16,6 +16,7 @@
 
 #include "core/runtime/morph_cache.h"
 #include "server/config.h"
+#include "server/cors.h"
 #include "server/frames_response.h"
 #include "server/jobs.h"
 #include "server/library.h"
@@ -63,6 +64,8 @@ private:
     using Handler = std::function<void(const httplib::Request&, httplib::Response&)>;
     Handler wrap(Handler h);
     void require_auth(const httplib::Request& req) const;
+    // CORS fields on a /v1 answer; true when it answered the request (a preflight) itself.
+    bool answer_cors(const httplib::Request& req, httplib::Response& res) const;
     std::shared_ptr<Entry> texture(const std::string& id) const;
     std::shared_ptr<Session> session(const std::string& id) const;
     std::shared_ptr<StreamSlot> acquire_stream_slot();   // 503 when shutting down or over the limit
@@ -94,6 +97,7 @@ private:
     void metrics(const httplib::Request&, httplib::Response&);
 
     Deps d_;
+    CorsPolicy cors_;   // --cors-origins, applied before routing
     FramesResponder frames_;
     UploadBuilder uploads_;
     std::atomic<bool> ready_{false};

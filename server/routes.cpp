@@ -96,6 +96,7 @@ LoadLimits upload_limits(const Config& c) {
 
 HttpApi::HttpApi(Deps deps)
     : d_(std::move(deps)),
+      cors_(CorsPolicy::parse(d_.config.cors_origins)),
       frames_({d_.metrics, d_.shutdown, d_.morph_cache, d_.writers, d_.responses, d_.config.max_ranges, d_.log}),
       uploads_({d_.jobs, d_.library, d_.shutdown, d_.log, d_.config.build_threads, upload_limits(d_.config)}) {
     size_t t = d_.config.threads;
@@ -174,15 +175,34 @@ void HttpApi::metrics(const Request&, Response& res) {
     res.set_content(render_prometheus(d_.metrics, s), "text/plain; version=0.0.4");
 }
 
+// Sets the CORS fields (server/cors.h) on a /v1 answer; answers a preflight itself: 204 for a
+// listed origin, 403 with a JSON error (and no Allow-Origin, so the browser stops there) for
+// another. A preflight never needs the token: the request it announces still does.
+bool HttpApi::answer_cors(const Request& req, Response& res) const {
+    const std::string origin = req.get_header_value("Origin");
+    for (auto& [name, value] : cors_.headers_for(origin)) res.set_header(name, value);
+    if (req.method != "OPTIONS") return false;
+    if (cors_.allows(origin)) {
+        res.status = 204;
+    } else {
+        send_error(res, 403, "origin_not_allowed",
+                   origin.empty() ? std::string("a preflight needs an Origin field")
+                                  : "origin " + origin + " is not in --cors-origins");
+    }
+    return true;
+}
+
 // ---- install --------------------------------------------------------------------------------
 
 void HttpApi::install(httplib::Server& svr) {
-    svr.set_pre_routing_handler([](const Request&, Response& res) {
+    svr.set_pre_routing_handler([this](const Request& req, Response& res) {
         auto info = request_info();
         info.start = clock_type::now();
         info.id = new_request_id();
         thread_stream_bytes() = 0;
         res.set_header("X-Request-Id", info.id);
+        if (req.path.rfind("/v1/", 0) == 0 && cors_.enabled() && answer_cors(req, res))
+            return httplib::Server::HandlerResponse::Handled;
         return httplib::Server::HandlerResponse::Unhandled;
     });
     svr.set_logger([this](const Request& req, const Response& res) {
