@@ -28,3 +28,4 @@ systemctl disable --now nginx >/dev/null 2>&1 || true
 
 (cd web && npm ci --no-audit --no-fund --loglevel=error && npm run build --silent)
 (cd tests/node && npm ci --no-audit --no-fund --loglevel=error)
+(cd clients/js && npm ci --no-audit --no-fund --loglevel=error)

@@ -62,5 +62,14 @@ if(NODE_EXE)
     add_test(NAME browser_viewer COMMAND ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/viewer.test.mjs $<TARGET_FILE:motexd>)
     set_tests_properties(browser_viewer PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
       ENVIRONMENT "MOTEX_ARTIFACTS=${PROJECT_BINARY_DIR}/test-artifacts")
+    # The motex-client package (clients/js) under node against real motexd processes; skipped
+    # (77) when its npm packages are not installed (scripts/install-deps.sh: npm ci there).
+    set(MOTEX_CLIENT_JS ${PROJECT_SOURCE_DIR}/clients/js)
+    file(GLOB MOTEX_CLIENT_JS_TESTS CONFIGURE_DEPENDS ${MOTEX_CLIENT_JS}/test/*.test.mjs)
+    add_test(NAME client_js COMMAND bash -c
+      "test -d \"$0/node_modules/draco3d\" || { echo \"SKIPPED: missing $0/node_modules/draco3d\"; exit 77; }; exec \"$1\" --test --test-concurrency=1 \"\${@:2}\""
+      ${MOTEX_CLIENT_JS} ${NODE_EXE} ${MOTEX_CLIENT_JS_TESTS})
+    set_tests_properties(client_js PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
+      ENVIRONMENT "MOTEXD=$<TARGET_FILE:motexd>")
   endif()
 endif()

@@ -40,6 +40,11 @@ export class MotexStream extends Emitter {
     this.sessionId = typeof o.session === 'string' ? o.session : o.session?.session || null;
     this.seed = o.seed ?? (typeof o.session === 'object' ? o.session?.seed : null) ?? null;
     this.cursor = o.cursor ? { nextIndex: null, cursor: o.cursor } : null;
+    // A session's own cursor (createSession's answer) is where its stream starts: resuming
+    // from it before the first CURSOR arrives loses nothing.
+    if (!this.cursor && typeof o.session === 'object' && o.session?.cursor) {
+      this.cursor = { nextIndex: o.session.index ?? null, cursor: o.session.cursor };
+    }
     this.hello = null;
     this.version = null;
     this.lastIndex = -1;   // stream index of the last frame handed out
@@ -91,6 +96,12 @@ export class MotexStream extends Emitter {
     const o = this.options;
     this.running = true;
     this._frames.draco = await this.client.draco();
+    if (this.sessionId && !this.cursor) {
+      const s = await this.client.session(this.sessionId);
+      this.cursor = { nextIndex: s.index, cursor: s.cursor };
+      this.textureId = s.texture;
+      this.seed = s.seed;
+    }
     const poll = this._startVersionPoll();
     let backoff = o.backoffMs;
     let conflicts = 0;
@@ -290,6 +301,10 @@ export class MotexStream extends Emitter {
           return this.running;
         },
       });
+    } catch (e) {
+      if (e instanceof StreamFormatError || e instanceof MotexError || signal.aborted) throw e;
+      // fetch's body errors (undici "terminated", a browser's TypeError) are all a cut.
+      throw new MotexError(0, 'stream_cut', `stream cut (${e.message})`);
     } finally {
       if (stall) clearInterval(stall);
     }

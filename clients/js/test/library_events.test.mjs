@@ -1,0 +1,76 @@
+// Library changes seen by a stream: a texture removed (DELETE with the token) ends it with the
+// texture_removed event; a texture replaced (re-upload, a new version) gives the version event
+// and the stream follows the new version.
+import assert from 'node:assert/strict';
+import { readFileSync } from 'node:fs';
+import { join } from 'node:path';
+import { after, before, test } from 'node:test';
+
+import { MotexClient } from '../src/index.js';
+import { TOKEN, makeWorkdir, startMotexd } from './harness.mjs';
+
+let work, daemon, writer;
+
+before(async () => {
+  work = makeWorkdir();
+  daemon = await startMotexd(work);
+  writer = new MotexClient({ baseUrl: daemon.base, token: TOKEN });
+});
+after(async () => {
+  await daemon?.stop();
+  work?.remove();
+});
+
+// PUT a .mtex (the demo textures motexd built) under `id`.
+async function upload(id, file) {
+  const r = await fetch(`${daemon.base}/v1/textures/${id}`, {
+    method: 'PUT', headers: { authorization: `Bearer ${TOKEN}` }, body: readFileSync(join(work.library, file)),
+  });
+  assert.ok(r.status === 200 || r.status === 201, `upload: HTTP ${r.status}`);
+  return r.json();
+}
+
+const frameAfter = (stream, pred) => new Promise((resolve) => {
+  const off = stream.on('frame', (f) => { if (pred(f)) { off(); resolve(f); } });
+});
+
+test('a removed texture gives texture_removed and ends the stream', async () => {
+  await upload('doomed', 'flag.mtex');
+  const stream = new MotexClient({ baseUrl: daemon.base }).stream({ texture: 'doomed', encoding: 'delta', fps: 60 });
+  const removed = stream.once('texture_removed');
+  const ended = stream.run();
+  await frameAfter(stream, (f) => f.index >= 10);
+  await assert.rejects(new MotexClient({ baseUrl: daemon.base }).deleteTexture('doomed'), (e) => e.status === 401);
+  await writer.deleteTexture('doomed');
+  const event = await removed;
+  assert.equal(event.texture, 'doomed');
+  const end = await ended;
+  assert.equal(end.reason, 'texture_removed');
+  assert.equal(stream.running, false);
+});
+
+test('a replaced texture gives the version event and the stream plays the new version', async () => {
+  const first = await upload('swap', 'tree.mtex');
+  const client = new MotexClient({ baseUrl: daemon.base });
+  for (const encoding of ['draco', 'weights']) {
+    if (encoding === 'weights') await upload('swap', 'tree.mtex');
+    const stream = client.stream({ texture: 'swap', encoding, fps: 60, versionPollMs: 100 });
+    const versions = [];
+    stream.on('version', (v) => versions.push(v));
+    stream.start();
+    const old = await frameAfter(stream, (f) => f.index >= 5);
+    const treeVertices = old.positions.length / 3;
+    const replaced = await upload('swap', 'flag.mtex');
+    assert.notEqual(replaced.version, first.version);
+    const fresh = await frameAfter(stream, (f) => f.version === replaced.version);
+    assert.equal(versions.length, 1);
+    assert.equal(versions[0].previous, old.version);
+    assert.equal(versions[0].version, replaced.version);
+    assert.equal(versions[0].following, true);
+    assert.notEqual(fresh.positions.length / 3, treeVertices, 'frames of the new texture (flag)');
+    assert.equal(fresh.positions.length / 3, (await client.topology('swap', replaced.version)).vertexCount);
+    assert.equal(stream.hello.version, replaced.version);
+    stream.stop();
+    await stream.run();
+  }
+});
