@@ -1,0 +1,36 @@
+// Compiled by test/types.test.mjs with tsc --noEmit --strict: the declarations must type the
+// README's example and the whole API surface a user touches.
+import { MotexClient, MotexError, FrameFlags, NO_FRAME, type Frame, type Hello } from 'motex-client';
+import { MotexMesh, attachStream } from 'motex-client/three';
+import { Mesh, MeshStandardMaterial, Scene } from 'three';
+
+async function example(): Promise<void> {
+  const client = new MotexClient({ baseUrl: 'http://127.0.0.1:8080', token: null });
+  const textures = await client.textures();
+  const id: string = textures[0].id;
+  const topo = await client.topology(id, textures[0].version);
+  const faces: number = topo.index.length / 3 + topo.faceCount;
+  const session = await client.createSession({ texture: id, seed: '42' });
+  const stream = client.stream({ session, encoding: 'weights', fps: 30, basisPrecision: 'exact' });
+  stream.on('hello', (h: Hello) => console.log(h.version, h.basis?.url));
+  stream.on('frame', (f: Frame) => {
+    const p: Float32Array | null = f.positions;
+    if (f.flags & FrameFlags.ON_DEMAND && f.sourceFrame !== NO_FRAME) console.log(p?.length, f.terms?.[0].weight);
+  });
+  stream.on('texture_removed', (e) => console.log(e.texture));
+  stream.on('version', (e) => console.log(e.previous, e.version, e.following));
+  stream.on('error', (e) => console.log(e instanceof MotexError ? e.status : e.message));
+  stream.start();
+  await stream.transition(10);
+  const mesh = new MotexMesh(client.stream({ texture: id }), new MeshStandardMaterial());
+  new Scene().add(mesh);
+  const detach: () => void = attachStream(new Mesh(), stream, { normals: false });
+  detach();
+  const end = await stream.run();
+  console.log(end?.reason, faces);
+  const n = await client.frames({ texture: id, n: 10, encoding: 'delta' });
+  console.log(n.frames[0].index, n.hello.grid?.step, n.nextIndex);
+  const basis = await client.basis(id);
+  console.log(basis.frames.length);
+}
+void example;
