@@ -71,5 +71,11 @@ if(NODE_EXE)
       ${MOTEX_CLIENT_JS} ${NODE_EXE} ${MOTEX_CLIENT_JS_TESTS})
     set_tests_properties(client_js PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
       ENVIRONMENT "MOTEXD=$<TARGET_FILE:motexd>")
+    # The package in headless Chromium from a page on a second origin (motexd --cors-origins).
+    add_test(NAME browser_client_cors COMMAND bash -c
+      "for p in \"$0/node_modules/playwright-core\" \"\${CHROMIUM:-/usr/bin/chromium}\"; do test -e \"$p\" || { echo \"SKIPPED: missing $p\"; exit 77; }; done; exec \"$1\" --test \"$2\""
+      ${MOTEX_CLIENT_JS} ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/client_cors.test.mjs)
+    set_tests_properties(browser_client_cors PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
+      ENVIRONMENT "MOTEXD=$<TARGET_FILE:motexd>;MOTEX_ARTIFACTS=${PROJECT_BINARY_DIR}/test-artifacts")
   endif()
 endif()
