@@ -8,7 +8,7 @@
 // Needs clients/js/node_modules (npm ci: playwright-core, three, draco3d) and /usr/bin/chromium;
 // ctest (client_cors_browser) reports it skipped without them.
 import assert from 'node:assert/strict';
-import { createReadStream, existsSync, mkdirSync, statSync } from 'node:fs';
+import { createReadStream, existsSync, mkdirSync, readFileSync, statSync } from 'node:fs';
 import http from 'node:http';
 import { createRequire } from 'node:module';
 import { dirname, extname, join, normalize, resolve } from 'node:path';
@@ -89,16 +89,31 @@ window.run = async (base) => {
 window.ready = true;
 </script></body></html>`;
 
+// The README's copy-paste example, as it is (its motexd address swapped for the test's).
+function readmeExample(base) {
+  const readme = readFileSync(join(pkg, 'README.md'), 'utf8');
+  const m = readme.match(/<!-- example[^\n]*\n```html\n([\s\S]*?)\n```/);
+  assert.ok(m, 'README has the example block');
+  assert.ok(m[1].includes("'http://127.0.0.1:8080'"));
+  return m[1].replace("'http://127.0.0.1:8080'", `'${base}'`);
+}
+let exampleBase = null;
+
 const TYPES = { '.js': 'text/javascript', '.mjs': 'text/javascript', '.html': 'text/html', '.wasm': 'application/wasm' };
 
 // The second origin: a static server for the page, the package and three.
 function startPageServer() {
-  const roots = { '/pkg/': pkg, '/three/': three };
+  const roots = { '/pkg/': pkg, '/three/': three,
+    '/example/node_modules/motex-client/': pkg, '/example/node_modules/three/': three };
   const server = http.createServer((req, res) => {
     const path = decodeURIComponent(new URL(req.url, 'http://x').pathname);
     if (path === '/' || path === '/index.html') {
       res.writeHead(200, { 'content-type': 'text/html' });
       return res.end(PAGE);
+    }
+    if (path === '/example/' || path === '/example/index.html') {
+      res.writeHead(200, { 'content-type': 'text/html' });
+      return res.end(readmeExample(exampleBase));
     }
     for (const [prefix, root] of Object.entries(roots)) {
       if (!path.startsWith(prefix)) continue;
@@ -170,6 +185,21 @@ test('with --cors-origins naming the page: lists, live delta and weights streams
   assert.equal(out.meshVertices, out.vertices);
   assert.ok(out.meshIndices > 0);
   assert.deepEqual(out.errors, []);
+});
+
+test('the README example, as it is, plays a stream from the other origin', async () => {
+  exampleBase = withCors.base;
+  const page = await browser.newPage({ viewport: { width: 640, height: 400 } });
+  const problems = [];
+  page.on('pageerror', (e) => problems.push(e.message));
+  await page.goto(`${origin}/example/`);
+  await page.waitForFunction(() => /frame (\d+)$/.test(document.title) && Number(document.title.split(' ').pop()) >= 30,
+                             null, { timeout: 30_000 });
+  mkdirSync(artifacts, { recursive: true });
+  await page.screenshot({ path: join(artifacts, 'client-readme-example.png') });
+  assert.match(await page.title(), /^flag frame \d+$/);
+  await page.close();
+  assert.deepEqual(problems, []);
 });
 
 for (const [name, daemon] of [['without --cors-origins', () => withoutCors], ['with another origin listed', () => otherCors]]) {
