@@ -75,6 +75,7 @@ export class MotexStream extends Emitter {
 
   /** Ends the stream (and its connection). */
   stop() {
+    this._stopped = true;
     this.running = false;
     this._abort('stop');
   }
@@ -94,7 +95,7 @@ export class MotexStream extends Emitter {
 
   async _loop() {
     const o = this.options;
-    this.running = true;
+    this.running = !this._stopped;
     this._frames.draco = await this.client.draco();
     if (this.sessionId && !this.cursor) {
       const s = await this.client.session(this.sessionId);
@@ -121,12 +122,12 @@ export class MotexStream extends Emitter {
           if (!this.running) break;
           if (signal.aborted && this._abortReason === 'version') continue;   // restart on the new version
           const what = await this._failure(e);
-          if (what === 'fatal') {
+          if (what === 'removed') return { reason: 'texture_removed' };
+          if (what === 'fatal' || !o.reconnect) {
             this.stats.errors++;
             this.emit('error', e);
             throw e;
           }
-          if (what === 'removed') return { reason: 'texture_removed' };
           if (what === 'conflict' && conflicts < 20) {
             delay = 100 + 50 * ++conflicts;
           } else if (what === 'now') {
@@ -134,7 +135,6 @@ export class MotexStream extends Emitter {
           } else {
             this.stats.errors++;
             this.emit('error', e);
-            if (!o.reconnect) throw e;
             delay = backoff;
             backoff = Math.min(backoff * 2, o.maxBackoffMs);
           }
@@ -163,9 +163,9 @@ export class MotexStream extends Emitter {
       if (await this._checkVersion()) return 'now';
       return 'fatal';
     }
-    if (e.status === 404 && e.code === 'not_found') {
-      if (this.sessionId && e.message.includes('session')) {
-        this.sessionId = null;   // expired or the daemon restarted: a new session from the cursor
+    if (e.status === 404) {
+      if (this._phase === 'stream' && this.sessionId) {
+        this.sessionId = null;   // expired, or the daemon restarted: a new session from the cursor
         return 'now';
       }
       if (await this._textureGone()) return 'removed';
@@ -277,7 +277,9 @@ export class MotexStream extends Emitter {
 
   /** One connection: resolves with its END, or null when the body ended without one. */
   async _connectOnce(signal) {
+    this._phase = 'session';
     await this._ensureSession(signal);
+    this._phase = 'stream';
     const response = await this.client.request(this._url(), { signal, what: this.options.live ? 'stream' : 'frames' });
     this.stats.connects++;
     let lastByteAt = Date.now();

@@ -7,7 +7,7 @@ import { join } from 'node:path';
 import { after, before, test } from 'node:test';
 
 import { MotexClient } from '../src/index.js';
-import { TOKEN, makeWorkdir, startMotexd } from './harness.mjs';
+import { TOKEN, makeWorkdir, startMotexd, startRelay } from './harness.mjs';
 
 let work, daemon, writer;
 
@@ -72,5 +72,29 @@ test('a replaced texture gives the version event and the stream plays the new ve
     assert.equal(stream.hello.version, replaced.version);
     stream.stop();
     await stream.run();
+  }
+});
+
+test('a cursor of the replaced version (a cut after the re-upload) restarts on the new version', async () => {
+  const first = await upload('swap2', 'flag.mtex');
+  const relay = await startRelay(daemon.port);
+  try {
+    const stream = new MotexClient({ baseUrl: relay.base })
+      .stream({ texture: 'swap2', encoding: 'delta', fps: 60, versionPollMs: 0, backoffMs: 50 });
+    const versions = [];
+    stream.on('version', (v) => versions.push(v));
+    stream.start();
+    await frameAfter(stream, (f) => f.index >= 65);   // a CURSOR every 60 frames: the stream holds one
+    assert.ok(stream.cursor, 'has a cursor');
+    const replaced = await upload('swap2', 'tree.mtex');
+    relay.cut();
+    const fresh = await frameAfter(stream, (f) => f.version === replaced.version);
+    assert.equal(versions.length, 1);
+    assert.equal(versions[0].previous, first.version);
+    assert.equal(fresh.index, 0, 'the new version\'s sequence starts again');
+    stream.stop();
+    await stream.run();
+  } finally {
+    await relay.close();
   }
 });
