@@ -50,5 +50,12 @@ for (const rel of vendored) {
   files++;
   bytes += statSync(from).size;
 }
+// The motex-client package (clients/js) from the source tree: plain ES modules, copied as they are.
+const client = join(here, '..', 'clients', 'js', 'src');
+for (const name of readdirSync(client)) {
+  cpSync(join(client, name), join(dist, 'vendor', 'motex-client', name));
+  files++;
+  bytes += statSync(join(client, name)).size;
+}
 const version = JSON.parse(readFileSync(join(three, 'package.json'), 'utf8')).version;
 console.log(`build: web/dist ready (${files} files, ${(bytes / 1e6).toFixed(2)} MB, three ${version})`);

@@ -1,9 +1,11 @@
-// Unit test of the viewer's STREAM.md parser (web/src/stream.js) under node: a stream cut into
+// Unit test of the STREAM.md parser the viewer uses (web/src/stream.js re-exports the
+// motex-client package's, clients/js/src/protocol.js) under node: a stream cut into
 // arbitrary pieces parses to the same messages; unknown types are skipped; bad input is refused.
 //   node --test tests/browser/stream.test.mjs
 import test from 'node:test';
 import assert from 'node:assert/strict';
-import { StreamParser, StreamFormatError, FrameFlags, NO_FRAME } from '../../web/src/stream.js';
+import { StreamFormatError } from '../../clients/js/src/errors.js';
+import { StreamParser, FrameFlags, NO_FRAME } from '../../clients/js/src/protocol.js';
 
 const enc = new TextEncoder();
 function message(type, payload) {
@@ -74,10 +76,10 @@ test('parses every message type and skips unknown ones', () => {
   assert.equal(msgs[0].texture, 'flag');
   assert.equal(msgs[1].index, 0);
   assert.equal(msgs[1].sourceFrame, 5);
-  assert.deepEqual([...new Uint8Array(msgs[1].draco)], [1, 2, 3]);
+  assert.deepEqual([...msgs[1].data], [1, 2, 3]);
   assert.equal(msgs[2].sourceFrame, NO_FRAME);
   assert.equal(msgs[2].flags & FrameFlags.TRANSITION_START, 1);
-  assert.equal(msgs[2].draco.byteLength, 300);
+  assert.equal(msgs[2].data.byteLength, 300);
   assert.deepEqual([msgs[3].step, msgs[3].steps, msgs[3].sourceFrame, msgs[3].transitionLanding], [2, 2, 9, 9]);
   assert.deepEqual([msgs[4].nextIndex, msgs[4].cursor], [3, 'abc_-XYZ']);
   assert.equal(msgs[5].reason, 'complete');
@@ -85,9 +87,9 @@ test('parses every message type and skips unknown ones', () => {
 
 test('any split into pieces gives the same messages', () => {
   const bytes = sample();
-  const whole = JSON.stringify(parseInPieces(bytes, [bytes.byteLength]).map((m) => ({ ...m, draco: m.draco && [...new Uint8Array(m.draco)] })));
+  const whole = JSON.stringify(parseInPieces(bytes, [bytes.byteLength]).map((m) => ({ ...m, data: m.data && [...m.data] })));
   for (const sizes of [[1], [2], [3, 7], [8], [9, 1, 30], [64], [5, 300]]) {
-    const got = JSON.stringify(parseInPieces(bytes, sizes).map((m) => ({ ...m, draco: m.draco && [...new Uint8Array(m.draco)] })));
+    const got = JSON.stringify(parseInPieces(bytes, sizes).map((m) => ({ ...m, data: m.data && [...m.data] })));
     assert.equal(got, whole, `pieces ${sizes}`);
   }
 });

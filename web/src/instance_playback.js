@@ -16,7 +16,7 @@ export const playbackMethods = {
       const slot = { frame, positions: null, done: false };
       this.ready.push(slot);   // in stream order; filled when its decode finishes
       // Decodes run in parallel on workers; delta reconstruction must follow stream order.
-      const decoded = this.ctx.decodeFrame(frame.draco);
+      const decoded = this.ctx.decodeFrame(frame.data.buffer);   // data owns exactly its buffer
       const reconstructed = this.grid.inOrder(decoded, (values) => this.grid.reconstruct(frame, values, (last) => {
         this.lastIndex = last;   // accept the frames after the last reconstructed one again
         this._abort('reconnect');
@@ -30,7 +30,7 @@ export const playbackMethods = {
         this.ctx.onProblem(this, this.lastError, 0);
       }).finally(() => {
         slot.done = true;
-        slot.frame.draco = null;
+        slot.frame.data = null;
       });
     }
   },

@@ -72,7 +72,8 @@ export function decodeMessage(type, payload) {
         transitionLanding: view.getUint32(20, true),
         step: view.getUint16(24, true),
         steps: view.getUint16(26, true),
-        data: payload.subarray(FRAME_HEADER_BYTES),
+        // Its own buffer, exactly the payload: a page can transfer data.buffer to a worker.
+        data: payload.slice(FRAME_HEADER_BYTES),
         bytes: payload.byteLength + MESSAGE_HEADER_BYTES,
       };
     case MessageType.CURSOR:
