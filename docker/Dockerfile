@@ -15,6 +15,8 @@ WORKDIR /src/web
 COPY web/package.json web/package-lock.json ./
 RUN npm ci --omit=dev --no-audit --no-fund
 COPY web/ ./
+# The viewer vendors the motex-client package's modules (web/build.mjs).
+COPY clients/js/src/ /src/clients/js/src/
 RUN node build.mjs
 
 # ---- build ---------------------------------------------------------------------------------
