@@ -2,7 +2,7 @@
 // version, u16 reserved), then messages of an 8-byte header (u32 length, u16 type, u16
 // reserved) and `length` payload bytes. No DOM: TextDecoder, DataView and ReadableStream only.
 
-import { StreamFormatError } from './errors.js';
+import { MotexError, StreamFormatError } from './errors.js';
 
 export const MessageType = Object.freeze({ HELLO: 1, FRAME: 2, CURSOR: 3, END: 4, ERROR: 5 });
 
@@ -167,8 +167,9 @@ export async function readStream(response, { onMessage, onBytes = () => {} }) {
         if ((await onMessage(msg)) === false) return;
       }
     }
+    // A body that ends mid-message was cut (a proxy, a dropped server): retryable, not a format error.
     if (parser.buffered > 0) {
-      throw new StreamFormatError(`stream cut inside a message (${parser.buffered} bytes left)`);
+      throw new MotexError(0, 'stream_cut', `stream cut inside a message (${parser.buffered} bytes left)`);
     }
   } finally {
     reader.cancel().catch(() => {});

@@ -39,6 +39,7 @@ test('frames?n=N: delta and weights (stored and exact basis) equal draco within 
   assert.equal(ref.frames.length, N);
   assert.equal(ref.nextIndex, N);
   const figures = {};
+  const wire = { draco: ref.frames.reduce((a, f) => a + f.bytes, 0) / N };
   for (const [encoding, precision, tolerance] of [['delta', 'stored', 1e-3], ['weights', 'stored', 2e-4], ['weights', 'exact', 2e-4]]) {
     const other = new MotexClient({ baseUrl: daemon.base });
     const got = await other.frames({ texture: 'flag', n: N, seed: SEED, encoding, basisPrecision: precision });
@@ -52,10 +53,13 @@ test('frames?n=N: delta and weights (stored and exact basis) equal draco within 
       worst = Math.max(worst, maxDiff(got.frames[i].positions, ref.frames[i].positions));
     }
     figures[`${encoding}/${precision}`] = worst / diag;
+    wire[encoding] = got.frames.reduce((a, f) => a + f.bytes, 0) / N;
     assert.ok(worst <= tolerance * diag, `${encoding}/${precision}: max diff ${worst / diag} of the diagonal`);
     if (encoding === 'weights') assert.ok(got.frames.some((f) => f.terms.length > 1), 'some frames are blends');
   }
   console.log(`max |positions - draco| / diagonal over ${N} flag frames:`, JSON.stringify(figures));
+  console.log(`mean FRAME message bytes over ${N} flag frames (${ref.hello.vertices} vertices):`, JSON.stringify(wire));
+  assert.ok(wire.weights < 80 && wire.delta < wire.draco, JSON.stringify(wire));
 });
 
 test('the basis is fetched once per version and kept', async () => {
