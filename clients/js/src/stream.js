@@ -96,18 +96,26 @@ export class MotexStream extends Emitter {
   async _loop() {
     const o = this.options;
     this.running = !this._stopped;
-    this._frames.draco = await this.client.draco();
-    if (this.sessionId && !this.cursor) {
-      const s = await this.client.session(this.sessionId);
-      this.cursor = { nextIndex: s.index, cursor: s.cursor };
-      this.textureId = s.texture;
-      this.seed = s.seed;
-    }
-    const poll = this._startVersionPoll();
+    let poll = null;
     let backoff = o.backoffMs;
     let conflicts = 0;
     try {
+      try {
+        this._frames.draco = await this.client.draco();
+        if (this.sessionId && !this.cursor) {
+          const s = await this.client.session(this.sessionId);
+          this.cursor = { nextIndex: s.index, cursor: s.cursor };
+          this.textureId = s.texture;
+          this.seed = s.seed;
+        }
+      } catch (e) {
+        this.stats.errors++;
+        this.emit('error', e);
+        throw e;
+      }
+      poll = this._startVersionPoll();
       while (this.running) {
+        const receivedBefore = this.received;
         this._controller = new AbortController();
         this._abortReason = null;
         const signal = this._controller.signal;
@@ -144,7 +152,7 @@ export class MotexStream extends Emitter {
         this.stats.reconnects++;
         this.emit('reconnect', { delayMs: delay, cursor: this.cursor, lastIndex: this.lastIndex });
         if (delay) await sleep(delay);
-        if (this.received > 0) backoff = o.backoffMs;
+        if (this.received > receivedBefore) backoff = o.backoffMs;   // that connection worked
       }
       return null;
     } finally {
