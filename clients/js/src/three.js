@@ -81,3 +81,5 @@ export class MotexMesh extends THREE.Mesh {
     this.geometry.dispose();
   }
 }
+
+export { MotexField } from './three_field.js';

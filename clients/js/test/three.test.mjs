@@ -41,3 +41,40 @@ test('MotexMesh: the topology\'s index, positions of the latest frame, normals',
   assert.ok(g.boundingSphere.radius > 0);
   mesh.dispose();
 });
+
+test('MotexField: K streams in one geometry, one draw call, each instance in its own range', async () => {
+  const { MotexField } = await import('motex-client/three');
+  const client = new MotexClient({ baseUrl: daemon.base });
+  const K = 4;
+  const streams = Array.from({ length: K }, (_, i) => client.stream({ texture: i === 3 ? 'tree' : 'flag', seed: i + 1, fps: 60 }));
+  const field = new MotexField(streams);
+  const last = new Array(K).fill(null);
+  await new Promise((resolve) => {
+    streams.forEach((s, i) => s.on('frame', (f) => {
+      last[i] = f;
+      if (field.ranges && last.every((x) => x && x.index >= 20)) resolve();
+    }));
+    streams.forEach((s) => s.start());
+  });
+  streams.forEach((s) => s.stop());
+  await Promise.all(streams.map((s) => s.run()));
+  assert.equal(field.update(), true);
+  const flag = await client.topology('flag');
+  const tree = await client.topology('tree');
+  const g = field.geometry;
+  assert.equal(g.getAttribute('position').count, 3 * flag.vertexCount + tree.vertexCount);
+  assert.equal(g.index.count, 3 * flag.index.length + tree.index.length);
+  assert.equal(g.groups.length, 0, 'one draw call');
+  for (let i = 0; i < K; i++) {
+    const { start, count } = field.ranges[i];
+    const [ox, oz] = field.offset(i);
+    const p = g.getAttribute('position').array;
+    for (const j of [0, count - 1]) {
+      assert.ok(Math.abs(p[(start + j) * 3] - (last[i].positions[j * 3] + ox)) < 1e-5);
+      assert.ok(Math.abs(p[(start + j) * 3 + 2] - (last[i].positions[j * 3 + 2] + oz)) < 1e-5);
+    }
+  }
+  const maxIndex = g.index.array.reduce((a, b) => Math.max(a, b), 0);
+  assert.equal(maxIndex, g.getAttribute('position').count - 1);
+  field.dispose();
+});

@@ -1,7 +1,7 @@
 // Compiled by test/types.test.mjs with tsc --noEmit --strict: the declarations must type the
 // README's example and the whole API surface a user touches.
 import { MotexClient, MotexError, FrameFlags, NO_FRAME, type Frame, type Hello } from 'motex-client';
-import { MotexMesh, attachStream } from 'motex-client/three';
+import { MotexField, MotexMesh, attachStream } from 'motex-client/three';
 import { Mesh, MeshStandardMaterial, Scene } from 'three';
 
 async function example(): Promise<void> {
@@ -23,7 +23,11 @@ async function example(): Promise<void> {
   stream.start();
   await stream.transition(10);
   const mesh = new MotexMesh(client.stream({ texture: id }), new MeshStandardMaterial());
-  new Scene().add(mesh);
+  const field = new MotexField([client.stream({ texture: id }), client.stream({ texture: id, seed: 2 })], undefined, { columns: 2 });
+  new Scene().add(mesh, field);
+  const changed: boolean = field.update();
+  const at: [number, number] = field.offset(1);
+  console.log(changed, at, field.ranges?.[0].start);
   const detach: () => void = attachStream(new Mesh(), stream, { normals: false });
   detach();
   const end = await stream.run();

@@ -19,3 +19,25 @@ export class MotexMesh extends Mesh {
   detach(): void;
   dispose(): void;
 }
+
+export interface FieldOptions {
+  /** Instances per row (default ceil(sqrt(K))). */
+  columns?: number;
+  /** Distance between instances (default 1.25 × the first topology's largest extent). */
+  spacing?: number | null;
+  /** Recompute normals in update() (default true). */
+  normals?: boolean;
+}
+
+/** K streams in one Mesh (one geometry, one draw call); call update() once per rendered frame. */
+export class MotexField extends Mesh {
+  constructor(streams: MotexStream[], material?: Material, options?: FieldOptions);
+  readonly streams: MotexStream[];
+  /** Per instance, its vertex range in the geometry (null until every topology is in). */
+  ranges: { start: number; count: number }[] | null;
+  /** Instance i's grid offset [x, z]. */
+  offset(i: number): [number, number];
+  /** Uploads the frames received since the last call; true when something changed. */
+  update(): boolean;
+  dispose(): void;
+}
