@@ -69,7 +69,7 @@ if(NODE_EXE)
     add_test(NAME client_js COMMAND bash -c
       "test -d \"$0/node_modules/draco3d\" || { echo \"SKIPPED: missing $0/node_modules/draco3d\"; exit 77; }; exec \"$1\" --test --test-concurrency=1 \"\${@:2}\""
       ${MOTEX_CLIENT_JS} ${NODE_EXE} ${MOTEX_CLIENT_JS_TESTS})
-    set_tests_properties(client_js PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
+    set_tests_properties(client_js PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77
       ENVIRONMENT "MOTEXD=$<TARGET_FILE:motexd>")
     # The package in headless Chromium from a page on a second origin (motexd --cors-origins).
     add_test(NAME browser_client_cors COMMAND bash -c

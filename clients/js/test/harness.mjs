@@ -1,7 +1,8 @@
 // Test harness: a REAL motexd on an ephemeral loopback port (like tests/server_harness.h), and a
 // loopback TCP relay in front of it that a test can cut or point at another motexd.
 import { spawn } from 'node:child_process';
-import { existsSync, mkdirSync, mkdtempSync, readFileSync, readdirSync, rmSync, writeFileSync } from 'node:fs';
+import { copyFileSync, existsSync, mkdirSync, mkdtempSync, readFileSync, readdirSync, renameSync, rmSync, statSync,
+  writeFileSync } from 'node:fs';
 import net from 'node:net';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
@@ -19,16 +20,42 @@ export function findMotexd() {
 
 export const TOKEN = 'client-test-token';
 
+// The demo textures --demo builds, kept once per motexd binary: a sanitizer build takes tens of
+// seconds to build them, and every test file starts its own daemons.
+function demoCache() {
+  const bin = findMotexd();
+  if (!bin) return null;
+  const key = `${bin}@${statSync(bin).mtimeMs}`.replace(/[^A-Za-z0-9]+/g, '_').slice(-120);
+  return join(tmpdir(), `motex-client-demo-${key}`);
+}
+const DEMO = ['flag.mtex', 'tree.mtex'];
+
 /** A temp folder with a library (the demo textures), a token file and a cursor key. */
 export function makeWorkdir() {
   const dir = mkdtempSync(join(tmpdir(), 'motex-client-'));
   mkdirSync(join(dir, 'library'));
+  const cache = demoCache();
+  if (cache && DEMO.every((f) => existsSync(join(cache, f)))) {
+    for (const f of DEMO) copyFileSync(join(cache, f), join(dir, 'library', f));
+  }
   writeFileSync(join(dir, 'token'), TOKEN);
   writeFileSync(join(dir, 'cursor-key'), 'a-cursor-key-shared-by-replicas-0123456789');
   return { dir, library: join(dir, 'library'), remove: () => rmSync(dir, { recursive: true, force: true }) };
 }
 
 let counter = 0;
+
+function keepDemo(library) {
+  const cache = demoCache();
+  if (!cache || DEMO.every((f) => existsSync(join(cache, f)))) return;
+  mkdirSync(cache, { recursive: true });
+  for (const f of DEMO) {
+    if (!existsSync(join(library, f))) return;
+    const tmp = join(cache, `${f}.tmp-${process.pid}`);
+    copyFileSync(join(library, f), tmp);
+    renameSync(tmp, join(cache, f));   // atomic: a reader never sees half a file
+  }
+}
 
 /** Starts motexd over `work.library` (`--demo` builds flag and tree there). */
 export async function startMotexd(work, extraArgs = []) {
@@ -42,7 +69,7 @@ export async function startMotexd(work, extraArgs = []) {
   let log = '';
   child.stderr.on('data', (d) => { log += d; });
   const exited = new Promise((r) => child.once('exit', r));
-  const deadline = Date.now() + 60_000;   // --demo builds the textures at the first start
+  const deadline = Date.now() + 180_000;   // --demo builds the textures at the first start (slow under ASan)
   while (Date.now() < deadline) {
     if (child.exitCode !== null) throw new Error(`motexd exited: ${log}`);
     if (existsSync(portFile)) {
@@ -51,6 +78,7 @@ export async function startMotexd(work, extraArgs = []) {
         try {
           const r = await fetch(`http://127.0.0.1:${port}/readyz`);
           if (r.ok) {
+            keepDemo(work.library);
             return {
               port, base: `http://127.0.0.1:${port}`, log: () => log,
               async stop(signal = 'SIGTERM') {
