@@ -48,8 +48,7 @@ CorsPolicy CorsPolicy::parse(std::string_view list) {
         } else {
             if (item.back() == '/') item.pop_back();   // "https://a.example/" is the same origin
             if (!valid_origin(item))
-                throw std::invalid_argument("\"" + item +
-                                            "\" is not an origin (scheme://host[:port], or *)");
+                throw std::invalid_argument("\"" + item + "\" is not an origin (scheme://host[:port], or *)");
             p.origins_.push_back(item);
         }
         if (comma == std::string_view::npos) break;

@@ -40,8 +40,8 @@ RawResponse ask(const Motexd& d, const std::string& method, const std::string& p
                 const std::string& extra_headers = "") {
     RawConn c(d.port());
     REQUIRE(c.ok());
-    REQUIRE(c.send(method + " " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n" + extra_headers +
-                   "\r\n"));
+    REQUIRE(
+        c.send(method + " " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n" + extra_headers + "\r\n"));
     return parse_raw(c.read_all());
 }
 
@@ -63,7 +63,7 @@ TEST_CASE("cors: policy parsing — lists, *, normalisation and typos") {
     auto any = CorsPolicy::parse("http://a.example,*");
     CHECK(any.allows("http://whatever:1"));
     CHECK(any.headers_for("http://whatever:1").size() > 1);
-    CHECK_THROWS_AS(CorsPolicy::parse("a.example"), std::invalid_argument);           // no scheme
+    CHECK_THROWS_AS(CorsPolicy::parse("a.example"), std::invalid_argument);              // no scheme
     CHECK_THROWS_AS(CorsPolicy::parse("http://a.example/app"), std::invalid_argument);   // a path
     CHECK_THROWS_AS(CorsPolicy::parse("http://a,,http://b"), std::invalid_argument);     // empty item
     CHECK_THROWS_AS(CorsPolicy::parse("http://"), std::invalid_argument);
@@ -93,8 +93,8 @@ TEST_CASE("cors: off by default — no CORS fields, a preflight is still 404") {
 TEST_CASE("cors: a listed origin reads /v1 — lists, streams, errors — and its preflight is 204") {
     Fixture f;
     Motexd d(f.lib, f.args("http://other.example, " + kPage));
-    for (std::string path : {"/v1/textures", "/v1/textures/flag/frames?n=3&seed=1", "/v1/textures/flag/topology",
-                             "/v1/textures/nope"}) {
+    for (std::string path :
+         {"/v1/textures", "/v1/textures/flag/frames?n=3&seed=1", "/v1/textures/flag/topology", "/v1/textures/nope"}) {
         INFO(path);
         auto r = ask(d, "GET", path, origin(kPage));
         CHECK(r.header("Access-Control-Allow-Origin") == kPage);   // the request's own origin, not the list
@@ -113,8 +113,9 @@ TEST_CASE("cors: a listed origin reads /v1 — lists, streams, errors — and it
     CHECK(head.header("Access-Control-Allow-Origin") == kPage);
 
     auto pre = ask(d, "OPTIONS", "/v1/sessions",
-                   origin(kPage) + "Access-Control-Request-Method: POST\r\n"
-                                   "Access-Control-Request-Headers: content-type, authorization\r\n");
+                   origin(kPage) +
+                       "Access-Control-Request-Method: POST\r\n"
+                       "Access-Control-Request-Headers: content-type, authorization\r\n");
     CHECK(pre.status == 204);
     CHECK(pre.header("Access-Control-Allow-Origin") == kPage);
     CHECK_THAT(pre.header("Access-Control-Allow-Methods"), Catch::Contains("POST") && Catch::Contains("DELETE"));
@@ -151,7 +152,8 @@ TEST_CASE("cors: an unlisted origin gets no Allow-Origin, and its preflight is 4
     CHECK(r.header("Access-Control-Allow-Origin").empty());
     CHECK(r.header("Access-Control-Expose-Headers").empty());
     CHECK(r.header("Vary") == "Origin");
-    auto pre = ask(d, "OPTIONS", "/v1/textures", origin("http://evil.example") + "Access-Control-Request-Method: GET\r\n");
+    auto pre =
+        ask(d, "OPTIONS", "/v1/textures", origin("http://evil.example") + "Access-Control-Request-Method: GET\r\n");
     CHECK(pre.status == 403);
     CHECK(pre.header("Access-Control-Allow-Origin").empty());
     CHECK_THAT(pre.header("Content-Type"), Catch::Contains("application/json"));
@@ -169,7 +171,7 @@ TEST_CASE("cors: writes still need the token — a preflight passes, the write w
     auto del = ask(d, "DELETE", "/v1/textures/flag", origin(kPage));
     CHECK(del.status == 401);
     CHECK(del.header("Access-Control-Allow-Origin") == kPage);   // so the page can read why
-    CHECK(ask(d, "GET", "/v1/textures/flag").status == 200);    // still there
+    CHECK(ask(d, "GET", "/v1/textures/flag").status == 200);     // still there
     auto wrong = ask(d, "DELETE", "/v1/textures/flag", origin(kPage) + "Authorization: Bearer nope\r\n");
     CHECK(wrong.status == 401);
     auto put = ask(d, "PUT", "/v1/textures/new", origin(kPage) + "Content-Length: 0\r\n");
