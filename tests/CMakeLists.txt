@@ -62,5 +62,20 @@ if(NODE_EXE)
     add_test(NAME browser_viewer COMMAND ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/viewer.test.mjs $<TARGET_FILE:motexd>)
     set_tests_properties(browser_viewer PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
       ENVIRONMENT "MOTEX_ARTIFACTS=${PROJECT_BINARY_DIR}/test-artifacts")
+    # The motex-client package (clients/js) under node against real motexd processes; skipped
+    # (77) when its npm packages are not installed (scripts/install-deps.sh: npm ci there).
+    set(MOTEX_CLIENT_JS ${PROJECT_SOURCE_DIR}/clients/js)
+    file(GLOB MOTEX_CLIENT_JS_TESTS CONFIGURE_DEPENDS ${MOTEX_CLIENT_JS}/test/*.test.mjs)
+    add_test(NAME client_js COMMAND bash -c
+      "test -d \"$0/node_modules/draco3d\" || { echo \"SKIPPED: missing $0/node_modules/draco3d\"; exit 77; }; exec \"$1\" --test --test-concurrency=1 \"\${@:2}\""
+      ${MOTEX_CLIENT_JS} ${NODE_EXE} ${MOTEX_CLIENT_JS_TESTS})
+    set_tests_properties(client_js PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77
+      ENVIRONMENT "MOTEXD=$<TARGET_FILE:motexd>")
+    # The package in headless Chromium from a page on a second origin (motexd --cors-origins).
+    add_test(NAME browser_client_cors COMMAND bash -c
+      "for p in \"$0/node_modules/playwright-core\" \"\${CHROMIUM:-/usr/bin/chromium}\"; do test -e \"$p\" || { echo \"SKIPPED: missing $p\"; exit 77; }; done; exec \"$1\" --test \"$2\""
+      ${MOTEX_CLIENT_JS} ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/client_cors.test.mjs)
+    set_tests_properties(browser_client_cors PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
+      ENVIRONMENT "MOTEXD=$<TARGET_FILE:motexd>;MOTEX_ARTIFACTS=${PROJECT_BINARY_DIR}/test-artifacts")
   endif()
 endif()
