@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "cli/commands.h"
+#include "cli/output_checks.h"
 #include "core/tools/analysis.h"
 #include "cli/progress_bar.h"
 #include "core/offline/build.h"
@@ -24,7 +25,7 @@ void add_build(CLI::App& app) {
     auto* cmd = app.add_subcommand("build", "Build a motion texture (.mtex) from a mesh animation");
     cmd->add_option("INPUT", o->input, "folder of OBJ frames, .pc2 (with --topology), or .gltf/.glb morph animation")
         ->required();
-    cmd->add_option("-o,--output", o->output, "output .mtex file")->required();
+    cmd->add_option("-o,--output", o->output, "output .mtex file")->required()->check(file_output({".mtex"}));
     cmd->add_option("--fps", o->fps, "frame rate of OBJ/PC2 input; sampling rate of glTF")
         ->capture_default_str()
         ->check(CLI::Range(0.1f, 1000.0f));
@@ -69,10 +70,6 @@ void add_build(CLI::App& app) {
         o->params.transitions.mode = o->mode == "spline" ? TransitionMode::Spline
             : o->mode == "blend"                         ? TransitionMode::Blend
                                                          : TransitionMode::Auto;
-        // Fail before minutes of building, not after.
-        const std::filesystem::path parent = std::filesystem::absolute(o->output).parent_path();
-        if (!std::filesystem::is_directory(parent))
-            throw UsageError("--output: folder " + parent.string() + " does not exist");
         const auto t0 = std::chrono::steady_clock::now();
         ProgressBar bar(!o->quiet);
         bar.update("load", 0, 1);

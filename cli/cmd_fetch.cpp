@@ -10,6 +10,7 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "cli/output_checks.h"
 #include "cli/stream_client.h"
 #include "proto/frame_decoder.h"
 #include "core/format/draco_codec.h"
@@ -203,7 +204,9 @@ void add_fetch(CLI::App& app) {
     cmd->add_option("URL", o->url, "motexd texture, frames or stream URL")->required();
     cmd->add_option("-n,--frames", o->frames, "number of frames (default: n= of the URL)")
         ->check(CLI::Range(uint64_t(1), uint64_t(100000000)));
-    cmd->add_option("-o,--output", o->output, "x.pc2, x.glb, or a folder for OBJ frames")->required();
+    cmd->add_option("-o,--output", o->output, "x.pc2, x.glb, or a folder for OBJ frames (DIR/ or no extension)")
+        ->required()
+        ->check(animation_output());
     cmd->add_option("--seed", o->seed, "random seed (decimal u64; default: the server's, 0)");
     cmd->add_option("--cursor", o->cursor, "continue from a cursor instead of starting fresh");
     cmd->add_option("--encoding", o->encoding,

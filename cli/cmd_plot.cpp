@@ -2,6 +2,7 @@
 #include <fstream>
 
 #include "cli/commands.h"
+#include "cli/output_checks.h"
 #include "core/runtime/motion_texture.h"
 #include "core/offline/mtex_file.h"
 #include "core/tools/plot.h"
@@ -14,7 +15,7 @@ void add_plot(CLI::App& app) {
     auto scale = std::make_shared<int>(0);
     auto* cmd = app.add_subcommand("plot", "Cost-matrix heatmap with the chosen transitions marked (PNG)");
     cmd->add_option("FILE", *file, ".mtex file")->required();
-    cmd->add_option("-o,--output", *out, "output .png")->required();
+    cmd->add_option("-o,--output", *out, "output .png")->required()->check(file_output({".png"}));
     cmd->add_option("--scale", *scale, "pixels per frame (0: fit about 512 px)")->check(CLI::Range(0, 64));
     cmd->callback([file, out, scale] {
         auto t = MotionTexture::open(*file);

@@ -12,6 +12,7 @@
 #include <filesystem>
 
 #include "cli/commands.h"
+#include "cli/output_checks.h"
 #include "core/format/error.h"
 #include "core/io/gltf_weights_writer.h"
 #include "core/io/load_animation.h"
@@ -109,8 +110,10 @@ void add_synth(CLI::App& app) {
     cmd->add_option("--seed", o->seed, "random seed (same seed, same frames)")->capture_default_str();
     cmd->add_option("--cursor", o->cursor, "resume from a cursor instead of starting fresh");
     cmd->add_option("-o,--output", o->output,
-                    "x.pc2, x.glb (morph targets + weights animation), or a folder for OBJ frames")
-        ->required();
+                    "x.pc2, x.glb (morph targets + weights animation), or a folder for OBJ frames (DIR/ or "
+                    "no extension)")
+        ->required()
+        ->check(animation_output());
     cmd->add_flag("--print-cursor", o->print_cursor, "print the cursor that continues after the last frame");
     cmd->add_flag(
         "--loop", o->loop,

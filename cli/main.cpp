@@ -6,6 +6,10 @@
 #include "core/runtime/cursor.h"
 #include "core/format/error.h"
 
+// Exit codes: 0 success, 1 the work failed (bad input file, texture, cursor, server), 2 the command
+// line was rejected (unknown option, bad value, unsupported output path).
+constexpr int kExitUsage = 2;
+
 int main(int argc, char** argv) {
     CLI::App app{"motex: endless, varied animation from one short mesh animation"};
     app.require_subcommand(1);
@@ -21,7 +25,9 @@ int main(int argc, char** argv) {
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        // --help and --version exit 0; every other rejected command line exits 2 (the shell's
+        // convention for usage errors), not CLI11's own codes (105, 106...).
+        return app.exit(e) == 0 ? 0 : kExitUsage;
     } catch (const motex::InputError& e) {
         std::fprintf(stderr, "motex: error: %s\n", e.what());
         return 1;

@@ -114,7 +114,63 @@ TEST_CASE("motex reports bad input with the file and line, and never crashes") {
     // An output folder that does not exist is reported before the build, not after.
     std::ofstream(tmp / "frames" / "2.obj", std::ios::trunc) << "v 0 0 0\nv 1 0 0\nv 0 1 0.5\nf 1 2 3\n";
     r = test::run(m + " build " + (tmp / "frames").string() + " -o " + (tmp / "nowhere" / "x.mtex").string());
-    CHECK(r.status == 1);
+    CHECK(r.status == 2);   // a command-line error (exit codes: next test)
     CHECK(r.output.find("nowhere does not exist") != std::string::npos);
     CHECK(r.output.find("cost matrix") == std::string::npos);
+}
+
+TEST_CASE("motex exit codes: 0 for --help, 2 for a rejected command line, 1 for bad input") {
+    test::TempDir tmp("cli-exit");
+    const std::string m = motex_cmd();
+    CHECK(test::run(m + " --help").status == 0);
+    CHECK(test::run(m + " synth --help").status == 0);
+    CHECK(test::run(m + " --version").status == 0);
+    auto r = test::run(m + " --no-such-flag");
+    CHECK(r.status == 2);                                                    // CLI11 would exit 109
+    CHECK(test::run(m).status == 2);                                         // no subcommand
+    CHECK(test::run(m + " synth x.mtex -o x.pc2").status == 2);              // --frames missing (106)
+    CHECK(test::run(m + " synth x.mtex --frames 0 -o x.pc2").status == 2);   // out of range (105)
+    CHECK(test::run(m + " analyze x.mtex --seed -1").status != 0);
+    r = test::run(m + " info " + (tmp / "missing.mtex").string());
+    CHECK(r.status == 1);   // bad input: the file
+    CHECK(r.output.find("missing.mtex") != std::string::npos);
+}
+
+TEST_CASE("motex: an unsupported output extension is an error listing the supported ones, before any work") {
+    test::TempDir tmp("cli-ext");
+    const std::string m = motex_cmd();
+    REQUIRE(test::run(m + " demo tree -o " + (tmp / "tree").string() + " --frames 20").status == 0);
+    REQUIRE(test::run(m + " build " + (tmp / "tree").string() + " -o " + (tmp / "t.mtex").string() + " -q").status ==
+            0);
+    const std::string tex = (tmp / "t.mtex").string();
+    for (const char* ext : {"out.fbx", "out.abc", "out.obj", "out.gltf", "OUT.FBX"}) {
+        INFO(ext);
+        const fs::path out = tmp / ext;
+        for (const std::string& cmd :
+             {m + " synth " + tex + " --frames 5 -o " + out.string(), m + " demo flag -o " + out.string(),
+              m + " fetch http://127.0.0.1:9/v1/textures/t --frames 5 -o " + out.string()}) {
+            auto r = test::run(cmd);
+            INFO(cmd << "\n" << r.output);
+            CHECK(r.status == 2);
+            CHECK(r.output.find("unsupported output extension") != std::string::npos);
+            CHECK(r.output.find(".pc2, .glb") != std::string::npos);
+            CHECK_FALSE(fs::exists(out));
+        }
+    }
+    auto r = test::run(m + " plot " + tex + " -o " + (tmp / "cost.jpg").string());
+    CHECK(r.status == 2);
+    CHECK(r.output.find("supported: .png") != std::string::npos);
+    CHECK_FALSE(fs::exists(tmp / "cost.jpg"));
+    r = test::run(m + " build " + (tmp / "tree").string() + " -o " + (tmp / "t.bin").string());
+    CHECK(r.status == 2);
+    CHECK(r.output.find("supported: .mtex") != std::string::npos);
+    CHECK(r.output.find("cost matrix") == std::string::npos);   // failed before building
+    // A trailing slash makes a folder of OBJ frames even when the name has a dot.
+    r = test::run(m + " synth " + tex + " --frames 3 -o " + (tmp / "out.v2").string() + "/");
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    CHECK(fs::is_directory(tmp / "out.v2"));
+    CHECK(std::distance(fs::directory_iterator(tmp / "out.v2"), fs::directory_iterator()) == 3);
+    // So does an existing folder.
+    CHECK(test::run(m + " synth " + tex + " --frames 2 -o " + (tmp / "out.v2").string()).status == 0);
 }

@@ -9,6 +9,7 @@
 #include "core/format/error.h"
 #include "core/io/gltf_morph.h"
 #include "core/io/obj_sequence.h"
+#include "core/io/output_kind.h"
 #include "core/io/pc2.h"
 
 namespace fs = std::filesystem;
@@ -16,12 +17,6 @@ namespace fs = std::filesystem;
 namespace motex {
 
 namespace {
-
-std::string lower_extension(const std::string& path) {
-    std::string ext = fs::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-    return ext;
-}
 
 MeshSequence read_any(const std::string& input, const LoadOptions& options) {
     std::error_code ec;
@@ -64,13 +59,11 @@ MeshSequence load_animation(const std::string& input, const LoadOptions& options
 }
 
 void save_animation(const MeshSequence& seq, const std::string& output) {
-    const std::string ext = lower_extension(output);
-    if (ext == ".pc2") return write_pc2(seq, output);
-    if (ext == ".glb") return write_glb(seq, output);
-    // A folder named like a file would surprise: say what can be written instead.
-    if (ext == ".gltf" || ext == ".obj")
-        throw UsageError("cannot write " + output + ": write a .glb, a .pc2 or a folder of OBJ frames");
-    write_obj_sequence(seq, output);
+    switch (animation_output_kind(output)) {
+        case AnimationOutput::Pc2: return write_pc2(seq, output);
+        case AnimationOutput::Glb: return write_glb(seq, output);
+        case AnimationOutput::ObjFolder: return write_obj_sequence(seq, output);
+    }
 }
 
 }   // namespace motex

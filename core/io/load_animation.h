@@ -18,7 +18,8 @@ struct LoadOptions {
 // are read only from inside the glTF's own folder.
 MeshSequence load_animation(const std::string& input, const LoadOptions& options);
 
-// Writes by extension: .pc2, .glb, or otherwise a folder of OBJ frames.
+// Writes what animation_output_kind(output) says (core/io/output_kind.h): .pc2, .glb or a folder
+// of OBJ frames; any other extension throws UsageError before anything is written.
 void save_animation(const MeshSequence& seq, const std::string& output);
 
 }   // namespace motex
