@@ -202,7 +202,16 @@ paths:
   /metrics:
     get:
       summary: Prometheus metrics
-      description: motexd_sessions, motexd_streams_active, motexd_streams_total, motexd_frames_sent_total, motexd_bytes_sent_total, motexd_morph_cache_hits_total, motexd_morph_cache_misses_total, motexd_morph_cache_bytes, motexd_morph_cache_entries, motexd_jobs{state}, motexd_textures, motexd_requests_total{code}
+      description: >-
+        Prometheus text format 0.0.4; every metric with its type in README.md, "Metrics".
+        motexd_build_info{version,commit}, motexd_sessions, motexd_streams_active, motexd_streams_total,
+        motexd_frames_sent_total, motexd_sent_bytes_total, motexd_stream_frame_lateness_seconds (histogram),
+        motexd_morph_cache_hits_total, motexd_morph_cache_misses_total, motexd_morph_cache_bytes,
+        motexd_morph_cache_entries, motexd_response_cache_hits_total, motexd_response_cache_misses_total,
+        motexd_response_cache_bytes, motexd_textures, motexd_jobs{state}, motexd_requests_total{code},
+        motexd_http_request_duration_seconds{method,route,status_class} (histogram; route is the pattern,
+        e.g. /v1/textures/{id}/stream), process_cpu_seconds_total, process_resident_memory_bytes,
+        process_virtual_memory_bytes, process_open_fds, process_max_fds, process_start_time_seconds
       responses:
         "200": {description: metrics, content: {text/plain: {schema: {type: string}}}}
   /:

@@ -23,6 +23,16 @@ if ((${#missing[@]})); then
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
+# promtool (tests/test_server_metrics.cpp: `promtool check metrics`) from Debian's prometheus
+# package, extracted alone: the package with its dependencies is 332 MB installed and ~25 s; the
+# one binary is 48 MB and ~3 s (19 MB download), and nothing else of Prometheus is needed.
+if ! command -v promtool >/dev/null; then
+  echo "install-deps: promtool from Debian's prometheus package -> /usr/local/bin/promtool"
+  tmp=$(mktemp -d) && chmod 755 "$tmp"   # readable by apt's _apt user
+  (cd "$tmp" && { apt-get download -qq prometheus || { apt-get update -qq && apt-get download -qq prometheus; }; } && dpkg-deb --fsys-tarfile prometheus_*.deb | tar -xO ./usr/bin/promtool >promtool)
+  install -m 0755 "$tmp/promtool" /usr/local/bin/promtool
+  rm -rf "$tmp"
+fi
 # nginx-light's package starts a system nginx on port 80; motex never needs it.
 systemctl disable --now nginx >/dev/null 2>&1 || true
 

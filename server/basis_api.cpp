@@ -86,7 +86,7 @@ void HttpApi::get_basis(const Request& req, Response& res) {
         [this, body](uint64_t offset, uint64_t length, httplib::DataSink& sink) {
             return body->write(offset, length, [&](const uint8_t* p, size_t n) {
                 if (!sink.write(reinterpret_cast<const char*>(p), n)) return false;
-                d_.metrics.bytes_sent += n;
+                d_.metrics.sent_bytes += n;
                 return true;
             });
         },

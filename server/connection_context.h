@@ -24,6 +24,7 @@ struct ConnectionContext {
     std::chrono::steady_clock::time_point request_start;   // for the request log
     uint64_t stream_bytes = 0;                             // stream body bytes of this request (request log)
     WriterGate* held_gate = nullptr;                       // the gate whose slot this connection's writer holds
+    size_t route = 0;   // the route answering (Metrics RouteId, for its duration histogram); 0: none matched
 
     // The context of the connection this thread serves; outside a ConnectionScope (unit tests,
     // threads of ours) a per-thread one.

@@ -39,7 +39,7 @@ std::shared_ptr<StreamPlan> player_plan(std::shared_ptr<Player> player, const st
 bool write_cached(httplib::DataSink& sink, const CachedResponse& r, size_t offset, size_t length, Metrics& metrics) {
     if (offset > r.body.size() || length > r.body.size() - offset) return false;
     if (!sink.write(reinterpret_cast<const char*>(r.body.data() + offset), length)) return false;
-    metrics.bytes_sent += length;
+    metrics.sent_bytes += length;
     if (offset == 0 && length == r.body.size()) metrics.frames_sent += r.frames;
     thread_stream_bytes() += length;
     return true;

@@ -2,16 +2,47 @@
 
 #include <sstream>
 
+#include "server/process_metrics.h"
+
 namespace motex::server {
 
-void Metrics::count_request(int status) {
-    std::lock_guard lock(mutex_);
-    ++requests_[status];
+Metrics::Metrics() { add_route("any", "unmatched"); }
+
+RouteId Metrics::add_route(std::string method, std::string pattern) {
+    for (RouteId i = 0; i < routes_.size(); ++i)
+        if (routes_[i].method == method && routes_[i].pattern == pattern) return i;
+    routes_.emplace_back();
+    routes_.back().method = std::move(method);
+    routes_.back().pattern = std::move(pattern);
+    return routes_.size() - 1;
 }
 
-std::map<int, uint64_t> Metrics::requests() const {
-    std::lock_guard lock(mutex_);
-    return requests_;
+void Metrics::observe_request(RouteId route, int status, double seconds) noexcept {
+    if (status >= kMinStatus && status <= kMaxStatus)
+        by_status_[size_t(status - kMinStatus)].fetch_add(1, std::memory_order_relaxed);
+    const size_t cls = status >= 100 && status < 600 ? size_t(status / 100 - 1) : kStatusClasses - 1;
+    if (route >= routes_.size()) route = kUnmatchedRoute;
+    routes_[route].by_class[cls].observe(seconds);
+}
+
+std::string Metrics::render_requests() const {
+    std::ostringstream o;
+    o << "# HELP motexd_requests_total HTTP requests answered, by status code.\n"
+         "# TYPE motexd_requests_total counter\n";
+    for (int code = kMinStatus; code <= kMaxStatus; ++code)
+        if (uint64_t n = by_status_[size_t(code - kMinStatus)].load(std::memory_order_relaxed))
+            o << "motexd_requests_total{code=\"" << code << "\"} " << n << '\n';
+    o << "# HELP motexd_http_request_duration_seconds Time from the request's head to its response's last byte "
+         "(a stream: its whole life), by route pattern and status class.\n"
+         "# TYPE motexd_http_request_duration_seconds histogram\n";
+    for (const Route& r : routes_)
+        for (size_t c = 0; c < kStatusClasses; ++c) {
+            if (r.by_class[c].count() == 0) continue;   // a series appears once it has a request
+            const std::string labels = "method=\"" + r.method + "\",route=\"" + r.pattern + "\",status_class=\"" +
+                std::to_string(c + 1) + "xx\"";
+            r.by_class[c].render(o, "motexd_http_request_duration_seconds", labels);
+        }
+    return o.str();
 }
 
 std::string render_prometheus(const Metrics& m, const MetricsSnapshot& s) {
@@ -22,11 +53,15 @@ std::string render_prometheus(const Metrics& m, const MetricsSnapshot& s) {
     auto counter = [&](const char* name, const char* help, auto v) {
         o << "# HELP " << name << ' ' << help << "\n# TYPE " << name << " counter\n" << name << ' ' << v << '\n';
     };
+    render_build_info(o);
     gauge("motexd_sessions", "Live sessions.", s.sessions);
     gauge("motexd_streams_active", "Stream responses being written (live and frames).", m.streams_active.load());
     counter("motexd_streams_total", "Stream responses started.", m.streams_total.load());
     counter("motexd_frames_sent_total", "FRAME messages written.", m.frames_sent.load());
-    counter("motexd_bytes_sent_total", "Stream bytes written.", m.bytes_sent.load());
+    counter("motexd_sent_bytes_total", "Stream and basis body bytes written.", m.sent_bytes.load());
+    o << "# HELP motexd_stream_frame_lateness_seconds How late live-stream frames were written, after their due "
+         "time.\n# TYPE motexd_stream_frame_lateness_seconds histogram\n";
+    m.frame_lateness.render(o, "motexd_stream_frame_lateness_seconds", "");
     counter("motexd_morph_cache_hits_total", "Morph cache hits.", s.morph_hits);
     counter("motexd_morph_cache_misses_total", "Morph cache misses.", s.morph_misses);
     gauge("motexd_morph_cache_bytes", "Bytes held by the morph cache.", s.morph_bytes);
@@ -41,8 +76,8 @@ std::string render_prometheus(const Metrics& m, const MetricsSnapshot& s) {
         auto it = s.jobs.find(st);
         o << "motexd_jobs{state=\"" << st << "\"} " << (it == s.jobs.end() ? 0 : it->second) << '\n';
     }
-    o << "# HELP motexd_requests_total HTTP requests by status code.\n# TYPE motexd_requests_total counter\n";
-    for (auto& [code, n] : m.requests()) o << "motexd_requests_total{code=\"" << code << "\"} " << n << '\n';
+    o << m.render_requests();
+    render_process_metrics(o);
     return o.str();
 }
 

@@ -1,26 +1,50 @@
-// Process counters, rendered as Prometheus text at GET /metrics.
+// Process counters, rendered as Prometheus text at GET /metrics (README, "Metrics"). Every
+// update on the request and frame paths is a relaxed atomic add: no lock, no allocation.
 #pragma once
+#include <array>
 #include <atomic>
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <string>
+
+#include "server/histogram.h"
 
 namespace motex::server {
 
+// Index of a route in Metrics' table; kUnmatchedRoute: no route matched (404, or a request
+// httplib rejected before routing).
+using RouteId = size_t;
+inline constexpr RouteId kUnmatchedRoute = 0;
+
 struct Metrics {
+    Metrics();
+
     std::atomic<int64_t> streams_active{0};
     std::atomic<uint64_t> frames_sent{0};
-    std::atomic<uint64_t> bytes_sent{0};
+    std::atomic<uint64_t> sent_bytes{0};
     std::atomic<uint64_t> streams_total{0};
+    Histogram frame_lateness{kLatenessBuckets};   // live streams: how late each frame was written
 
-    void count_request(int status);
-    std::map<int, uint64_t> requests() const;
+    // Registers a route's labels (`method`, `route`: the pattern, e.g. /v1/textures/{id}/stream,
+    // never the raw path, so the label set is bounded). Only before serving: the table is not
+    // locked.
+    RouteId add_route(std::string method, std::string pattern);
+    // One answered request: its status code and how long it took, headers to last body byte.
+    void observe_request(RouteId route, int status, double seconds) noexcept;
+
+    std::string render_requests() const;   // motexd_requests_total, motexd_http_request_duration_seconds
 
 private:
-    mutable std::mutex mutex_;
-    std::map<int, uint64_t> requests_;
+    static constexpr int kMinStatus = 100, kMaxStatus = 599;
+    static constexpr size_t kStatusClasses = 5;   // 1xx..5xx
+    struct Route {
+        std::string method, pattern;
+        std::array<Histogram, kStatusClasses> by_class;
+    };
+    std::deque<Route> routes_;   // a deque: entries never move, observe() holds no lock
+    std::array<std::atomic<uint64_t>, kMaxStatus - kMinStatus + 1> by_status_{};
 };
 
 // Values owned elsewhere, sampled at render time.

@@ -182,14 +182,21 @@ void HttpApi::install(httplib::Server& svr) {
         info.start = clock_type::now();
         info.id = new_request_id();
         thread_stream_bytes() = 0;
+        ConnectionContext::current().route = kUnmatchedRoute;
         res.set_header("X-Request-Id", info.id);
         return httplib::Server::HandlerResponse::Unhandled;
     });
     svr.set_logger([this](const Request& req, const Response& res) {
         auto info = request_info();
-        double ms = std::chrono::duration<double, std::milli>(clock_type::now() - info.start).count();
+        ConnectionContext& c = ConnectionContext::current();
+        const auto now = clock_type::now();
+        // A request httplib refused before routing (a bad request line) never set a start.
+        const bool timed = info.start != clock_type::time_point{};
+        double ms = timed ? std::chrono::duration<double, std::milli>(now - info.start).count() : 0;
         uint64_t bytes = res.body.size() + thread_stream_bytes();
-        d_.metrics.count_request(res.status);
+        d_.metrics.observe_request(c.route, res.status, ms / 1000);
+        c.route = kUnmatchedRoute;   // the next request on this connection starts unmatched
+        info.start = {};
         char line[96];
         std::snprintf(line, sizeof line, " %d %llub %.1fms", res.status, (unsigned long long)bytes, ms);
         d_.log("req=" + info.id + " " + req.method + " " + req.path + line);
@@ -222,47 +229,69 @@ void HttpApi::install(httplib::Server& svr) {
     auto bind = [this](void (HttpApi::*fn)(const Request&, Response&)) {
         return wrap([this, fn](const Request& req, Response& res) { (this->*fn)(req, res); });
     };
+    // Every route is registered with its pattern as its metrics label (never the raw path, so the
+    // label set stays bounded); the handler marks the connection with it for the logger.
+    auto tagged = [this](const char* method, const char* pattern, Handler h) {
+        const RouteId route = d_.metrics.add_route(method, pattern);
+        return [route, h = std::move(h)](const Request& req, Response& res) {
+            ConnectionContext::current().route = route;
+            h(req, res);
+        };
+    };
+    auto get = [&](const char* pattern, const std::string& regex, Handler h) {
+        svr.Get(regex, tagged("GET", pattern, std::move(h)));
+    };
+    auto post = [&](const char* pattern, const std::string& regex, Handler h) {
+        svr.Post(regex, tagged("POST", pattern, std::move(h)));
+    };
+    auto del = [&](const char* pattern, const std::string& regex, Handler h) {
+        svr.Delete(regex, tagged("DELETE", pattern, std::move(h)));
+    };
 
-    svr.Get("/healthz", wrap([](const Request&, Response& res) { send_json(res, 200, R"({"status":"ok"})"); }));
-    svr.Get("/readyz", wrap([this](const Request&, Response& res) {
-                if (d_.shutdown.stopping()) return send_error(res, 503, "unavailable", "motexd is shutting down");
-                if (!ready_) return send_error(res, 503, "unavailable", "motexd is loading its library");
-                send_json(res, 200, dump({{"status", "ready"}, {"textures", d_.library.size()}}));
-            }));
-    svr.Get("/metrics", bind(&HttpApi::metrics));
+    get("/healthz", "/healthz", wrap([](const Request&, Response& res) { send_json(res, 200, R"({"status":"ok"})"); }));
+    get("/readyz", "/readyz", wrap([this](const Request&, Response& res) {
+            if (d_.shutdown.stopping()) return send_error(res, 503, "unavailable", "motexd is shutting down");
+            if (!ready_) return send_error(res, 503, "unavailable", "motexd is loading its library");
+            send_json(res, 200, dump({{"status", "ready"}, {"textures", d_.library.size()}}));
+        }));
+    get("/metrics", "/metrics", bind(&HttpApi::metrics));
 
     const std::string id = "([^/]*)";
-    svr.Get("/v1/textures", bind(&HttpApi::list_textures));
-    svr.Get("/v1/textures/" + id + "/topology", bind(&HttpApi::get_topology));
-    svr.Get("/v1/textures/" + id + "/heatmap\\.png", bind(&HttpApi::get_heatmap));
-    svr.Get("/v1/textures/" + id + "/basis", bind(&HttpApi::get_basis));
-    svr.Get("/v1/textures/" + id + "/frames", bind(&HttpApi::texture_frames));
-    svr.Get("/v1/textures/" + id + "/stream", bind(&HttpApi::texture_stream));
-    svr.Get("/v1/textures/(.*)", bind(&HttpApi::get_texture));   // also catches ids with '/': 400
-    svr.Delete("/v1/textures/(.*)", bind(&HttpApi::delete_texture));
+    get("/v1/textures", "/v1/textures", bind(&HttpApi::list_textures));
+    get("/v1/textures/{id}/topology", "/v1/textures/" + id + "/topology", bind(&HttpApi::get_topology));
+    get("/v1/textures/{id}/heatmap.png", "/v1/textures/" + id + "/heatmap\\.png", bind(&HttpApi::get_heatmap));
+    get("/v1/textures/{id}/basis", "/v1/textures/" + id + "/basis", bind(&HttpApi::get_basis));
+    get("/v1/textures/{id}/frames", "/v1/textures/" + id + "/frames", bind(&HttpApi::texture_frames));
+    get("/v1/textures/{id}/stream", "/v1/textures/" + id + "/stream", bind(&HttpApi::texture_stream));
+    get("/v1/textures/{id}", "/v1/textures/(.*)", bind(&HttpApi::get_texture));   // also catches ids with '/': 400
+    del("/v1/textures/{id}", "/v1/textures/(.*)", bind(&HttpApi::delete_texture));
 
     // Uploads: auth and size are checked before the body is read (server/uploads.cpp).
-    svr.Put("/v1/textures/(.*)", [this](const Request& req, Response& res, const httplib::ContentReader& reader) {
-        wrap([&](const Request& rq, Response& rs) { put_texture(rq, rs, reader); })(req, res);
-    });
-    svr.Post("/v1/library/reload", bind(&HttpApi::reload));
-    svr.Get("/v1/jobs/(.*)", bind(&HttpApi::get_job));
+    const RouteId put_route = d_.metrics.add_route("PUT", "/v1/textures/{id}");
+    svr.Put("/v1/textures/(.*)",
+            [this, put_route](const Request& req, Response& res, const httplib::ContentReader& reader) {
+                ConnectionContext::current().route = put_route;
+                wrap([&](const Request& rq, Response& rs) { put_texture(rq, rs, reader); })(req, res);
+            });
+    post("/v1/library/reload", "/v1/library/reload", bind(&HttpApi::reload));
+    get("/v1/jobs/{id}", "/v1/jobs/(.*)", bind(&HttpApi::get_job));
 
-    svr.Post("/v1/sessions", bind(&HttpApi::create_session));
-    svr.Get("/v1/sessions/" + id + "/frames", bind(&HttpApi::session_frames));
-    svr.Get("/v1/sessions/" + id + "/stream", bind(&HttpApi::session_stream));
-    svr.Post("/v1/sessions/" + id + "/transition", bind(&HttpApi::session_transition));
-    svr.Get("/v1/sessions/(.*)", bind(&HttpApi::get_session));
-    svr.Delete("/v1/sessions/(.*)", bind(&HttpApi::delete_session));
+    post("/v1/sessions", "/v1/sessions", bind(&HttpApi::create_session));
+    get("/v1/sessions/{id}/frames", "/v1/sessions/" + id + "/frames", bind(&HttpApi::session_frames));
+    get("/v1/sessions/{id}/stream", "/v1/sessions/" + id + "/stream", bind(&HttpApi::session_stream));
+    post("/v1/sessions/{id}/transition", "/v1/sessions/" + id + "/transition", bind(&HttpApi::session_transition));
+    get("/v1/sessions/{id}", "/v1/sessions/(.*)", bind(&HttpApi::get_session));
+    del("/v1/sessions/{id}", "/v1/sessions/(.*)", bind(&HttpApi::delete_session));
 
     if (!d_.web_root.empty()) {
         auto files = std::make_shared<StaticFiles>(d_.web_root);   // server/static_files.h
-        svr.Get("/.*", wrap([files](const Request& req, Response& res) {
-                    if (!files->serve(req.path, res)) throw ApiError(404, "not_found", "no such file");
-                }));
+        get("/{file}", "/.*", wrap([files](const Request& req, Response& res) {
+                if (!files->serve(req.path, res)) throw ApiError(404, "not_found", "no such file");
+            }));
         d_.log("serving the viewer from " + d_.web_root.string());
     } else {
-        svr.Get("/", [](const Request&, Response& res) { res.set_content(kNoViewerPage, "text/html; charset=utf-8"); });
+        get("/", "/",
+            [](const Request&, Response& res) { res.set_content(kNoViewerPage, "text/html; charset=utf-8"); });
     }
 }
 

@@ -99,6 +99,10 @@ void StreamWriter::error(const std::string& code, const std::string& message) {
     proto::append_error(buf_, proto::error_json(code, message));
 }
 
+void StreamWriter::lateness(double seconds) {
+    if (metrics_) metrics_->frame_lateness.observe(seconds);
+}
+
 bool StreamWriter::flush() {
     if (!ok_) return false;
     if (buf_.empty()) return true;
@@ -109,7 +113,7 @@ bool StreamWriter::flush() {
     }
     ok_ = sink_->write(reinterpret_cast<const char*>(buf_.data()), buf_.size());
     if (ok_) {
-        metrics_->bytes_sent += buf_.size();
+        metrics_->sent_bytes += buf_.size();
         thread_stream_bytes() += buf_.size();
     }
     buf_.clear();   // keeps capacity
@@ -150,11 +154,13 @@ bool play_stream(StreamWriter& w, const StreamPlan& plan, Shutdown& shutdown) {
             w.end(reason, plan.cursor(), !cursor_just_sent);
             return w.flush();
         }
+        clock::duration rescheduled{0};   // how late this frame was when the schedule restarted
         if (paced) {
             auto now = clock::now();
             if (now < deadline) {
                 if (shutdown.sleep_until(deadline)) continue;   // ends with "shutdown"
             } else if (now - deadline > max_lag) {
+                rescheduled = now - deadline;
                 deadline = now;
             }
         }
@@ -169,7 +175,11 @@ bool play_stream(StreamWriter& w, const StreamPlan& plan, Shutdown& shutdown) {
         if (paced || w.buffered() >= kBatchBytes || (plan.count && sent >= plan.count)) {
             if (!w.flush()) return false;
         }
-        if (paced) deadline += period;
+        if (paced) {
+            // Measured once the frame is written, so a slow reader's socket shows as lateness.
+            w.lateness(std::chrono::duration<double>(clock::now() - deadline + rescheduled).count());
+            deadline += period;
+        }
     }
 }
 

@@ -69,6 +69,8 @@ public:
     bool flush();
     size_t buffered() const { return buf_.size(); }
     bool ok() const { return ok_; }
+    // A live frame left `seconds` after it was due (motexd_stream_frame_lateness_seconds).
+    void lateness(double seconds);
 
 private:
     httplib::DataSink* sink_ = nullptr;   // null: measuring

@@ -214,7 +214,7 @@ TEST_CASE("textures: list, detail, topology, heatmap, metrics, health") {
     CHECK(c.Get("/readyz")->status == 200);
     read_stream(c, "/v1/textures/flag/frames?n=50&seed=1");
     CHECK(d.metric("motexd_frames_sent_total") >= 50);
-    CHECK(d.metric("motexd_bytes_sent_total") > 0);
+    CHECK(d.metric("motexd_sent_bytes_total") > 0);
     CHECK(d.metric("motexd_textures") == 1);
     CHECK(d.metric("motexd_streams_active") == 0);
     CHECK(d.metric("motexd_morph_cache_hits_total") >= 0);
