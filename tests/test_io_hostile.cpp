@@ -216,3 +216,55 @@ TEST_CASE("hostile OBJ: coordinates near 1e38 are errors with file and line", "[
     CHECK(e.location() == "line 2");
     CHECK_THAT(e.message(), Catch::Contains("beyond +-1e15"));
 }
+
+namespace {
+// EXT_meshopt_compression as gltfpack writes it: the target positions' view reads a fallback
+// buffer that has no bytes (no uri), its extension pointing at the compressed bytes in the BIN.
+CraftedGltf meshopt_gltf(bool required) {
+    CraftedGltf g;
+    g.json["buffers"].push_back(
+        {{"byteLength", 36}, {"extensions", {{"EXT_meshopt_compression", {{"fallback", true}}}}}});
+    g.json["bufferViews"][1] = {{"buffer", 1},
+                                {"byteOffset", 0},
+                                {"byteLength", 36},
+                                {"extensions",
+                                 {{"EXT_meshopt_compression",
+                                   {{"buffer", 0},
+                                    {"byteOffset", 36},
+                                    {"byteLength", 36},
+                                    {"byteStride", 12},
+                                    {"count", 3},
+                                    {"mode", "ATTRIBUTES"}}}}}};
+    g.json["extensionsUsed"] = {"EXT_meshopt_compression"};
+    if (required) g.json["extensionsRequired"] = {"EXT_meshopt_compression"};
+    return g;
+}
+}   // namespace
+
+TEST_CASE("hostile glTF: a compressed GLB fails naming the extension (not the loader symptom)", "[io]") {
+    test::TempDir tmp("io-hostile");
+    for (bool required : {true, false}) {
+        INFO("required: " << required);
+        write_file(tmp / "meshopt.glb", meshopt_gltf(required).glb());
+        const auto e = input_error([&] { load_animation((tmp / "meshopt.glb").string(), {}); });
+        CHECK_THAT(e.what(), Catch::Contains("EXT_meshopt_compression"));
+        CHECK(e.file() == (tmp / "meshopt.glb").string());
+        if (required) CHECK(e.location() == "extensionsRequired");
+    }
+    for (const char* ext : {"KHR_draco_mesh_compression", "EXT_future_thing"}) {
+        CraftedGltf g;
+        g.json["extensionsUsed"] = {ext};
+        g.json["extensionsRequired"] = {"KHR_mesh_quantization", ext};
+        write_file(tmp / "x.glb", g.glb());
+        const auto e = input_error([&] { load_animation((tmp / "x.glb").string(), {}); });
+        CHECK_THAT(e.what(), Catch::Contains(std::string("unsupported required extension ") + ext));
+        std::ofstream(tmp / "x.gltf") << g.json.dump();   // a .gltf: the same check
+        CHECK_THAT(input_error([&] { load_animation((tmp / "x.gltf").string(), {}); }).what(), Catch::Contains(ext));
+    }
+    // An extension motex reads is not refused.
+    CraftedGltf q;
+    q.json["extensionsUsed"] = {"KHR_mesh_quantization"};
+    q.json["extensionsRequired"] = {"KHR_mesh_quantization"};
+    write_file(tmp / "q.glb", q.glb());
+    CHECK(load_animation((tmp / "q.glb").string(), {}).vertex_count == 3);
+}
