@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "cli/commands.h"
+#include "cli/progress_bar.h"
 #include "core/tools/analysis.h"
 
 namespace motex::cli {
@@ -11,7 +12,7 @@ void add_analyze(CLI::App& app) {
         std::string file;
         std::vector<std::string> seeds{"1"};
         uint64_t frames = 2000;
-        bool json = false, loop = false;
+        bool json = false, loop = false, quiet = false;
     };
     auto o = std::make_shared<Opts>();
     auto* cmd = app.add_subcommand("analyze", "Quality figures of synthesized playback, relative to the source");
@@ -24,11 +25,19 @@ void add_analyze(CLI::App& app) {
         ->capture_default_str();
     cmd->add_flag("--loop", o->loop, "also report the naive loop of the source, for comparison");
     cmd->add_flag("--json", o->json, "machine-readable output");
+    cmd->add_flag("-q,--quiet", o->quiet, "no progress bar (there is none when stderr is not a terminal)");
     cmd->callback([o] {
         auto tex = MotionTexture::open(o->file);
         nlohmann::json runs = nlohmann::json::array();
-        for (const std::string& s : o->seeds)
-            runs.push_back(to_json(analyze_playback(tex, parse_seed(s, "--seed"), o->frames)));
+        ProgressBar bar(!o->quiet, ProgressBar::kTerminalOnly);
+        for (const std::string& s : o->seeds) {
+            const std::string stage = "seed " + s;
+            runs.push_back(
+                to_json(analyze_playback(tex, parse_seed(s, "--seed"), o->frames,
+                                         [&](uint64_t d, uint64_t t) { bar.update(stage, double(d), double(t)); })));
+            bar.update(stage, 1, 1);
+        }
+        bar.finish();
         nlohmann::json out = {{"texture", tex->name()}, {"version", tex->version()}, {"runs", runs}};
         if (o->loop) out["loop"] = to_json(analyze_loop(*tex, o->frames));
         if (o->json) {

@@ -10,6 +10,7 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "cli/progress_bar.h"
 #include "cli/output_checks.h"
 #include "cli/stream_client.h"
 #include "proto/frame_decoder.h"
@@ -88,9 +89,11 @@ void run_fetch(const FetchOpts& o) {
     std::string texture_id = target.texture;
     std::string final_cursor;
     uint64_t final_next = 0;
+    ProgressBar bar(!o.quiet, ProgressBar::kTerminalOnly);
 
     ResumeOptions ro;
     ro.on_reconnect = [&](int attempt, const std::string& why) {
+        bar.finish();   // the message on a line of its own
         std::fprintf(stderr, "motex fetch: connection lost after %llu frames (%s); resuming (attempt %d)\n",
                      (unsigned long long)received, why.c_str(), attempt);
     };
@@ -140,9 +143,7 @@ void run_fetch(const FetchOpts& o) {
         std::memcpy(seq.frame(uint32_t(received)), pos.data(), pos.size() * sizeof(float));
         ++received;
         bytes += msg_bytes;
-        if (!o.quiet && (received % 100 == 0 || received == n))
-            std::fprintf(stderr, "\rmotex fetch: %llu / %llu frames", (unsigned long long)received,
-                         (unsigned long long)n);
+        if (received % 64 == 0 || received == n) bar.update("fetch", double(received), double(n));
     };
     cb.on_cursor = [&](uint64_t next, std::string_view c) {
         final_cursor.assign(c);
@@ -152,7 +153,7 @@ void run_fetch(const FetchOpts& o) {
     cb.keep_going = [&] { return !(start_index && received == n && final_next == *start_index + n); };
 
     StreamOutcome out = rs.run(cb);
-    if (!o.quiet && received > 0) std::fprintf(stderr, "\n");
+    bar.finish();
     if (out.how == StreamEnd::Error)
         throw std::runtime_error("the server ended the stream with an error" +
                                  (out.error_code.empty() ? std::string() : " (" + out.error_code + ")") + ": " +

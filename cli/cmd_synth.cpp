@@ -12,6 +12,7 @@
 #include <filesystem>
 
 #include "cli/commands.h"
+#include "cli/progress_bar.h"
 #include "cli/output_checks.h"
 #include "core/format/error.h"
 #include "core/io/gltf_weights_writer.h"
@@ -101,7 +102,7 @@ void add_synth(CLI::App& app) {
     struct Opts {
         std::string file, output, seed = "0", cursor;
         uint64_t frames = 0;
-        bool print_cursor = false, loop = false, no_normals = false;
+        bool print_cursor = false, loop = false, no_normals = false, quiet = false;
     };
     auto o = std::make_shared<Opts>();
     auto* cmd = app.add_subcommand("synth", "Synthesize N frames of new animation");
@@ -118,6 +119,7 @@ void add_synth(CLI::App& app) {
     cmd->add_flag(
         "--loop", o->loop,
         "end on a transition into the first frame, so the output can repeat (the frame after the last is the first)");
+    cmd->add_flag("-q,--quiet", o->quiet, "no progress bar (there is none when stderr is not a terminal)");
     cmd->add_flag("--no-normals", o->no_normals,
                   ".glb: leave out vertex normals (about half the size; viewers shade flat)");
     cmd->callback([o] {
@@ -137,12 +139,16 @@ void add_synth(CLI::App& app) {
         // --loop may replace the last frames from a request point: keep the cursors before them.
         const size_t window = size_t(playback_params(*tex).limits.max_steps) + 1;
         std::deque<std::pair<size_t, Cursor>> before;
+        ProgressBar bar(!o->quiet, ProgressBar::kTerminalOnly);
         for (size_t i = 0; i < n; ++i) {
+            if (i % 256 == 0) bar.update("synth", double(i), double(n));
             if (o->loop && i + window >= n) before.emplace_back(i, player->cursor());
             out.put(i, player->next());
         }
+        bar.update("synth", double(n), double(n));
         const Cursor end = o->loop ? close_loop(tex, cache, before, out, n) : player->cursor();
 
+        bar.update("write", 0, 1);
         if (glb) {
             GlbOptions options;
             options.normals = !o->no_normals;
@@ -157,6 +163,8 @@ void add_synth(CLI::App& app) {
             seq.positions = std::move(out.positions);
             save_animation(seq, o->output);
         }
+        bar.update("write", 1, 1);
+        bar.finish();
         if (o->print_cursor) std::printf("%s\n", encode_cursor(end).c_str());
     });
 }

@@ -1,5 +1,6 @@
-// A progress bar on stderr for long builds: redrawn at most 10 times a second, only when
-// stderr is a terminal (a log file gets one line per stage instead).
+// A progress bar on stderr for long work: redrawn at most 10 times a second, only when stderr
+// is a terminal. Off a terminal, `build` logs one line per stage (kStageLines); synth, analyze
+// and fetch print nothing (kTerminalOnly), so their stderr stays what scripts parse.
 #pragma once
 #include <chrono>
 #include <cstdio>
@@ -12,7 +13,9 @@ namespace motex::cli {
 
 class ProgressBar {
 public:
-    explicit ProgressBar(bool enabled) : enabled_(enabled), tty_(::isatty(2)) {}
+    enum Mode { kStageLines, kTerminalOnly };
+    explicit ProgressBar(bool enabled, Mode mode = kStageLines)
+        : enabled_(enabled && (mode == kStageLines || ::isatty(2))), tty_(::isatty(2)) {}
     ~ProgressBar() { finish(); }
 
     bool update(std::string_view stage, double done, double total) {

@@ -8,6 +8,7 @@
 #include "core/io/gltf_morph.h"
 #include "core/io/pc2.h"
 #include "core/runtime/motion_texture.h"
+#include "tests/server_harness.h"
 #include "tests/test_support.h"
 
 using namespace motex;
@@ -119,7 +120,7 @@ TEST_CASE("motex reports bad input with the file and line, and never crashes") {
     CHECK(r.output.find("cost matrix") == std::string::npos);
 }
 
-TEST_CASE("motex exit codes: 0 for --help, 2 for a rejected command line, 1 for bad input") {
+TEST_CASE("motex exit codes: 0 for --help; 2 for a rejected command line; 1 for bad input") {
     test::TempDir tmp("cli-exit");
     const std::string m = motex_cmd();
     CHECK(test::run(m + " --help").status == 0);
@@ -136,7 +137,7 @@ TEST_CASE("motex exit codes: 0 for --help, 2 for a rejected command line, 1 for 
     CHECK(r.output.find("missing.mtex") != std::string::npos);
 }
 
-TEST_CASE("motex: an unsupported output extension is an error listing the supported ones, before any work") {
+TEST_CASE("motex: an unsupported output extension is an error listing the supported ones before any work") {
     test::TempDir tmp("cli-ext");
     const std::string m = motex_cmd();
     REQUIRE(test::run(m + " demo tree -o " + (tmp / "tree").string() + " --frames 20").status == 0);
@@ -173,4 +174,47 @@ TEST_CASE("motex: an unsupported output extension is an error listing the suppor
     CHECK(std::distance(fs::directory_iterator(tmp / "out.v2"), fs::directory_iterator()) == 3);
     // So does an existing folder.
     CHECK(test::run(m + " synth " + tex + " --frames 2 -o " + (tmp / "out.v2").string()).status == 0);
+}
+
+TEST_CASE("motex synth / analyze / fetch draw a progress bar on a terminal only; -q silences it") {
+    const fs::path script = "/usr/bin/script";   // util-linux: runs a command on a pseudo-terminal
+    if (!fs::exists(script)) test::skip_missing(script);
+    test::TempDir tmp("cli-progress");
+    const std::string m = motex_cmd();
+    auto on_tty = [&](const std::string& cmd) {
+        return test::run(script.string() + " -qec \"" + cmd + "\" /dev/null");
+    };
+    fs::create_directories(tmp / "lib");
+    test::write_bytes(tmp / "lib" / "flag.mtex", test::demo_mtex("flag", 60));
+    const std::string tex = (tmp / "lib" / "flag.mtex").string();
+
+    auto r = on_tty(m + " synth " + tex + " --frames 3000 -o " + (tmp / "a.pc2").string());
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    CHECK(r.output.find("synth") != std::string::npos);
+    CHECK(r.output.find("#] 100.0%") != std::string::npos);
+    r = on_tty(m + " synth " + tex + " --frames 3000 -q -o " + (tmp / "a.pc2").string());
+    CHECK(r.status == 0);
+    CHECK(r.output.find("#]") == std::string::npos);
+    r = test::run(m + " synth " + tex + " --frames 3000 -o " + (tmp / "a.pc2").string());   // stderr not a terminal
+    CHECK(r.status == 0);
+    CHECK(r.output.empty());
+
+    r = on_tty(m + " analyze " + tex + " --frames 600 --seed 1,2");
+    CHECK(r.status == 0);
+    CHECK(r.output.find("seed 2") != std::string::npos);
+    CHECK(r.output.find("#] 100.0%") != std::string::npos);
+    r = on_tty(m + " analyze " + tex + " --frames 600 -q");
+    CHECK(r.output.find("#]") == std::string::npos);
+
+    test::Motexd d(tmp / "lib");
+    const std::string url = "http://127.0.0.1:" + std::to_string(d.port()) + "/v1/textures/flag";
+    r = on_tty(m + " fetch " + url + " --frames 500 -o " + (tmp / "f.pc2").string());
+    CHECK(r.status == 0);
+    CHECK(r.output.find("fetch") != std::string::npos);
+    CHECK(r.output.find("#] 100.0%") != std::string::npos);
+    r = test::run(m + " fetch " + url + " --frames 500 -o " + (tmp / "f.pc2").string());
+    CHECK(r.status == 0);
+    CHECK(r.output.find('\r') == std::string::npos);   // no bar redraws into a log
+    CHECK(r.output.find("#]") == std::string::npos);
 }

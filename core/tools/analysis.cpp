@@ -143,7 +143,8 @@ QualityReport finish(const Source& src, Series out, const std::vector<uint8_t>& 
 
 }   // namespace
 
-QualityReport analyze_playback(std::shared_ptr<const MotionTexture> texture, uint64_t seed, uint64_t frames) {
+QualityReport analyze_playback(std::shared_ptr<const MotionTexture> texture, uint64_t seed, uint64_t frames,
+                               const std::function<void(uint64_t, uint64_t)>& progress) {
     const MotionTexture& tex = *texture;
     const Source src = measure_source(tex);
     Meter meter(tex.vertex_count(), src.moving);
@@ -153,6 +154,7 @@ QualityReport analyze_playback(std::shared_ptr<const MotionTexture> texture, uin
     uint64_t transitions = 0, synthesized = 0;
     Player player(texture, std::make_shared<MorphCache>(), seed);
     for (uint64_t i = 0; i < frames; ++i) {
+        if (progress && i % 256 == 0) progress(i, frames);
         const PlayedFrame& f = player.next();
         meter.push(f.positions);
         if (f.transition_start) ++transitions;

@@ -14,6 +14,7 @@
 //   period        smallest p that the second half of the output repeats at least twice, 0 if none
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -42,7 +43,9 @@ struct QualityReport {
     uint64_t synthesized_frames = 0;
 };
 
-QualityReport analyze_playback(std::shared_ptr<const MotionTexture> texture, uint64_t seed, uint64_t frames);
+// `progress(done, frames)`, if set, is called every 256 played frames (the CLI's progress bar).
+QualityReport analyze_playback(std::shared_ptr<const MotionTexture> texture, uint64_t seed, uint64_t frames,
+                               const std::function<void(uint64_t, uint64_t)>& progress = {});
 nlohmann::json to_json(const QualityReport& r);
 
 // Playing the source frames in order on a loop, for comparison (what a naive loop scores).
