@@ -14,7 +14,7 @@ namespace motex::server {
 
 // Request durations, 0.5 ms to 60 s (a live stream's request lasts as long as the stream).
 inline constexpr std::array<double, 16> kDurationBuckets = {0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1,
-                                                            0.25,   0.5,   1,      2.5,   5,    10,    30,    60};
+                                                            0.25,   0.5,   1,      2.5,   5,    10,    30,   60};
 // Live-frame lateness, 1 ms to 1 s (a frame later than 1 s restarts the stream's schedule).
 inline constexpr std::array<double, 11> kLatenessBuckets = {0.001, 0.002, 0.005, 0.01, 0.02, 0.033,
                                                             0.05,  0.1,   0.25,  0.5,  1};

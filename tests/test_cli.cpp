@@ -120,7 +120,7 @@ TEST_CASE("motex reports bad input with the file and line, and never crashes") {
     CHECK(r.output.find("cost matrix") == std::string::npos);
 }
 
-TEST_CASE("motex exit codes: 0 for --help; 2 for a rejected command line; 1 for bad input") {
+TEST_CASE("motex exit codes: 0 for --help, 2 for a rejected command line, 1 for bad input") {
     test::TempDir tmp("cli-exit");
     const std::string m = motex_cmd();
     CHECK(test::run(m + " --help").status == 0);
@@ -176,7 +176,7 @@ TEST_CASE("motex: an unsupported output extension is an error listing the suppor
     CHECK(test::run(m + " synth " + tex + " --frames 2 -o " + (tmp / "out.v2").string()).status == 0);
 }
 
-TEST_CASE("motex synth / analyze / fetch draw a progress bar on a terminal only; -q silences it") {
+TEST_CASE("motex synth / analyze / fetch draw a progress bar on a terminal only, -q silences it") {
     const fs::path script = "/usr/bin/script";   // util-linux: runs a command on a pseudo-terminal
     if (!fs::exists(script)) test::skip_missing(script);
     test::TempDir tmp("cli-progress");

@@ -104,7 +104,8 @@ TEST_CASE("metrics: live streams observe each frame's lateness") {
     Motexd d(fx.lib);
     CHECK(value(scrape(d), "motexd_stream_frame_lateness_seconds_count") == 0);
     auto c = d.client();
-    auto r = read_stream(c, "/v1/textures/flag/stream?fps=120", [](const StreamResult& s) { return s.frames().size() >= 20; });
+    auto r = read_stream(c, "/v1/textures/flag/stream?fps=120",
+                         [](const StreamResult& s) { return s.frames().size() >= 20; });
     REQUIRE(r.frames().size() >= 20);
     // The stream's end is noticed by its writer at the next frame: wait for it, no timing asserted.
     std::string text;
@@ -129,7 +130,8 @@ TEST_CASE("metrics: build info, process_* from /proc/self, Prometheus names") {
     std::string text;
     auto m = scrape(d, &text);
     std::smatch info;
-    REQUIRE(std::regex_search(text, info, std::regex(R"re(motexd_build_info\{version="([^"]+)",commit="([^"]+)"\} 1)re")));
+    REQUIRE(
+        std::regex_search(text, info, std::regex(R"re(motexd_build_info\{version="([^"]+)",commit="([^"]+)"\} 1)re")));
     CHECK(info[1] == "0.1.0");
     CHECK(std::regex_match(info[2].str(), std::regex("[0-9a-f]{7,40}|unknown")));
     CHECK(value(m, "process_resident_memory_bytes") > 1e6);
