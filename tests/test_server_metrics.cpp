@@ -6,6 +6,7 @@
 #include <ctime>
 #include <regex>
 
+#include "tests/raw_http.h"
 #include "tests/server_harness.h"
 
 using namespace motex;
@@ -97,6 +98,26 @@ TEST_CASE("metrics: request durations by route pattern and status class, buckets
     CHECK(text.find("route=\"/v1/textures/flag") == std::string::npos);
     CHECK(text.find("route=\"/v1/textures/nope") == std::string::npos);
     CHECK(value(after, R"(motexd_requests_total{code="404"})") >= 3);
+}
+
+TEST_CASE("metrics: a request refused before routing counts as unmatched, not as the route before it") {
+    Fixture fx;
+    Motexd d(fx.lib);
+    {
+        // One connection: a good request, then a request line httplib rejects (400) without
+        // routing it, so no handler marks its route.
+        RawConn conn(d.port());
+        REQUIRE(conn.ok());
+        REQUIRE(conn.send("GET /healthz HTTP/1.1\r\nHost: x\r\n\r\nGARBAGE\r\n\r\n"));
+        const std::string answer = conn.read_all(5000);
+        REQUIRE(answer.find("400") != std::string::npos);
+    }
+    auto m = scrape(d);
+    const std::string name = "motexd_http_request_duration_seconds_count";
+    CHECK(value(m, name + R"({method="GET",route="/healthz",status_class="2xx"})") == 1);
+    CHECK(value(m, name + R"({method="GET",route="/healthz",status_class="4xx"})") == 0);
+    CHECK(value(m, name + R"({method="any",route="unmatched",status_class="4xx"})") == 1);
+    CHECK(value(m, R"(motexd_requests_total{code="400"})") == 1);
 }
 
 TEST_CASE("metrics: live streams observe each frame's lateness") {
