@@ -1,6 +1,7 @@
 // motex: build, inspect, synthesize and fetch motion textures.
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include "cli/commands.h"
 #include "core/runtime/cursor.h"
@@ -13,7 +14,7 @@ constexpr int kExitUsage = 2;
 int main(int argc, char** argv) {
     CLI::App app{"motex: endless, varied animation from one short mesh animation"};
     app.require_subcommand(1);
-    app.set_version_flag("--version", "motex 0.1.0");
+    app.set_version_flag("--version", std::string("motex ") + MOTEX_VERSION);   // the CMake project version
     motex::cli::add_build(app);
     motex::cli::add_info(app);
     motex::cli::add_synth(app);

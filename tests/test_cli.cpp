@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <cstdlib>
 #include <fstream>
+#include <regex>
 #include <nlohmann/json.hpp>
 
 #include "core/io/gltf_morph.h"
@@ -125,7 +126,9 @@ TEST_CASE("motex exit codes: 0 for --help, 2 for a rejected command line, 1 for 
     const std::string m = motex_cmd();
     CHECK(test::run(m + " --help").status == 0);
     CHECK(test::run(m + " synth --help").status == 0);
-    CHECK(test::run(m + " --version").status == 0);
+    auto v = test::run(m + " --version");
+    CHECK(v.status == 0);
+    CHECK(std::regex_search(v.output, std::regex("^motex [0-9]+\\.[0-9]+\\.[0-9]+")));   // CMake's version
     auto r = test::run(m + " --no-such-flag");
     CHECK(r.status == 2);                                                    // CLI11 would exit 109
     CHECK(test::run(m).status == 2);                                         // no subcommand

@@ -153,7 +153,7 @@ TEST_CASE("metrics: build info, process_* from /proc/self, Prometheus names") {
     std::smatch info;
     REQUIRE(
         std::regex_search(text, info, std::regex(R"re(motexd_build_info\{version="([^"]+)",commit="([^"]+)"\} 1)re")));
-    CHECK(info[1] == "0.1.0");
+    CHECK(std::regex_match(info[1].str(), std::regex("[0-9]+\\.[0-9]+\\.[0-9]+")));   // CMake's project version
     CHECK(std::regex_match(info[2].str(), std::regex("[0-9a-f]{7,40}|unknown")));
     CHECK(value(m, "process_resident_memory_bytes") > 1e6);
     CHECK(value(m, "process_virtual_memory_bytes") >= value(m, "process_resident_memory_bytes"));
