@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/format/error.h"
+#include "core/io/gltf_extensions.h"
 #include "core/io/gltf_files.h"
 #include "core/io/load_limits.h"
 
@@ -46,61 +47,6 @@ bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, in
     return true;
 }
 
-// The top-level JSON of a .gltf, or of a GLB's first chunk; null when it does not parse (the
-// loader then says why).
-nlohmann::json top_level_json(std::span<const uint8_t> bytes, bool glb) {
-    auto u32 = [&](size_t at) {
-        uint32_t v;
-        std::memcpy(&v, bytes.data() + at, 4);
-        return v;
-    };
-    if (!glb) return nlohmann::json::parse(bytes.begin(), bytes.end(), nullptr, false);
-    if (bytes.size() < 20 || u32(16) != 0x4E4F534Au) return nullptr;   // chunk 0 must be "JSON"
-    const size_t length = u32(12);
-    if (length > bytes.size() - 20) return nullptr;
-    return nlohmann::json::parse(bytes.begin() + 20, bytes.begin() + 20 + std::ptrdiff_t(length), nullptr, false);
-}
-
-std::vector<std::string> extension_names(const nlohmann::json& top, const char* key) {
-    std::vector<std::string> v;
-    if (!top.is_object() || !top.contains(key) || !top[key].is_array()) return v;
-    for (const auto& e : top[key])
-        if (e.is_string()) v.push_back(e.get<std::string>());
-    return v;
-}
-
-// Extensions this reader handles: integer positions (read_accessor converts them).
-bool supported_extension(const std::string& name) { return name == "KHR_mesh_quantization"; }
-
-// Checked before the loader runs: a required extension it does not know (EXT_meshopt_compression,
-// KHR_draco_mesh_compression) makes it fail on the compressed buffers with an unrelated message
-// ("Invalid byteLength"), so the extension is named first.
-void check_required_extensions(const nlohmann::json& top, const std::string& file) {
-    for (const std::string& ext : extension_names(top, "extensionsRequired"))
-        if (!supported_extension(ext))
-            throw InputError(file, "extensionsRequired",
-                             "unsupported required extension " + ext +
-                                 " (motex reads uncompressed glTF, with or without KHR_mesh_quantization: export it "
-                                 "without mesh compression)");
-    // An EXT_meshopt_compression fallback buffer without a uri holds no bytes even when the
-    // extension is only "used": the loader would read the GLB's BIN (compressed data) in its
-    // place, silently wrong positions.
-    if (top.is_object() && top.contains("buffers") && top["buffers"].is_array())
-        for (size_t i = 0; i < top["buffers"].size(); ++i) {
-            const auto& b = top["buffers"][i];
-            if (!b.is_object() || b.contains("uri")) continue;
-            const auto* fallback = b.contains("extensions") && b["extensions"].is_object() &&
-                    b["extensions"].contains("EXT_meshopt_compression") &&
-                    b["extensions"]["EXT_meshopt_compression"].is_object()
-                ? &b["extensions"]["EXT_meshopt_compression"]
-                : nullptr;
-            if (fallback && fallback->contains("fallback") && (*fallback)["fallback"] == true)
-                throw InputError(file, indexed("buffers", i),
-                                 "EXT_meshopt_compression: the buffer views are meshopt-compressed and this fallback "
-                                 "buffer has no data; motex cannot decode meshopt (export without mesh compression)");
-        }
-}
-
 // `folder`: where external buffers may be read from ("" : nowhere; data: URIs always work).
 Model load_model(std::span<const uint8_t> bytes, const std::string& file, const std::string& folder) {
     if (bytes.size() > std::numeric_limits<unsigned int>::max())
@@ -112,8 +58,8 @@ Model load_model(std::span<const uint8_t> bytes, const std::string& file, const 
     Model model;
     std::string err, warn;
     const bool glb = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
-    const nlohmann::json top = top_level_json(bytes, glb);
-    check_required_extensions(top, file);
+    const nlohmann::json top = gltf_top_level_json(bytes, glb);
+    check_gltf_extensions(top, file);
     const bool ok = glb
         ? loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), access.root)
         : loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()),
@@ -126,15 +72,13 @@ Model load_model(std::span<const uint8_t> bytes, const std::string& file, const 
     if (!ok) {
         // An optional extension's data (a meshopt fallback buffer without bytes) can fail the
         // loader too: name the extensions the file uses that motex does not read.
-        std::string used;
-        for (const std::string& ext : extension_names(top, "extensionsUsed"))
-            if (!supported_extension(ext)) used += (used.empty() ? "" : ", ") + ext;
+        const std::string used = unsupported_used_extensions(top);
         throw InputError(file, "",
                          "cannot load glTF: " + (err.empty() ? std::string("unknown error") : err) +
                              (used.empty() ? "" : " (the file uses " + used + ", which motex cannot read)"));
     }
     for (const std::string& ext : model.extensionsRequired)   // also checked before loading
-        if (!supported_extension(ext))
+        if (!supported_gltf_extension(ext))
             throw InputError(file, "extensionsRequired", "unsupported required extension " + ext);
     return model;
 }
