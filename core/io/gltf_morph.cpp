@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/format/error.h"
+#include "core/io/gltf_extensions.h"
 #include "core/io/gltf_files.h"
 #include "core/io/load_limits.h"
 
@@ -57,6 +58,8 @@ Model load_model(std::span<const uint8_t> bytes, const std::string& file, const 
     Model model;
     std::string err, warn;
     const bool glb = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
+    const nlohmann::json top = gltf_top_level_json(bytes, glb);
+    check_gltf_extensions(top, file);
     const bool ok = glb
         ? loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), access.root)
         : loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()),
@@ -66,9 +69,16 @@ Model load_model(std::span<const uint8_t> bytes, const std::string& file, const 
                          "a buffer's uri names a file outside the glTF's folder (only files next to "
                          "the glTF, or data: URIs, are read)");
     while (!err.empty() && std::isspace((unsigned char)err.back())) err.pop_back();
-    if (!ok) throw InputError(file, "", "cannot load glTF: " + (err.empty() ? std::string("unknown error") : err));
-    for (const std::string& ext : model.extensionsRequired)
-        if (ext != "KHR_mesh_quantization")   // integer positions: read_accessor handles them
+    if (!ok) {
+        // An optional extension's data (a meshopt fallback buffer without bytes) can fail the
+        // loader too: name the extensions the file uses that motex does not read.
+        const std::string used = unsupported_used_extensions(top);
+        throw InputError(file, "",
+                         "cannot load glTF: " + (err.empty() ? std::string("unknown error") : err) +
+                             (used.empty() ? "" : " (the file uses " + used + ", which motex cannot read)"));
+    }
+    for (const std::string& ext : model.extensionsRequired)   // also checked before loading
+        if (!supported_gltf_extension(ext))
             throw InputError(file, "extensionsRequired", "unsupported required extension " + ext);
     return model;
 }
