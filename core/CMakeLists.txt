@@ -12,6 +12,12 @@ function(motex_layer name folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
   add_library(${name} STATIC ${sources})
   target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  # The layers also go into libmotex.so (lib/): position-independent code. Calls between the
+  # engine's own functions stay direct and inlinable (no interposition: nothing overrides them).
+  set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${name} PRIVATE -fno-semantic-interposition)
+  endif()
   if(MOTEX_NATIVE)
     target_compile_options(${name} PRIVATE -march=native)
   endif()

@@ -45,6 +45,10 @@ foreach(src ${MOTEX_TEST_SOURCES})
     ENVIRONMENT "${MOTEX_TEST_ENV}")
 endforeach()
 
+# The public API test links libmotex.so as a consumer does (its engine symbols are hidden, so
+# the engine the test support links is a separate copy).
+target_link_libraries(test_libmotex PRIVATE libmotex)
+
 # The runtime library plays a texture without the builder (core/CMakeLists.txt: layers).
 add_executable(runtime_link_check runtime_link_check.cpp)
 target_link_libraries(runtime_link_check PRIVATE motex_runtime)
@@ -63,4 +67,13 @@ if(NODE_EXE)
     set_tests_properties(browser_viewer PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
       ENVIRONMENT "MOTEX_ARTIFACTS=${PROJECT_BINARY_DIR}/test-artifacts")
   endif()
+endif()
+
+# The installed package (cmake/motex_install.cmake) and examples/play_to_pc2 built against it.
+# Release builds only: in a sanitizer build the installed library is instrumented and a plain
+# consumer cannot link it; that is not a skip but a test this build does not have.
+if(NOT MOTEX_SANITIZE AND TARGET motexd)
+  add_test(NAME install_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_package.sh
+    ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_CXX_COMPILER} ${CMAKE_INSTALL_LIBDIR})
+  set_tests_properties(install_package PROPERTIES TIMEOUT 600 LABELS install)
 endif()
