@@ -7,6 +7,7 @@ namespace motex::cli {
 void add_build(CLI::App& app);
 void add_info(CLI::App& app);
 void add_synth(CLI::App& app);
+void add_export_base(CLI::App& app);   // cmd_export_base.cpp: the base mesh of a PC2
 void add_analyze(CLI::App& app);
 void add_plot(CLI::App& app);
 void add_demo(CLI::App& app);

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
     motex::cli::add_build(app);
     motex::cli::add_info(app);
     motex::cli::add_synth(app);
+    motex::cli::add_export_base(app);
     motex::cli::add_analyze(app);
     motex::cli::add_plot(app);
     motex::cli::add_demo(app);
