@@ -77,3 +77,8 @@ if(NOT MOTEX_SANITIZE AND TARGET motexd)
     ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_CXX_COMPILER} ${CMAKE_INSTALL_LIBDIR})
   set_tests_properties(install_package PROPERTIES TIMEOUT 600 LABELS install)
 endif()
+
+# README "Blender" in headless Blender; skipped (exit 77) where Blender is not installed.
+add_test(NAME blender_mesh_cache COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender_mesh_cache.sh
+  $<TARGET_FILE:motex> ${PROJECT_SOURCE_DIR})
+set_tests_properties(blender_mesh_cache PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 LABELS blender)
