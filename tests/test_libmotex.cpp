@@ -117,7 +117,7 @@ TEST_CASE("libmotex: a seed plays what the engine's player plays, and a short bu
     CHECK(synthesized > 0);
 }
 
-TEST_CASE("libmotex: a cursor resumes exactly, mid-transition too; bad cursors are BadCursor") {
+TEST_CASE("libmotex: a cursor resumes exactly, mid-transition too, and bad cursors are BadCursor") {
     DemoFile demo("flag");
     const api::Texture tex = api::Texture::open(demo.path);
     const size_t per = size_t(tex.info().vertices) * 3;
@@ -156,7 +156,7 @@ TEST_CASE("libmotex: cursors are authenticated with set_cursor_key") {
 }
 
 TEST_CASE("libmotex: each frame is exactly the sum of its terms over the source frames") {
-    DemoFile demo("drape");
+    DemoFile demo("flag");
     const api::Texture tex = api::Texture::open(demo.path);
     const api::TextureInfo info = tex.info();
     const size_t per = size_t(info.vertices) * 3, n = size_t(motex::test::scaled(2000));
@@ -177,17 +177,20 @@ TEST_CASE("libmotex: each frame is exactly the sum of its terms over the source 
         REQUIRE(std::abs(sum - 1) < 1e-5);
         if (f.source_frame != api::kSynthesized) REQUIRE((f.term_count == 1 && f.terms[0].frame == f.source_frame));
         multi += f.term_count > 1;
+        size_t differ = 0;                   // counted, not one assertion per coordinate (sanitizer builds)
         for (size_t c = 0; c < per; ++c) {   // core/runtime/frame_terms.h apply(): in double, rounded once
             double x = 0;
             for (int k = 0; k < f.term_count; ++k)
                 x += double(f.terms[k].weight) * double(sources[f.terms[k].frame * per + c]);
-            REQUIRE(float(x) == frame[c]);
+            differ += float(x) != frame[c];
         }
+        INFO("frame " << i);
+        REQUIRE(differ == 0);
     }
     CHECK(multi > 0);
 }
 
-TEST_CASE("libmotex: request_transition morphs to the target; bad targets are BadArgument") {
+TEST_CASE("libmotex: request_transition morphs to the target, and bad targets are BadArgument") {
     DemoFile demo("flag");
     const api::Texture tex = api::Texture::open(demo.path);
     const api::TextureInfo info = tex.info();
