@@ -28,7 +28,10 @@ RUN apt-get update && apt-get install -y --no-install-recommends \
     && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY CMakeLists.txt ./
+COPY cmake/ cmake/
 COPY core/ core/
+COPY include/ include/
+COPY lib/ lib/
 COPY proto/ proto/
 COPY cli/ cli/
 COPY server/ server/
