@@ -43,8 +43,10 @@ TextureInfo Texture::info() const {
 }
 
 std::vector<uint32_t> Texture::triangles() const {
-    const auto tris = impl_->texture->triangles();
-    return {tris.begin(), tris.end()};
+    return guarded([&] {
+        const auto tris = impl_->texture->triangles();
+        return std::vector<uint32_t>(tris.begin(), tris.end());
+    });
 }
 
 void Texture::source_frame(uint32_t frame, float* xyz, size_t floats) const {
