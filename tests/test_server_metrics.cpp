@@ -83,7 +83,8 @@ TEST_CASE("metrics: request durations by route pattern and status class, buckets
     REQUIRE(c.Get("/v1/textures/nope")->status == 404);
     REQUIRE(c.Get("/v1/textures/nope2")->status == 404);
     REQUIRE(read_stream(c, "/v1/textures/flag/frames?n=20").status == 200);
-    REQUIRE(c.Get("/no/such/endpoint")->status == 404);
+    // No route takes it (a GET could be the viewer's static files, "/{file}", when web/dist is built).
+    REQUIRE(c.Post("/no/such/endpoint", "x", "text/plain")->status == 404);
     std::string text;
     auto after = scrape(d, &text);
     CHECK(value(after, name + "_count{" + ok + "}") - value(before, name + "_count{" + ok + "}") == 3);
