@@ -26,12 +26,13 @@ trap 'rm -rf "$work"' EXIT
 # name -> source: demo[:frames] or a path under the shared data
 declare -A source=(
   [flag]=demo [tree]=demo [tree-300]=demo:300 [collapse]=demo [performer]=demo [drape]=demo
+  [drape-45]=demo:45 [flag-40]=demo:40
   [horse-gallop]=$data/horse-gallop [pdance]=$data/pdance
   [morph-sphere]=$data/morph-sphere/gltf/AnimatedMorphSphere.gltf
   [morph-cube]=$data/morph-cube/gltf/AnimatedMorphCube.gltf
 )
 names=()
-for n in flag tree tree-300 collapse performer drape horse-gallop pdance morph-sphere morph-cube; do
+for n in flag tree tree-300 collapse performer drape drape-45 flag-40 horse-gallop pdance morph-sphere morph-cube; do
   [[ -n $only && $n != "$only" ]] && continue
   src=${source[$n]}
   if [[ $src == demo* ]]; then
