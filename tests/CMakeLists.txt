@@ -40,9 +40,11 @@ foreach(src ${MOTEX_TEST_SOURCES})
   if(TARGET motexd)
     add_dependencies(${name} motexd)
   endif()
-  # Exit 77 = skipped (test::skip in test_support.h), never counted as passed.
-  catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77
-    ENVIRONMENT "${MOTEX_TEST_ENV}")
+  # Exit 77 = skipped (test::skip in test_support.h), never counted as passed. `-w NoTests`: a
+  # ctest entry whose name matches no test case fails instead of passing with nothing run (a `;`
+  # in a test name made ctest split it into two such entries).
+  catch_discover_tests(${name} TEST_PREFIX "${name}:" EXTRA_ARGS -w NoTests PROPERTIES TIMEOUT 600
+    SKIP_RETURN_CODE 77 ENVIRONMENT "${MOTEX_TEST_ENV}")
 endforeach()
 
 # The public API test links libmotex.so as a consumer does (its engine symbols are hidden, so

@@ -268,7 +268,7 @@ TEST_CASE("weights_glb refuses what three.js cannot draw and malformed terms, wi
     (void)small;
 }
 
-TEST_CASE("weights_glb: sparse and dense weights decode to the same frames; a blend of terms is their weighted sum",
+TEST_CASE("weights_glb: sparse and dense weights decode to the same frames, a blend of terms is their weighted sum",
           "[gltf_weights]") {
     auto tex = test::demo_texture("tree");
     std::vector<FrameTerms> frames;

@@ -25,7 +25,7 @@ void write_file(const fs::path& p, const std::vector<uint8_t>& b) {
 }
 }   // namespace
 
-TEST_CASE("put adds, replaces and writes DIR/<id>.mtex; remove ends every version", "[library]") {
+TEST_CASE("put adds, replaces and writes DIR/<id>.mtex, remove ends every version", "[library]") {
     test::TempDir dir("library_put");
     std::vector<std::string> log;
     Library lib(dir.path, [&](const std::string& l) { log.push_back(l); });

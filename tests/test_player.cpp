@@ -29,7 +29,7 @@ std::vector<Step> play(Player& p, int n) {
 
 }   // namespace
 
-TEST_CASE("same texture and seed give the same frames; other seeds diverge") {
+TEST_CASE("same texture and seed give the same frames, other seeds diverge") {
     auto tex = test::demo_texture("flag");
     auto cache = std::make_shared<MorphCache>();
     Player a(tex, cache, 42), b(tex, std::make_shared<MorphCache>(), 42), c(tex, cache, 43);

@@ -367,7 +367,7 @@ TEST_CASE("weights FRAME: a bad payload is a StreamError", "[proto][weights]") {
     CHECK_THROWS_AS(append_weights_frame(s, FrameHeader{}, none), StreamError);
 }
 
-TEST_CASE("HELLO basis: a weights HELLO names its basis; a basis stream says basis: true", "[proto][hello][weights]") {
+TEST_CASE("HELLO basis: a weights HELLO names its basis, a basis stream says basis: true", "[proto][hello][weights]") {
     Hello h;
     h.texture = "flag";
     h.version = "v9";

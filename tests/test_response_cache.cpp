@@ -44,7 +44,7 @@ TEST_CASE("a key is admitted on its second request, then hits", "[response_cache
     CHECK(c.bytes() == 100);
 }
 
-TEST_CASE("one capture at a time; the key stays seen meanwhile", "[response_cache]") {
+TEST_CASE("one capture at a time, the key stays seen meanwhile", "[response_cache]") {
     ResponseCache c(64 << 10);
     c.admit("a", 10);
     c.admit("b", 10);

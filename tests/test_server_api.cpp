@@ -245,7 +245,7 @@ TEST_CASE("api: bad, oversized and cut uploads leave nothing behind") {
     CHECK(c.Get("/v1/textures/flag/frames?n=3")->status == 200);
 }
 
-TEST_CASE("api: delete ends live streams with texture_removed; reload rescans the directory") {
+TEST_CASE("api: delete ends live streams with texture_removed, reload rescans the directory") {
     Fixture fx;
     Motexd d(fx.lib, fx.auth_args());
     auto c = d.client();

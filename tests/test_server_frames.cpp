@@ -91,7 +91,7 @@ TEST_CASE("frames: decoded Draco frames match the texture's source frames") {
     CHECK(r.headers.count("X-Request-Id") == 1);
 }
 
-TEST_CASE("frames: the same seed gives byte-identical streams; another seed differs") {
+TEST_CASE("frames: the same seed gives byte-identical streams, another seed differs") {
     Fixture fx;
     Motexd d(fx.lib);
     auto c = d.client();

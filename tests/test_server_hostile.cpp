@@ -190,7 +190,7 @@ TEST_CASE("hostile: Range edges: clamp, 416 with bytes */len, other units ignore
     CHECK(lots->body == body);
 }
 
-TEST_CASE("hostile: frames?format=pc2 streams in bounded memory; glb is capped") {
+TEST_CASE("hostile: frames?format=pc2 streams in bounded memory, glb is capped") {
     Fixture fx;
     Motexd d(fx.lib);
     auto c = d.client();
@@ -237,15 +237,27 @@ TEST_CASE("hostile: frames?format=pc2 streams in bounded memory; glb is capped")
     INFO("body " << got << " bytes, VmHWM before " << before << " after " << after);
     CHECK(after < before + (uint64_t(64) << 20));
 
+    // A glb holds the source frames once and a few weights per frame, so 10,000 frames of the
+    // flag stay small (its size grows with n by ~52 bytes a frame, not by the vertex count).
     auto glb = c.Get("/v1/textures/flag/frames?n=10000&format=glb");
     REQUIRE(glb);
-    if (10000 * v * 12 > (uint64_t(12) << 20)) {
-        check_error(glb, 413, "n");
-    }
+    CHECK(glb->status == 200);
+    CHECK(glb->body.compare(0, 4, "glTF") == 0);
+    CHECK(glb->body.size() < (uint64_t(16) << 20));
     auto glb_small = c.Get("/v1/textures/flag/frames?n=10&format=glb");
     REQUIRE(glb_small);
     CHECK(glb_small->status == 200);
     CHECK(glb_small->body.compare(0, 4, "glTF") == 0);
+    CHECK(glb_small->body.size() < glb->body.size());
+}
+
+TEST_CASE("hostile: frames?format=glb over --max-glb-bytes is a 413 before any work") {
+    Fixture fx;
+    // The flag's basis alone (120 frames x 976 vertices x 24 bytes) is ~2.8 MB.
+    Motexd d(fx.lib, {"--max-glb-bytes", "1000000"});
+    auto c = d.client();
+    check_error(c.Get("/v1/textures/flag/frames?n=10&format=glb"), 413, "n");
+    CHECK(c.Get("/v1/textures/flag/frames?n=10&format=pc2")->status == 200);
 }
 
 TEST_CASE("hostile: sessions: per-client limit, random ids, deleted texture answers 410") {

@@ -72,7 +72,7 @@ TEST_CASE("server hostile: a .glb whose buffer uri names /etc/passwd fails witho
     check_error(c.Get("/v1/textures/stolen"), 404);
 }
 
-TEST_CASE("server hostile: upload build limits are flags; a 1000 s glTF fails the job before sampling") {
+TEST_CASE("server hostile: upload build limits are flags, a 1000 s glTF fails the job before sampling") {
     Fixture fx;
     Motexd d(fx.lib, fx.args({"--max-upload-seconds", "100"}));
     auto c = d.client();

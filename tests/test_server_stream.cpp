@@ -224,7 +224,7 @@ TEST_CASE("sessions: create, frames, stream, transition, delete") {
     check_error(c.Post("/v1/sessions", R"({"texture":"../x"})", "application/json"), 400, "texture");
 }
 
-TEST_CASE("sessions: idle sessions expire; the session limit answers 503") {
+TEST_CASE("sessions: idle sessions expire, the session limit answers 503") {
     Fixture fx;
     Motexd d(fx.lib, {"--session-idle-timeout", "0.3", "--max-sessions", "2"});
     auto c = d.client();

@@ -346,7 +346,7 @@ TEST_CASE("weights: bad encodings and the texture list") {
     for (auto& t : list["textures"]) CHECK(t["encodings"] == json{"draco", "delta", "weights"});
 }
 
-TEST_CASE("weights: motex fetch and motex play reconstruct from the basis; fetch equals motex synth") {
+TEST_CASE("weights: motex fetch and motex play reconstruct from the basis, fetch equals motex synth") {
     Fixture fx;
     Motexd d(fx.lib);
     const std::string motex = binary("motex").string();

@@ -20,7 +20,7 @@ std::shared_ptr<Entry> demo_entry() {
 std::shared_ptr<MorphCache> cache() { return std::make_shared<MorphCache>(size_t(16) << 20); }
 }   // namespace
 
-TEST_CASE("create, get, remove; ids are unguessable capabilities", "[sessions]") {
+TEST_CASE("create, get, remove, ids are unguessable capabilities", "[sessions]") {
     Sessions all(10, 3600, 5);
     auto e = demo_entry();
     auto a = all.create(e, cache(), 42);

@@ -42,7 +42,7 @@ const std::string kObj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
 
 }   // namespace
 
-TEST_CASE("a tar of .obj frames is extracted flat; other files are skipped", "[tar]") {
+TEST_CASE("a tar of .obj frames is extracted flat, other files are skipped", "[tar]") {
     std::vector<uint8_t> tar;
     add_member(tar, "anim/", "", '5');
     add_member(tar, "anim/f0001.obj", kObj);
