@@ -57,6 +57,23 @@ inline void write_bytes(const fs::path& p, const std::vector<uint8_t>& b) {
     f.write(reinterpret_cast<const char*>(b.data()), std::streamsize(b.size()));
 }
 
+// The setup of a server test: a library folder DIR/lib holding the 60-frame demo flag
+// (flag.mtex) and a token file DIR/token; auth() are the flags that make motexd require it.
+struct ServerLibrary {
+    TempDir dir;
+    fs::path lib = dir / "lib";
+    fs::path token_file = dir / "token";
+    explicit ServerLibrary(const std::string& name, const std::string& token = "test-token") : dir{name} {
+        fs::create_directories(lib);
+        write_bytes(lib / "flag.mtex", demo_mtex("flag", 60));
+        std::ofstream(token_file) << token << "\n";
+    }
+    std::vector<std::string> auth(std::vector<std::string> more = {}) const {
+        more.insert(more.begin(), {"--token-file", token_file.string()});
+        return more;
+    }
+};
+
 class Motexd {
 public:
     // `args` are extra flags (e.g. {"--token-file", path}).

@@ -22,16 +22,11 @@ namespace {
 
 const std::string kToken = "s3cret-token";
 
-struct Fixture {
-    TempDir dir{"server-api"};
-    fs::path lib = dir / "lib";
-    fs::path token_file = dir / "token";
-    Fixture() {
-        fs::create_directories(lib);
-        write_bytes(lib / "flag.mtex", demo_mtex("flag", 60));
-        std::ofstream(token_file) << "  " << kToken << "\n";
+struct Fixture : ServerLibrary {
+    Fixture() : ServerLibrary("server-api") {
+        std::ofstream(token_file) << "  " << kToken << "\n";   // surrounding blanks are trimmed
     }
-    std::vector<std::string> auth_args() const { return {"--token-file", token_file.string()}; }
+    std::vector<std::string> auth_args() const { return auth(); }
 };
 
 httplib::Headers bearer(const std::string& t = kToken) { return {{"Authorization", "Bearer " + t}}; }

@@ -16,22 +16,10 @@ namespace {
 const std::string kToken = "cors-token";
 const std::string kPage = "http://127.0.0.1:7001";   // the page's origin (never opened: only named)
 
-struct Fixture {
-    TempDir dir{"server-cors"};
-    fs::path lib = dir / "lib";
-    fs::path token_file = dir / "token";
-    Fixture() {
-        fs::create_directories(lib);
-        write_bytes(lib / "flag.mtex", demo_mtex("flag", 60));
-        std::ofstream(token_file) << kToken << "\n";
-    }
+struct Fixture : ServerLibrary {
+    Fixture() : ServerLibrary("server-cors", kToken) {}
     std::vector<std::string> args(const std::string& origins) const {
-        std::vector<std::string> a = {"--token-file", token_file.string()};
-        if (!origins.empty()) {
-            a.push_back("--cors-origins");
-            a.push_back(origins);
-        }
-        return a;
+        return origins.empty() ? auth() : auth({"--cors-origins", origins});
     }
 };
 

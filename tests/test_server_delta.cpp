@@ -17,13 +17,9 @@ using json = nlohmann::json;
 
 namespace {
 
-struct Fixture {
-    TempDir dir{"server-delta"};
-    fs::path lib = dir / "lib";
+struct Fixture : ServerLibrary {
     std::shared_ptr<const MotionTexture> tex;
-    Fixture() {
-        fs::create_directories(lib);
-        write_bytes(lib / "flag.mtex", demo_mtex("flag", 60));
+    Fixture() : ServerLibrary("server-delta") {
         BuildParams none;
         none.grid_error = 0;
         write_bytes(lib / "plain.mtex", serialize_mtex(build_texture(make_demo("tree", 40), none)));

@@ -14,15 +14,9 @@ using json = nlohmann::json;
 
 namespace {
 
-struct Fixture {
-    TempDir dir{"server-frames"};
-    fs::path lib = dir / "lib";
-    std::shared_ptr<const MotionTexture> tex;
-    Fixture() {
-        fs::create_directories(lib);
-        write_bytes(lib / "flag.mtex", demo_mtex("flag", 60));
-        tex = MotionTexture::open((lib / "flag.mtex").string());
-    }
+struct Fixture : ServerLibrary {
+    std::shared_ptr<const MotionTexture> tex = MotionTexture::open((lib / "flag.mtex").string());
+    Fixture() : ServerLibrary("server-frames") {}
 };
 
 }   // namespace

@@ -21,16 +21,8 @@ namespace {
 
 const std::string kToken = "hostile-token";
 
-struct Fixture {
-    TempDir dir{"server-hostile"};
-    fs::path lib = dir / "lib";
-    fs::path token_file = dir / "token";
-    Fixture() {
-        fs::create_directories(lib);
-        write_bytes(lib / "flag.mtex", demo_mtex("flag", 60));
-        std::ofstream(token_file) << kToken << "\n";
-    }
-    std::vector<std::string> auth() const { return {"--token-file", token_file.string()}; }
+struct Fixture : ServerLibrary {
+    Fixture() : ServerLibrary("server-hostile", kToken) {}
 };
 
 httplib::Headers bearer() { return {{"Authorization", "Bearer " + kToken}}; }

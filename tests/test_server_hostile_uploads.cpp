@@ -17,19 +17,9 @@ namespace {
 
 const std::string kToken = "hostile-token";
 
-struct Fixture {
-    TempDir dir{"server-hostile"};
-    fs::path lib = dir / "lib";
-    fs::path token_file = dir / "token";
-    Fixture() {
-        fs::create_directories(lib);
-        write_bytes(lib / "flag.mtex", demo_mtex("flag", 60));
-        std::ofstream(token_file) << kToken << "\n";
-    }
-    std::vector<std::string> args(std::vector<std::string> more = {}) const {
-        more.insert(more.begin(), {"--token-file", token_file.string()});
-        return more;
-    }
+struct Fixture : ServerLibrary {
+    Fixture() : ServerLibrary("server-hostile", kToken) {}
+    std::vector<std::string> args(std::vector<std::string> more = {}) const { return auth(std::move(more)); }
 };
 
 httplib::Headers bearer() { return {{"Authorization", "Bearer " + kToken}}; }

@@ -14,13 +14,8 @@ using namespace motex::test;
 
 namespace {
 
-struct Fixture {
-    TempDir dir{"server-metrics"};
-    fs::path lib = dir / "lib";
-    Fixture() {
-        fs::create_directories(lib);
-        write_bytes(lib / "flag.mtex", demo_mtex("flag", 60));
-    }
+struct Fixture : ServerLibrary {
+    Fixture() : ServerLibrary("server-metrics") {}
 };
 
 // Every sample of a scrape: "name{labels}" -> value.

@@ -14,13 +14,8 @@ using clock_type = std::chrono::steady_clock;
 
 namespace {
 
-struct Fixture {
-    TempDir dir{"server-stream"};
-    fs::path lib = dir / "lib";
-    Fixture() {
-        fs::create_directories(lib);
-        write_bytes(lib / "flag.mtex", demo_mtex("flag", 60));
-    }
+struct Fixture : ServerLibrary {
+    Fixture() : ServerLibrary("server-stream") {}
 };
 
 httplib::Result post_json(httplib::Client& c, const std::string& path, const json& body) {

@@ -23,20 +23,11 @@ namespace {
 
 const std::string kToken = "weights-token";
 
-struct Fixture {
-    TempDir dir{"server-weights"};
-    fs::path lib = dir / "lib";
-    fs::path token = dir / "token";
-    std::shared_ptr<const MotionTexture> flag;
-    double diag = 0;
-    Fixture() {
-        fs::create_directories(lib);
-        write_bytes(lib / "flag.mtex", demo_mtex("flag", 60));
-        std::ofstream(token) << kToken << "\n";
-        flag = MotionTexture::open((lib / "flag.mtex").string());
-        diag = flag->metadata()["stats"]["diagonal"].get<double>();
-    }
-    std::vector<std::string> args() const { return {"--token-file", token.string()}; }
+struct Fixture : ServerLibrary {
+    std::shared_ptr<const MotionTexture> flag = MotionTexture::open((lib / "flag.mtex").string());
+    double diag = flag->metadata()["stats"]["diagonal"].get<double>();
+    Fixture() : ServerLibrary("server-weights", kToken) {}
+    std::vector<std::string> args() const { return auth(); }
 };
 
 // The basis of a HELLO, read as a client does (proto::BasisReader).
