@@ -2,6 +2,7 @@
 // edges, sessions, DELETE after replace, static files, slowloris, random default seeds.
 // Real motexd on an ephemeral port; raw sockets where httplib::Client would not send the bytes.
 #include <catch2/catch.hpp>
+#include <cstdlib>
 
 #include <atomic>
 #include <set>
@@ -184,7 +185,12 @@ TEST_CASE("hostile: Range edges: clamp, 416 with bytes */len, other units ignore
 
 TEST_CASE("hostile: frames?format=pc2 streams in bounded memory, glb is capped") {
     Fixture fx;
-    Motexd d(fx.lib);
+    // Under ASan, freed blocks wait in a quarantine (256 MB by default) before reuse, so a body
+    // streamed in pieces would raise RSS by that much: a small one keeps the bound meaningful.
+    const char* asan = std::getenv("ASAN_OPTIONS");
+    const std::string asan_options =
+        "ASAN_OPTIONS=" + std::string(asan ? asan : "") + (asan && *asan ? ":" : "") + "quarantine_size_mb=8";
+    Motexd d(fx.lib, {}, {asan_options});
     auto c = d.client();
     auto tex = MotionTexture::open((fx.lib / "flag.mtex").string());
     const uint64_t v = tex->vertex_count();
