@@ -92,9 +92,17 @@ const draco::PointAttribute& position_attribute(const draco::PointCloud& pc) {
 
 // Positions as T (float, or int32 grid values), vertex order. What we encode decodes to an
 // identity-mapped packed attribute of type `packed`: copied in one go; anything else converts.
+constexpr uint64_t kMaxPoints = uint64_t(1) << 22;   // 4.2M vertices (50 MB a frame): not streamable
+
 template <class T>
 std::vector<T> read_values(const draco::PointCloud& pc, draco::DataType packed) {
     const uint32_t n = pc.num_points();
+    // The header checks below parse only the encodings we write; a crafted stream they do not
+    // parse can decode with a point count in the hundreds of millions while its attribute holds a
+    // few values: refuse before allocating that many (fuzz_weights found it: a 6.6 GB malloc).
+    if (n > kMaxPoints)
+        throw std::runtime_error("Draco data claims " + std::to_string(n) + " points, over the limit of " +
+                                 std::to_string(kMaxPoints));
     std::vector<T> out(size_t(n) * 3);
     if (n == 0) return out;
     const draco::PointAttribute& att = position_attribute(pc);
@@ -116,7 +124,6 @@ std::vector<float> read_positions(const draco::PointCloud& pc) { return read_val
 // Draco trusts the counts in its stream: a corrupt point or face count makes it allocate
 // gigabytes before it notices the data is short. So read those counts from the headers we
 // write (sequential point cloud and mesh, bitstream 2.2+) and refuse absurd ones first.
-constexpr uint64_t kMaxPoints = uint64_t(1) << 22;   // 4.2M vertices (50 MB a frame): not streamable
 constexpr uint64_t kMaxFaces = uint64_t(1) << 23;
 
 bool read_varint(std::span<const uint8_t> d, size_t& at, uint64_t& out) {
