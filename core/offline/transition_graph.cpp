@@ -216,23 +216,22 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
             if (reached[a] && float(a) >= min_cycle && (!at.count(a) || at[a].size() < max_choices))
                 froms.push_back({cost(std::min(a + 1, last), 0), a, 0});
         std::sort(froms.begin(), froms.end(), [](auto& x, auto& y) { return x.cost < y.cost; });
-        std::vector<MorphPlan> tries;
-        for (size_t i = 0; i < froms.size() && i < 12; ++i) {
-            tries.push_back(plan_to(src, froms[i].from, 0, params.mode, limits));
-            tries.back().transition.cost = froms[i].cost;
-        }
-        auto [p, fit] = best_of(tries);
+        // The `count` cheapest froms planned into frame 0 within `l`: the best of them.
+        auto way_in = [&](const MorphLimits& l, size_t count) {
+            std::vector<MorphPlan> tries;
+            for (size_t i = 0; i < froms.size() && i < count; ++i) {
+                tries.push_back(plan_to(src, froms[i].from, 0, params.mode, l));
+                tries.back().transition.cost = froms[i].cost;
+            }
+            return best_of(tries);
+        };
+        auto [p, fit] = way_in(limits, 12);
         if (!fit) {
             // None at the source's tempo (an opening unlike the rest, e.g. a wave still building
             // up): a slower way in beats losing the opening; the walk takes it rarely.
             MorphLimits crawl = limits;
             crawl.slow_band = 3;
-            tries.clear();
-            for (size_t i = 0; i < froms.size() && i < 4; ++i) {
-                tries.push_back(plan_to(src, froms[i].from, 0, params.mode, crawl));
-                tries.back().transition.cost = froms[i].cost;
-            }
-            std::tie(p, fit) = best_of(tries);
+            std::tie(p, fit) = way_in(crawl, 4);
         }
         if (fit) accept(p);
     }

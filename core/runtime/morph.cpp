@@ -123,12 +123,12 @@ MorphPlan search(const FrameView& src, uint32_t from, TransitionMode mode, const
     MorphPlan best;
     float best_excess = std::numeric_limits<float>::max();
     bool have = false;
-    bool all_slow = true;        // every kind measured at this length was smooth but too slow
-    bool turned_round = false;   // the spline at this length reversed too many vertices
+    bool all_slow = true;   // every kind measured at this length was smooth but too slow
+    MorphPlan last;         // the plan consider() measured last
     auto consider = [&](const Transition& t) -> bool {
         if (!feasible(src, t)) return false;
         MorphPlan p = measure(src, t, limits);
-        if (t.kind == TransitionKind::Spline) turned_round = p.flip_share > limits.max_flip_share;
+        last = p;
         all_slow &= p.speed_ratio < 1 && p.max_accel <= limits.max_accel && p.flip_share <= limits.max_flip_share;
         float e = excess(p, limits);
         if (!have || e < best_excess || (e == best_excess && p.max_accel < best.max_accel)) {
@@ -185,7 +185,7 @@ MorphPlan search(const FrameView& src, uint32_t from, TransitionMode mode, const
                 fit |= spline_fit;
                 // Turned round at speed (ends still moving away from the landing): come to
                 // rest first, at this length.
-                if (!spline_fit && steps >= 3 && turned_round) {
+                if (!spline_fit && steps >= 3 && last.flip_share > limits.max_flip_share) {
                     t.kind = TransitionKind::Braked;
                     fit |= consider(t);
                 }
