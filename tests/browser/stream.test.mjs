@@ -6,16 +6,9 @@ import test from 'node:test';
 import assert from 'node:assert/strict';
 import { StreamFormatError } from '../../clients/js/src/errors.js';
 import { StreamParser, FrameFlags, NO_FRAME } from '../../clients/js/src/protocol.js';
+import { wireMessage as message } from '../../clients/js/test/harness.mjs';
 
 const enc = new TextEncoder();
-function message(type, payload) {
-  const out = new Uint8Array(8 + payload.byteLength);
-  const v = new DataView(out.buffer);
-  v.setUint32(0, payload.byteLength, true);
-  v.setUint16(4, type, true);
-  out.set(payload, 8);
-  return out;
-}
 function frame(index, source, flags, from, landing, step, steps, draco) {
   const p = new Uint8Array(28 + draco.length);
   const v = new DataView(p.buffer);

@@ -11,6 +11,16 @@ import { fileURLToPath } from 'node:url';
 const repo = resolve(dirname(fileURLToPath(import.meta.url)), '..', '..', '..');
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
+/** One STREAM.md message: u32 length, u16 type, u16 reserved, then the payload. */
+export function wireMessage(type, payload) {
+  const out = new Uint8Array(8 + payload.byteLength);
+  const v = new DataView(out.buffer);
+  v.setUint32(0, payload.byteLength, true);
+  v.setUint16(4, type, true);
+  out.set(payload, 8);
+  return out;
+}
+
 /** motexd from $MOTEXD (ctest sets it), else the first build dir's server/motexd; null if none. */
 export function findMotexd() {
   if (process.env.MOTEXD) return resolve(process.env.MOTEXD);

@@ -5,6 +5,7 @@ import http from 'node:http';
 import { after, before, test } from 'node:test';
 
 import { FrameReconstructor, MotexClient, StreamParser, parseWeights } from '../src/index.js';
+import { wireMessage as message } from './harness.mjs';
 
 let server, base;
 const routes = new Map();
@@ -22,14 +23,6 @@ before(async () => {
 });
 after(() => new Promise((r) => server.close(r)));
 
-function message(type, payload) {
-  const out = new Uint8Array(8 + payload.byteLength);
-  const v = new DataView(out.buffer);
-  v.setUint32(0, payload.byteLength, true);
-  v.setUint16(4, type, true);
-  out.set(payload, 8);
-  return out;
-}
 const preamble = () => new Uint8Array([0x4d, 0x54, 0x58, 0x53, 1, 0, 0, 0]);
 const json = (o) => new TextEncoder().encode(JSON.stringify(o));
 const hello = { proto: 1, texture: 't', version: 'v1', frames: 2, vertices: 1, seed: '1', start_index: 0, encoding: 'draco' };
