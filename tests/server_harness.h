@@ -36,7 +36,8 @@ namespace motex::test {
 
 namespace fs = std::filesystem;
 
-// .mtex bytes of a small demo texture, built once per process.
+// .mtex bytes of a small demo texture, built once per build tree (test::cached_mtex) and kept
+// per process.
 inline const std::vector<uint8_t>& demo_mtex(const std::string& name = "flag", int frames = 60, int variant = 0) {
     static std::mutex mutex;
     static std::map<std::string, std::vector<uint8_t>> cache;
@@ -44,12 +45,10 @@ inline const std::vector<uint8_t>& demo_mtex(const std::string& name = "flag", i
     std::string key = name + "/" + std::to_string(frames) + "/" + std::to_string(variant);
     auto it = cache.find(key);
     if (it != cache.end()) return it->second;
-    MeshSequence seq = make_demo(name, frames);
     BuildParams params;
     // A variant changes the build (and so the version) without changing the animation.
     if (variant) params.transitions.max_choices = 1 + variant;
-    auto bytes = serialize_mtex(build_texture(seq, params));
-    return cache.emplace(key, std::move(bytes)).first->second;
+    return cache.emplace(key, demo_mtex_bytes(name, frames, params)).first->second;
 }
 
 inline void write_bytes(const fs::path& p, const std::vector<uint8_t>& b) {

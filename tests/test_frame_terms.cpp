@@ -195,8 +195,7 @@ void check_texture(std::shared_ptr<const MotionTexture> tex, const std::string& 
 
 std::shared_ptr<const MotionTexture> shared(const std::string& sub) {
     // Absent shared data: the test is reported as skipped (exit 77), never as passed.
-    const auto path = test::require_shared_data(sub);
-    return test::build_in_memory(load_animation(path.string(), {}));
+    return test::shared_texture(sub);
 }
 
 // Synthetic clip: vertices on circles, well away from the origin.

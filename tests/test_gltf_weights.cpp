@@ -315,7 +315,7 @@ TEST_CASE("weights GLB of shared clips: every played frame read back equals the 
         INFO(clip);
         const auto dir = test::shared_data(clip);
         if (!dir) continue;   // the demos above run regardless; absent shared data is only a WARN here
-        auto tex = test::build_in_memory(load_animation(dir->string(), LoadOptions{}));
+        auto tex = MotionTexture::from_bytes(test::shared_mtex_bytes(*dir), std::string(clip) + ".mtex");
         Player player(tex, std::make_shared<MorphCache>(), 5);
         const size_t n = 600, per = size_t(tex->vertex_count()) * 3;
         std::vector<FrameTerms> terms;

@@ -159,8 +159,7 @@ TEST_CASE("weights: the shared clips weigh to their pc2 frames within 1e-6 of th
     for (const char* name : {"pdance", "horse-gallop"}) {
         auto src = shared_data(name);
         if (!src) continue;
-        write_bytes(lib / (std::string(name) + ".mtex"),
-                    serialize_mtex(build_texture(load_animation(src->string(), LoadOptions{}), BuildParams{})));
+        write_bytes(lib / (std::string(name) + ".mtex"), shared_mtex_bytes(*src));
         ids.push_back(name);
     }
     if (ids.empty()) skip_missing(fs::path(MOTEX_SHARED_DATA) / "pdance");

@@ -94,15 +94,111 @@ std::string read_text(const fs::path& p) {
 
 }   // namespace motex::test
 
+#include <fcntl.h>
 #include <map>
 #include <mutex>
+#include <sys/file.h>
 
+#include "core/io/load_animation.h"
+#include "core/offline/mtex_file.h"
 #include "core/tools/demo.h"
 
 namespace motex::test {
 
+namespace {
+
+// What built the cached textures: the size and time of the builder's libraries in this build
+// tree. Any rebuild of them changes it, so a cached texture is never older than the code. Empty
+// (no caching) when a library is not where a CMake build puts it.
+const std::string& builder_stamp() {
+    static const std::string stamp = [] {
+        std::string s;
+        for (const char* lib : {"offline", "tools", "io", "format", "runtime"}) {
+            const fs::path p = fs::path(MOTEX_BINARY_DIR) / "core" / ("libmotex_" + std::string(lib) + ".a");
+            std::error_code ec;
+            const auto size = fs::file_size(p, ec);
+            if (ec) return std::string();
+            const auto time = fs::last_write_time(p, ec);
+            if (ec) return std::string();
+            s += p.filename().string() + ":" + std::to_string(size) + ":" +
+                 std::to_string(time.time_since_epoch().count()) + ";";
+        }
+        return s;
+    }();
+    return stamp;
+}
+
+// An entry is its full key, a NUL, then the .mtex bytes: a hash collision reads as a miss.
+std::optional<std::vector<uint8_t>> read_entry(const fs::path& file, const std::string& key) {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) return std::nullopt;
+    std::string stored;
+    if (!std::getline(in, stored, '\0') || stored != key) return std::nullopt;
+    std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    return bytes;
+}
+
+void write_entry(const fs::path& file, const std::string& key, const std::vector<uint8_t>& bytes) {
+    const fs::path tmp = file.string() + ".tmp-" + std::to_string(::getpid());
+    {
+        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+        out.write(key.c_str(), std::streamsize(key.size() + 1));
+        out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+        if (!out) return;   // a full disk only costs the next test a build
+    }
+    std::error_code ec;
+    fs::rename(tmp, file, ec);   // atomic: a reader sees the whole entry or none
+    if (ec) fs::remove(tmp, ec);
+}
+
+// The directory's files, their sizes and times: a shared clip that changes is a new recipe.
+std::string directory_stamp(const fs::path& dir) {
+    std::string s = dir.string();
+    std::error_code ec;
+    if (fs::is_regular_file(dir, ec)) return s + ":" + std::to_string(fs::file_size(dir, ec));
+    std::vector<std::string> entries;
+    for (const auto& e : fs::recursive_directory_iterator(dir, ec))
+        if (e.is_regular_file(ec))
+            entries.push_back(e.path().string() + ":" + std::to_string(e.file_size(ec)) + ":" +
+                              std::to_string(e.last_write_time(ec).time_since_epoch().count()));
+    std::sort(entries.begin(), entries.end());
+    for (const auto& e : entries) s += ";" + e;
+    return s;
+}
+
+}   // namespace
+
+std::vector<uint8_t> cached_mtex(const std::string& recipe, const std::function<std::vector<uint8_t>()>& build) {
+    const std::string& stamp = builder_stamp();
+    if (stamp.empty()) return build();
+    const std::string key = recipe + "\n" + stamp;
+    const fs::path dir = fs::path(MOTEX_BINARY_DIR) / "test-cache";
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    char name[24];
+    std::snprintf(name, sizeof name, "%016zx", std::hash<std::string>{}(key));
+    const fs::path file = dir / (std::string(name) + ".mtex");
+    // Two test processes wanting the same texture: one builds, the other waits and reads it.
+    const int lock = ::open((dir / (std::string(name) + ".lock")).c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+    if (lock >= 0) ::flock(lock, LOCK_EX);
+    std::vector<uint8_t> bytes;
+    if (auto hit = read_entry(file, key)) {
+        bytes = std::move(*hit);
+    } else {
+        bytes = build();
+        write_entry(file, key, bytes);
+    }
+    if (lock >= 0) ::close(lock);   // releases the flock
+    return bytes;
+}
+
 std::shared_ptr<const MotionTexture> build_in_memory(const MeshSequence& seq, const BuildParams& params) {
     return MotionTexture::from_bytes(serialize_mtex(build_texture(seq, params)), seq.name + ".mtex");
+}
+
+std::vector<uint8_t> demo_mtex_bytes(const std::string& name, int frames, const BuildParams& params) {
+    return cached_mtex("demo " + name + " " + std::to_string(frames) + " " + to_json(params).dump(),
+                       [&] { return serialize_mtex(build_texture(make_demo(name, frames), params)); });
 }
 
 std::shared_ptr<const MotionTexture> demo_texture(const std::string& name, int frames, const BuildParams& params) {
@@ -111,8 +207,20 @@ std::shared_ptr<const MotionTexture> demo_texture(const std::string& name, int f
     const std::string key = name + "/" + std::to_string(frames) + "/" + to_json(params).dump();
     std::lock_guard lock(m);
     auto& slot = cache[key];
-    if (!slot) slot = build_in_memory(make_demo(name, frames), params);
+    if (!slot) slot = MotionTexture::from_bytes(demo_mtex_bytes(name, frames, params), name + ".mtex");
     return slot;
+}
+
+std::vector<uint8_t> shared_mtex_bytes(const fs::path& path, const BuildParams& params) {
+    return cached_mtex("file " + directory_stamp(path) + " " + to_json(params).dump(), [&] {
+        return serialize_mtex(build_texture(load_animation(path.string(), LoadOptions{}), params));
+    });
+}
+
+std::shared_ptr<const MotionTexture> shared_texture(const std::string& sub, const BuildParams& params) {
+    // Absent shared data: the test is reported as skipped (exit 77), never as passed.
+    const fs::path path = require_shared_data(sub);
+    return MotionTexture::from_bytes(shared_mtex_bytes(path, params), sub + ".mtex");
 }
 
 }   // namespace motex::test

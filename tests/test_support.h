@@ -48,17 +48,30 @@ int scaled(int n);
 
 }   // namespace motex::test
 
+#include <cstdint>
+#include <functional>
 #include <memory>
+#include <vector>
 
 #include "core/offline/build.h"
 #include "core/runtime/motion_texture.h"
 
 namespace motex::test {
 
-// A demo animation built into an in-memory texture (cached per name/frames within a test binary).
+// Built textures are cached on disk per build tree (MOTEX_BINARY_DIR/test-cache), keyed by
+// `recipe` and by the builder libraries' size and time: every test case is its own process, and a
+// sanitizer build spends 5-40 s on one demo build. `build` runs when the entry is absent.
+std::vector<uint8_t> cached_mtex(const std::string& recipe, const std::function<std::vector<uint8_t>()>& build);
+
+// A demo animation built into .mtex bytes / an in-memory texture (through cached_mtex).
+std::vector<uint8_t> demo_mtex_bytes(const std::string& name, int frames = 0, const BuildParams& params = {});
 std::shared_ptr<const MotionTexture> demo_texture(const std::string& name, int frames = 0,
                                                   const BuildParams& params = {});
-// Any sequence built into an in-memory texture.
+// An animation file or folder (a shared clip) built with `params`, through cached_mtex.
+std::vector<uint8_t> shared_mtex_bytes(const std::filesystem::path& path, const BuildParams& params = {});
+// ../shared/data/<sub> built with `params` (skip_missing() when absent).
+std::shared_ptr<const MotionTexture> shared_texture(const std::string& sub, const BuildParams& params = {});
+// Any sequence built into an in-memory texture (not cached).
 std::shared_ptr<const MotionTexture> build_in_memory(const MeshSequence& seq, const BuildParams& params = {});
 
 }   // namespace motex::test
