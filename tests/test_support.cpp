@@ -121,7 +121,7 @@ const std::string& builder_stamp() {
             const auto time = fs::last_write_time(p, ec);
             if (ec) return std::string();
             s += p.filename().string() + ":" + std::to_string(size) + ":" +
-                 std::to_string(time.time_since_epoch().count()) + ";";
+                std::to_string(time.time_since_epoch().count()) + ";";
         }
         return s;
     }();
