@@ -13,9 +13,9 @@ file(GLOB MOTEX_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_
 if(NOT EXISTS ${PROJECT_SOURCE_DIR}/server/byte_ranges.h)
   list(FILTER MOTEX_FUZZ_SOURCES EXCLUDE REGEX "/fuzz_ranges\\.cpp$")
 endif()
-# mtex_open: this session's runs found Draco encoder crashes and timeouts on hostile textures
-# (two fixed, see fuzz/regressions/mtex_open); more may remain. Run it with fuzz/campaign.sh.
-set(MOTEX_FUZZ_CI_EXCLUDE "mtex_open" CACHE STRING "fuzz targets ctest does not fuzz (regressions still replay)")
+# Targets CI replays but does not fuzz (none now: mtex_open, once excluded for Draco encoder
+# crashes on hostile textures, ran 600 s clean on 2026-12-16). Long runs: fuzz/campaign.sh.
+set(MOTEX_FUZZ_CI_EXCLUDE "" CACHE STRING "fuzz targets ctest does not fuzz (regressions still replay)")
 foreach(src ${MOTEX_FUZZ_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   string(REGEX REPLACE "^fuzz_" "" target ${name})
