@@ -18,8 +18,7 @@ namespace {
 
 using namespace motex::proto;
 
-// BasisReader accepts up to 2^31 floats (8 GiB, see fuzz/README.md "Findings"); past this
-// harness bound an input would only measure the allocator, so such HELLOs are skipped.
+// The harness's BasisReader limit: past it an input would only measure the allocator.
 constexpr uint64_t kMaxBasisFloats = uint64_t(1) << 24;   // 64 MiB
 
 template <class OnMessage>
@@ -55,12 +54,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         if (!(parse_weights({back, write_weights_payload(back, t)}) == t)) __builtin_trap();
     } catch (const StreamError&) {}
 
-    BasisReader reader;
+    BasisReader reader(kMaxBasisFloats);
     feed(data, split, piece, [&](const auto& m) {
         if (m.msg_type() == MsgType::Hello) {
-            const Hello h = Hello::from_json(nlohmann::json::parse(m.text()));
-            if (uint64_t(h.frames) * h.vertices * 3 > kMaxBasisFloats) throw StreamError("harness: basis too large");
-            reader.hello(h);
+            reader.hello(Hello::from_json(nlohmann::json::parse(m.text())));
         } else if (m.msg_type() == MsgType::Frame) {
             reader.frame(m.frame_header(), m.draco());
         }

@@ -35,14 +35,19 @@ struct Basis {
 // source_frame f, then END complete) into a Basis. Throws StreamError naming what is wrong.
 class BasisReader {
 public:
+    // The basis is allocated when its HELLO arrives, so the HELLO's size is bounded by the caller:
+    // 2^28 floats (1 GiB, e.g. 2,000 frames of 44,000 vertices) unless it passes its own.
+    static constexpr uint64_t kDefaultMaxFloats = uint64_t(1) << 28;
+    explicit BasisReader(uint64_t max_floats = kDefaultMaxFloats) : max_floats_(max_floats) {}
+
     void hello(const Hello& h) {
         if (!h.basis_stream) throw StreamError("motex basis: the HELLO is not a basis stream's (\"basis\": true)");
         if (h.encoding != kEncodingDraco)
             throw StreamError("motex basis: unknown basis encoding \"" + h.encoding + "\"");
         if (h.frames == 0 || h.vertices == 0) throw StreamError("motex basis: HELLO has no frame or vertex count");
-        if (uint64_t(h.frames) * h.vertices * 3 > (uint64_t(1) << 31))
+        if (uint64_t(h.frames) * h.vertices * 3 > max_floats_)
             throw StreamError("motex basis: " + std::to_string(h.frames) + " frames of " + std::to_string(h.vertices) +
-                              " vertices is over 2^31 floats");
+                              " vertices is over this reader's limit of " + std::to_string(max_floats_) + " floats");
         b_ = Basis{};
         b_.texture = h.texture;
         b_.version = h.version;
@@ -84,6 +89,7 @@ public:
     }
 
 private:
+    uint64_t max_floats_;
     Basis b_;
     std::vector<bool> seen_;
     uint32_t got_ = 0;

@@ -431,3 +431,16 @@ TEST_CASE("FrameDecoder: weights frames are the weighted sum of the basis frames
     h.basis->version = "v10";
     CHECK(dec.needs_basis(h));
 }
+
+TEST_CASE("BasisReader: a HELLO larger than the reader's limit is refused before allocating", "[proto][weights]") {
+    const auto hello = [](uint32_t frames, uint32_t vertices) {
+        return Hello::from_json(nlohmann::json::parse(R"({"basis":true,"frames":)" + std::to_string(frames) +
+                                                      R"(,"vertices":)" + std::to_string(vertices) + "}"));
+    };
+    // 2^31 floats (8 GiB) from a 40-byte HELLO: over the default limit.
+    CHECK_THROWS_WITH(BasisReader{}.hello(hello(1u << 16, 1u << 15)), Catch::Contains("limit of 268435456 floats"));
+    // A caller's own limit, both sides of it.
+    BasisReader small(3 * 10 * 100);
+    CHECK_NOTHROW(small.hello(hello(10, 100)));
+    CHECK_THROWS_AS(small.hello(hello(10, 101)), StreamError);
+}
