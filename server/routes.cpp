@@ -219,9 +219,16 @@ void HttpApi::install(httplib::Server& svr) {
         info.start = {};
         char line[96];
         std::snprintf(line, sizeof line, " %d %llub %.1fms", res.status, (unsigned long long)bytes, ms);
-        d_.log("req=" + info.id + " " + req.method + " " + req.path + line);
+        d_.log("req=" + (info.id.empty() ? new_request_id() : info.id) + " " + req.method + " " + req.path + line);
+        info.id.clear();   // never the id of a later request the pre-routing handler does not see
     });
     svr.set_error_handler([](const Request&, Response& res) {
+        // httplib refused the request before routing (a bad request line, a URI too long): it
+        // still gets its own id, in its answer and in the log line.
+        if (auto info = request_info(); info.start == clock_type::time_point{} && info.id.empty()) {
+            info.id = new_request_id();
+            res.set_header("X-Request-Id", info.id);
+        }
         if (request_context().body_over_limit) {   // a chunked body ran past its cap
             res.status = 413;
             res.set_header("Connection", "close");

@@ -116,6 +116,29 @@ TEST_CASE("metrics: a request refused before routing counts as unmatched, not as
     CHECK(value(m, R"(motexd_requests_total{code="400"})") == 1);
 }
 
+TEST_CASE("request log: a request refused before routing gets its own id, not the previous request's") {
+    Fixture fx;
+    Motexd d(fx.lib);
+    RawConn conn(d.port());
+    REQUIRE(conn.ok());
+    REQUIRE(conn.send("GET /healthz HTTP/1.1\r\nHost: x\r\n\r\nGARBAGE\r\n\r\n"));
+    const std::string answer = conn.read_all(5000);
+    std::vector<std::string> ids;
+    for (size_t at = 0; (at = answer.find("X-Request-Id: ", at)) != std::string::npos;) {
+        at += 14;
+        ids.push_back(answer.substr(at, answer.find("\r\n", at) - at));
+    }
+    INFO(answer);
+    REQUIRE(ids.size() == 2);   // the 200 and the 400 both carry one
+    CHECK(ids[0] != ids[1]);
+    // The log names each once: the 400's line has the 400's id.
+    const std::string log = d.log();
+    INFO(log);
+    CHECK(log.find("req=" + ids[0] + " GET /healthz 200") != std::string::npos);
+    CHECK(log.find("req=" + ids[1] + " ") != std::string::npos);
+    CHECK(log.find("req=" + ids[0] + " ", log.find("req=" + ids[0] + " ") + 1) == std::string::npos);
+}
+
 TEST_CASE("metrics: live streams observe each frame's lateness") {
     Fixture fx;
     Motexd d(fx.lib);
