@@ -80,8 +80,15 @@ TEST_CASE("metrics: request durations by route pattern and status class, buckets
     REQUIRE(read_stream(c, "/v1/textures/flag/frames?n=20").status == 200);
     // No route takes it (a GET could be the viewer's static files, "/{file}", when web/dist is built).
     REQUIRE(c.Post("/no/such/endpoint", "x", "text/plain")->status == 404);
+    // A request is observed by the logger after its answer is written, so the last one can still
+    // be on its way into the histogram when the scrape's connection is served: wait for it.
     std::string text;
-    auto after = scrape(d, &text);
+    std::map<std::string, double> after;
+    for (int i = 0; i < 200; ++i) {
+        after = scrape(d, &text);
+        if (value(after, name + R"(_count{method="any",route="unmatched",status_class="4xx"})") >= 1) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    }
     CHECK(value(after, name + "_count{" + ok + "}") - value(before, name + "_count{" + ok + "}") == 3);
     CHECK(value(after, name + "_count{" + missing + "}") - value(before, name + "_count{" + missing + "}") == 2);
     CHECK(value(after, name + "_count{" + frames + "}") == 1);
