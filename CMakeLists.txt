@@ -18,8 +18,14 @@ set(MOTEX_SANITIZE "" CACHE STRING "Sanitizers to build with (-fsanitize=...), e
 option(MOTEX_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
 
 if(MOTEX_SANITIZE)
-  # Frame pointers and debug info for readable traces; any UB report is an error (no recovery).
-  add_compile_options(-fsanitize=${MOTEX_SANITIZE} -fno-omit-frame-pointer -g)
+  # Frame pointers and line tables for readable traces (file:line is all a report needs; full -g
+  # made the sanitizer builds ~1.5x slower to compile); any UB report is an error (no recovery).
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    set(MOTEX_SANITIZE_DEBUG -gline-tables-only)
+  else()
+    set(MOTEX_SANITIZE_DEBUG -g1)
+  endif()
+  add_compile_options(-fsanitize=${MOTEX_SANITIZE} -fno-omit-frame-pointer ${MOTEX_SANITIZE_DEBUG})
   add_link_options(-fsanitize=${MOTEX_SANITIZE})
   if(MOTEX_SANITIZE MATCHES "undefined")
     add_compile_options(-fno-sanitize-recover=undefined)

@@ -22,7 +22,7 @@ root=$PWD
 # hashed, so a fresh clone in another folder reuses what a developer's builds cached.
 export CCACHE_BASEDIR=$root CCACHE_NOHASHDIR=1
 phases=${MOTEX_CI_PHASES:-format release asan fuzz tsan}
-tsan_tests=${MOTEX_TSAN_TESTS:-'^test_(server_[a-z]+|writer_gate|player|client):'}
+tsan_tests=${MOTEX_TSAN_TESTS:-'^test_(server_[a-z]+|writer_gate|player|client|sessions|morph_cache|response_cache|library):'}
 jobs=$(nproc)
 rc=0
 declare -a timing
