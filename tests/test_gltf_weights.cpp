@@ -133,7 +133,14 @@ TEST_CASE("synth -o x.glb: 2,000 frames read back equal synth's PC2 at keys 0, 1
     const size_t targets = tex->frame_count() - 1;
     const auto& prim = g.json["meshes"][0]["primitives"][0];
     CHECK(prim["targets"].size() == targets);   // one per source frame but the base, whatever N
-    CHECK(prim["targets"][0].contains("NORMAL"));
+    REQUIRE(prim["targets"][0].contains("NORMAL"));
+    // Normal targets are int8 (KHR_mesh_quantization), 4 bytes per vertex; positions float.
+    const auto& normal = g.json["accessors"][size_t(prim["targets"][0]["NORMAL"])];
+    CHECK(normal["componentType"] == 5120);
+    CHECK(normal["normalized"] == true);
+    CHECK(g.json["bufferViews"][size_t(normal["bufferView"])]["byteStride"] == 4);
+    CHECK(g.json["accessors"][size_t(prim["targets"][0]["POSITION"])]["componentType"] == 5126);
+    CHECK(g.json["extensionsRequired"] == nlohmann::json::array({"KHR_mesh_quantization"}));
     CHECK(prim["attributes"].contains("NORMAL"));
     CHECK(g.json["meshes"][0]["extras"]["targetNames"][0] == "frame_1");
     const auto& sampler = g.json["animations"][0]["samplers"][0];
@@ -143,7 +150,7 @@ TEST_CASE("synth -o x.glb: 2,000 frames read back equal synth's PC2 at keys 0, 1
     CHECK(*std::max_element(per.begin(), per.end()) <= 4);
     CHECK(std::count_if(per.begin(), per.end(), [](int c) { return c >= 2; }) > 0);   // transitions were played
     // Size grows with the clip: about (targets + 1) x vertices x 24 bytes, not with 2,000 frames.
-    CHECK(fs::file_size(tmp / "out.glb") < (targets + 2) * tex->vertex_count() * 24 + 2000 * 40 + 100000);
+    CHECK(fs::file_size(tmp / "out.glb") < (targets + 2) * tex->vertex_count() * 16 + 2000 * 40 + 100000);
 
     // tinygltf read-back (core/io/gltf_morph.cpp), sampled at k / fps: the morph evaluated at each key.
     const MeshSequence glb = read_gltf_morph((tmp / "out.glb").string(), tex->fps());
@@ -161,14 +168,26 @@ TEST_CASE("synth -o x.glb: 2,000 frames read back equal synth's PC2 at keys 0, 1
     CHECK(worst <= tolerance);
 }
 
-TEST_CASE("synth -o x.glb of 2,000 frames passes the Khronos glTF-Validator with 0 errors", "[gltf_weights][node]") {
+TEST_CASE("synth -o x.glb of 2,000 frames passes the Khronos glTF-Validator with 0 errors (pdance: <= 6 MB)",
+          "[gltf_weights][node]") {
     const fs::path validator = kSource / "tests" / "node" / "node_modules" / "gltf-validator";
     if (!fs::exists(validator)) test::skip_missing(validator);
     test::TempDir tmp("glb-weights-validate");
     const fs::path mtex = flag_mtex(tmp);
     synth(mtex, "-n 2000 --seed 3", tmp / "out.glb");
     synth(mtex, "-n 300 --seed 4 --no-normals --loop", tmp / "loop.glb");
-    for (const char* f : {"out.glb", "loop.glb"}) {
+    std::vector<std::string> files = {"out.glb", "loop.glb"};
+    // The issue's figure: 2,000 pdance frames with normals in at most 6 MB.
+    if (const auto pdance = test::shared_data("pdance")) {
+        const auto r =
+            test::run(motex_cmd() + " build '" + pdance->string() + "' -o '" + (tmp / "pdance.mtex").string() + "'");
+        INFO(r.output);
+        REQUIRE(r.status == 0);
+        synth(tmp / "pdance.mtex", "-n 2000 --seed 1", tmp / "pdance.glb");
+        CHECK(fs::file_size(tmp / "pdance.glb") <= 6000000);
+        files.push_back("pdance.glb");
+    }
+    for (const std::string& f : files) {
         const auto r =
             test::run("node '" + (kSource / "tests" / "gltf_validate.mjs").string() + "' '" + (tmp / f).string() + "'");
         INFO(r.output);

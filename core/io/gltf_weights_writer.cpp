@@ -12,7 +12,7 @@ namespace motex {
 
 namespace {
 
-constexpr int kFloat = 5126, kUnsignedShort = 5123, kUnsignedInt = 5125;
+constexpr int kByte = 5120, kFloat = 5126, kUnsignedShort = 5123, kUnsignedInt = 5125;
 constexpr int kArrayBuffer = 34962, kElementArrayBuffer = 34963;
 
 // The BIN chunk and the JSON describing its views and accessors, built together.
@@ -82,6 +82,17 @@ void vertex_normals(const float* p, size_t vertices, std::span<const uint32_t> t
     }
 }
 
+// The smallest power of two >= m (at least 2^-6, below which int8 steps are finer than
+// renormalization shows): a normal target's scale, so its deltas / scale fill [-1, 1].
+float pow2_at_least(float m) {
+    int e = 0;
+    const float f = std::frexp(std::max(m, 1.0f / 64), &e);   // m = f 2^e, f in [0.5, 1)
+    return std::ldexp(1.0f, f == 0.5f ? e - 1 : e);
+}
+
+// A value in [-1, 1] as glTF's normalized signed byte (v = q / 127).
+int8_t snorm8(float v) { return int8_t(std::lround(std::clamp(v, -1.0f, 1.0f) * 127.0f)); }
+
 void check_terms(std::span<const FrameTerms> frames, uint32_t basis_frames) {
     for (size_t k = 0; k < frames.size(); ++k) {
         const FrameTerms& t = frames[k];
@@ -94,7 +105,7 @@ void check_terms(std::span<const FrameTerms> frames, uint32_t basis_frames) {
             if (x.frame >= basis_frames) throw bad("source frame " + std::to_string(x.frame) + " is out of range");
             if (i > 0 && x.frame <= t.term[size_t(i) - 1].frame)
                 throw bad("source frames are not distinct and ascending");
-            if (!std::isfinite(x.weight)) throw bad("weight is not finite");
+            if (!(std::fabs(x.weight) <= 1e30f)) throw bad("weight is not finite or over 1e30");
         }
     }
 }
@@ -175,10 +186,35 @@ std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTer
     if (!basis.version.empty()) gltf["asset"]["extras"]["motex"]["texture_version"] = basis.version;
 
     if (targets > 0) {
-        // Target t moves frame 0 onto frame t + 1; one view per attribute holds every target.
+        // Target t moves frame 0 onto frame t + 1, divided by its scale s_t (key weights are
+        // multiplied by it); one view per attribute holds every target.
+        std::vector<float> scale(targets, 1.0f);
+        std::vector<int8_t> qn;   // int8 normal deltas (KHR_mesh_quantization), 4 bytes per vertex
+        std::vector<float> fn;    // or float ones (GlbOptions::float_normals)
+        if (options.normals) {
+            std::vector<float> n(per);
+            if (options.float_normals)
+                fn.resize(targets * per);
+            else
+                qn.assign(targets * V * 4, 0);
+            for (size_t t = 0; t < targets; ++t) {
+                vertex_normals(basis.positions + (t + 1) * per, V, basis.triangles, n0.data(), n.data());
+                for (size_t i = 0; i < per; ++i) n[i] -= n0[i];
+                if (options.float_normals) {
+                    std::copy(n.begin(), n.end(), fn.begin() + std::ptrdiff_t(t * per));
+                    continue;
+                }
+                float m = 0;
+                for (float x : n) m = std::max(m, std::fabs(x));
+                scale[t] = pow2_at_least(m);
+                for (size_t v = 0; v < V; ++v)
+                    for (size_t k = 0; k < 3; ++k) qn[(t * V + v) * 4 + k] = snorm8(n[3 * v + k] / scale[t]);
+            }
+        }
         std::vector<float> d(targets * per);
         for (size_t t = 0; t < targets; ++t)
-            for (size_t i = 0; i < per; ++i) d[t * per + i] = basis.positions[(t + 1) * per + i] - p0[i];
+            for (size_t i = 0; i < per; ++i)   // a power of two: exact, so w s_t x d / s_t = w x d
+                d[t * per + i] = (basis.positions[(t + 1) * per + i] - p0[i]) / scale[t];
         const int dview = b.view(d.data(), d.size() * 4, kArrayBuffer, 12);
         std::vector<nlohmann::json> moved(targets);
         for (size_t t = 0; t < targets; ++t) {
@@ -189,19 +225,25 @@ std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTer
                         {"type", "VEC3"}};
             set_bounds(moved[t], d.data() + t * per, V);
         }
-        int nview = -1;
-        if (options.normals) {
-            std::vector<float> n(per);
-            for (size_t t = 0; t < targets; ++t) {
-                vertex_normals(basis.positions + (t + 1) * per, V, basis.triangles, n0.data(), n.data());
-                for (size_t i = 0; i < per; ++i) d[t * per + i] = n[i] - n0[i];   // positions are in the BIN already
-            }
-            nview = b.view(d.data(), d.size() * 4, kArrayBuffer, 12);
+        d = {};
+        const int nview = !options.normals ? -1
+            : options.float_normals        ? b.view(fn.data(), fn.size() * 4, kArrayBuffer, 12)
+                                           : b.view(qn.data(), qn.size(), kArrayBuffer, 4);
+        auto normal_target = [&](size_t t) {
+            if (options.float_normals) return b.accessor(nview, t * per * 4, kFloat, V, "VEC3");
+            nlohmann::json a = {
+                {"bufferView", nview}, {"byteOffset", t * V * 4}, {"componentType", kByte}, {"normalized", true},
+                {"count", V},          {"type", "VEC3"}};
+            return b.accessor(std::move(a));
+        };
+        if (options.normals && !options.float_normals) {
+            gltf["extensionsUsed"] = gltf["extensionsRequired"] = {"KHR_mesh_quantization"};
+            gltf["asset"]["extras"]["motex"]["target_scales"] = scale;
         }
         nlohmann::json list = nlohmann::json::array(), names = nlohmann::json::array();
         for (size_t t = 0; t < targets; ++t) {
             nlohmann::json target = {{"POSITION", b.accessor(std::move(moved[t]))}};
-            if (nview >= 0) target["NORMAL"] = b.accessor(nview, t * per * 4, kFloat, V, "VEC3");
+            if (nview >= 0) target["NORMAL"] = normal_target(t);
             list.push_back(std::move(target));
             names.push_back("frame_" + std::to_string(t + 1));
         }
@@ -227,7 +269,7 @@ std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTer
             for (size_t k = 0; k < frames.size(); ++k)
                 for (const FrameTerm& x : frames[k])
                     if (x.frame > 0 && x.weight != 0)
-                        at.push_back(uint32_t(k * targets + x.frame - 1)), w.push_back(x.weight);
+                        at.push_back(uint32_t(k * targets + x.frame - 1)), w.push_back(x.weight * scale[x.frame - 1]);
             if (values > 0xFFFFFFFFu) throw UsageError("GLB weights: too many keys x targets for u32 sparse indices");
             nlohmann::json out = {{"componentType", kFloat}, {"count", values}, {"type", "SCALAR"}};
             if (!at.empty()) {   // none: an accessor without a view is all zeros
@@ -241,7 +283,7 @@ std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTer
             std::vector<float> w(values, 0.0f);
             for (size_t k = 0; k < frames.size(); ++k)
                 for (const FrameTerm& x : frames[k])
-                    if (x.frame > 0) w[k * targets + x.frame - 1] = x.weight;
+                    if (x.frame > 0) w[k * targets + x.frame - 1] = x.weight * scale[x.frame - 1];
             output = b.accessor(b.view(w.data(), w.size() * 4), 0, kFloat, values, "SCALAR");
         }
         gltf["animations"] = {{{"name", "frames"},

@@ -2,19 +2,25 @@
 // basis) are morph targets, the output is an animation of their weights.
 //
 //   mesh:      POSITION = source frame 0 (the base), indices = the topology (u16 when it fits);
-//              morph target t = source frame t + 1, as POSITION displacement p[t+1] - p[0]
+//              morph target t = source frame t + 1, as POSITION displacement (p[t+1] - p[0]) / s_t
 //              (and NORMAL displacement, below); every source frame but the base has a target,
 //              none is skipped, so target index = source frame - 1 always. mesh.weights all 0,
 //              mesh.extras.targetNames "frame_1" ... (three.js' morphTargetDictionary).
 //   animation: one weights channel, LINEAR, key k at float(k) / fps = output frame k; key k's
 //              weights are frame k's terms (core/runtime/frame_terms.h) without the base frame's (implicit:
-//              the weights sum to 1, so frame = p[0] + sum w_f (p[f] - p[0])). At most 4 non-zero
-//              weights per key; the output accessor is sparse (only those) unless told dense.
+//              the weights sum to 1, so frame = p[0] + sum w_f (p[f] - p[0])), each times its
+//              target's s_t. At most 4 non-zero weights per key; the output accessor is sparse
+//              (only those) unless told dense.
 //   normals:   the .mtex stores positions only, so smooth vertex normals (area-weighted face
-//              normals) are computed per source frame: NORMAL = frame 0's, targets hold the
-//              differences. A blend of normals is not exactly the blended shape's normal (three.js
-//              renormalizes); GlbOptions::normals = false leaves them out (about half the size; three.js
-//              then shades flat, from the morphed positions).
+//              normals) are computed per source frame: NORMAL = frame 0's (float, unit), targets
+//              hold the differences n[t+1] - n[0] as normalized int8 (KHR_mesh_quantization,
+//              required; 4 bytes per vertex, a third of float's) divided by s_t, the smallest power of
+//              two >= their largest component (so they fill [-1, 1]; at most 2). Positions stay
+//              float and exact: s_t is a power of two, so w s_t x d / s_t = w x d exactly; without
+//              normals (or with float_normals) every s_t is 1. The scales are in
+//              asset.extras.motex.target_scales. A blend of normals is not exactly the blended
+//              shape's normal (three.js renormalizes). GlbOptions::normals = false leaves them out
+//              (about a quarter smaller; three.js then shades flat, from the morphed positions).
 // Not carried: UVs and materials (the .mtex has none).
 #pragma once
 #include <cstddef>   // before core/runtime/frame_terms.h, which uses size_t without including it
@@ -37,6 +43,7 @@ struct GlbOptions {
     std::string name;             // mesh and node name ("": the texture's or sequence's)
     float fps = 0;                // key k at k / fps (0: the texture's or sequence's)
     bool normals = true;          // NORMAL on the base and in every target
+    bool float_normals = false;   // normal targets as float deltas, scales 1 (3x their int8 size)
     bool sparse_weights = true;   // weights output as a sparse accessor (false: dense keys x targets)
 };
 
@@ -52,7 +59,7 @@ struct GlbBasis {
 
 // One key per element of `frames`. Throws UsageError for: no frames, no faces, more than
 // kMaxGlbSourceFrames source frames, terms that are not 1..4 distinct ascending frames of the
-// basis with finite weights, a file over 4 GiB.
+// basis with finite weights (|w| <= 1e30), a file over 4 GiB.
 std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTerms> frames,
                                  const GlbOptions& options = {});
 std::vector<uint8_t> weights_glb(const MotionTexture& tex, std::span<const FrameTerms> frames,

@@ -1,0 +1,246 @@
+// The GLB's normals (core/io/gltf_weights_writer.h): int8 normal targets (KHR_mesh_quantization)
+// with a power-of-two scale folded into the weights, against the float layout they replace. Both
+// files are decoded here from their bytes, as a renderer does: normal(k) = NORMAL + sum of key
+// k's weights x the normal targets, then normalized (three.js does it in the shader).
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstring>
+#include <nlohmann/json.hpp>
+
+#include "core/io/gltf_weights_writer.h"
+#include "core/io/load_animation.h"
+#include "core/runtime/frame_terms.h"
+#include "core/runtime/motion_texture.h"
+#include "core/runtime/player.h"
+#include "tests/test_support.h"
+
+using namespace motex;
+
+namespace {
+
+// A GLB's JSON and BIN, and its accessors read as floats (float or normalized int8, any stride).
+struct Glb {
+    nlohmann::json json;
+    std::vector<uint8_t> bin;
+
+    explicit Glb(const std::vector<uint8_t>& b) {
+        uint32_t jl = 0, bl = 0;
+        std::memcpy(&jl, b.data() + 12, 4);
+        json = nlohmann::json::parse(b.begin() + 20, b.begin() + 20 + jl);
+        std::memcpy(&bl, b.data() + 20 + jl, 4);
+        bin.assign(b.begin() + 28 + jl, b.begin() + 28 + jl + bl);
+    }
+    std::vector<float> floats(size_t index) const {
+        const auto& a = json["accessors"][index];
+        const size_t count = a["count"], width = a["type"] == "VEC3" ? 3 : 1;
+        std::vector<float> out(count * width, 0.0f);
+        const int type = a["componentType"];
+        const size_t size = type == 5126 ? 4 : 1;
+        if (a.contains("bufferView")) {
+            const auto& v = json["bufferViews"][size_t(a["bufferView"])];
+            const size_t at = size_t(v.value("byteOffset", 0)) + size_t(a.value("byteOffset", 0));
+            const size_t stride = v.value("byteStride", width * size);
+            for (size_t e = 0; e < count; ++e)
+                for (size_t c = 0; c < width; ++c) {
+                    const uint8_t* p = bin.data() + at + e * stride + c * size;
+                    if (type == 5126) {
+                        std::memcpy(&out[e * width + c], p, 4);
+                    } else {
+                        REQUIRE(type == 5120);
+                        REQUIRE(a.value("normalized", false));
+                        out[e * width + c] = std::max(float(int8_t(*p)) / 127.0f, -1.0f);
+                    }
+                }
+        }
+        if (a.contains("sparse")) {   // u32 indices, float values (what the writer makes)
+            const auto& s = a["sparse"];
+            const auto& iv = json["bufferViews"][size_t(s["indices"]["bufferView"])];
+            const auto& vv = json["bufferViews"][size_t(s["values"]["bufferView"])];
+            for (size_t i = 0; i < size_t(s["count"]); ++i) {
+                uint32_t k;
+                std::memcpy(&k, bin.data() + size_t(iv["byteOffset"]) + 4 * i, 4);
+                std::memcpy(&out[k], bin.data() + size_t(vv["byteOffset"]) + 4 * i, 4);
+            }
+        }
+        return out;
+    }
+};
+
+// The normal every key shows, frame-major: base NORMAL + weights x targets, normalized (its
+// length before that in `length`, one per vertex and key).
+std::vector<float> key_normals(const Glb& g, size_t keys, std::vector<float>* length = nullptr) {
+    const auto& prim = g.json["meshes"][0]["primitives"][0];
+    const std::vector<float> base = g.floats(prim["attributes"]["NORMAL"]);
+    std::vector<std::vector<float>> targets;
+    for (const auto& t : prim["targets"]) targets.push_back(g.floats(t["NORMAL"]));
+    const std::vector<float> w = g.floats(g.json["animations"][0]["samplers"][0]["output"]);
+    REQUIRE(w.size() == keys * targets.size());
+    const size_t per = base.size();
+    std::vector<float> out(keys * per);
+    if (length) length->resize(keys * per / 3);
+    for (size_t k = 0; k < keys; ++k) {
+        std::vector<double> n(base.begin(), base.end());
+        for (size_t t = 0; t < targets.size(); ++t)
+            if (const double x = w[k * targets.size() + t]; x != 0)
+                for (size_t i = 0; i < per; ++i) n[i] += x * targets[t][i];
+        for (size_t v = 0; v < per / 3; ++v) {
+            const double* m = &n[3 * v];
+            const double len = std::max(std::sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]), 1e-30);
+            if (length) (*length)[k * per / 3 + v] = float(len);
+            for (size_t c = 0; c < 3; ++c) out[k * per + 3 * v + c] = float(m[c] / len);
+        }
+    }
+    return out;
+}
+
+// The shape's own normals (area-weighted face normals, as the writer computes them per source
+// frame) of every played frame, frame-major.
+std::vector<float> shape_normals(const MotionTexture& tex, const std::vector<float>& positions) {
+    const size_t V = tex.vertex_count(), keys = positions.size() / (3 * V);
+    const auto tris = tex.triangles();
+    std::vector<float> out(positions.size(), 0.0f);
+    for (size_t k = 0; k < keys; ++k) {
+        const float* p = positions.data() + k * 3 * V;
+        std::vector<double> acc(3 * V, 0.0);
+        for (size_t t = 0; t + 2 < tris.size(); t += 3) {
+            const float *a = p + 3 * size_t(tris[t]), *b = p + 3 * size_t(tris[t + 1]),
+                        *c = p + 3 * size_t(tris[t + 2]);
+            const double e1[3] = {double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]};
+            const double e2[3] = {double(c[0]) - a[0], double(c[1]) - a[1], double(c[2]) - a[2]};
+            const double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                                 e1[0] * e2[1] - e1[1] * e2[0]};
+            for (size_t j = 0; j < 3; ++j)
+                for (size_t c2 = 0; c2 < 3; ++c2) acc[3 * size_t(tris[t + j]) + c2] += n[c2];
+        }
+        for (size_t v = 0; v < V; ++v) {
+            const double* n = &acc[3 * v];
+            const double len = std::max(std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]), 1e-30);
+            for (size_t c = 0; c < 3; ++c) out[k * 3 * V + 3 * v + c] = float(n[c] / len);
+        }
+    }
+    return out;
+}
+
+// Angles in degrees between unit normals (only where `keep`, when given): the largest and
+// the 99th and 99.9th percentiles.
+struct Angles {
+    double max = 0, p99 = 0, p999 = 0;
+    size_t count = 0;
+};
+Angles angles(const std::vector<float>& a, const std::vector<float>& b, const std::vector<bool>* keep = nullptr) {
+    std::vector<double> deg;
+    for (size_t v = 0; v < a.size() / 3; ++v) {
+        if (keep && !(*keep)[v]) continue;
+        double dot = 0;
+        for (size_t c = 0; c < 3; ++c) dot += double(a[3 * v + c]) * b[3 * v + c];
+        deg.push_back(std::acos(std::clamp(dot, -1.0, 1.0)) * 180.0 / M_PI);
+    }
+    std::sort(deg.begin(), deg.end());
+    if (deg.empty()) return {};
+    return {deg.back(), deg[deg.size() * 99 / 100], deg[deg.size() * 999 / 1000], deg.size()};
+}
+
+struct Played {
+    std::vector<FrameTerms> terms;
+    std::vector<float> positions;
+};
+Played play(const std::shared_ptr<const MotionTexture>& tex, size_t n, uint64_t seed) {
+    Player player(tex, std::make_shared<MorphCache>(), seed);
+    Played out;
+    const size_t per = size_t(tex->vertex_count()) * 3;
+    for (size_t k = 0; k < n; ++k) {
+        const PlayedFrame& p = player.next();
+        out.terms.push_back(p.terms);
+        out.positions.insert(out.positions.end(), p.positions, p.positions + per);
+    }
+    return out;
+}
+
+// The clips the test measures: the demos, and the shared ones when present.
+std::vector<std::pair<std::string, std::shared_ptr<const MotionTexture>>> clips() {
+    std::vector<std::pair<std::string, std::shared_ptr<const MotionTexture>>> out = {
+        {"flag", test::demo_texture("flag")}, {"tree", test::demo_texture("tree")}};
+    for (const char* clip : {"pdance", "horse-gallop"})
+        if (const auto dir = test::shared_data(clip))
+            out.emplace_back(clip, test::build_in_memory(load_animation(dir->string(), LoadOptions{})));
+    return out;
+}
+
+}   // namespace
+
+TEST_CASE(
+    "int8 normal targets: 99% within 1.5 degrees of the float layout's normals (pdance 6), as near the shape's own",
+    "[gltf_weights][normals]") {
+    for (const auto& [name, tex] : clips()) {
+        INFO(name);
+        const size_t n = 2000;
+        const Played played = play(tex, n, 1);
+        GlbOptions as_float;
+        as_float.float_normals = true;
+        const Glb q(weights_glb(*tex, played.terms)), f(weights_glb(*tex, played.terms, as_float));
+        CHECK(q.json["extensionsRequired"] == nlohmann::json::array({"KHR_mesh_quantization"}));
+        CHECK(!f.json.contains("extensionsRequired"));
+        std::vector<float> length;
+        const std::vector<float> qn = key_normals(q, n), fn = key_normals(f, n, &length);
+        // Where the float sum is short (a spline's tangent terms cancel: a normal turning fast
+        // between source frames) its direction is noise in both layouts; compare the rest.
+        std::vector<bool> long_sum(length.size());
+        size_t short_sums = 0;
+        for (size_t i = 0; i < length.size(); ++i) long_sum[i] = length[i] >= 0.5f, short_sums += !long_sum[i];
+        const Angles a = angles(qn, fn, &long_sum);
+        const std::vector<float> truth = shape_normals(*tex, played.positions);
+        const Angles qt = angles(qn, truth), ft = angles(fn, truth);
+        WARN(name << ", " << n << " keys x " << tex->vertex_count()
+                  << " vertices: int8 vs float normals (float sum >= 0.5, " << a.count << " of " << length.size()
+                  << "): max " << a.max << " deg, 99% <= " << a.p99 << ", 99.9% <= " << a.p999
+                  << "; to the shape's normals: int8 99% <= " << qt.p99 << ", 99.9% <= " << qt.p999
+                  << " deg, float 99% <= " << ft.p99 << ", 99.9% <= " << ft.p999);
+        CHECK(short_sums * 50 <= length.size());   // under 2% (pdance: 0.9%)
+        // pdance's splines have |weights| summing to up to 14, which multiplies int8's steps.
+        CHECK(a.p99 <= (name == "pdance" ? 6.0 : 1.5));
+        CHECK(qt.p99 <= ft.p99 + 0.5);   // quantization adds little to what blending normals costs
+        CHECK(qt.p999 <= ft.p999 + 1.0);
+    }
+}
+
+TEST_CASE("int8 normal targets keep the positions exact: weight x s_t times target / s_t", "[gltf_weights][normals]") {
+    auto tex = test::demo_texture("flag");
+    const std::vector<FrameTerms> terms = play(tex, 600, 2).terms;
+    GlbOptions as_float, none;
+    as_float.float_normals = true;
+    none.normals = false;
+    const Glb q(weights_glb(*tex, terms)), f(weights_glb(*tex, terms, as_float)), p(weights_glb(*tex, terms, none));
+    const auto& scales = q.json["asset"]["extras"]["motex"]["target_scales"];
+    const size_t targets = tex->frame_count() - 1;
+    REQUIRE(scales.size() == targets);
+    bool some_not_one = false;
+    for (const auto& s : scales) {
+        int e = 0;
+        CHECK(std::frexp(float(s), &e) == 0.5f);   // a power of two
+        CHECK(float(s) <= 2.0f);
+        some_not_one = some_not_one || float(s) != 1.0f;
+    }
+    CHECK(some_not_one);   // the test exercises scaling
+    CHECK(!p.json["asset"]["extras"]["motex"].contains("target_scales"));
+    // Every target's weight x displacement is the same float in every layout, per key and vertex.
+    const auto& qp = q.json["meshes"][0]["primitives"][0]["targets"];
+    const auto& fp = f.json["meshes"][0]["primitives"][0]["targets"];
+    const std::vector<float> qw = q.floats(q.json["animations"][0]["samplers"][0]["output"]);
+    const std::vector<float> fw = f.floats(f.json["animations"][0]["samplers"][0]["output"]);
+    size_t products = 0, differ = 0, weights_differ = 0;
+    for (size_t t = 0; t < targets; ++t) {
+        const std::vector<float> qd = q.floats(qp[t]["POSITION"]), fd = f.floats(fp[t]["POSITION"]);
+        for (size_t k = 0; k < terms.size(); ++k) {
+            const float a = qw[k * targets + t], b = fw[k * targets + t];
+            if (b == 0) continue;
+            weights_differ += a != b * float(scales[t]);
+            for (size_t i = 0; i < qd.size(); ++i) ++products, differ += a * qd[i] != b * fd[i];
+        }
+    }
+    CHECK(products > 0);
+    CHECK(weights_differ == 0);
+    CHECK(differ == 0);
+    // A third of the float normals' bytes: 4 bytes per vertex and target instead of 12.
+    const double normal_bytes = double(targets) * tex->vertex_count();
+    CHECK(double(f.bin.size() - q.bin.size()) == Approx(8 * normal_bytes).epsilon(0.01));
+}
