@@ -2,7 +2,7 @@
 //
 // .glb: the texture's source frames as morph targets and the output as a weights animation
 // (core/io/gltf_weights_writer.h), so its size grows with the clip, not with N.
-// --loop: the output ends on a transition into its own first frame (below).
+// --loop: exactly N frames, ending on a transition into the output's own first frame (below).
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
@@ -10,6 +10,7 @@
 #include <cstring>
 #include <deque>
 #include <filesystem>
+#include <set>
 
 #include "cli/commands.h"
 #include "cli/progress_bar.h"
@@ -18,6 +19,7 @@
 #include "core/io/gltf_weights_writer.h"
 #include "core/io/load_animation.h"
 #include "core/runtime/frame_terms.h"
+#include "core/runtime/morph.h"
 #include "core/runtime/playback_params.h"
 #include "core/runtime/player.h"
 
@@ -49,13 +51,15 @@ struct Output {
     }
 };
 
-// --loop. Output frame 0 is source frame s0. A loop point is a source frame o[i] of the walk
-// near the end (latest first): there an on-demand transition to s0 is requested, planned as Player
-// plans it. Playing it replaces the frames after o[i], so the frame after the last output frame is
-// s0 = output frame 0, reached the way playback reaches an on-demand landing (the returned
-// cursor plays it next). The planner picks the shortest length that fits, so landings cluster:
-// the loop point whose landing is nearest to N wins (exactly N when one lands there) and the
-// output has that many frames (said on stderr when it is not N).
+// --loop: exactly N frames, and the frame after the last is output frame 0 (source frame s0),
+// reached the way playback reaches an on-demand landing (the returned cursor plays it next).
+// A loop point is a source frame o[i] of the walk near the end: from it an on-demand transition
+// to s0 of N - i steps ends the output at exactly N. The planner picks one length per frame,
+// tempo-matched, so i + its length is the same all along a run of normal steps (the landings
+// cluster, and most N are missed). So the length is set to N - i, as the cursor of an on-demand
+// transition (Player checks it as any other), when that length is feasible and within the
+// texture's morph limits (the measures the planner uses); of those, the one nearest the
+// planner's own length, latest i first. None: UsageError naming the planner's nearest lengths.
 Cursor close_loop(const std::shared_ptr<const MotionTexture>& tex, const std::shared_ptr<MorphCache>& cache,
                   const std::deque<std::pair<size_t, Cursor>>& before, Output& out, size_t n) {
     if (out.source[0] == kNoFrame)
@@ -63,30 +67,54 @@ Cursor close_loop(const std::shared_ptr<const MotionTexture>& tex, const std::sh
             "--loop: the output starts inside a transition (a --cursor mid-transition); start at a source frame");
     const uint32_t s0 = out.source[0];
     if (!tex->playable(s0)) throw UsageError("--loop: the first frame is not playable, nothing can land on it");
-    const size_t max_steps = playback_params(*tex).limits.max_steps;   // on-demand plans are no longer
-    struct Point {
-        size_t i = 0, land = 0;
+    if (n < 2) throw UsageError("--loop needs at least 2 output frames");
+    const PlaybackParams params = playback_params(*tex);
+    const FrameView src{tex->positions().data(), tex->frame_count(), tex->vertex_count()};
+    std::set<size_t> lengths;   // the planner's own loop lengths (for the error)
+    struct Best {
+        const Cursor* at = nullptr;
+        Transition t;
+        size_t off = 0;   // |steps - the planner's|
     } best;
-    const auto miss = [&](size_t l) { return l > n ? l - n : n - l; };
-    for (auto it = before.rbegin(); it != before.rend(); ++it) {
+    for (auto it = before.rbegin(); it != before.rend() && !(best.at && best.off == 0); ++it) {
         const size_t i = it->first;
-        if (best.land != 0 && (best.land == n || i + max_steps + miss(best.land) < n)) break;   // none nearer
         if (i == 0 || out.source[i] == kNoFrame) continue;
-        const size_t land = i + plan_on_demand(*tex, out.source[i], s0).steps;
-        if (best.land == 0 || miss(land) < miss(best.land)) best = {i, land};
+        Transition t = plan_on_demand(*tex, out.source[i], s0);
+        lengths.insert(i + t.steps);
+        const size_t off = t.steps > n - i ? t.steps - (n - i) : (n - i) - t.steps;
+        if (n - i > params.limits.max_steps || (best.at && off >= best.off)) continue;
+        t.steps = uint16_t(n - i);
+        if (off > 0 && (!feasible(src, t) || !measure(src, t, params.limits).within_limits)) continue;
+        best = {&it->second, t, off};
     }
-    if (best.land == 0) throw UsageError("--loop needs at least 2 output frames");
-    const Cursor at =
-        std::find_if(before.begin(), before.end(), [&](const auto& c) { return c.first == best.i; })->second;
-    Player p(tex, cache, at);
-    out.resize(best.land);
-    p.request_transition(s0);
-    for (size_t k = best.i; k < best.land; ++k) out.put(k, p.next());
+    if (!best.at) {
+        const auto above = lengths.upper_bound(n);
+        std::string near;
+        if (above != lengths.begin()) near = "-n " + std::to_string(*std::prev(above));
+        if (above != lengths.end()) near += (near.empty() ? "-n " : " or -n ") + std::to_string(*above);
+        throw UsageError("--loop: no transition into the first frame (source frame " + std::to_string(s0) +
+                         ") ends this walk at exactly " + std::to_string(n) +
+                         " frames within the texture's morph limits" +
+                         (near.empty() ? std::string() : "; " + near + " does"));
+    }
+    // Frame i as the plain walk plays it, then the transition: the state Player::decide_after
+    // leaves when it starts an on-demand transition.
+    const size_t i =
+        size_t(std::find_if(before.begin(), before.end(), [&](const auto& c) { return &c.second == best.at; })->first);
+    Player first(tex, cache, *best.at);
+    out.resize(n);
+    out.put(i, first.next());
+    Cursor c = first.cursor();
+    c.transition = best.t;
+    c.frame = best.t.steps == 1 ? s0 : best.t.from;
+    c.step = best.t.steps == 1 ? 0 : 1;
+    c.flags = uint8_t(kCursorOnDemand | (best.t.steps == 1 ? kCursorCutLanding : 0));
+    c.run = 0;
+    c.pending = kNoFrame;
+    Player p(tex, cache, c);
+    for (size_t k = i + 1; k < n; ++k) out.put(k, p.next());
     if (Player(tex, cache, p.cursor()).next().source_frame != s0)
         throw std::logic_error("--loop: the transition did not land on the first frame");
-    if (best.land != n)
-        std::fprintf(stderr, "motex synth --loop: %zu frames (no transition into frame 0 ends at exactly %zu)\n",
-                     best.land, n);
     return p.cursor();
 }
 
@@ -118,7 +146,8 @@ void add_synth(CLI::App& app) {
     cmd->add_flag("--print-cursor", o->print_cursor, "print the cursor that continues after the last frame");
     cmd->add_flag(
         "--loop", o->loop,
-        "end on a transition into the first frame, so the output can repeat (the frame after the last is the first)");
+        "exactly N frames ending on a transition into the first frame, so the output can repeat (the frame after the "
+        "last is the first); an error names the nearest N that work when this one cannot");
     cmd->add_flag("-q,--quiet", o->quiet, "no progress bar (there is none when stderr is not a terminal)");
     cmd->add_flag("--no-normals", o->no_normals,
                   ".glb: leave out vertex normals (about half the size; viewers shade flat)");
@@ -136,7 +165,7 @@ void add_synth(CLI::App& app) {
         out.positions_needed = !glb;
         out.terms.reserve(n), out.source.reserve(n);
         if (!glb) out.positions.reserve(n * out.per);
-        // --loop may replace the last frames from a request point: keep the cursors before them.
+        // --loop may replace the last frames from a loop point: keep the cursors before them.
         const size_t window = size_t(playback_params(*tex).limits.max_steps) + 1;
         std::deque<std::pair<size_t, Cursor>> before;
         ProgressBar bar(!o->quiet, ProgressBar::kTerminalOnly);

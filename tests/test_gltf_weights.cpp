@@ -215,34 +215,52 @@ TEST_CASE("three.js GLTFLoader under Node reads synth's GLB: morph targets and d
     CHECK(j["vertices"] == tex->vertex_count());
 }
 
-TEST_CASE("synth --loop: the frame after the last is the first, reached by an on-demand transition",
+TEST_CASE("synth --loop -n N: exactly N frames, the frame after the last is the first; or an error naming N that work",
           "[gltf_weights][loop]") {
     test::TempDir tmp("glb-weights-loop");
     const fs::path mtex = flag_mtex(tmp);
-    for (const char* seed : {"1", "4", "9"}) {
+    auto loop_synth = [&](const std::string& seed, size_t n) {
+        return test::run(motex_cmd() + " synth '" + mtex.string() + "' -n " + std::to_string(n) + " --seed " + seed +
+                         " --loop --print-cursor -q -o '" + (tmp / "loop.pc2").string() + "'");
+    };
+    size_t exact = 0;
+    for (const char* seed : {"1", "4", "9", "12"}) {
         INFO("seed " << seed);
-        const auto r = test::run(motex_cmd() + " synth '" + mtex.string() + "' -n 300 --seed " + seed +
-                                 " --loop --print-cursor -o '" + (tmp / "loop.pc2").string() + "'");
+        size_t n = 300;
+        auto r = loop_synth(seed, n);
         INFO(r.output);
-        REQUIRE(r.status == 0);
-        // The cursor is the last line (a note on stderr may come first).
+        if (r.status != 0) {
+            // No transition fits 300: the error names lengths that do, and the first works.
+            const size_t at = r.output.find("; -n ");
+            REQUIRE(at != std::string::npos);
+            CHECK_THAT(r.output, Catch::Contains("exactly 300 frames") && Catch::Contains("does"));
+            n = std::stoul(r.output.substr(at + 5));
+            r = loop_synth(seed, n);
+            INFO(r.output);
+            REQUIRE(r.status == 0);
+        } else {
+            ++exact;
+        }
         std::string text = r.output;
         while (!text.empty() && text.back() == '\n') text.pop_back();
         const std::string cursor = text.substr(text.find_last_of('\n') + 1);
-        synth(mtex, std::string("-n 300 --seed ") + seed, tmp / "plain.pc2");
+        synth(mtex, "-n " + std::to_string(n) + " --seed " + seed, tmp / "plain.pc2");
         synth(mtex, "-n 2 --cursor '" + cursor + "'", tmp / "next.pc2");
         const MeshSequence loop = read_pc2_positions(tmp / "loop.pc2");
         const MeshSequence plain = read_pc2_positions(tmp / "plain.pc2");
         const MeshSequence next = read_pc2_positions(tmp / "next.pc2");
-        // Within the longest on-demand transition of N (exactly N when a landing falls there).
-        CHECK(loop.frame_count + 64 >= 300);
-        CHECK(loop.frame_count <= 300 + 64);
+        CHECK(loop.frame_count == n);                    // exactly what was asked
         CHECK(max_frame_diff(loop, 0, plain, 0) == 0);   // the same start as without --loop
         CHECK(max_frame_diff(next, 0, loop, 0) == 0);    // the cursor after the last frame plays frame 0
         CHECK(max_frame_diff(next, 1, loop, 1) == 0);    // and then frame 1
-        // Before the loop point the output is the plain walk.
-        CHECK(max_frame_diff(loop, 200, plain, 200) == 0);
+        // Before the loop point (at most one on-demand transition from the end) the plain walk.
+        CHECK(max_frame_diff(loop, uint32_t(n - 66), plain, uint32_t(n - 66)) == 0);
     }
+    CHECK(exact >= 2);   // 300 itself loops for most of these seeds (4, 9, 12 today)
+    // A length no transition can make is refused, not written short or long.
+    const auto r = loop_synth("1", 2);
+    CHECK(r.status == 1);
+    CHECK_THAT(r.output, Catch::Contains("--loop: no transition into the first frame") && Catch::Contains("-n "));
 }
 
 TEST_CASE("weights_glb refuses what three.js cannot draw and malformed terms, with a clear error", "[gltf_weights]") {
