@@ -10,7 +10,9 @@
 //                      sizes and parse times (BENCHMARKS.md) come from this bench at commit 8740e72,
 //                      which still had it (written up to 2,000 frames).
 //   weights:           core/io/gltf_weights_writer.h (source frames as targets, sparse LINEAR
-//                      weights), with normals (the default) and without; and the dense-weights size.
+//                      weights): with float normal targets (GlbOptions::float_normals, the layout
+//                      before int8 normals), with int8 ones (the default), without normals; and
+//                      the dense-weights size (int8 normals).
 // Parse: median of 3 GLTFLoader.parse calls in one Node process (tests/node/three_glb.mjs; needs
 // `npm ci` in tests/node). Reading the file is not counted.
 #include <unistd.h>
@@ -82,9 +84,9 @@ void bench_clip(const std::string& label, const MeshSequence& seq, const fs::pat
     std::printf("\n#### %s: %u source frames x %u vertices\n\n", label.c_str(), tex->frame_count(),
                 tex->vertex_count());
     std::printf(
-        "| frames | per-frame targets (before) | parse | weights + normals | parse | weights, no normals | parse | "
-        "dense weights + normals |\n");
-    std::printf("|---|---|---|---|---|---|---|---|\n");
+        "| frames | per-frame targets (before issue 12) | float normals (before) | parse | int8 normals (after) | "
+        "parse | no normals | parse | dense weights, int8 normals |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|\n");
     for (uint32_t n : {300u, 2000u, 20000u}) {
         auto cache = std::make_shared<MorphCache>();
         Player player(tex, cache, 1);
@@ -93,14 +95,16 @@ void bench_clip(const std::string& label, const MeshSequence& seq, const fs::pat
             const PlayedFrame& p = player.next();
             terms.push_back(p.terms);
         }
-        const std::string before = "~" + mb(old_size(n, tex->vertex_count(), tex->triangles().size())),
-                          before_parse = "-";
-        GlbOptions no_normals, dense;
+        const std::string before = "~" + mb(old_size(n, tex->vertex_count(), tex->triangles().size()));
+        GlbOptions as_float, no_normals, dense;
+        as_float.float_normals = true;
         no_normals.normals = false;
         dense.sparse_weights = false;
-        const auto with = weights_glb(*tex, terms), without = weights_glb(*tex, terms, no_normals);
+        const auto floats = weights_glb(*tex, terms, as_float), with = weights_glb(*tex, terms),
+                   without = weights_glb(*tex, terms, no_normals);
         const size_t dense_size = weights_glb(*tex, terms, dense).size();
-        std::printf("| %u | %s | %s | %s | %s | %s | %s | %s |\n", n, before.c_str(), before_parse.c_str(),
+        std::printf("| %u | %s | %s | %s | %s | %s | %s | %s | %s |\n", n, before.c_str(),
+                    mb(double(floats.size())).c_str(), three_parse(floats, tmp).c_str(),
                     mb(double(with.size())).c_str(), three_parse(with, tmp).c_str(), mb(double(without.size())).c_str(),
                     three_parse(without, tmp).c_str(), mb(double(dense_size)).c_str());
         std::fflush(stdout);
