@@ -301,6 +301,10 @@ TEST_CASE("weights_glb refuses what three.js cannot draw and malformed terms, wi
     unsorted.count = 2;
     CHECK_THROWS_WITH(weights_glb(b5, std::vector<FrameTerms>{unsorted}), Catch::Contains("ascending"));
     CHECK_THROWS_WITH(weights_glb(b5, std::vector<FrameTerms>{FrameTerms{}}), Catch::Contains("0 terms"));
+    // A weight the writer's scale (up to 2) could overflow to infinity.
+    FrameTerms huge = FrameTerms::source(2);
+    huge.term[0].weight = 1e31f;
+    CHECK_THROWS_WITH(weights_glb(b5, std::vector<FrameTerms>{huge}), Catch::Contains("over 1e30"));
     CHECK_THROWS_AS(weights_glb(b5, std::span<const FrameTerms>{}), UsageError);
     (void)small;
 }
