@@ -215,7 +215,7 @@ TEST_CASE("three.js GLTFLoader under Node reads synth's GLB: morph targets and d
     CHECK(j["vertices"] == tex->vertex_count());
 }
 
-TEST_CASE("synth --loop -n N: exactly N frames, the frame after the last is the first; or an error naming N that work",
+TEST_CASE("synth --loop -n N: exactly N frames, the frame after the last is the first, or an error naming N that work",
           "[gltf_weights][loop]") {
     test::TempDir tmp("glb-weights-loop");
     const fs::path mtex = flag_mtex(tmp);
