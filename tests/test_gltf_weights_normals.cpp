@@ -36,6 +36,7 @@ struct Glb {
         std::vector<float> out(count * width, 0.0f);
         const int type = a["componentType"];
         const size_t size = type == 5126 ? 4 : 1;
+        REQUIRE((type == 5126 || (type == 5120 && a.value("normalized", false))));
         if (a.contains("bufferView")) {
             const auto& v = json["bufferViews"][size_t(a["bufferView"])];
             const size_t at = size_t(v.value("byteOffset", 0)) + size_t(a.value("byteOffset", 0));
@@ -43,13 +44,10 @@ struct Glb {
             for (size_t e = 0; e < count; ++e)
                 for (size_t c = 0; c < width; ++c) {
                     const uint8_t* p = bin.data() + at + e * stride + c * size;
-                    if (type == 5126) {
+                    if (type == 5126)
                         std::memcpy(&out[e * width + c], p, 4);
-                    } else {
-                        REQUIRE(type == 5120);
-                        REQUIRE(a.value("normalized", false));
+                    else
                         out[e * width + c] = std::max(float(int8_t(*p)) / 127.0f, -1.0f);
-                    }
                 }
         }
         if (a.contains("sparse")) {   // u32 indices, float values (what the writer makes)
@@ -66,94 +64,79 @@ struct Glb {
     }
 };
 
-// The normal every key shows, frame-major: base NORMAL + weights x targets, normalized (its
-// length before that in `length`, one per vertex and key).
-std::vector<float> key_normals(const Glb& g, size_t keys, std::vector<float>* length = nullptr) {
-    const auto& prim = g.json["meshes"][0]["primitives"][0];
-    const std::vector<float> base = g.floats(prim["attributes"]["NORMAL"]);
+// A key's normals as a renderer computes them: base NORMAL + sum of the key's weights x the
+// normal targets (decoded once), per vertex normalized; `length` is the sum's length.
+struct KeyNormals {
+    std::vector<float> base, weights;
     std::vector<std::vector<float>> targets;
-    for (const auto& t : prim["targets"]) targets.push_back(g.floats(t["NORMAL"]));
-    const std::vector<float> w = g.floats(g.json["animations"][0]["samplers"][0]["output"]);
-    REQUIRE(w.size() == keys * targets.size());
-    const size_t per = base.size();
-    std::vector<float> out(keys * per);
-    if (length) length->resize(keys * per / 3);
-    for (size_t k = 0; k < keys; ++k) {
-        std::vector<double> n(base.begin(), base.end());
+
+    explicit KeyNormals(const Glb& g) {
+        const auto& prim = g.json["meshes"][0]["primitives"][0];
+        base = g.floats(prim["attributes"]["NORMAL"]);
+        for (const auto& t : prim["targets"]) targets.push_back(g.floats(t["NORMAL"]));
+        weights = g.floats(g.json["animations"][0]["samplers"][0]["output"]);
+    }
+    void at(size_t k, std::vector<double>& n, std::vector<double>& length) const {
+        n.assign(base.begin(), base.end());
         for (size_t t = 0; t < targets.size(); ++t)
-            if (const double x = w[k * targets.size() + t]; x != 0)
-                for (size_t i = 0; i < per; ++i) n[i] += x * targets[t][i];
-        for (size_t v = 0; v < per / 3; ++v) {
-            const double* m = &n[3 * v];
-            const double len = std::max(std::sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]), 1e-30);
-            if (length) (*length)[k * per / 3 + v] = float(len);
-            for (size_t c = 0; c < 3; ++c) out[k * per + 3 * v + c] = float(m[c] / len);
+            if (const double x = weights[k * targets.size() + t]; x != 0)
+                for (size_t i = 0; i < n.size(); ++i) n[i] += x * targets[t][i];
+        normalize(n, length);
+    }
+    static void normalize(std::vector<double>& n, std::vector<double>& length) {
+        length.resize(n.size() / 3);
+        for (size_t v = 0; v < length.size(); ++v) {
+            double* m = &n[3 * v];
+            length[v] = std::sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
+            for (size_t c = 0; c < 3; ++c) m[c] /= std::max(length[v], 1e-30);
         }
     }
-    return out;
-}
+};
 
 // The shape's own normals (area-weighted face normals, as the writer computes them per source
-// frame) of every played frame, frame-major.
-std::vector<float> shape_normals(const MotionTexture& tex, const std::vector<float>& positions) {
-    const size_t V = tex.vertex_count(), keys = positions.size() / (3 * V);
-    const auto tris = tex.triangles();
-    std::vector<float> out(positions.size(), 0.0f);
-    for (size_t k = 0; k < keys; ++k) {
-        const float* p = positions.data() + k * 3 * V;
-        std::vector<double> acc(3 * V, 0.0);
-        for (size_t t = 0; t + 2 < tris.size(); t += 3) {
-            const float *a = p + 3 * size_t(tris[t]), *b = p + 3 * size_t(tris[t + 1]),
-                        *c = p + 3 * size_t(tris[t + 2]);
-            const double e1[3] = {double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]};
-            const double e2[3] = {double(c[0]) - a[0], double(c[1]) - a[1], double(c[2]) - a[2]};
-            const double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
-                                 e1[0] * e2[1] - e1[1] * e2[0]};
-            for (size_t j = 0; j < 3; ++j)
-                for (size_t c2 = 0; c2 < 3; ++c2) acc[3 * size_t(tris[t + j]) + c2] += n[c2];
-        }
-        for (size_t v = 0; v < V; ++v) {
-            const double* n = &acc[3 * v];
-            const double len = std::max(std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]), 1e-30);
-            for (size_t c = 0; c < 3; ++c) out[k * 3 * V + 3 * v + c] = float(n[c] / len);
-        }
+// frame) of one played frame.
+void shape_normals(const float* p, size_t V, std::span<const uint32_t> tris, std::vector<double>& n) {
+    n.assign(3 * V, 0.0);
+    for (size_t t = 0; t + 2 < tris.size(); t += 3) {
+        const float *a = p + 3 * size_t(tris[t]), *b = p + 3 * size_t(tris[t + 1]), *c = p + 3 * size_t(tris[t + 2]);
+        const double e1[3] = {double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]};
+        const double e2[3] = {double(c[0]) - a[0], double(c[1]) - a[1], double(c[2]) - a[2]};
+        const double f[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                             e1[0] * e2[1] - e1[1] * e2[0]};
+        for (size_t j = 0; j < 3; ++j)
+            for (size_t k = 0; k < 3; ++k) n[3 * size_t(tris[t + j]) + k] += f[k];
     }
-    return out;
+    std::vector<double> length;
+    KeyNormals::normalize(n, length);
 }
 
-// Angles in degrees between unit normals (only where `keep`, when given): the largest and
-// the 99th and 99.9th percentiles.
+// Angles in degrees between unit normals, as a histogram of 0.01-degree bins (percentiles
+// without keeping millions of values).
 struct Angles {
-    double max = 0, p99 = 0, p999 = 0;
-    size_t count = 0;
-};
-Angles angles(const std::vector<float>& a, const std::vector<float>& b, const std::vector<bool>* keep = nullptr) {
-    std::vector<double> deg;
-    for (size_t v = 0; v < a.size() / 3; ++v) {
-        if (keep && !(*keep)[v]) continue;
-        double dot = 0;
-        for (size_t c = 0; c < 3; ++c) dot += double(a[3 * v + c]) * b[3 * v + c];
-        deg.push_back(std::acos(std::clamp(dot, -1.0, 1.0)) * 180.0 / M_PI);
+    std::vector<uint64_t> bins = std::vector<uint64_t>(18001, 0);
+    uint64_t count = 0;
+    double max = 0;
+    void add(const double* a, const double* b) {
+        const double dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        const double deg = std::acos(std::clamp(dot, -1.0, 1.0)) * 180.0 / M_PI;
+        ++bins[size_t(deg * 100)];
+        ++count;
+        max = std::max(max, deg);
     }
-    std::sort(deg.begin(), deg.end());
-    if (deg.empty()) return {};
-    return {deg.back(), deg[deg.size() * 99 / 100], deg[deg.size() * 999 / 1000], deg.size()};
-}
+    double percentile(double q) const {   // upper edge of the bin holding the q-th value
+        uint64_t seen = 0;
+        for (size_t i = 0; i < bins.size(); ++i)
+            if ((seen += bins[i]) >= uint64_t(std::ceil(q * double(count)))) return double(i + 1) / 100;
+        return max;
+    }
+};
 
-struct Played {
-    std::vector<FrameTerms> terms;
-    std::vector<float> positions;
-};
-Played play(const std::shared_ptr<const MotionTexture>& tex, size_t n, uint64_t seed) {
+std::vector<FrameTerms> played_terms(const std::shared_ptr<const MotionTexture>& tex, size_t n, uint64_t seed) {
     Player player(tex, std::make_shared<MorphCache>(), seed);
-    Played out;
-    const size_t per = size_t(tex->vertex_count()) * 3;
-    for (size_t k = 0; k < n; ++k) {
-        const PlayedFrame& p = player.next();
-        out.terms.push_back(p.terms);
-        out.positions.insert(out.positions.end(), p.positions, p.positions + per);
-    }
-    return out;
+    player.set_frame_data(false);
+    std::vector<FrameTerms> terms;
+    for (size_t k = 0; k < n; ++k) terms.push_back(player.next().terms);
+    return terms;
 }
 
 // The clips the test measures: the demos, and the shared ones when present.
@@ -173,39 +156,50 @@ TEST_CASE(
     "[gltf_weights][normals]") {
     for (const auto& [name, tex] : clips()) {
         INFO(name);
-        const size_t n = 2000;
-        const Played played = play(tex, n, 1);
+        const size_t n = 2000, V = tex->vertex_count();
+        const std::vector<FrameTerms> terms = played_terms(tex, n, 1);
         GlbOptions as_float;
         as_float.float_normals = true;
-        const Glb q(weights_glb(*tex, played.terms)), f(weights_glb(*tex, played.terms, as_float));
+        const Glb q(weights_glb(*tex, terms)), f(weights_glb(*tex, terms, as_float));
         CHECK(q.json["extensionsRequired"] == nlohmann::json::array({"KHR_mesh_quantization"}));
         CHECK(!f.json.contains("extensionsRequired"));
-        std::vector<float> length;
-        const std::vector<float> qn = key_normals(q, n), fn = key_normals(f, n, &length);
+        const KeyNormals qk(q), fk(f);
+        REQUIRE(qk.weights.size() == n * qk.targets.size());
         // Where the float sum is short (a spline's tangent terms cancel: a normal turning fast
-        // between source frames) its direction is noise in both layouts; compare the rest.
-        std::vector<bool> long_sum(length.size());
+        // between source frames) its direction is noise in both layouts: compared where >= 0.5.
+        Angles to_float, q_truth, f_truth;
         size_t short_sums = 0;
-        for (size_t i = 0; i < length.size(); ++i) long_sum[i] = length[i] >= 0.5f, short_sums += !long_sum[i];
-        const Angles a = angles(qn, fn, &long_sum);
-        const std::vector<float> truth = shape_normals(*tex, played.positions);
-        const Angles qt = angles(qn, truth), ft = angles(fn, truth);
-        WARN(name << ", " << n << " keys x " << tex->vertex_count()
-                  << " vertices: int8 vs float normals (float sum >= 0.5, " << a.count << " of " << length.size()
-                  << "): max " << a.max << " deg, 99% <= " << a.p99 << ", 99.9% <= " << a.p999
-                  << "; to the shape's normals: int8 99% <= " << qt.p99 << ", 99.9% <= " << qt.p999
-                  << " deg, float 99% <= " << ft.p99 << ", 99.9% <= " << ft.p999);
-        CHECK(short_sums * 50 <= length.size());   // under 2% (pdance: 0.9%)
+        std::vector<double> qn, fn, truth, ql, fl;
+        Player player(tex, std::make_shared<MorphCache>(), 1);
+        for (size_t k = 0; k < n; ++k) {
+            qk.at(k, qn, ql);
+            fk.at(k, fn, fl);
+            shape_normals(player.next().positions, V, tex->triangles(), truth);
+            for (size_t v = 0; v < V; ++v) {
+                if (fl[v] >= 0.5) to_float.add(&qn[3 * v], &fn[3 * v]);
+                short_sums += fl[v] < 0.5;
+                q_truth.add(&qn[3 * v], &truth[3 * v]);
+                f_truth.add(&fn[3 * v], &truth[3 * v]);
+            }
+        }
+        WARN(name << ", " << n << " keys x " << V << " vertices: int8 vs float normals (float sum >= 0.5, "
+                  << to_float.count << " of " << n * V << "): max " << to_float.max
+                  << " deg, 99% <= " << to_float.percentile(0.99) << ", 99.9% <= " << to_float.percentile(0.999)
+                  << "; to the shape's normals: int8 99% <= " << q_truth.percentile(0.99)
+                  << ", 99.9% <= " << q_truth.percentile(0.999) << " deg, float 99% <= " << f_truth.percentile(0.99)
+                  << ", 99.9% <= " << f_truth.percentile(0.999));
+        CHECK(short_sums * 50 <= n * V);   // under 2% (pdance: 0.9%)
         // pdance's splines have |weights| summing to up to 14, which multiplies int8's steps.
-        CHECK(a.p99 <= (name == "pdance" ? 6.0 : 1.5));
-        CHECK(qt.p99 <= ft.p99 + 0.5);   // quantization adds little to what blending normals costs
-        CHECK(qt.p999 <= ft.p999 + 1.0);
+        CHECK(to_float.percentile(0.99) <= (name == "pdance" ? 6.0 : 1.5));
+        // Quantization adds little to what blending normals costs.
+        CHECK(q_truth.percentile(0.99) <= f_truth.percentile(0.99) + 0.5);
+        CHECK(q_truth.percentile(0.999) <= f_truth.percentile(0.999) + 1.0);
     }
 }
 
 TEST_CASE("int8 normal targets keep the positions exact: weight x s_t times target / s_t", "[gltf_weights][normals]") {
     auto tex = test::demo_texture("flag");
-    const std::vector<FrameTerms> terms = play(tex, 600, 2).terms;
+    const std::vector<FrameTerms> terms = played_terms(tex, 600, 2);
     GlbOptions as_float, none;
     as_float.float_normals = true;
     none.normals = false;
