@@ -58,7 +58,8 @@ struct Output {
 // tempo-matched, so i + its length is the same all along a run of normal steps (the landings
 // cluster, and most N are missed). So the length is set to N - i, as the cursor of an on-demand
 // transition (Player checks it as any other), when that length is feasible and within the
-// texture's morph limits (the measures the planner uses); of those, the one nearest the
+// texture's morph limits (the measures the planner uses, relaxed as the planner relaxed them
+// for this loop point); of those, the one nearest the
 // planner's own length, latest i first. None: UsageError naming the planner's nearest lengths.
 Cursor close_loop(const std::shared_ptr<const MotionTexture>& tex, const std::shared_ptr<MorphCache>& cache,
                   const std::deque<std::pair<size_t, Cursor>>& before, Output& out, size_t n) {
@@ -83,8 +84,12 @@ Cursor close_loop(const std::shared_ptr<const MotionTexture>& tex, const std::sh
         lengths.insert(i + t.steps);
         const size_t off = t.steps > n - i ? t.steps - (n - i) : (n - i) - t.steps;
         if (n - i > params.limits.max_steps || (best.at && off >= best.off)) continue;
+        // The limits the planner met: when no length kept the tempo it dropped that measure
+        // (plan_on_demand's fallback), and so may this length.
+        MorphLimits limits = params.limits;
+        if (off > 0 && !measure(src, t, limits).within_limits) limits.speed_band = 0;
         t.steps = uint16_t(n - i);
-        if (off > 0 && (!feasible(src, t) || !measure(src, t, params.limits).within_limits)) continue;
+        if (off > 0 && (!feasible(src, t) || !measure(src, t, limits).within_limits)) continue;
         best = {&it->second, t, off};
     }
     if (!best.at) {
