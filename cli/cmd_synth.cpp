@@ -155,7 +155,8 @@ void add_synth(CLI::App& app) {
         "last is the first); an error names the nearest N that work when this one cannot");
     cmd->add_flag("-q,--quiet", o->quiet, "no progress bar (there is none when stderr is not a terminal)");
     cmd->add_flag("--no-normals", o->no_normals,
-                  ".glb: leave out vertex normals (about half the size; viewers shade flat)");
+                  ".glb: leave out vertex normals (a quarter smaller: int8 normal targets are 4 bytes per vertex, "
+                  "positions 12; viewers shade flat)");
     cmd->callback([o] {
         auto tex = MotionTexture::open(o->file);
         auto cache = std::make_shared<MorphCache>();
