@@ -59,8 +59,9 @@ struct Output {
 // cluster, and most N are missed). So the length is set to N - i, as the cursor of an on-demand
 // transition (Player checks it as any other), when that length is feasible and within the
 // texture's morph limits (the measures the planner uses, relaxed as the planner relaxed them
-// for this loop point); of those, the one nearest the
-// planner's own length, latest i first. None: UsageError naming the planner's nearest lengths.
+// for this loop point) and within the texture's on-demand cap (Player refuses the cursor
+// otherwise); of those, the one nearest the planner's own length, latest i first. None:
+// UsageError naming the planner's nearest lengths.
 Cursor close_loop(const std::shared_ptr<const MotionTexture>& tex, const std::shared_ptr<MorphCache>& cache,
                   const std::deque<std::pair<size_t, Cursor>>& before, Output& out, size_t n) {
     if (out.source[0] == kNoFrame)
@@ -72,55 +73,62 @@ Cursor close_loop(const std::shared_ptr<const MotionTexture>& tex, const std::sh
     const PlaybackParams params = playback_params(*tex);
     const FrameView src{tex->positions().data(), tex->frame_count(), tex->vertex_count()};
     std::set<size_t> lengths;   // the planner's own loop lengths (for the error)
-    struct Best {
-        const Cursor* at = nullptr;
-        Transition t;
-        size_t off = 0;   // |steps - the planner's|
-    } best;
-    for (auto it = before.rbegin(); it != before.rend() && !(best.at && best.off == 0); ++it) {
+    struct Candidate {
+        size_t i = 0;
+        const Cursor* at = nullptr;   // before output frame i
+        Transition planned;           // what the planner plays from o[i]
+        size_t off = 0;               // |N - i - its steps|
+    };
+    std::vector<Candidate> candidates;   // latest i first
+    for (auto it = before.rbegin(); it != before.rend(); ++it) {
         const size_t i = it->first;
         if (i == 0 || out.source[i] == kNoFrame) continue;
-        Transition t = plan_on_demand(*tex, out.source[i], s0);
+        const Transition t = plan_on_demand(*tex, out.source[i], s0);
         lengths.insert(i + t.steps);
-        const size_t off = t.steps > n - i ? t.steps - (n - i) : (n - i) - t.steps;
-        if (n - i > params.limits.max_steps || (best.at && off >= best.off)) continue;
-        // The limits the planner met: when no length kept the tempo it dropped that measure
-        // (plan_on_demand's fallback), and so may this length.
-        MorphLimits limits = params.limits;
-        if (off > 0 && !measure(src, t, limits).within_limits) limits.speed_band = 0;
-        t.steps = uint16_t(n - i);
-        if (off > 0 && (!feasible(src, t) || !measure(src, t, limits).within_limits)) continue;
-        best = {&it->second, t, off};
+        if (n - i <= params.limits.max_steps)
+            candidates.push_back({i, &it->second, t, t.steps > n - i ? t.steps - (n - i) : (n - i) - t.steps});
     }
-    if (!best.at) {
-        const auto above = lengths.upper_bound(n);
-        std::string near;
-        if (above != lengths.begin()) near = "-n " + std::to_string(*std::prev(above));
-        if (above != lengths.end()) near += (near.empty() ? "-n " : " or -n ") + std::to_string(*above);
-        throw UsageError("--loop: no transition into the first frame (source frame " + std::to_string(s0) +
-                         ") ends this walk at exactly " + std::to_string(n) +
-                         " frames within the texture's morph limits" +
-                         (near.empty() ? std::string() : "; " + near + " does"));
+    std::stable_sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) { return a.off < b.off; });
+    for (const Candidate& cand : candidates) {
+        Transition t = cand.planned;
+        if (cand.off > 0) {
+            // The limits the planner met: when no length kept the tempo it dropped that measure
+            // (plan_on_demand's fallback), and so may this length.
+            MorphLimits limits = params.limits;
+            if (!measure(src, t, limits).within_limits) limits.speed_band = 0;
+            t.steps = uint16_t(n - cand.i);
+            if (!feasible(src, t) || !measure(src, t, limits).within_limits) continue;
+        }
+        // Frame i as the plain walk plays it, then the transition: the state Player::decide_after
+        // leaves when it starts an on-demand transition.
+        Player first(tex, cache, *cand.at);
+        out.resize(n);
+        out.put(cand.i, first.next());
+        Cursor c = first.cursor();
+        c.transition = t;
+        c.frame = t.steps == 1 ? s0 : t.from;
+        c.step = t.steps == 1 ? 0 : 1;
+        c.flags = uint8_t(kCursorOnDemand | (t.steps == 1 ? kCursorCutLanding : 0));
+        c.run = 0;
+        c.pending = kNoFrame;
+        std::unique_ptr<Player> p;
+        try {
+            p = std::make_unique<Player>(tex, cache, c);
+        } catch (const CursorError&) {   // longer than this texture's on-demand cap (large meshes)
+            continue;
+        }
+        for (size_t k = cand.i + 1; k < n; ++k) out.put(k, p->next());
+        if (Player(tex, cache, p->cursor()).next().source_frame != s0)
+            throw std::logic_error("--loop: the transition did not land on the first frame");
+        return p->cursor();
     }
-    // Frame i as the plain walk plays it, then the transition: the state Player::decide_after
-    // leaves when it starts an on-demand transition.
-    const size_t i =
-        size_t(std::find_if(before.begin(), before.end(), [&](const auto& c) { return &c.second == best.at; })->first);
-    Player first(tex, cache, *best.at);
-    out.resize(n);
-    out.put(i, first.next());
-    Cursor c = first.cursor();
-    c.transition = best.t;
-    c.frame = best.t.steps == 1 ? s0 : best.t.from;
-    c.step = best.t.steps == 1 ? 0 : 1;
-    c.flags = uint8_t(kCursorOnDemand | (best.t.steps == 1 ? kCursorCutLanding : 0));
-    c.run = 0;
-    c.pending = kNoFrame;
-    Player p(tex, cache, c);
-    for (size_t k = i + 1; k < n; ++k) out.put(k, p.next());
-    if (Player(tex, cache, p.cursor()).next().source_frame != s0)
-        throw std::logic_error("--loop: the transition did not land on the first frame");
-    return p.cursor();
+    const auto above = lengths.upper_bound(n);
+    std::string near;
+    if (above != lengths.begin()) near = "-n " + std::to_string(*std::prev(above));
+    if (above != lengths.end()) near += (near.empty() ? "-n " : " or -n ") + std::to_string(*above);
+    throw UsageError("--loop: no transition into the first frame (source frame " + std::to_string(s0) +
+                     ") ends this walk at exactly " + std::to_string(n) + " frames within the texture's morph limits" +
+                     (near.empty() ? std::string() : "; " + near + " does"));
 }
 
 bool is_glb(const std::string& path) {
