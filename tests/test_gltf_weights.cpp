@@ -133,7 +133,14 @@ TEST_CASE("synth -o x.glb: 2,000 frames read back equal synth's PC2 at keys 0, 1
     const size_t targets = tex->frame_count() - 1;
     const auto& prim = g.json["meshes"][0]["primitives"][0];
     CHECK(prim["targets"].size() == targets);   // one per source frame but the base, whatever N
-    CHECK(prim["targets"][0].contains("NORMAL"));
+    REQUIRE(prim["targets"][0].contains("NORMAL"));
+    // Normal targets are int8 (KHR_mesh_quantization), 4 bytes per vertex; positions float.
+    const auto& normal = g.json["accessors"][size_t(prim["targets"][0]["NORMAL"])];
+    CHECK(normal["componentType"] == 5120);
+    CHECK(normal["normalized"] == true);
+    CHECK(g.json["bufferViews"][size_t(normal["bufferView"])]["byteStride"] == 4);
+    CHECK(g.json["accessors"][size_t(prim["targets"][0]["POSITION"])]["componentType"] == 5126);
+    CHECK(g.json["extensionsRequired"] == nlohmann::json::array({"KHR_mesh_quantization"}));
     CHECK(prim["attributes"].contains("NORMAL"));
     CHECK(g.json["meshes"][0]["extras"]["targetNames"][0] == "frame_1");
     const auto& sampler = g.json["animations"][0]["samplers"][0];
@@ -143,7 +150,7 @@ TEST_CASE("synth -o x.glb: 2,000 frames read back equal synth's PC2 at keys 0, 1
     CHECK(*std::max_element(per.begin(), per.end()) <= 4);
     CHECK(std::count_if(per.begin(), per.end(), [](int c) { return c >= 2; }) > 0);   // transitions were played
     // Size grows with the clip: about (targets + 1) x vertices x 24 bytes, not with 2,000 frames.
-    CHECK(fs::file_size(tmp / "out.glb") < (targets + 2) * tex->vertex_count() * 24 + 2000 * 40 + 100000);
+    CHECK(fs::file_size(tmp / "out.glb") < (targets + 2) * tex->vertex_count() * 16 + 2000 * 40 + 100000);
 
     // tinygltf read-back (core/io/gltf_morph.cpp), sampled at k / fps: the morph evaluated at each key.
     const MeshSequence glb = read_gltf_morph((tmp / "out.glb").string(), tex->fps());
@@ -161,14 +168,26 @@ TEST_CASE("synth -o x.glb: 2,000 frames read back equal synth's PC2 at keys 0, 1
     CHECK(worst <= tolerance);
 }
 
-TEST_CASE("synth -o x.glb of 2,000 frames passes the Khronos glTF-Validator with 0 errors", "[gltf_weights][node]") {
+TEST_CASE("synth -o x.glb of 2,000 frames passes the Khronos glTF-Validator with 0 errors (pdance: <= 6 MB)",
+          "[gltf_weights][node]") {
     const fs::path validator = kSource / "tests" / "node" / "node_modules" / "gltf-validator";
     if (!fs::exists(validator)) test::skip_missing(validator);
     test::TempDir tmp("glb-weights-validate");
     const fs::path mtex = flag_mtex(tmp);
     synth(mtex, "-n 2000 --seed 3", tmp / "out.glb");
     synth(mtex, "-n 300 --seed 4 --no-normals --loop", tmp / "loop.glb");
-    for (const char* f : {"out.glb", "loop.glb"}) {
+    std::vector<std::string> files = {"out.glb", "loop.glb"};
+    // The issue's figure: 2,000 pdance frames with normals in at most 6 MB.
+    if (const auto pdance = test::shared_data("pdance")) {
+        const auto r =
+            test::run(motex_cmd() + " build '" + pdance->string() + "' -o '" + (tmp / "pdance.mtex").string() + "'");
+        INFO(r.output);
+        REQUIRE(r.status == 0);
+        synth(tmp / "pdance.mtex", "-n 2000 --seed 1", tmp / "pdance.glb");
+        CHECK(fs::file_size(tmp / "pdance.glb") <= 6000000);
+        files.push_back("pdance.glb");
+    }
+    for (const std::string& f : files) {
         const auto r =
             test::run("node '" + (kSource / "tests" / "gltf_validate.mjs").string() + "' '" + (tmp / f).string() + "'");
         INFO(r.output);
@@ -196,34 +215,52 @@ TEST_CASE("three.js GLTFLoader under Node reads synth's GLB: morph targets and d
     CHECK(j["vertices"] == tex->vertex_count());
 }
 
-TEST_CASE("synth --loop: the frame after the last is the first, reached by an on-demand transition",
+TEST_CASE("synth --loop -n N: exactly N frames, the frame after the last is the first, or an error naming N that work",
           "[gltf_weights][loop]") {
     test::TempDir tmp("glb-weights-loop");
     const fs::path mtex = flag_mtex(tmp);
-    for (const char* seed : {"1", "4", "9"}) {
+    auto loop_synth = [&](const std::string& seed, size_t n) {
+        return test::run(motex_cmd() + " synth '" + mtex.string() + "' -n " + std::to_string(n) + " --seed " + seed +
+                         " --loop --print-cursor -q -o '" + (tmp / "loop.pc2").string() + "'");
+    };
+    size_t exact = 0;
+    for (const char* seed : {"1", "4", "9", "12"}) {
         INFO("seed " << seed);
-        const auto r = test::run(motex_cmd() + " synth '" + mtex.string() + "' -n 300 --seed " + seed +
-                                 " --loop --print-cursor -o '" + (tmp / "loop.pc2").string() + "'");
+        size_t n = 300;
+        auto r = loop_synth(seed, n);
         INFO(r.output);
-        REQUIRE(r.status == 0);
-        // The cursor is the last line (a note on stderr may come first).
+        if (r.status != 0) {
+            // No transition fits 300: the error names lengths that do, and the first works.
+            const size_t at = r.output.find("; -n ");
+            REQUIRE(at != std::string::npos);
+            CHECK_THAT(r.output, Catch::Contains("exactly 300 frames") && Catch::Contains("does"));
+            n = std::stoul(r.output.substr(at + 5));
+            r = loop_synth(seed, n);
+            INFO(r.output);
+            REQUIRE(r.status == 0);
+        } else {
+            ++exact;
+        }
         std::string text = r.output;
         while (!text.empty() && text.back() == '\n') text.pop_back();
         const std::string cursor = text.substr(text.find_last_of('\n') + 1);
-        synth(mtex, std::string("-n 300 --seed ") + seed, tmp / "plain.pc2");
+        synth(mtex, "-n " + std::to_string(n) + " --seed " + seed, tmp / "plain.pc2");
         synth(mtex, "-n 2 --cursor '" + cursor + "'", tmp / "next.pc2");
         const MeshSequence loop = read_pc2_positions(tmp / "loop.pc2");
         const MeshSequence plain = read_pc2_positions(tmp / "plain.pc2");
         const MeshSequence next = read_pc2_positions(tmp / "next.pc2");
-        // Within the longest on-demand transition of N (exactly N when a landing falls there).
-        CHECK(loop.frame_count + 64 >= 300);
-        CHECK(loop.frame_count <= 300 + 64);
+        CHECK(loop.frame_count == n);                    // exactly what was asked
         CHECK(max_frame_diff(loop, 0, plain, 0) == 0);   // the same start as without --loop
         CHECK(max_frame_diff(next, 0, loop, 0) == 0);    // the cursor after the last frame plays frame 0
         CHECK(max_frame_diff(next, 1, loop, 1) == 0);    // and then frame 1
-        // Before the loop point the output is the plain walk.
-        CHECK(max_frame_diff(loop, 200, plain, 200) == 0);
+        // Before the loop point (at most one on-demand transition from the end) the plain walk.
+        CHECK(max_frame_diff(loop, uint32_t(n - 66), plain, uint32_t(n - 66)) == 0);
     }
+    CHECK(exact >= 2);   // 300 itself loops for most of these seeds (4, 9, 12 today)
+    // A length no transition can make is refused, not written short or long.
+    const auto r = loop_synth("1", 2);
+    CHECK(r.status == 1);
+    CHECK_THAT(r.output, Catch::Contains("--loop: no transition into the first frame") && Catch::Contains("-n "));
 }
 
 TEST_CASE("weights_glb refuses what three.js cannot draw and malformed terms, with a clear error", "[gltf_weights]") {
@@ -264,6 +301,10 @@ TEST_CASE("weights_glb refuses what three.js cannot draw and malformed terms, wi
     unsorted.count = 2;
     CHECK_THROWS_WITH(weights_glb(b5, std::vector<FrameTerms>{unsorted}), Catch::Contains("ascending"));
     CHECK_THROWS_WITH(weights_glb(b5, std::vector<FrameTerms>{FrameTerms{}}), Catch::Contains("0 terms"));
+    // A weight the writer's scale (up to 2) could overflow to infinity.
+    FrameTerms huge = FrameTerms::source(2);
+    huge.term[0].weight = 1e31f;
+    CHECK_THROWS_WITH(weights_glb(b5, std::vector<FrameTerms>{huge}), Catch::Contains("over 1e30"));
     CHECK_THROWS_AS(weights_glb(b5, std::span<const FrameTerms>{}), UsageError);
     (void)small;
 }
