@@ -96,9 +96,9 @@ void HttpApi::texture_export(const Request&, Response& res, const std::string& f
                              std::shared_ptr<Player> player, int64_t n) {
     auto tex = e->texture;
     const Cursor start = player->cursor();
-    // A glb holds the source frames once (positions and normals: 24 bytes per vertex each) and
-    // <= 4 sparse weights per output frame (8 bytes each, plus key time and index): bound that.
-    const uint64_t glb_estimate = uint64_t(tex->frame_count()) * tex->vertex_count() * 24 +
+    // A glb holds the source frames once (float positions and int8 normals: 16 bytes per vertex
+    // each) and <= 4 sparse weights per output frame (8 bytes each, plus key time and index).
+    const uint64_t glb_estimate = uint64_t(tex->frame_count()) * tex->vertex_count() * 16 +
         uint64_t(tex->triangles().size()) * 4 + uint64_t(n) * 52;
     if (format == "glb" && glb_estimate > d_.config.max_glb_bytes)
         throw ApiError(413, "too_large",

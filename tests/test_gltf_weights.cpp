@@ -149,7 +149,7 @@ TEST_CASE("synth -o x.glb: 2,000 frames read back equal synth's PC2 at keys 0, 1
     const std::vector<int> per = nonzero_per_key(g, 2000, targets);
     CHECK(*std::max_element(per.begin(), per.end()) <= 4);
     CHECK(std::count_if(per.begin(), per.end(), [](int c) { return c >= 2; }) > 0);   // transitions were played
-    // Size grows with the clip: about (targets + 1) x vertices x 24 bytes, not with 2,000 frames.
+    // Size grows with the clip: about (targets + 1) x vertices x 16 bytes, not with 2,000 frames.
     CHECK(fs::file_size(tmp / "out.glb") < (targets + 2) * tex->vertex_count() * 16 + 2000 * 40 + 100000);
 
     // tinygltf read-back (core/io/gltf_morph.cpp), sampled at k / fps: the morph evaluated at each key.

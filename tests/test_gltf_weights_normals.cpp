@@ -145,7 +145,8 @@ std::vector<std::pair<std::string, std::shared_ptr<const MotionTexture>>> clips(
         {"flag", test::demo_texture("flag")}, {"tree", test::demo_texture("tree")}};
     for (const char* clip : {"pdance", "horse-gallop"})
         if (const auto dir = test::shared_data(clip))
-            out.emplace_back(clip, test::build_in_memory(load_animation(dir->string(), LoadOptions{})));
+            out.emplace_back(clip,
+                             MotionTexture::from_bytes(test::shared_mtex_bytes(*dir), std::string(clip) + ".mtex"));
     return out;
 }
 

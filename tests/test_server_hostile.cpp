@@ -251,8 +251,8 @@ TEST_CASE("hostile: frames?format=pc2 streams in bounded memory, glb is capped")
 
 TEST_CASE("hostile: frames?format=glb over --max-glb-bytes is a 413 before any work") {
     Fixture fx;
-    // The flag's basis alone (120 frames x 976 vertices x 24 bytes) is ~2.8 MB.
-    Motexd d(fx.lib, {"--max-glb-bytes", "1000000"});
+    // The 60-frame flag's basis alone (60 frames x 976 vertices x 16 bytes) is ~0.94 MB.
+    Motexd d(fx.lib, {"--max-glb-bytes", "500000"});
     auto c = d.client();
     check_error(c.Get("/v1/textures/flag/frames?n=10&format=glb"), 413, "n");
     CHECK(c.Get("/v1/textures/flag/frames?n=10&format=pc2")->status == 200);
