@@ -8,7 +8,10 @@ endforeach()
 if(TARGET motexd_lib AND TARGET bench_compression)
   target_link_libraries(bench_compression PRIVATE motexd_lib)
 endif()
-# Options parsed with CLI11, like the CLI and the daemon (issue 11).
+# bench_load's parts (bench/load/: options on CLI11 like the CLI and the daemon, the motexd it
+# measures, the epoll client, the run and its report); the motexd process control is
+# tests/support/motexd_process.h, shared with the tests' harness (issue 11).
 if(TARGET bench_load)
+  target_sources(bench_load PRIVATE load/options.cpp load/server.cpp load/epoll_client.cpp load/load_run.cpp)
   target_link_libraries(bench_load PRIVATE CLI11::CLI11)
 endif()

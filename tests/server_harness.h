@@ -1,14 +1,14 @@
-// Test harness for motexd: starts the real binary (fork/exec) on an ephemeral port over a
-// library directory, waits for /readyz, and stops it with SIGTERM (SIGKILL after 5 s).
-// Header-only so tests/CMakeLists.txt needs no change. Plus helpers: demo textures (built once
-// per test binary) and a stream reader over httplib::Client with proto/stream.h's decoder.
+// Test harness for motexd: starts the real binary on an ephemeral port over a library
+// directory, waits for /readyz, and stops it with SIGTERM (SIGKILL after 5 s); the process
+// control is tests/support/motexd_process.h. Header-only so tests/CMakeLists.txt needs no
+// change. Plus helpers: demo textures (built once per test binary) and a stream reader over
+// httplib::Client with proto/stream.h's decoder.
 #pragma once
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <algorithm>
 #include <chrono>
 #include <csignal>
-#include <fcntl.h>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -19,8 +19,6 @@
 #include <optional>
 #include <sstream>
 #include <string>
-#include <sys/prctl.h>
-#include <sys/wait.h>
 #include <thread>
 #include <unistd.h>
 #include <vector>
@@ -30,6 +28,7 @@
 #include "core/tools/demo.h"
 #include "core/offline/mtex_file.h"
 #include "proto/stream.h"
+#include "tests/support/motexd_process.h"
 #include "tests/test_support.h"
 
 namespace motex::test {
@@ -74,21 +73,22 @@ struct ServerLibrary {
     }
 };
 
+// The real motexd over `library`, on an ephemeral loopback port, ready when constructed
+// (process control: tests/support/motexd_process.h, shared with bench_load).
 class Motexd {
 public:
-    // `args` are extra flags (e.g. {"--token-file", path}).
-    explicit Motexd(const fs::path& library, std::vector<std::string> args = {}, std::vector<std::string> env = {})
-        : library_(library) {
+    // `args` are extra flags (e.g. {"--token-file", path}); `env` entries "NAME=value".
+    explicit Motexd(const fs::path& library, std::vector<std::string> args = {}, std::vector<std::string> env = {}) {
         ::signal(SIGPIPE, SIG_IGN);   // a server closing early (413) must not kill the test
         static int counter = 0;
-        port_file_ =
-            library.parent_path() / ("motexd-" + std::to_string(::getpid()) + "-" + std::to_string(counter) + ".port");
-        log_file_ =
-            library.parent_path() / ("motexd-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".log");
-        fs::remove(port_file_);
-        std::vector<std::string> argv_s = {
-            binary("motexd").string(), "--library", library.string(), "--port", "0", "--port-file",
-            port_file_.string()};
+        const std::string stem = "motexd-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+        const fs::path port_file = library.parent_path() / (stem + ".port");
+        support::Spawn spawn{{binary("motexd").string(), "--library", library.string(), "--port", "0", "--port-file",
+                              port_file.string()},
+                             library.parent_path() / (stem + ".log"),
+                             false,
+                             std::move(env)};
+        auto& argv_s = spawn.argv;
         // 400 threads unless the test sets its own.
         if (std::find(args.begin(), args.end(), "--threads") == args.end()) {
             argv_s.push_back("--threads");
@@ -103,83 +103,28 @@ public:
             argv_s.push_back("--cursor-key-file");
             argv_s.push_back(key.string());
         }
-        pid_ = ::fork();
-        REQUIRE(pid_ >= 0);
-        if (pid_ == 0) {
-            ::prctl(PR_SET_PDEATHSIG, SIGTERM);   // never outlive a crashed test
-            int fd = ::open(log_file_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-            if (fd >= 0) {
-                ::dup2(fd, 1);
-                ::dup2(fd, 2);
-            }
-            for (auto& e : env) ::putenv(const_cast<char*>(e.c_str()));
-            std::vector<char*> argv;
-            for (auto& a : argv_s) argv.push_back(const_cast<char*>(a.c_str()));
-            argv.push_back(nullptr);
-            ::execv(argv[0], argv.data());
-            ::_exit(127);
+        try {
+            process_.start(spawn, port_file, 30);
+        } catch (const support::ProcessError& e) {
+            FAIL(e.what());
         }
-        auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-        while (std::chrono::steady_clock::now() < deadline) {
-            int st;
-            if (::waitpid(pid_, &st, WNOHANG) == pid_) {
-                pid_ = -1;
-                FAIL("motexd exited during startup:\n" << log());
-            }
-            if (fs::exists(port_file_)) {
-                std::ifstream f(port_file_);
-                f >> port_;
-                if (port_ > 0) break;
-            }
-            std::this_thread::sleep_for(std::chrono::milliseconds(10));
-        }
-        REQUIRE(port_ > 0);
-        while (std::chrono::steady_clock::now() < deadline) {
-            auto c = client();
-            auto r = c.Get("/readyz");
-            if (r && r->status == 200) return;
-            std::this_thread::sleep_for(std::chrono::milliseconds(10));
-        }
-        FAIL("motexd did not become ready:\n" << log());
     }
-    ~Motexd() { stop(); }
     Motexd(const Motexd&) = delete;
     Motexd& operator=(const Motexd&) = delete;
 
-    int port() const { return port_; }
-    pid_t pid() const { return pid_; }
+    int port() const { return process_.port(); }
+    pid_t pid() const { return process_.pid(); }
     httplib::Client client() const {
-        httplib::Client c("127.0.0.1", port_);
+        httplib::Client c("127.0.0.1", port());
         c.set_connection_timeout(5);
         c.set_read_timeout(20);
         return c;
     }
-    std::string log() const { return read_text(log_file_); }
+    std::string log() const { return process_.log(); }
 
     // Sends SIGTERM; waits (SIGKILL after 5 s). Returns the exit status (-1: killed / not running).
-    int stop() {
-        if (pid_ <= 0) return exit_status_;
-        ::kill(pid_, SIGTERM);
-        auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-        int st = 0;
-        for (;;) {
-            pid_t r = ::waitpid(pid_, &st, WNOHANG);
-            if (r == pid_) break;
-            if (std::chrono::steady_clock::now() > deadline) {
-                ::kill(pid_, SIGKILL);
-                ::waitpid(pid_, &st, 0);
-                pid_ = -1;
-                return exit_status_ = -1;
-            }
-            std::this_thread::sleep_for(std::chrono::milliseconds(5));
-        }
-        pid_ = -1;
-        exit_status_ = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-        return exit_status_;
-    }
-    void signal(int sig) const {
-        if (pid_ > 0) ::kill(pid_, sig);
-    }
+    int stop() { return process_.stop(5); }
+    void signal(int sig) const { process_.signal(sig); }
 
     // A metric value from /metrics (first sample whose name+labels start with `name`).
     double metric(const std::string& name) const {
@@ -197,10 +142,7 @@ public:
     }
 
 private:
-    fs::path library_, port_file_, log_file_;
-    pid_t pid_ = -1;
-    int port_ = 0;
-    int exit_status_ = -1;
+    support::MotexdProcess process_;
 };
 
 // A decoded stream response.
