@@ -13,6 +13,7 @@
 #include "cli/progress_bar.h"
 #include "cli/output_checks.h"
 #include "cli/stream_client.h"
+#include "cli/stream_options.h"
 #include "proto/frame_decoder.h"
 #include "core/format/draco_codec.h"
 #include "core/format/error.h"
@@ -52,11 +53,7 @@ Url frames_url(const FetchOpts& o, Target& target) {
     if (o.frames > 0) u.set("n", std::to_string(o.frames));
     if (!o.encoding.empty()) u.set("encoding", o.encoding);
     if (!u.get("n")) throw CLI::ValidationError("--frames", "how many frames? pass --frames N (or n= in the URL)");
-    if (!o.seed.empty()) {
-        if (target.kind == Endpoint::SessionStream || target.kind == Endpoint::SessionFrames)
-            throw CLI::ValidationError("--seed", "a session has its own seed; --seed only applies to texture URLs");
-        u.set("seed", std::to_string(parse_seed(o.seed, "--seed")));
-    }
+    set_seed(u, target, o.seed);
     if (!o.cursor.empty()) {
         if (target.kind == Endpoint::SessionStream || target.kind == Endpoint::SessionFrames)
             throw CLI::ValidationError("--cursor",
@@ -136,10 +133,7 @@ void run_fetch(const FetchOpts& o) {
             throw proto::StreamError("motex stream: frames missing before index " + std::to_string(h.index) +
                                      " (expected " + std::to_string(*start_index + received) + ")");
         const std::vector<float> pos = decoder.frame(h, draco);
-        if (pos.size() != seq.floats_per_frame())
-            throw proto::StreamError("motex stream: frame " + std::to_string(h.index) + " has " +
-                                     std::to_string(pos.size() / 3) + " vertices, HELLO said " +
-                                     std::to_string(seq.vertex_count));
+        check_frame_vertices(h, pos.size(), seq.vertex_count);
         std::memcpy(seq.frame(uint32_t(received)), pos.data(), pos.size() * sizeof(float));
         ++received;
         bytes += msg_bytes;
@@ -210,10 +204,7 @@ void add_fetch(CLI::App& app) {
         ->check(animation_output());
     cmd->add_option("--seed", o->seed, "random seed (decimal u64; default: the server's, 0)");
     cmd->add_option("--cursor", o->cursor, "continue from a cursor instead of starting fresh");
-    cmd->add_option("--encoding", o->encoding,
-                    "frame encoding on the wire: draco (absolute), delta (grid deltas) or weights "
-                    "(terms of the source frames, fetched once from the texture's basis)")
-        ->check(CLI::IsMember({"draco", "delta", "weights"}));
+    add_encoding_option(cmd, o->encoding);
     cmd->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
     cmd->callback([o] {
         try {

@@ -15,6 +15,7 @@
 
 #include "cli/commands.h"
 #include "cli/stream_client.h"
+#include "cli/stream_options.h"
 #include "proto/frame_decoder.h"
 #include "core/format/draco_codec.h"
 
@@ -58,11 +59,7 @@ Url stream_url(const PlayOpts& o, Target& target) {
         std::snprintf(buf, sizeof buf, "%g", o.fps);
         u.set("fps", buf);
     }
-    if (!o.seed.empty()) {
-        if (target.kind == Endpoint::SessionStream)
-            throw CLI::ValidationError("--seed", "a session has its own seed; --seed only applies to texture URLs");
-        u.set("seed", std::to_string(parse_seed(o.seed, "--seed")));
-    }
+    set_seed(u, target, o.seed);
     return u;
 }
 
@@ -184,10 +181,7 @@ void run_play(const PlayOpts& o) {
     cb.on_frame = [&](const proto::FrameHeader& h, std::span<const uint8_t> draco, size_t msg_bytes) {
         auto now = Clock::now();
         const std::vector<float> pos = decoder.frame(h, draco);
-        if (vertices && pos.size() != size_t(vertices) * 3)
-            throw proto::StreamError("motex stream: frame " + std::to_string(h.index) + " has " +
-                                     std::to_string(pos.size() / 3) + " vertices, HELLO said " +
-                                     std::to_string(vertices));
+        if (vertices) check_frame_vertices(h, pos.size(), vertices);
         if (new_connection) {
             new_connection = false;
             sched_start = now;
@@ -271,10 +265,7 @@ void add_play(CLI::App& app) {
     cmd->add_option("--seconds", o->seconds, "stop after this many seconds (default: until Ctrl-C)")
         ->check(CLI::PositiveNumber);
     cmd->add_option("--seed", o->seed, "random seed (decimal u64)");
-    cmd->add_option("--encoding", o->encoding,
-                    "frame encoding on the wire: draco (absolute), delta (grid deltas) or weights "
-                    "(terms of the source frames, fetched once from the texture's basis)")
-        ->check(CLI::IsMember({"draco", "delta", "weights"}));
+    add_encoding_option(cmd, o->encoding);
     cmd->add_flag("-q,--quiet", o->quiet, "no per-second lines");
     cmd->callback([o] { run_play(*o); });
 }

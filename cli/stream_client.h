@@ -1,7 +1,7 @@
-// HTTP client for motexd streams (proto/STREAM.md), shared by `motex fetch`, `motex play` and
-// the benchmarks: URL parsing, one streamed GET decoded message by message, and a resuming
-// reader that reconnects with the last CURSOR and drops frames it already has, so that a cut
-// connection loses no frame and repeats none.
+// HTTP client for motexd streams (proto/STREAM.md), shared by `motex fetch` and `motex play`
+// (bench_load has its own epoll client, bench/load/epoll_client.h): URL parsing, one streamed
+// GET decoded message by message, and a resuming reader that reconnects with the last CURSOR
+// and drops frames it already has, so that a cut connection loses no frame and repeats none.
 //
 // Over HTTP the body arrives in pieces of at most 4 KiB (cpp-httplib's content receiver);
 // the bytes go through proto::StreamDecoder, which buffers until a whole message is present.

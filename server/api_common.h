@@ -11,11 +11,8 @@
 #include "core/runtime/morph_cache.h"
 #include "core/runtime/player.h"
 #include "proto/hello.h"
+#include "server/httplib_fwd.h"
 #include "server/library.h"
-
-namespace httplib {
-struct Request;
-}
 
 namespace motex::server {
 

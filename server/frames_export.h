@@ -8,10 +8,7 @@
 #include "core/runtime/cursor.h"
 #include "core/runtime/morph_cache.h"
 #include "core/runtime/motion_texture.h"
-
-namespace httplib {
-struct Response;
-}
+#include "server/httplib_fwd.h"
 
 namespace motex::server {
 

@@ -14,17 +14,13 @@
 #include "core/runtime/morph_cache.h"
 #include "core/runtime/player.h"
 #include "proto/hello.h"
+#include "server/httplib_fwd.h"
 #include "server/library.h"
 #include "server/metrics.h"
 #include "server/response_cache.h"
 #include "server/sessions.h"
 #include "server/streaming.h"
 #include "server/writer_gate.h"
-
-namespace httplib {
-struct Response;
-class DataSink;
-}   // namespace httplib
 
 namespace motex::server {
 

@@ -18,6 +18,7 @@
 #include "server/config.h"
 #include "server/cors.h"
 #include "server/frames_response.h"
+#include "server/httplib_fwd.h"
 #include "server/jobs.h"
 #include "server/library.h"
 #include "server/response_cache.h"
@@ -26,13 +27,6 @@
 #include "server/streaming.h"
 #include "server/upload_build.h"
 #include "server/writer_gate.h"
-
-namespace httplib {
-class Server;
-struct Request;
-struct Response;
-class ContentReader;
-}   // namespace httplib
 
 namespace motex::server {
 

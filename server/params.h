@@ -7,10 +7,7 @@
 #include <string>
 #include <string_view>
 
-namespace httplib {
-struct Request;
-struct Response;
-}   // namespace httplib
+#include "server/httplib_fwd.h"
 
 namespace motex::server {
 

@@ -7,10 +7,7 @@
 #include <functional>
 #include <string>
 
-namespace httplib {
-struct Response;
-class DataSink;
-}   // namespace httplib
+#include "server/httplib_fwd.h"
 
 namespace motex::server {
 

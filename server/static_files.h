@@ -6,9 +6,7 @@
 #include <filesystem>
 #include <string>
 
-namespace httplib {
-struct Response;
-}
+#include "server/httplib_fwd.h"
 
 namespace motex::server {
 

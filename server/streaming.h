@@ -18,10 +18,7 @@
 
 #include "core/runtime/player.h"
 #include "proto/stream.h"
-
-namespace httplib {
-class DataSink;
-}
+#include "server/httplib_fwd.h"
 
 namespace motex::server {
 

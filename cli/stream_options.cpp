@@ -1,0 +1,29 @@
+#include "cli/stream_options.h"
+
+#include "cli/commands.h"
+
+namespace motex::cli {
+
+using client::Endpoint;
+
+void add_encoding_option(CLI::App* cmd, std::string& encoding) {
+    cmd->add_option("--encoding", encoding,
+                    "frame encoding on the wire: draco (absolute), delta (grid deltas) or weights "
+                    "(terms of the source frames, fetched once from the texture's basis)")
+        ->check(CLI::IsMember({"draco", "delta", "weights"}));
+}
+
+void set_seed(client::Url& u, const client::Target& target, const std::string& seed) {
+    if (seed.empty()) return;
+    if (target.kind == Endpoint::SessionStream || target.kind == Endpoint::SessionFrames)
+        throw CLI::ValidationError("--seed", "a session has its own seed; --seed only applies to texture URLs");
+    u.set("seed", std::to_string(parse_seed(seed, "--seed")));
+}
+
+void check_frame_vertices(const proto::FrameHeader& h, size_t floats, uint32_t vertices) {
+    if (floats != size_t(vertices) * 3)
+        throw proto::StreamError("motex stream: frame " + std::to_string(h.index) + " has " +
+                                 std::to_string(floats / 3) + " vertices, HELLO said " + std::to_string(vertices));
+}
+
+}   // namespace motex::cli

@@ -1,0 +1,25 @@
+// What `motex fetch` and `motex play` share on their command lines: the --encoding option,
+// --seed in the request URL (refused on a session URL), and the check that a decoded frame
+// has the vertex count its HELLO announced.
+#pragma once
+#include <CLI/CLI.hpp>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "cli/stream_client.h"
+#include "proto/stream.h"
+
+namespace motex::cli {
+
+// --encoding draco|delta|weights into `encoding`.
+void add_encoding_option(CLI::App* cmd, std::string& encoding);
+
+// Sets seed= of a texture request from --seed (nothing when `seed` is empty); a session has its
+// own seed, so --seed on a session URL is a CLI::ValidationError.
+void set_seed(client::Url& u, const client::Target& target, const std::string& seed);
+
+// A decoded frame of `floats` floats must have `vertices` vertices: proto::StreamError otherwise.
+void check_frame_vertices(const proto::FrameHeader& h, size_t floats, uint32_t vertices);
+
+}   // namespace motex::cli
