@@ -45,8 +45,8 @@
 #include "core/io/load_animation.h"
 #include "core/offline/mesh_sequence.h"
 #include "proto/stream.h"
+#include "proto/weights.h"
 #include "server/basis_body.h"
-#include "server/frame_weights.h"
 
 namespace fs = std::filesystem;
 using namespace motex;
@@ -299,7 +299,7 @@ void measure_streams(const MeshSequence& seq) {
         const PlayedFrame& f = player.next();
         draco += double(proto::kFramePrefixSize + f.encoded.size());
         delta += double(proto::kFramePrefixSize + (i == 0 ? f.grid_key.size() : f.grid_delta.size()));
-        const proto::WeightTerms t = server::wire_terms(f, tex->frame_count());
+        const FrameTerms& t = f.terms;
         weights += double(proto::kFramePrefixSize + proto::weights_payload_size(t));
         ++terms[t.count];
     }

@@ -47,9 +47,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
 
     // The payload parser on its own, on the first bytes as they are. An accepted payload has 1..4 finite terms, and writing them back parses to the same terms.
     try {
-        const WeightTerms t = parse_weights({data, std::min<size_t>(size, kMaxWeightsPayload)});
-        if (t.count < 1 || t.count > WeightTerms::kMax) __builtin_trap();
-        for (const WeightTerm& w : t)
+        const motex::FrameTerms t = parse_weights({data, std::min<size_t>(size, kMaxWeightsPayload)});
+        if (t.count < 1 || t.count > motex::FrameTerms::kMax) __builtin_trap();
+        for (const motex::FrameTerm& w : t)
             if (!std::isfinite(w.weight)) __builtin_trap();
         uint8_t back[kMaxWeightsPayload];
         if (!(parse_weights({back, write_weights_payload(back, t)}) == t)) __builtin_trap();
@@ -80,7 +80,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
             // A weights frame is vertices x 3 positions of the basis, from 1..4 terms.
             if (m.frame_header().weights()) {
                 if (pos.size() != size_t(frames.basis()->vertices) * 3) __builtin_trap();
-                if (frames.terms().count < 1 || frames.terms().count > WeightTerms::kMax) __builtin_trap();
+                if (frames.terms().count < 1 || frames.terms().count > motex::FrameTerms::kMax) __builtin_trap();
             }
         }
     });

@@ -19,7 +19,6 @@
 #include "proto/hello.h"
 #include "proto/stream.h"
 #include "proto/weights.h"
-#include "server/frame_weights.h"
 #include "server/streaming.h"
 
 namespace fs = std::filesystem;
@@ -108,7 +107,7 @@ std::vector<uint8_t> weights_input(std::shared_ptr<const MotionTexture> tex, int
     proto::append_hello(out, wh.dump());
     for (int i = 0; i < frames; ++i) {
         const PlayedFrame& f = p.next();
-        proto::append_weights_frame(out, server::frame_header(f), server::wire_terms(f, tex->frame_count()));
+        proto::append_weights_frame(out, server::frame_header(f), f.terms);
     }
     proto::append_end(out, proto::end_json(proto::kEndComplete, encode_cursor(p.cursor()), p.cursor().index));
     return out;

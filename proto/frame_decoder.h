@@ -133,7 +133,7 @@ public:
         return h.weights() && h.basis && (!basis_ || basis_->version != h.basis->version);
     }
     // The terms of the last weights frame.
-    const WeightTerms& terms() const { return terms_; }
+    const FrameTerms& terms() const { return terms_; }
     // The grid coordinates of the last frame (delta encoding only).
     const std::vector<int32_t>& grid_positions() const { return rec_->grid_positions(); }
 
@@ -146,14 +146,14 @@ public:
                     throw std::runtime_error("weights frame in a stream whose HELLO is not encoding=weights");
                 terms_ = parse_weights(payload);
                 pos.assign(size_t(basis_->vertices) * 3, 0.0f);
-                for (const WeightTerm& t : terms_)
+                for (const FrameTerm& t : terms_)
                     if (t.frame >= basis_->frames)
                         throw std::runtime_error("names source frame " + std::to_string(t.frame) + " of " +
                                                  std::to_string(basis_->frames));
                 // Summed in double: spline weights reach a few units with opposite signs.
                 for (size_t i = 0; i < pos.size(); ++i) {
                     double v = 0;
-                    for (const WeightTerm& t : terms_) v += double(t.weight) * double(basis_->frame(t.frame)[i]);
+                    for (const FrameTerm& t : terms_) v += double(t.weight) * double(basis_->frame(t.frame)[i]);
                     pos[i] = float(v);
                 }
             } else if (weights_) {
@@ -184,7 +184,7 @@ private:
     uint32_t vertices_ = 0;
     bool weights_ = false;
     std::shared_ptr<const Basis> basis_;
-    WeightTerms terms_;
+    FrameTerms terms_;
     Grid grid_;
     std::optional<GridReconstructor> rec_;
 };

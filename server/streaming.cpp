@@ -5,10 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
 #include <thread>
 #include <httplib.h>
 
-#include "server/frame_weights.h"
+#include "proto/weights.h"
 #include "server/metrics.h"
 
 namespace motex::server {
@@ -64,7 +65,10 @@ void StreamWriter::frame(const PlayedFrame& f) {
     proto::FrameHeader h = frame_header(f);
     uint8_t weights[proto::kMaxWeightsPayload];
     if (encoding_ == proto::FrameEncoding::Weights) {
-        payload = {weights, proto::write_weights_payload(weights, wire_terms(f, frame_count_))};
+        // The player fills terms for every frame it returns, within its texture (player.cpp).
+        for (const FrameTerm& t : f.terms)
+            if (t.frame >= frame_count_) throw std::logic_error("a frame term past the texture");
+        payload = {weights, proto::write_weights_payload(weights, f.terms)};
         h.flags |= proto::kFlagWeights;
     } else if (encoding_ == proto::FrameEncoding::Delta) {
         // A stream's first frame is a key even when the player has a delta for it: the player

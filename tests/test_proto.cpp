@@ -321,7 +321,7 @@ TEST_CASE("HELLO: wrong types and a delta HELLO without its grid are StreamError
 // ---- encoding=weights (issue 12) ----------------------------------------------------------
 
 TEST_CASE("weights FRAME: count, reserved bytes and terms little-endian, as STREAM.md says", "[proto][weights]") {
-    WeightTerms t;
+    motex::FrameTerms t;
     t.count = 3;
     t.term[0] = {2, -0.5f};
     t.term[1] = {3, 1.25f};
@@ -362,7 +362,7 @@ TEST_CASE("weights FRAME: a bad payload is a StreamError", "[proto][weights]") {
     const float inf = std::numeric_limits<float>::infinity();
     std::memcpy(buf + 8, &inf, 4);
     CHECK_THROWS_WITH(parse_weights({buf, 20}), Catch::Contains("non-finite"));
-    WeightTerms none;
+    motex::FrameTerms none;
     std::string s;
     CHECK_THROWS_AS(append_weights_frame(s, FrameHeader{}, none), StreamError);
 }
@@ -409,7 +409,7 @@ TEST_CASE("FrameDecoder: weights frames are the weighted sum of the basis frames
     dec.set_basis(basis);
     CHECK_FALSE(dec.needs_basis(h));
     dec.hello(h);
-    WeightTerms t;
+    motex::FrameTerms t;
     t.count = 2;
     t.term[0] = {0, 0.25f};
     t.term[1] = {2, 0.75f};

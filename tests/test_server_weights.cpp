@@ -59,7 +59,7 @@ std::vector<std::vector<float>> decode_weights(httplib::Client& c, const StreamR
         REQUIRE(m->draco().size() <= proto::kMaxWeightsPayload);
         out.push_back(dec.frame(fh, m->draco()));
         // The terms as the spec has them: 1..4, distinct ascending frames, weights summing to 1.
-        const proto::WeightTerms& t = dec.terms();
+        const FrameTerms& t = dec.terms();
         REQUIRE(t.count >= 1);
         double sum = 0;
         for (int i = 0; i < t.count; ++i) {

@@ -8,41 +8,13 @@
 // Terms are part of the determinism contract: the same texture version and seed give the same
 // terms, bit for bit, and the player's positions are computed from exactly these float weights.
 #pragma once
-#include <array>
-#include <cstddef>
 #include <cstdint>
 
+#include "core/format/frame_terms.h"   // the FrameTerms type
 #include "core/format/frame_view.h"
 #include "core/format/transition.h"
 
 namespace motex {
-
-struct FrameTerm {
-    uint32_t frame = 0;   // source frame
-    float weight = 0;
-    bool operator==(const FrameTerm&) const = default;
-};
-
-struct FrameTerms {
-    static constexpr int kMax = 4;
-    std::array<FrameTerm, kMax> term{};
-    uint8_t count = 0;   // 1 .. kMax for a played frame; distinct frames, ascending
-
-    static FrameTerms source(uint32_t frame) {
-        FrameTerms t;
-        t.term[0] = {frame, 1.0f};
-        t.count = 1;
-        return t;
-    }
-    const FrameTerm* begin() const { return term.data(); }
-    const FrameTerm* end() const { return term.data() + count; }
-    bool operator==(const FrameTerms& o) const {
-        if (count != o.count) return false;
-        for (int i = 0; i < count; ++i)
-            if (!(term[size_t(i)] == o.term[size_t(i)])) return false;
-        return true;
-    }
-};
 
 // The terms of step `step` of `t` on a clip of `frame_count` source frames: step 0 is `from`,
 // step `steps` is `landing` (a cut's only step), 1 .. steps-1 are its synthesized frames:
