@@ -80,13 +80,13 @@ TEST_CASE("motex fetch and play refuse --seed on a session URL and an unknown --
     TempDir tmp("client-options");
     const std::string session = "http://127.0.0.1:1/v1/sessions/s1/stream";
     const std::string out = " -q -o " + (tmp / "x.pc2").string();
-    for (const std::string cmd : {" fetch " + session + " --frames 5" + out, " play " + session + " --seconds 1"}) {
+    for (const std::string& cmd : {" fetch " + session + " --frames 5" + out, " play " + session + " --seconds 1"}) {
         auto r = run(motex_cmd() + cmd + " --seed 4");
         INFO(cmd << "\n" << r.output);
         CHECK(r.status == 2);
         CHECK(r.output.find("a session has its own seed") != std::string::npos);
     }
-    for (const std::string cmd : {" fetch http://127.0.0.1:1/v1/textures/flag --frames 5" + out,
+    for (const std::string& cmd : {" fetch http://127.0.0.1:1/v1/textures/flag --frames 5" + out,
                                   std::string(" play http://127.0.0.1:1/v1/textures/flag --seconds 1")}) {
         auto r = run(motex_cmd() + cmd + " --encoding png");
         INFO(cmd << "\n" << r.output);
