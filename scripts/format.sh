@@ -7,11 +7,19 @@ cd "$(dirname "$0")/.."
 fmt=$(command -v clang-format-14 || command -v clang-format)
 mapfile -t files < <(git ls-files '*.cpp' '*.h' | grep -v '^web/')
 if [[ ${1:-} == --check ]]; then
-    bad=0
-    for f in "${files[@]}"; do
-        if ! "$fmt" --style=file "$f" | cmp -s - "$f"; then echo "not formatted: $f"; bad=1; fi
-    done
-    [[ $bad == 0 ]] && echo "format: ${#files[@]} files formatted"
-    exit $bad
+    # One clang-format process for the whole tree (one per file took ~30 s); it names each
+    # violation as FILE:LINE:COL: error: ...
+    out=$("$fmt" --style=file --dry-run -Werror "${files[@]}" 2>&1) && status=0 || status=$?
+    bad=$(sed -n 's/^\([^:]*\):[0-9]*:[0-9]*: error: .*clang-format-violations.*/\1/p' <<<"$out" | sort -u)
+    if [[ -n $bad ]]; then
+        sed 's/^/not formatted: /' <<<"$bad"
+        exit 1
+    fi
+    if [[ $status != 0 ]]; then   # clang-format failed for another reason: say what it said
+        echo "$out" | head -20
+        exit 1
+    fi
+    echo "format: ${#files[@]} files formatted"
+    exit 0
 fi
 "$fmt" --style=file -i "${files[@]}"

@@ -87,7 +87,7 @@ TEST_CASE("motex fetch and play refuse --seed on a session URL and an unknown --
         CHECK(r.output.find("a session has its own seed") != std::string::npos);
     }
     for (const std::string& cmd : {" fetch http://127.0.0.1:1/v1/textures/flag --frames 5" + out,
-                                  std::string(" play http://127.0.0.1:1/v1/textures/flag --seconds 1")}) {
+                                   std::string(" play http://127.0.0.1:1/v1/textures/flag --seconds 1")}) {
         auto r = run(motex_cmd() + cmd + " --encoding png");
         INFO(cmd << "\n" << r.output);
         CHECK(r.status == 2);
