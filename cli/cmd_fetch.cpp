@@ -31,25 +31,9 @@ struct FetchOpts {
     bool quiet = false;
 };
 
-// The frames request for URL: a texture URL gets /frames appended; a stream URL is read
-// through the matching frames endpoint (same seed and cursor, unpaced).
+// The frames request: command_url, then n, encoding, seed and cursor from the options.
 Url frames_url(const FetchOpts& o, Target& target) {
-    Url u = parse_url(o.url);
-    target = classify(u);
-    switch (target.kind) {
-        case Endpoint::Texture: u.path = with_endpoint(u.path, "frames"); break;
-        case Endpoint::TextureFrames: break;
-        case Endpoint::TextureStream:
-        case Endpoint::SessionStream:
-            u.path = with_endpoint(u.path, "frames");
-            u.erase("fps");
-            break;
-        case Endpoint::SessionFrames: break;
-        case Endpoint::Other:
-            throw UrlError("'" + o.url +
-                           "' is not a motexd texture URL: expected http://HOST:PORT/v1/textures/ID, "
-                           ".../v1/textures/ID/frames, .../v1/textures/ID/stream or .../v1/sessions/SID/stream");
-    }
+    Url u = command_url(o.url, Reads::Frames, target);
     if (o.frames > 0) u.set("n", std::to_string(o.frames));
     if (!o.encoding.empty()) u.set("encoding", o.encoding);
     if (!u.get("n")) throw CLI::ValidationError("--frames", "how many frames? pass --frames N (or n= in the URL)");

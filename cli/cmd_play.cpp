@@ -37,22 +37,7 @@ struct PlayOpts {
 };
 
 Url stream_url(const PlayOpts& o, Target& target) {
-    Url u = parse_url(o.url);
-    target = classify(u);
-    switch (target.kind) {
-        case Endpoint::Texture: u.path = with_endpoint(u.path, "stream"); break;
-        case Endpoint::TextureStream:
-        case Endpoint::SessionStream: break;
-        case Endpoint::TextureFrames:
-        case Endpoint::SessionFrames:
-            throw UrlError("'" + o.url +
-                           "' is a frames URL; play needs a live stream (.../stream) or a texture URL "
-                           "(use `motex fetch` for frames)");
-        case Endpoint::Other:
-            throw UrlError("'" + o.url +
-                           "' is not a motexd stream URL: expected http://HOST:PORT/v1/textures/ID, "
-                           ".../v1/textures/ID/stream or .../v1/sessions/SID/stream");
-    }
+    Url u = command_url(o.url, Reads::Stream, target);
     if (!o.encoding.empty()) u.set("encoding", o.encoding);
     if (o.fps > 0) {
         char buf[32];

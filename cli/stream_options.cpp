@@ -6,6 +6,36 @@ namespace motex::cli {
 
 using client::Endpoint;
 
+client::Url command_url(const std::string& url, Reads reads, client::Target& target) {
+    client::Url u = client::parse_url(url);
+    target = client::classify(u);
+    const bool frames = reads == Reads::Frames;
+    const char* endpoint = frames ? "frames" : "stream";
+    switch (target.kind) {
+        case Endpoint::Texture: u.path = client::with_endpoint(u.path, endpoint); break;
+        case Endpoint::TextureStream:
+        case Endpoint::SessionStream:
+            if (frames) {
+                u.path = client::with_endpoint(u.path, endpoint);
+                u.erase("fps");
+            }
+            break;
+        case Endpoint::TextureFrames:
+        case Endpoint::SessionFrames:
+            if (!frames)
+                throw client::UrlError("'" + url +
+                                       "' is a frames URL; play needs a live stream (.../stream) or a texture URL "
+                                       "(use `motex fetch` for frames)");
+            break;
+        case Endpoint::Other:
+            throw client::UrlError("'" + url + "' is not a motexd " + (frames ? "texture" : "stream") +
+                                   " URL: expected http://HOST:PORT/v1/textures/ID" +
+                                   (frames ? ", .../v1/textures/ID/frames" : "") +
+                                   ", .../v1/textures/ID/stream or .../v1/sessions/SID/stream");
+    }
+    return u;
+}
+
 void add_encoding_option(CLI::App* cmd, std::string& encoding) {
     cmd->add_option("--encoding", encoding,
                     "frame encoding on the wire: draco (absolute), delta (grid deltas) or weights "

@@ -1,4 +1,5 @@
-// What `motex fetch` and `motex play` share on their command lines: the --encoding option,
+// What `motex fetch` and `motex play` share on their command lines: the URL they request, the
+// --encoding option,
 // --seed in the request URL (refused on a session URL), and the check that a decoded frame
 // has the vertex count its HELLO announced.
 #pragma once
@@ -11,6 +12,15 @@
 #include "proto/stream.h"
 
 namespace motex::cli {
+
+// What a command reads: `fetch` a frames body, `play` a live stream.
+enum class Reads { Frames, Stream };
+
+// The request URL of a command for any motexd URL it is given (sets `target` to what `url` names):
+// a texture URL gets /frames or /stream appended; fetch reads a stream URL through the matching
+// frames endpoint (same seed and cursor, unpaced: fps dropped); play refuses a frames URL. Not a
+// motexd URL: client::UrlError listing the accepted forms.
+client::Url command_url(const std::string& url, Reads reads, client::Target& target);
 
 // --encoding draco|delta|weights into `encoding`.
 void add_encoding_option(CLI::App* cmd, std::string& encoding);
