@@ -65,7 +65,7 @@ TEST_CASE("base mesh: a glTF source's node transform is in the base mesh as in t
     const auto doc = nlohmann::json::parse(test::read_text(gltf));
     REQUIRE(doc["nodes"][0]["scale"][0].get<double>() == 100.0);
     const MeshSequence seq = load_animation(gltf.string(), {});
-    const auto tex = test::build_in_memory(seq);
+    const auto tex = MotionTexture::from_bytes(test::shared_mtex_bytes(gltf), "morph-sphere.mtex");
     const MeshSequence base = read_obj_text(base_obj_text(*tex, 0), "base.obj");
     // The texture's frames, hence every PC2 it plays, and the base are the loaded (world-space) frames.
     CHECK(std::equal(base.positions.begin(), base.positions.end(), seq.frame(0)));

@@ -94,7 +94,9 @@ void every_graph_transition(Checker& c) {
 void on_demand_targets(Checker& c, uint64_t seed) {
     Player p(c.tex, std::make_shared<MorphCache>(), seed);
     const uint32_t n = c.tex->frame_count();
-    const uint32_t stride = std::max<uint32_t>(1, n / 40);
+    // 40 targets (fewer under MOTEX_TEST_SCALE: each plans an on-demand spline, the costly part
+    // of this test under the sanitizers).
+    const uint32_t stride = std::max<uint32_t>(1, n / uint32_t(test::scaled(40)));
     size_t landed = 0, asked = 0;
     for (uint32_t target = (uint32_t(seed) % stride); target < n; target += stride) {
         if (!c.tex->playable(target)) continue;
@@ -117,7 +119,9 @@ void on_demand_targets(Checker& c, uint64_t seed) {
 // A long walk per seed: checked, the same terms from a fresh player (and cache), and resumed
 // mid-transition from cursors to the same terms.
 void long_walks(Checker& c, int frames) {
-    for (uint64_t seed : {1ull, 2ull, 3ull, 987654321ull}) {
+    const std::vector<uint64_t> seeds = {1, 987654321, 2, 3};
+    for (size_t s = 0; s < size_t(test::scaled(int(seeds.size()))); ++s) {
+        const uint64_t seed = seeds[s];
         auto cache = std::make_shared<MorphCache>();
         Player a(c.tex, cache, seed), b(c.tex, std::make_shared<MorphCache>(), seed);
         std::vector<FrameTerms> seq;

@@ -2,10 +2,12 @@
 // the judge's definitions), on every demo and (when ../shared/data is present) on real
 // animations made by others. Default settings everywhere: nothing here is tuned per clip.
 #include <catch2/catch.hpp>
+#include <vector>
 
 #include "core/tools/analysis.h"
 #include "core/tools/demo.h"
 #include "core/io/load_animation.h"
+#include "core/offline/mtex_file.h"
 #include "tests/test_support.h"
 
 using namespace motex;
@@ -22,10 +24,14 @@ struct Gaps {
     bool tempo = false;             // one-shots still settling at their end: a slow way back
 };
 
-const uint64_t kSeeds[] = {1ull, 2ull, 3ull, 12345678901234ull};
+const uint64_t kSeeds[] = {1ull, 12345678901234ull, 2ull, 3ull};
+
+// The seeds a run checks: all four, or the first ones under MOTEX_TEST_SCALE (the sanitizer
+// runs: the same 2,000-frame walks and thresholds per seed, fewer seeds).
+std::vector<uint64_t> seeds() { return {kSeeds, kSeeds + test::scaled(4)}; }
 
 void check_quality(std::shared_ptr<const MotionTexture> tex, const std::string& name, Gaps gaps = {}) {
-    for (uint64_t seed : kSeeds) {
+    for (uint64_t seed : seeds()) {
         QualityReport r = analyze_playback(tex, seed, 2000);
         INFO(name << " seed " << seed << ": " << to_json(r).dump());
         CHECK(r.finite);
@@ -44,7 +50,7 @@ void check_quality(std::shared_ptr<const MotionTexture> tex, const std::string& 
 
 // The figures a known gap leaves out, with the real targets.
 void check_gap(std::shared_ptr<const MotionTexture> tex, const std::string& name) {
-    for (uint64_t seed : kSeeds) {
+    for (uint64_t seed : seeds()) {
         QualityReport r = analyze_playback(tex, seed, 2000);
         INFO(name << " seed " << seed << ": " << to_json(r).dump());
         CHECK(r.ks_accel <= 0.2);
@@ -114,10 +120,13 @@ TEST_CASE("quality gap: pdance", "[!mayfail]") {
 // A short one-shot clip whose forced exit once landed so near the end that playback looped there.
 static std::shared_ptr<const MotionTexture> first_20_of_pdance() {
     const auto dir = test::require_shared_data("pdance");
-    MeshSequence seq = load_animation(dir.string(), {});
-    seq.frame_count = 20;
-    seq.positions.resize(size_t(20) * seq.floats_per_frame());
-    return test::build_in_memory(seq);
+    const auto bytes = test::cached_mtex("first 20 frames of " + dir.string(), [&] {
+        MeshSequence seq = load_animation(dir.string(), {});
+        seq.frame_count = 20;
+        seq.positions.resize(size_t(20) * seq.floats_per_frame());
+        return serialize_mtex(build_texture(seq, {}));
+    });
+    return MotionTexture::from_bytes(bytes, "pdance-20.mtex");
 }
 
 TEST_CASE("quality: first 20 frames of pdance") {
