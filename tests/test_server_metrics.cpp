@@ -103,42 +103,35 @@ TEST_CASE("metrics: request durations by route pattern and status class, buckets
     CHECK(value(after, R"(motexd_requests_total{code="404"})") >= 3);
 }
 
-TEST_CASE("metrics: a request refused before routing counts as unmatched, not as the route before it") {
+// One connection: a good request, then a request line httplib rejects (400) without routing it,
+// so no handler marks its route or gives it an id.
+TEST_CASE("metrics: a request refused before routing counts as unmatched and gets its own request id") {
     Fixture fx;
     Motexd d(fx.lib);
+    std::string answer;
     {
-        // One connection: a good request, then a request line httplib rejects (400) without
-        // routing it, so no handler marks its route.
         RawConn conn(d.port());
         REQUIRE(conn.ok());
         REQUIRE(conn.send("GET /healthz HTTP/1.1\r\nHost: x\r\n\r\nGARBAGE\r\n\r\n"));
-        const std::string answer = conn.read_all(5000);
-        REQUIRE(answer.find("400") != std::string::npos);
+        answer = conn.read_all(5000);
     }
+    INFO(answer);
+    REQUIRE(answer.find("400") != std::string::npos);
     auto m = scrape(d);
     const std::string name = "motexd_http_request_duration_seconds_count";
     CHECK(value(m, name + R"({method="GET",route="/healthz",status_class="2xx"})") == 1);
     CHECK(value(m, name + R"({method="GET",route="/healthz",status_class="4xx"})") == 0);
     CHECK(value(m, name + R"({method="any",route="unmatched",status_class="4xx"})") == 1);
     CHECK(value(m, R"(motexd_requests_total{code="400"})") == 1);
-}
 
-TEST_CASE("request log: a request refused before routing gets its own id, not the previous request's") {
-    Fixture fx;
-    Motexd d(fx.lib);
-    RawConn conn(d.port());
-    REQUIRE(conn.ok());
-    REQUIRE(conn.send("GET /healthz HTTP/1.1\r\nHost: x\r\n\r\nGARBAGE\r\n\r\n"));
-    const std::string answer = conn.read_all(5000);
+    // Both answers carry an X-Request-Id, not the same one, and the log names each once.
     std::vector<std::string> ids;
     for (size_t at = 0; (at = answer.find("X-Request-Id: ", at)) != std::string::npos;) {
         at += 14;
         ids.push_back(answer.substr(at, answer.find("\r\n", at) - at));
     }
-    INFO(answer);
-    REQUIRE(ids.size() == 2);   // the 200 and the 400 both carry one
+    REQUIRE(ids.size() == 2);
     CHECK(ids[0] != ids[1]);
-    // The log names each once: the 400's line has the 400's id.
     const std::string log = d.log();
     INFO(log);
     CHECK(log.find("req=" + ids[0] + " GET /healthz 200") != std::string::npos);
