@@ -43,7 +43,11 @@ sanitized_ctest() {
     shift
     rm -rf "$dir/sanitizer-logs" && mkdir -p "$dir/sanitizer-logs"
     local logs=$root/$dir/sanitizer-logs
-    MOTEX_TEST_SCALE=0.25 \
+    # The textures the tests build are data: the Release run's (same sources) serve here too, so
+    # the builder runs instrumented in its own tests and the fuzzers, not once per fixture.
+    local cache=$root/$dir/test-cache
+    [[ -d $root/build/test-cache ]] && cache=$root/build/test-cache
+    MOTEX_TEST_CACHE_DIR=$cache MOTEX_TEST_SCALE=0.25 \
     ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:log_path=$logs/asan" \
     UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:log_path=$logs/ubsan" \
     TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$root/scripts/tsan.supp:log_path=$logs/tsan" \

@@ -3,8 +3,6 @@
 #include <catch2/catch.hpp>
 #include <fstream>
 
-#include "core/offline/build.h"
-#include "core/tools/demo.h"
 #include "core/format/error.h"
 #include "core/offline/mtex_file.h"
 #include "server/library.h"
@@ -15,10 +13,8 @@ using namespace motex;
 using namespace motex::server;
 
 namespace {
-std::vector<uint8_t> mtex_bytes(const std::string& demo, int frames) {
-    BuildParams p;
-    return serialize_mtex(build_texture(make_demo(demo, frames), p));
-}
+// Built once per recipe (test::cached_mtex): the library only stores and loads the bytes.
+std::vector<uint8_t> mtex_bytes(const std::string& demo, int frames) { return test::demo_mtex_bytes(demo, frames); }
 void write_file(const fs::path& p, const std::vector<uint8_t>& b) {
     std::ofstream f(p, std::ios::binary);
     f.write(reinterpret_cast<const char*>(b.data()), std::streamsize(b.size()));

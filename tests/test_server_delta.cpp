@@ -22,7 +22,7 @@ struct Fixture : ServerLibrary {
     Fixture() : ServerLibrary("server-delta") {
         BuildParams none;
         none.grid_error = 0;
-        write_bytes(lib / "plain.mtex", serialize_mtex(build_texture(make_demo("tree", 40), none)));
+        write_bytes(lib / "plain.mtex", demo_mtex_bytes("tree", 40, none));
         tex = MotionTexture::open((lib / "flag.mtex").string());
     }
 };

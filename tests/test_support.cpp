@@ -107,25 +107,54 @@ namespace motex::test {
 
 namespace {
 
-// What built the cached textures: the size and time of the builder's libraries in this build
-// tree. Any rebuild of them changes it, so a cached texture is never older than the code. Empty
-// (no caching) when a library is not where a CMake build puts it.
-const std::string& builder_stamp() {
-    static const std::string stamp = [] {
-        std::string s;
+// What built the cached textures: a hash of every file of the builder's sources (core/), so a
+// texture built by one build tree serves another of the same sources (CI's sanitizer runs reuse
+// the Release run's, MOTEX_TEST_CACHE_DIR). An entry is only written by a tree whose newest
+// library is newer than every source (an unbuilt edit must not be cached under its sources' name;
+// a library none of whose inputs changed is not rebuilt, hence the newest, not the oldest).
+struct BuilderStamp {
+    std::string hash;   // empty: no caching (a library is not where a CMake build puts it)
+    bool fresh = false;
+};
+
+const BuilderStamp& builder_stamp() {
+    static const BuilderStamp stamp = [] {
+        BuilderStamp b;
+        std::error_code ec;
+        std::vector<fs::path> files;
+        for (const auto& e : fs::recursive_directory_iterator(fs::path(MOTEX_SOURCE_DIR) / "core", ec))
+            if (e.is_regular_file(ec)) files.push_back(e.path());
+        if (ec || files.empty()) return b;
+        std::sort(files.begin(), files.end());
+        uint64_t h = 1469598103934665603ull;   // FNV-1a over names and contents
+        const auto mix = [&h](const std::string& bytes) {
+            for (const unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+        };
+        fs::file_time_type newest_source{};
+        for (const auto& f : files) {
+            mix(fs::relative(f, MOTEX_SOURCE_DIR, ec).string());
+            mix(std::string(1, '\0') + read_text(f) + std::string(1, '\0'));
+            newest_source = std::max(newest_source, fs::last_write_time(f, ec));
+        }
+        fs::file_time_type newest_lib{};
         for (const char* lib : {"offline", "tools", "io", "format", "runtime"}) {
             const fs::path p = fs::path(MOTEX_BINARY_DIR) / "core" / ("libmotex_" + std::string(lib) + ".a");
-            std::error_code ec;
-            const auto size = fs::file_size(p, ec);
-            if (ec) return std::string();
             const auto time = fs::last_write_time(p, ec);
-            if (ec) return std::string();
-            s += p.filename().string() + ":" + std::to_string(size) + ":" +
-                std::to_string(time.time_since_epoch().count()) + ";";
+            if (ec) return b;
+            newest_lib = std::max(newest_lib, time);
         }
-        return s;
+        char hex[17];
+        std::snprintf(hex, sizeof hex, "%016llx", (unsigned long long)h);
+        b.hash = std::string("core:") + hex + ":" + std::to_string(files.size());
+        b.fresh = newest_lib >= newest_source;
+        return b;
     }();
     return stamp;
+}
+
+fs::path cache_dir() {
+    const char* dir = std::getenv("MOTEX_TEST_CACHE_DIR");
+    return dir && *dir ? fs::path(dir) : fs::path(MOTEX_BINARY_DIR) / "test-cache";
 }
 
 // An entry is its full key, a NUL, then the .mtex bytes: a hash collision reads as a miss.
@@ -169,10 +198,10 @@ std::string directory_stamp(const fs::path& dir) {
 }   // namespace
 
 std::vector<uint8_t> cached_mtex(const std::string& recipe, const std::function<std::vector<uint8_t>()>& build) {
-    const std::string& stamp = builder_stamp();
-    if (stamp.empty()) return build();
-    const std::string key = recipe + "\n" + stamp;
-    const fs::path dir = fs::path(MOTEX_BINARY_DIR) / "test-cache";
+    const BuilderStamp& stamp = builder_stamp();
+    if (stamp.hash.empty()) return build();
+    const std::string key = recipe + "\n" + stamp.hash;
+    const fs::path dir = cache_dir();
     std::error_code ec;
     fs::create_directories(dir, ec);
     char name[24];
@@ -186,7 +215,7 @@ std::vector<uint8_t> cached_mtex(const std::string& recipe, const std::function<
         bytes = std::move(*hit);
     } else {
         bytes = build();
-        write_entry(file, key, bytes);
+        if (stamp.fresh) write_entry(file, key, bytes);
     }
     if (lock >= 0) ::close(lock);   // releases the flock
     return bytes;

@@ -58,9 +58,10 @@ int scaled(int n);
 
 namespace motex::test {
 
-// Built textures are cached on disk per build tree (MOTEX_BINARY_DIR/test-cache), keyed by
-// `recipe` and by the builder libraries' size and time: every test case is its own process, and a
-// sanitizer build spends 5-40 s on one demo build. `build` runs when the entry is absent.
+// Built textures are cached on disk (MOTEX_TEST_CACHE_DIR, else MOTEX_BINARY_DIR/test-cache),
+// keyed by `recipe` and by a hash of the builder's sources (core/): every test case is its own
+// process, and a sanitizer build spends 5-40 s on one demo build. `build` runs when the entry is
+// absent; its result is stored only if this tree's libraries are newer than those sources.
 std::vector<uint8_t> cached_mtex(const std::string& recipe, const std::function<std::vector<uint8_t>()>& build);
 
 // A demo animation built into .mtex bytes / an in-memory texture (through cached_mtex).
