@@ -25,10 +25,9 @@ namespace {
 
 using namespace motex::client;
 
-struct FetchOpts {
-    std::string url, output, seed, cursor, encoding;
+struct FetchOpts : StreamArgs {
+    std::string output, cursor;
     uint64_t frames = 0;
-    bool quiet = false;
 };
 
 // The frames request: command_url, then n, encoding, seed and cursor from the options.
@@ -173,23 +172,21 @@ void run_fetch(const FetchOpts& o) {
 
 void add_fetch(CLI::App& app) {
     auto o = std::make_shared<FetchOpts>();
-    auto* cmd = app.add_subcommand("fetch", "Fetch N frames from a motexd server and write them as an animation");
-    cmd->footer(
-        "URL: http://HOST:PORT/v1/textures/ID (fetches ID/frames?n=N&seed=S), a full .../frames?... URL, a\n"
-        ".../v1/textures/ID/stream?... URL (read through the frames endpoint with the same seed and cursor,\n"
-        "without pacing) or a session's .../v1/sessions/SID/stream URL.\n"
-        "Prints the cursor after the last frame on stdout (pass it to --cursor to continue).\n"
-        "A dropped connection is resumed from the last cursor; no frame is lost or repeated.");
-    cmd->add_option("URL", o->url, "motexd texture, frames or stream URL")->required();
+    auto* cmd = add_stream_command(
+        app, "fetch", "Fetch N frames from a motexd server and write them as an animation",
+        R"(URL: http://HOST:PORT/v1/textures/ID (fetches ID/frames?n=N&seed=S), a full .../frames?... URL, a
+.../v1/textures/ID/stream?... URL (read through the frames endpoint with the same seed and cursor,
+without pacing) or a session's .../v1/sessions/SID/stream URL.
+Prints the cursor after the last frame on stdout (pass it to --cursor to continue).
+A dropped connection is resumed from the last cursor; no frame is lost or repeated.)",
+        Reads::Frames, *o);
     cmd->add_option("-n,--frames", o->frames, "number of frames (default: n= of the URL)")
         ->check(CLI::Range(uint64_t(1), uint64_t(100000000)));
     cmd->add_option("-o,--output", o->output, "x.pc2, x.glb, or a folder for OBJ frames (DIR/ or no extension)")
         ->required()
         ->check(animation_output());
-    cmd->add_option("--seed", o->seed, "random seed (decimal u64; default: the server's, 0)");
     cmd->add_option("--cursor", o->cursor, "continue from a cursor instead of starting fresh");
-    add_encoding_option(cmd, o->encoding);
-    cmd->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
+    add_stream_flags(cmd, *o, "no progress on stderr");
     cmd->callback([o] {
         try {
             run_fetch(*o);

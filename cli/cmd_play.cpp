@@ -29,11 +29,9 @@ using Clock = std::chrono::steady_clock;
 volatile std::sig_atomic_t g_interrupted = 0;
 extern "C" void on_sigint(int) { g_interrupted = 1; }
 
-struct PlayOpts {
-    std::string url, seed, encoding;
+struct PlayOpts : StreamArgs {
     double fps = 0;
     double seconds = 0;
-    bool quiet = false;
 };
 
 Url stream_url(const PlayOpts& o, Target& target) {
@@ -239,19 +237,17 @@ void run_play(const PlayOpts& o) {
 
 void add_play(CLI::App& app) {
     auto o = std::make_shared<PlayOpts>();
-    auto* cmd = app.add_subcommand("play", "Play a live stream from a motexd server and report its timing");
-    cmd->footer(
-        "URL: http://HOST:PORT/v1/textures/ID (plays ID/stream), a .../v1/textures/ID/stream?... URL, or a\n"
-        "session's .../v1/sessions/SID/stream URL. Prints frames/s, bytes/s, transitions, the source frame and\n"
-        "lateness once a second on stderr; Ctrl-C (or --seconds) ends with a summary on stdout.\n"
-        "A dropped stream reconnects with its last cursor and drops frames it already has.");
-    cmd->add_option("URL", o->url, "motexd texture or stream URL")->required();
+    auto* cmd = add_stream_command(
+        app, "play", "Play a live stream from a motexd server and report its timing",
+        R"(URL: http://HOST:PORT/v1/textures/ID (plays ID/stream), a .../v1/textures/ID/stream?... URL, or a
+session's .../v1/sessions/SID/stream URL. Prints frames/s, bytes/s, transitions, the source frame and
+lateness once a second on stderr; Ctrl-C (or --seconds) ends with a summary on stdout.
+A dropped stream reconnects with its last cursor and drops frames it already has.)",
+        Reads::Stream, *o);
     cmd->add_option("--fps", o->fps, "frames per second (default: the texture's)")->check(CLI::PositiveNumber);
     cmd->add_option("--seconds", o->seconds, "stop after this many seconds (default: until Ctrl-C)")
         ->check(CLI::PositiveNumber);
-    cmd->add_option("--seed", o->seed, "random seed (decimal u64)");
-    add_encoding_option(cmd, o->encoding);
-    cmd->add_flag("-q,--quiet", o->quiet, "no per-second lines");
+    add_stream_flags(cmd, *o, "no per-second lines");
     cmd->callback([o] { run_play(*o); });
 }
 

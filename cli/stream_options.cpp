@@ -36,11 +36,24 @@ client::Url command_url(const std::string& url, Reads reads, client::Target& tar
     return u;
 }
 
-void add_encoding_option(CLI::App* cmd, std::string& encoding) {
-    cmd->add_option("--encoding", encoding,
+CLI::App* add_stream_command(CLI::App& app, const std::string& name, const std::string& description,
+                             const std::string& footer, Reads reads, StreamArgs& args) {
+    auto* cmd = app.add_subcommand(name, description);
+    cmd->footer(footer);
+    cmd->add_option("URL", args.url,
+                    reads == Reads::Frames ? "motexd texture, frames or stream URL" : "motexd texture or stream URL")
+        ->required();
+    return cmd;
+}
+
+void add_stream_flags(CLI::App* cmd, StreamArgs& args, const std::string& quiet_help) {
+    // Without --seed the server draws one (reported in HELLO `seed` and X-Motex-Seed).
+    cmd->add_option("--seed", args.seed, "random seed (decimal u64; default: one the server draws)");
+    cmd->add_option("--encoding", args.encoding,
                     "frame encoding on the wire: draco (absolute), delta (grid deltas) or weights "
                     "(terms of the source frames, fetched once from the texture's basis)")
         ->check(CLI::IsMember({"draco", "delta", "weights"}));
+    cmd->add_flag("-q,--quiet", args.quiet, quiet_help);
 }
 
 void set_seed(client::Url& u, const client::Target& target, const std::string& seed) {

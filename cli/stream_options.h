@@ -1,7 +1,6 @@
 // What `motex fetch` and `motex play` share on their command lines: the URL they request, the
-// --encoding option,
-// --seed in the request URL (refused on a session URL), and the check that a decoded frame
-// has the vertex count its HELLO announced.
+// options both take (--seed, refused on a session URL; --encoding; -q), and the check that a
+// decoded frame has the vertex count its HELLO announced.
 #pragma once
 #include <CLI/CLI.hpp>
 #include <cstddef>
@@ -22,8 +21,19 @@ enum class Reads { Frames, Stream };
 // motexd URL: client::UrlError listing the accepted forms.
 client::Url command_url(const std::string& url, Reads reads, client::Target& target);
 
-// --encoding draco|delta|weights into `encoding`.
-void add_encoding_option(CLI::App* cmd, std::string& encoding);
+// What both commands read from their command lines; FetchOpts and PlayOpts add their own.
+struct StreamArgs {
+    std::string url, seed, encoding;
+    bool quiet = false;
+};
+
+// The subcommand `name` with its footer and the URL positional, whose help names the URL forms
+// `reads` accepts (as command_url). The caller adds its own options, then add_stream_flags.
+CLI::App* add_stream_command(CLI::App& app, const std::string& name, const std::string& description,
+                             const std::string& footer, Reads reads, StreamArgs& args);
+
+// --seed, --encoding draco|delta|weights and -q,--quiet (`quiet_help`: what -q silences).
+void add_stream_flags(CLI::App* cmd, StreamArgs& args, const std::string& quiet_help);
 
 // Sets seed= of a texture request from --seed (nothing when `seed` is empty); a session has its
 // own seed, so --seed on a session URL is a CLI::ValidationError.
