@@ -95,18 +95,18 @@ MtexContents build_texture(const MeshSequence& seq, const BuildParams& params, c
     const double transition_seconds = seconds_since(t);
 
     t = std::chrono::steady_clock::now();
-    MtexContents m;
-    m.frame_count = seq.frame_count;
-    m.vertex_count = seq.vertex_count;
-    m.fps = seq.fps;
-    m.triangles = seq.triangles;
-    m.positions = seq.positions;
-    m.cost = std::move(cost.values);
-    m.transitions = std::move(graph.transitions);
-    m.playable = std::move(graph.playable);
-    m.encoded_frames = encode_each(seq.frame_count, params.threads, "encode", progress, [&](uint32_t f) {
-        return encode_frame(seq.frame(f), seq.vertex_count, params.draco);
-    });
+    // The metadata is written last, from what the build measured.
+    MtexContents m{.frame_count = seq.frame_count,
+                   .vertex_count = seq.vertex_count,
+                   .fps = seq.fps,
+                   .triangles = seq.triangles,
+                   .positions = seq.positions,
+                   .cost = std::move(cost.values),
+                   .transitions = std::move(graph.transitions),
+                   .playable = std::move(graph.playable),
+                   .encoded_frames = encode_each(seq.frame_count, params.threads, "encode", progress, [&](uint32_t f) {
+                       return encode_frame(seq.frame(f), seq.vertex_count, params.draco);
+                   })};
     Grid grid;
     if (params.grid_error > 0) {
         // Delta frames: every frame on one grid, keys and f -> f + 1 steps pre-encoded.

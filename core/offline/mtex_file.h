@@ -15,9 +15,10 @@
 
 namespace motex {
 
-// Everything a .mtex holds, owned, before serialization.
+// Everything a .mtex holds, owned, before serialization. Every member has a default (`{}` at the
+// least), so the build can name the members it has at hand in a designated initializer.
 struct MtexContents {
-    nlohmann::json metadata;   // must hold "name", "fps", build "params" and "stats"
+    nlohmann::json metadata{};   // must hold "name", "fps", build "params" and "stats"
     uint32_t frame_count = 0;
     uint32_t vertex_count = 0;
     float fps = 30;
@@ -27,10 +28,10 @@ struct MtexContents {
     std::vector<Transition> transitions;                // any order; serialization sorts by (from, landing)
     std::vector<uint8_t> playable;                      // frame_count
     std::vector<std::vector<uint8_t>> encoded_frames;   // frame_count Draco buffers
-    std::vector<uint8_t> encoded_topology;
+    std::vector<uint8_t> encoded_topology{};
     // Delta frames: both empty (no grid), or frame_count buffers each, and metadata "grid".
-    std::vector<std::vector<uint8_t>> grid_keys;    // frame f, absolute grid coordinates
-    std::vector<std::vector<uint8_t>> grid_steps;   // f -> f + 1 (the last one empty)
+    std::vector<std::vector<uint8_t>> grid_keys{};    // frame f, absolute grid coordinates
+    std::vector<std::vector<uint8_t>> grid_steps{};   // f -> f + 1 (the last one empty)
 };
 
 // Throws UsageError when the contents are inconsistent (sizes, ranges, missing metadata).
