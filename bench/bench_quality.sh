@@ -10,15 +10,8 @@ build=$here/build
 data=$here/../shared/data
 seeds=1,2
 only=
-while (($#)); do
-  case $1 in
-    --build) build=$2; shift 2;;
-    --data) data=$2; shift 2;;
-    --seeds) seeds=$2; shift 2;;
-    --only) only=$2; shift 2;;
-    *) echo "usage: $0 [--build DIR] [--data DIR] [--seeds 1,2] [--only NAME]" >&2; exit 2;;
-  esac
-done
+. "$here/bench/lib.sh"
+bench_options "build=build data=data seeds=seeds only=only" "$@"
 motex=$build/cli/motex
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT

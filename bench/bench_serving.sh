@@ -32,20 +32,9 @@ THREADS=2
 DISTINCT=0
 NGINX=${NGINX:-/usr/sbin/nginx}
 
-while (($#)); do
-    case $1 in
-        --build) BUILD=$2; shift 2 ;;
-        --n) N=$2; shift 2 ;;
-        --seed) SEED=$2; shift 2 ;;
-        --duration) DURATION=$2; shift 2 ;;
-        --conns) CONNS=$2; shift 2 ;;
-        --texture) TEXTURE=$2; shift 2 ;;
-        --threads) THREADS=$2; shift 2 ;;
-        --distinct-seeds) DISTINCT=1; shift ;;
-        -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
-        *) echo "bench_serving: unknown option $1" >&2; exit 2 ;;
-    esac
-done
+. "$HERE/lib.sh"
+bench_options "build=BUILD n=N seed=SEED duration=DURATION conns=CONNS texture=TEXTURE threads=THREADS
+               distinct-seeds!DISTINCT" "$@"
 
 if [[ -z $BUILD ]]; then
     for d in build-client build build-server; do
@@ -81,10 +70,6 @@ trap cleanup EXIT
 trap 'exit 130' INT TERM
 
 free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
-wait_http() {
-    for _ in $(seq 1 600); do curl -fsS -o /dev/null "$1" 2>/dev/null && return 0; sleep 0.1; done
-    return 1
-}
 
 ulimit -n "$(ulimit -Hn)" 2>/dev/null || true
 mkdir -p "$TMP/library" "$TMP/www" "$TMP/nginx/logs"
@@ -111,18 +96,14 @@ else
 fi
 
 # ---- motexd ----
-MPORT=$(free_port)
 MAXC=0; for c in $CONNS; do ((c > MAXC)) && MAXC=$c; done
 # wrk keeps every connection open and motexd holds one thread per connection (and a stream slot
 # per frames response): size the pool above the highest concurrency.
-"$MOTEXD" --library "$TMP/library" --host 127.0.0.1 --port "$MPORT" "${DEMO[@]}" \
-    --threads $((MAXC + 200)) --max-streams $((MAXC + 100)) --max-frames $((N > 10000 ? N : 10000)) \
-    >"$TMP/motexd.log" 2>&1 &
-MOTEXD_PID=$!
-wait_http "http://127.0.0.1:$MPORT/readyz" || { cat "$TMP/motexd.log" >&2; exit 1; }
+start_motexd "$MOTEXD" "$TMP" --library "$TMP/library" "${DEMO[@]}" \
+    --threads $((MAXC + 200)) --max-streams $((MAXC + 100)) --max-frames $((N > 10000 ? N : 10000))
 PATH_Q="/v1/textures/$TEXTURE/frames?n=$N&seed=$SEED"
-curl -fsS -o "$TMP/www/frames.bin" "http://127.0.0.1:$MPORT$PATH_Q"
-curl -fsS -o "$TMP/frames2.bin" "http://127.0.0.1:$MPORT$PATH_Q"
+curl -fsS -o "$TMP/www/frames.bin" "$MOTEXD_URL$PATH_Q"
+curl -fsS -o "$TMP/frames2.bin" "$MOTEXD_URL$PATH_Q"
 cmp -s "$TMP/www/frames.bin" "$TMP/frames2.bin" || { echo "bench_serving: two identical requests gave different bytes" >&2; exit 1; }
 BYTES=$(stat -c %s "$TMP/www/frames.bin")
 
@@ -221,12 +202,12 @@ fi
 echo "$HEAD"
 echo "$RULE"
 for c in $CONNS; do
-    read -r m_rps m_mb m_p99 m_err < <(run_wrk "http://127.0.0.1:$MPORT$PATH_Q" "$c")
+    read -r m_rps m_mb m_p99 m_err < <(run_wrk "$MOTEXD_URL$PATH_Q" "$c")
     read -r n_rps n_mb n_p99 n_err < <(run_wrk "http://127.0.0.1:$NPORT/frames.bin" "$c")
     ratio=$(python3 -c "print(f'{($m_rps / $n_rps) if $n_rps else 0:.2f}')")
     row="| $c | $m_rps | $m_mb | $m_p99 | $n_rps | $n_mb | $n_p99 | $ratio | $m_err / $n_err |"
     if ((DISTINCT)); then
-        read -r d_rps d_mb d_p99 d_err < <(run_wrk "http://127.0.0.1:$MPORT$PATH_Q" "$c" "$TMP/seeds.lua")
+        read -r d_rps d_mb d_p99 d_err < <(run_wrk "$MOTEXD_URL$PATH_Q" "$c" "$TMP/seeds.lua")
         d_ratio=$(python3 -c "print(f'{($d_rps / $n_rps) if $n_rps else 0:.2f}')")
         row="$row $d_rps | $d_mb | $d_p99 | $d_err | $d_ratio |"
     fi

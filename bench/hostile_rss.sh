@@ -6,15 +6,10 @@
 set -euo pipefail
 build=build
 mtex=""
-while [ $# -gt 0 ]; do
-  case "$1" in
-    --build) build="$2"; shift 2 ;;
-    --mtex) mtex="$2"; shift 2 ;;
-    *) echo "unknown option $1" >&2; exit 2 ;;
-  esac
-done
+. "$(dirname "$0")/lib.sh"
+bench_options "build=build mtex=mtex" "$@"
 work=$(mktemp -d)
-trap 'kill $pid 2>/dev/null || true; rm -rf "$work"' EXIT
+trap 'kill ${MOTEXD_PID:-} 2>/dev/null || true; rm -rf "$work"' EXIT
 mkdir -p "$work/lib"
 if [ -z "$mtex" ]; then
   "$build/cli/motex" build ../shared/data/horse-gallop -o "$work/lib/t.mtex" --threads 1 >/dev/null 2>&1
@@ -24,11 +19,8 @@ fi
 hwm() { awk '/VmHWM/ {print int($2/1024)}' /proc/$1/status; }
 run() {   # name, a shell function using $port
   local name="$1" fn="$2"
-  "$build/server/motexd" --library "$work/lib" --port 0 --port-file "$work/port" --threads 64 2>"$work/log" &
-  pid=$!
-  while [ ! -s "$work/port" ]; do sleep 0.05; done
-  port=$(cat "$work/port")
-  until curl -sf "http://127.0.0.1:$port/readyz" >/dev/null; do sleep 0.05; done
+  start_motexd "$build/server/motexd" "$work" --library "$work/lib" --threads 64
+  pid=$MOTEXD_PID port=${MOTEXD_URL##*:}
   local before after t0 t1 out
   before=$(hwm $pid)
   t0=$(date +%s.%N)
@@ -37,7 +29,6 @@ run() {   # name, a shell function using $port
   after=$(hwm $pid)
   printf '| %s | %s | %s | %s | %.1f | %s |\n' "$name" "$before" "$after" "$((after - before))" "$(echo "$t1 - $t0" | bc)" "$out"
   kill $pid; wait $pid 2>/dev/null || true
-  rm -f "$work/port"
 }
 get() { curl -s -o /dev/null -w '%{http_code} %{size_download}B' "$@"; }
 frames() { echo "http://127.0.0.1:$port/v1/textures/t/frames?seed=1&$1"; }

@@ -13,15 +13,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 minutes=30 every=10 build=build out=""
-while (($#)); do
-    case $1 in
-        --minutes) minutes=$2; shift 2 ;;
-        --every) every=$2; shift 2 ;;
-        --build) build=$2; shift 2 ;;
-        --out) out=$2; shift 2 ;;
-        *) echo "usage: $0 [--minutes M] [--every S] [--build DIR] [--out FILE]" >&2; exit 2 ;;
-    esac
-done
+. bench/lib.sh
+bench_options "minutes=minutes every=every build=build out=out" "$@"
 motexd=$build/server/motexd motex=$build/cli/motex
 [[ -x $motexd && -x $motex ]] || { echo "soak: build $build first (motexd, motex)" >&2; exit 2; }
 
@@ -29,7 +22,7 @@ tmp=$(mktemp -d /tmp/motex-soak.XXXXXX)
 pids=()
 cleanup() {
     for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-    [[ -n ${daemon:-} ]] && kill -TERM "$daemon" 2>/dev/null && wait "$daemon" 2>/dev/null
+    [[ -n ${MOTEXD_PID:-} ]] && kill -TERM "$MOTEXD_PID" 2>/dev/null && wait "$MOTEXD_PID" 2>/dev/null
     rm -rf "$tmp"
 }
 trap cleanup EXIT
@@ -43,12 +36,8 @@ echo "soak-token-$$" >"$tmp/token"
 "$motex" build "$tmp/flag50" -o "$tmp/v2.mtex" -q
 "$motex" demo tree --frames 30 -o "$tmp/tree.glb" >/dev/null
 
-"$motexd" --library "$tmp/lib" --host 127.0.0.1 --port 0 --port-file "$tmp/port" --demo \
-    --token-file "$tmp/token" >"$tmp/motexd.log" 2>&1 &
-daemon=$!
-for _ in $(seq 600); do [[ -s $tmp/port ]] && break; sleep 0.1; done
-base="http://127.0.0.1:$(cat "$tmp/port")"
-for _ in $(seq 600); do curl -sf "$base/readyz" >/dev/null && break; sleep 0.1; done
+start_motexd "$motexd" "$tmp" --library "$tmp/lib" --demo --token-file "$tmp/token"
+base=$MOTEXD_URL
 auth=(-H "Authorization: Bearer $(cat "$tmp/token")")
 end=$((SECONDS + minutes * 60))
 
@@ -107,9 +96,9 @@ done
 
 sample() {   # t rss_mib threads fds requests
     local rss threads fds
-    rss=$(awk '/^VmRSS/ {print int($2 / 1024)}' "/proc/$daemon/status")
-    threads=$(awk '/^Threads/ {print $2}' "/proc/$daemon/status")
-    fds=$(ls "/proc/$daemon/fd" | wc -l)
+    rss=$(awk '/^VmRSS/ {print int($2 / 1024)}' "/proc/$MOTEXD_PID/status")
+    threads=$(awk '/^Threads/ {print $2}' "/proc/$MOTEXD_PID/status")
+    fds=$(ls "/proc/$MOTEXD_PID/fd" | wc -l)
     printf '| %5d | %7d | %7d | %5d | %8d |\n' $(((SECONDS - start))) "$rss" "$threads" "$fds" "$(wc -l <"$tmp/tally")"
 }
 start=$SECONDS
@@ -119,7 +108,7 @@ start=$SECONDS
     echo "|   t s | RSS MiB | threads |   fds | requests |"
     echo "|------:|--------:|--------:|------:|---------:|"
     while ((SECONDS < end)); do
-        kill -0 "$daemon" 2>/dev/null || { echo "soak: motexd died"; tail -20 "$tmp/motexd.log"; exit 1; }
+        kill -0 "$MOTEXD_PID" 2>/dev/null || { echo "soak: motexd died"; tail -20 "$tmp/motexd.log"; exit 1; }
         sample
         sleep "$every"
     done
