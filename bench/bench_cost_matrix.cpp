@@ -22,9 +22,11 @@
 #include <thread>
 #include <vector>
 
+#include "bench/markdown_table.h"
 #include "core/offline/cost_matrix.h"
 
 using namespace motex;
+using namespace motex::bench;
 using Clock = std::chrono::steady_clock;
 
 namespace {
@@ -83,23 +85,15 @@ struct Row {
 
 std::vector<Row> rows;
 
-std::string fmt(const char* f, double v) {
-    char b[64];
-    std::snprintf(b, sizeof b, f, v);
-    return b;
-}
-
 void print_rows() {
-    std::printf(
-        "\n| frames | vertices | implementation | threads | seconds | cpu s | pair·vertex/s | optimized/reference | "
-        "note |\n");
-    std::printf("|---:|---:|---|---:|---:|---:|---:|---:|---|\n");
+    std::printf("\n");
+    print_table_head({"frames", "vertices", "implementation", "threads", "seconds", "cpu s", "pair·vertex/s",
+                      "optimized/reference", "note"},
+                     "rrlrrrrrl");
     for (const Row& r : rows)
-        std::printf("| %u | %u | %s | %d | %s | %s | %s | %s | %s |\n", r.frames, r.vertices, r.impl.c_str(), r.threads,
-                    r.seconds >= 0 ? fmt("%.3f", r.seconds).c_str() : "-",
-                    r.cpu >= 0 ? fmt("%.3f", r.cpu).c_str() : "-", r.rate > 0 ? fmt("%.3g", r.rate).c_str() : "-",
-                    r.ratio.c_str(), r.note.c_str());
-    std::fflush(stdout);
+        print_table_row({std::to_string(r.frames), std::to_string(r.vertices), r.impl, std::to_string(r.threads),
+                         r.seconds >= 0 ? cell("%.3f", r.seconds) : "-", r.cpu >= 0 ? cell("%.3f", r.cpu) : "-",
+                         r.rate > 0 ? cell("%.3g", r.rate) : "-", r.ratio, r.note});
 }
 
 // Optimized on the whole clip. Returns the rate.
@@ -149,10 +143,10 @@ void compare(uint32_t frames, uint32_t vertices, int threads, uint32_t ref_frame
     const double ref = run_reference(s, ref_frames);
     if (threads != 1) {
         const double r1 = run_optimized(s, 1);
-        rows.back().ratio = fmt("%.1f", r1 / ref);
+        rows.back().ratio = cell("%.1f", r1 / ref);
     }
     const double r = run_optimized(s, threads);
-    rows.back().ratio = fmt("%.1f", r / ref);
+    rows.back().ratio = cell("%.1f", r / ref);
 }
 
 int usage() {
@@ -231,15 +225,15 @@ int main(int argc, char** argv) {
             const double gib = (double(n) * v * 12 + double(n) * n * 16 + double(n) * 18432) / double(1u << 30);
             if (est > 120.0) {
                 rows.push_back({n, v, "optimized", int(hw), -1, 0, "-",
-                                fmt("skipped: estimated %.0f s", est) + fmt(" (> 120 s), would use %.1f GiB", gib),
+                                cell("skipped: estimated %.0f s", est) + cell(" (> 120 s), would use %.1f GiB", gib),
                                 -1});
                 print_rows();
                 continue;
             }
             const MeshSequence s = wavy_grid(n, v);
             if (v <= 10000) ref_rate = run_reference(s, std::min(n, ref_frames));
-            const double r = run_optimized(s, threads, fmt("%.2f GiB in use", gib));
-            if (ref_rate > 0) rows.back().ratio = fmt("%.1f", r / ref_rate);
+            const double r = run_optimized(s, threads, cell("%.2f GiB in use", gib));
+            if (ref_rate > 0) rows.back().ratio = cell("%.1f", r / ref_rate);
             rate_estimate = r;
             print_rows();
         }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "bench/load/common.h"
+#include "bench/markdown_table.h"
 #include "bench/load/epoll_client.h"
 
 namespace motex::bench {
@@ -73,23 +74,18 @@ RunResult run_load(const Options& o, const Server& s, const std::string& texture
 }
 
 void print_header() {
-    std::printf(
-        "| streams | fps | duration (s) | frames delivered | frames expected | delivered | MB/s | p50 ms | p95 ms | "
-        "p99 ms | max ms | server CPU %% | client CPU %% | failed streams |\n");
-    std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    print_table_head({"streams", "fps", "duration (s)", "frames delivered", "frames expected", "delivered", "MB/s",
+                      "p50 ms", "p95 ms", "p99 ms", "max ms", "server CPU %", "client CPU %", "failed streams"},
+                     "rrrrrrrrrrrrrr");
 }
 
 void print_row(const RunResult& r) {
-    char cpu[32];
-    if (r.server_cpu >= 0)
-        std::snprintf(cpu, sizeof cpu, "%.0f", r.server_cpu);
-    else
-        std::snprintf(cpu, sizeof cpu, "n/a");
-    std::printf("| %d | %g | %g | %llu | %llu | %.1f%% | %.1f | %.2f | %.2f | %.2f | %.2f | %s | %.0f | %d |\n",
-                r.streams, r.fps, r.duration, (unsigned long long)r.frames, (unsigned long long)r.expected,
-                r.expected ? 100.0 * double(r.frames) / double(r.expected) : 0.0, double(r.bytes) / r.duration / 1e6,
-                r.p50, r.p95, r.p99, r.max, cpu, r.client_cpu, r.failed + r.closed_early);
-    std::fflush(stdout);
+    print_table_row({std::to_string(r.streams), cell("%g", r.fps), cell("%g", r.duration), std::to_string(r.frames),
+                     std::to_string(r.expected),
+                     cell("%.1f%%", r.expected ? 100.0 * double(r.frames) / double(r.expected) : 0.0),
+                     cell("%.1f", double(r.bytes) / r.duration / 1e6), cell("%.2f", r.p50), cell("%.2f", r.p95),
+                     cell("%.2f", r.p99), cell("%.2f", r.max), r.server_cpu >= 0 ? cell("%.0f", r.server_cpu) : "n/a",
+                     cell("%.0f", r.client_cpu), std::to_string(r.failed + r.closed_early)});
     if (!r.first_error.empty()) std::fprintf(stderr, "bench_load: first stream error: %s\n", r.first_error.c_str());
 }
 
