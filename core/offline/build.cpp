@@ -3,12 +3,11 @@
 #include <atomic>
 #include <chrono>
 #include <functional>
-#include <mutex>
-#include <thread>
 
 #include "core/format/grid_codec.h"
 #include "core/runtime/motion_stats.h"
 #include "core/runtime/playback_params.h"
+#include "core/offline/job_threads.h"
 #include "core/offline/transition_graph.h"
 
 namespace motex {
@@ -50,29 +49,14 @@ std::vector<std::vector<uint8_t>> encode_each(uint32_t count, int threads, const
                                               const std::function<std::vector<uint8_t>(uint32_t)>& encode) {
     std::vector<std::vector<uint8_t>> out(count);
     std::atomic<uint32_t> next{0}, done{0};
-    std::atomic<bool> cancelled{false};
-    std::exception_ptr error;
-    std::mutex error_mutex;
-    auto work = [&] {
-        for (uint32_t f; !cancelled && (f = next++) < count;) {
-            try {
-                out[f] = encode(f);
-            } catch (...) {
-                std::lock_guard lock(error_mutex);
-                error = std::current_exception();
-                cancelled = true;
-            }
-            uint32_t d = ++done;
-            if (progress && !progress(stage, d, count)) cancelled = true;
+    JobThreads job(threads);
+    job.run([&] {
+        // An exception from encode or the callback fails the job (JobThreads::run).
+        for (uint32_t f; !job.stopped() && (f = next++) < count;) {
+            out[f] = encode(f);
+            if (progress && !progress(stage, ++done, count)) job.cancel();
         }
-    };
-    unsigned n = threads > 0 ? unsigned(threads) : std::max(1u, std::thread::hardware_concurrency());
-    std::vector<std::thread> pool;
-    for (unsigned i = 1; i < n; ++i) pool.emplace_back(work);
-    work();
-    for (auto& t : pool) t.join();
-    if (error) std::rethrow_exception(error);
-    if (cancelled) throw Cancelled();
+    });
     return out;
 }
 

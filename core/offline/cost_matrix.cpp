@@ -40,6 +40,7 @@
 #include "core/offline/cost_matrix.h"
 #include "core/format/error.h"
 #include "core/offline/cost_matrix_simd.h"
+#include "core/offline/job_threads.h"
 
 namespace motex {
 
@@ -279,15 +280,8 @@ CostMatrix detail::compute_cost_matrix(const MeshSequence& seq, const CostParams
     float step = 1;   // set when the sums are in
 
     std::atomic<size_t> next{0};
-    std::atomic<bool> stop{false};
-    bool cancelled = false;
-    std::exception_ptr error;
-    std::mutex mutex;   // error, progress
-    auto fail = [&](std::exception_ptr e) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!error) error = e;
-        stop = true;
-    };
+    JobThreads job(threads);
+    std::mutex mutex;   // progress
 
     // Phase k (0..phases+1): step 0: step sums; then phase k builds chunk phase k-1 (if any)
     // into buffers[(k-1) % 2] while the tiles of phase k-2 run on buffers[k % 2]. Work items
@@ -321,7 +315,7 @@ CostMatrix detail::compute_cost_matrix(const MeshSequence& seq, const CostParams
         ++step_index;
         next = 0;
     };
-    std::barrier sync(threads, on_step_done);
+    std::barrier sync(std::ptrdiff_t(job.count()), on_step_done);
 
     auto worker = [&]() {
         std::vector<float> vel, acc;
@@ -329,7 +323,7 @@ CostMatrix detail::compute_cost_matrix(const MeshSequence& seq, const CostParams
             const bool build = k >= 1 && k <= l.phases, compute = k >= 2;
             const size_t builds = k == 0 ? size_t(n - 1) : (build ? build_items : 0);
             const size_t items = builds + (compute ? tiles.size() : 0);
-            for (size_t item; !stop.load(std::memory_order_relaxed) && (item = next.fetch_add(1)) < items;) {
+            for (size_t item; !job.stopped() && (item = next.fetch_add(1)) < items;) {
                 try {
                     if (k == 0) {
                         sums[item] = detail::step_sum(seq, uint32_t(item));
@@ -359,29 +353,22 @@ CostMatrix detail::compute_cost_matrix(const MeshSequence& seq, const CostParams
                         if (progress) {
                             std::lock_guard<std::mutex> lock(mutex);
                             done_units += tile_pairs(t) * l.phase_vertices(p);
-                            if (!stop && (done_units - reported_units >= report_every || done_units == total_units)) {
+                            if (!job.stopped() &&
+                                (done_units - reported_units >= report_every || done_units == total_units)) {
                                 reported_units = done_units;
                                 const double done = done_units == total_units ? total_pairs : double(done_units) / nv;
-                                if (!progress("cost matrix", done, total_pairs)) {
-                                    cancelled = true;
-                                    stop = true;
-                                }
+                                if (!progress("cost matrix", done, total_pairs)) job.cancel();
                             }
                         }
                     }
                 } catch (...) {
-                    fail(std::current_exception());
+                    job.fail(std::current_exception());
                 }
             }
             sync.arrive_and_wait();
         }
     };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-    worker();
-    for (auto& th : pool) th.join();
-    if (error) std::rethrow_exception(error);
-    if (cancelled) throw Cancelled();
+    job.run(worker);
     return out;
 }
 
