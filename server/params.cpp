@@ -3,6 +3,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <type_traits>
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
@@ -38,35 +39,40 @@ void check_id(std::string_view id, const std::string& parameter) {
                             parameter + " must be 1-128 characters of [A-Za-z0-9._-], not starting with '.'");
 }
 
-std::optional<uint64_t> parse_u64(std::string_view s) {
-    if (s.empty() || s.size() > 20) return std::nullopt;
-    for (char c : s)
-        if (c < '0' || c > '9') return std::nullopt;
-    uint64_t v = 0;
+namespace {
+
+// The value of all of `s` (from_chars: no overflow, no trailing bytes).
+template <class T>
+std::optional<T> whole(std::string_view s) {
+    T v = 0;
     auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
     if (ec != std::errc() || p != s.data() + s.size()) return std::nullopt;
     return v;
 }
 
-std::optional<int64_t> parse_i64(std::string_view s) {
+// Decimal digits only (a leading '-' for a signed T), at most 20 bytes.
+template <class T>
+std::optional<T> parse_integer(std::string_view s) {
     if (s.empty() || s.size() > 20) return std::nullopt;
-    size_t i = (s[0] == '-') ? 1 : 0;
-    if (i == s.size()) return std::nullopt;
-    for (size_t k = i; k < s.size(); ++k)
-        if (s[k] < '0' || s[k] > '9') return std::nullopt;
-    int64_t v = 0;
-    auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-    if (ec != std::errc() || p != s.data() + s.size()) return std::nullopt;
-    return v;
+    const size_t sign = std::is_signed_v<T> && s[0] == '-' ? 1 : 0;
+    if (sign == s.size()) return std::nullopt;
+    for (char c : s.substr(sign))
+        if (c < '0' || c > '9') return std::nullopt;
+    return whole<T>(s);
 }
+
+}   // namespace
+
+std::optional<uint64_t> parse_u64(std::string_view s) { return parse_integer<uint64_t>(s); }
+
+std::optional<int64_t> parse_i64(std::string_view s) { return parse_integer<int64_t>(s); }
 
 std::optional<double> parse_number(std::string_view s) {
     if (s.empty() || s.size() > 32) return std::nullopt;
     for (char c : s)
         if (!((c >= '0' && c <= '9') || c == '.' || c == '-' || c == 'e' || c == 'E' || c == '+')) return std::nullopt;
-    double v = 0;
-    auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-    if (ec != std::errc() || p != s.data() + s.size() || !std::isfinite(v)) return std::nullopt;
+    const auto v = whole<double>(s);
+    if (!v || !std::isfinite(*v)) return std::nullopt;
     return v;
 }
 

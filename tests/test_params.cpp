@@ -47,6 +47,13 @@ TEST_CASE("parse_i64 and parse_number", "[params]") {
     CHECK(parse_i64("9223372036854775807") == std::numeric_limits<int64_t>::max());
     CHECK_FALSE(parse_i64("9223372036854775808"));
     CHECK_FALSE(parse_i64("1.5"));
+    CHECK(parse_i64("-9223372036854775808") == std::numeric_limits<int64_t>::min());
+    CHECK_FALSE(parse_i64("-9223372036854775809"));
+    CHECK_FALSE(parse_i64(""));
+    CHECK_FALSE(parse_i64("-"));
+    CHECK_FALSE(parse_i64("--1"));
+    CHECK_FALSE(parse_i64("+1"));
+    CHECK_FALSE(parse_i64("1-"));
     CHECK(parse_number("2.5") == 2.5);
     CHECK(parse_number("-3") == -3.0);
     CHECK_FALSE(parse_number("nan"));
