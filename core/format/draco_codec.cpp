@@ -8,6 +8,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include "core/format/error.h"
 
@@ -21,16 +22,20 @@ void check_settings(const DracoSettings& s) {
     if (s.speed < 0 || s.speed > 10) throw UsageError("Draco speed must be 0..10, got " + std::to_string(s.speed));
 }
 
-// One float32x3 POSITION attribute, identity-mapped: point i is vertex i, no deduplication.
-void add_positions(draco::PointCloud& pc, const float* positions, uint32_t vertex_count) {
+// One xyz POSITION attribute of float32 (positions) or int32 (grid coordinates), identity-mapped:
+// point i is vertex i, no deduplication.
+template <class T>
+void add_positions(draco::PointCloud& pc, const T* xyz, uint32_t vertex_count) {
+    static_assert(std::is_same_v<T, float> || std::is_same_v<T, int32_t>);
+    constexpr draco::DataType type = std::is_same_v<T, float> ? draco::DT_FLOAT32 : draco::DT_INT32;
     pc.set_num_points(vertex_count);
     draco::GeometryAttribute ga;
-    ga.Init(draco::GeometryAttribute::POSITION, nullptr, 3, draco::DT_FLOAT32, false, sizeof(float) * 3, 0);
+    ga.Init(draco::GeometryAttribute::POSITION, nullptr, 3, type, false, sizeof(T) * 3, 0);
     const int id = pc.AddAttribute(ga, /*identity_mapping=*/true, vertex_count);
     if (id < 0) throw std::runtime_error("Draco: cannot add the position attribute");
     // Identity mapping + packed xyz: the attribute buffer is exactly our array, so one copy
     // does what SetAttributeValue per point would.
-    if (vertex_count > 0) pc.attribute(id)->buffer()->Write(0, positions, size_t(vertex_count) * 3 * sizeof(float));
+    if (vertex_count > 0) pc.attribute(id)->buffer()->Write(0, xyz, size_t(vertex_count) * 3 * sizeof(T));
 }
 
 void add_faces(draco::Mesh& mesh, uint32_t vertex_count, std::span<const uint32_t> triangles) {
@@ -214,12 +219,7 @@ std::vector<uint8_t> encode_frame(const float* positions, uint32_t vertex_count,
 std::vector<uint8_t> encode_int_frame(const int32_t* values, uint32_t vertex_count, int speed) {
     check_settings(DracoSettings{0, speed});
     draco::PointCloud pc;
-    pc.set_num_points(vertex_count);
-    draco::GeometryAttribute ga;
-    ga.Init(draco::GeometryAttribute::POSITION, nullptr, 3, draco::DT_INT32, false, sizeof(int32_t) * 3, 0);
-    const int id = pc.AddAttribute(ga, /*identity_mapping=*/true, vertex_count);
-    if (id < 0) throw std::runtime_error("Draco: cannot add the position attribute");
-    if (vertex_count > 0) pc.attribute(id)->buffer()->Write(0, values, size_t(vertex_count) * 3 * sizeof(int32_t));
+    add_positions(pc, values, vertex_count);
     draco::Encoder enc;
     enc.SetSpeedOptions(speed, speed);
     enc.SetEncodingMethod(draco::POINT_CLOUD_SEQUENTIAL_ENCODING);
