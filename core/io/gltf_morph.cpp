@@ -14,6 +14,7 @@
 #include <iterator>
 #include <limits>
 #include <span>
+#include <type_traits>
 #include <nlohmann/json.hpp>
 
 #include "core/format/error.h"
@@ -83,32 +84,31 @@ Model load_model(std::span<const uint8_t> bytes, const std::string& file, const 
     return model;
 }
 
-// One component at `p`, converted to a real number as glTF says (normalized integers map to
-// [0,1] or [-1,1]; other integers keep their value, as KHR_mesh_quantization allows).
+// An integer component: normalized, it maps to [0,1] (unsigned) or [-1,1] (signed: -128 and
+// -127 both -1, as glTF says); otherwise it keeps its value (KHR_mesh_quantization).
+template <class T>
+double integer_component(const unsigned char* p, bool normalized) {
+    T v;
+    std::memcpy(&v, p, sizeof v);
+    if (!normalized) return double(v);
+    const double x = double(v) / double(std::numeric_limits<T>::max());
+    return std::is_signed_v<T> ? std::max(x, -1.0) : x;
+}
+
+// One component at `p`, converted to a real number as glTF says.
 double component(const unsigned char* p, int type, bool normalized) {
-    auto load = [p](auto v) {
-        std::memcpy(&v, p, sizeof v);
-        return v;
-    };
     switch (type) {
-        case TINYGLTF_COMPONENT_TYPE_FLOAT: return load(float{});
-        case TINYGLTF_COMPONENT_TYPE_BYTE: {
-            double v = load(int8_t{});
-            return normalized ? std::max(v / 127.0, -1.0) : v;
+        case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+            float v;
+            std::memcpy(&v, p, sizeof v);
+            return v;
         }
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: {
-            double v = load(uint8_t{});
-            return normalized ? v / 255.0 : v;
-        }
-        case TINYGLTF_COMPONENT_TYPE_SHORT: {
-            double v = load(int16_t{});
-            return normalized ? std::max(v / 32767.0, -1.0) : v;
-        }
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-            double v = load(uint16_t{});
-            return normalized ? v / 65535.0 : v;
-        }
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return load(uint32_t{});
+        case TINYGLTF_COMPONENT_TYPE_BYTE: return integer_component<int8_t>(p, normalized);
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return integer_component<uint8_t>(p, normalized);
+        case TINYGLTF_COMPONENT_TYPE_SHORT: return integer_component<int16_t>(p, normalized);
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return integer_component<uint16_t>(p, normalized);
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+            return integer_component<uint32_t>(p, false);           // glTF has no normalized 32-bit ints
         default: return std::numeric_limits<double>::quiet_NaN();   // read_accessor rejects other types first
     }
 }
