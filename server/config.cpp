@@ -1,11 +1,15 @@
 #include "server/config.h"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <stdexcept>
+#include <thread>
 
 #include "server/cors.h"
 
 namespace motex::server {
+
+size_t default_pacers() { return std::max<size_t>(1, std::thread::hardware_concurrency()); }
 
 void add_options(CLI::App& app, Config& c) {
     app.add_option("--library", c.library_dir, "Directory of .mtex textures (id = file stem)")
@@ -53,7 +57,9 @@ void add_options(CLI::App& app, Config& c) {
     app.add_option("--max-sessions", c.max_sessions, "Max live sessions")
         ->envname("MOTEXD_MAX_SESSIONS")
         ->capture_default_str();
-    app.add_option("--max-streams", c.max_streams, "Max concurrent stream responses")
+    app.add_option("--max-streams", c.max_streams,
+                   "Max concurrent stream responses, live and frames (503 above it; with --pacers 0 also capped at "
+                   "threads - 64); each holds a file descriptor")
         ->envname("MOTEXD_MAX_STREAMS")
         ->capture_default_str();
     app.add_option("--max-upload-bytes", c.max_upload_bytes, "Max upload body size")
@@ -80,8 +86,21 @@ void add_options(CLI::App& app, Config& c) {
         ->envname("MOTEXD_SESSION_IDLE_TIMEOUT")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
-    app.add_option("--threads", c.threads, "HTTP worker threads (each stream holds one)")
+    app.add_option("--threads", c.threads,
+                   "HTTP worker threads: connections served at once, idle keep-alive ones included (a live "
+                   "stream leaves its worker for a pacer; with --pacers 0 it holds one)")
         ->envname("MOTEXD_THREADS")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_option("--pacers", c.pacers,
+                   "Pacer threads: event loops that write every live stream's frames when due (default: one per "
+                   "core; 0: each live stream holds a worker thread)")
+        ->envname("MOTEXD_PACERS")
+        ->capture_default_str();
+    app.add_option("--stream-send-budget", c.stream_send_budget,
+                   "Bytes a live stream may queue in motexd beyond what the kernel took; a reader that falls "
+                   "further behind gets END limit with its cursor (pacers only)")
+        ->envname("MOTEXD_STREAM_SEND_BUDGET")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
     app.add_option("--morph-cache-bytes", c.morph_cache_bytes, "Shared morph cache size")

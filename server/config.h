@@ -11,6 +11,9 @@ class App;
 
 namespace motex::server {
 
+// The default --pacers: one per core.
+size_t default_pacers();
+
 struct Config {
     // Where and what to serve.
     std::string library_dir;
@@ -28,7 +31,7 @@ struct Config {
     double max_fps = 120;
     double min_fps = 1;
     size_t max_sessions = 10000;
-    size_t max_streams = 2000;   // concurrent stream responses (live + frames)
+    size_t max_streams = 20000;   // concurrent stream responses (live + frames); --pacers 0: capped at threads - 64
     size_t max_upload_bytes = size_t(512) << 20;
     // What one upload may build (checked before the loader allocates; core/io/load_limits.h).
     uint64_t max_upload_frames = 5000;
@@ -36,8 +39,11 @@ struct Config {
     double max_upload_seconds = 600;
     uint64_t max_upload_output_bytes = uint64_t(1) << 30;   // positions + cost matrix: F x V x 12 + F^2 x 4
     double session_idle_timeout = 300;                      // seconds
-    size_t threads = 1100;                                  // HTTP worker pool: every stream holds one thread
-        // (streams are capped below this so plain requests keep threads)
+    size_t threads = 1100;              // HTTP worker pool: one per connection being served (idle keep-alive ones
+                                        // too); a live stream leaves it for a pacer (--pacers 0: holds it)
+    size_t pacers = default_pacers();   // event-loop threads driving live streams (0: workers do)
+    size_t stream_send_budget = size_t(256) << 10;   // bytes a live stream may queue in motexd beyond what the
+                                                     // kernel took; over it the stream ends (END limit)
     size_t morph_cache_bytes = size_t(256) << 20;
     size_t max_morph_computations = 4;                // transitions computed at once (core/runtime/morph_cache.h)
     size_t response_cache_bytes = size_t(64) << 20;   // repeated frames responses (0: off)

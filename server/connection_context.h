@@ -10,6 +10,8 @@
 #pragma once
 #include <chrono>
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 
 #include "server/request_head.h"
@@ -17,6 +19,7 @@
 namespace motex::server {
 
 class WriterGate;
+struct StreamPlan;
 
 struct ConnectionContext {
     RequestContext request;                                // this request's head facts
@@ -25,6 +28,15 @@ struct ConnectionContext {
     uint64_t stream_bytes = 0;                             // stream body bytes of this request (request log)
     WriterGate* held_gate = nullptr;                       // the gate whose slot this connection's writer holds
     size_t route = 0;   // the route answering (Metrics RouteId, for its duration histogram); 0: none matched
+
+    // Live streams handed to a pacer (server/pacer.h): the loop sets can_detach when it has
+    // pacers; a live stream's body, once its HELLO is out, sets `detached` and stops, and the
+    // loop passes the socket, this context and the plan to a pacer instead of closing it.
+    bool can_detach = false;
+    std::shared_ptr<const StreamPlan> detached;
+    // Set by the request logger for a detached stream: the log line and duration metric of the
+    // request, written by the pacer when the stream ends (with its bytes and its whole life).
+    std::function<void(ConnectionContext&)> log_end;
 
     // The context of the connection this thread serves; outside a ConnectionScope (unit tests,
     // threads of ours) a per-thread one.

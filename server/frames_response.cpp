@@ -56,6 +56,15 @@ bool FramesResponder::run_logged(httplib::DataSink& sink, const StreamPlan& plan
     }
 }
 
+bool FramesResponder::run_live_logged(httplib::DataSink& sink, std::shared_ptr<const StreamPlan> plan) {
+    try {
+        return run_live(sink, std::move(plan), d_.metrics, d_.shutdown);
+    } catch (const std::exception& ex) {
+        d_.log("stream error: " + std::string(ex.what()));
+        return false;
+    }
+}
+
 // A first, measuring pass (no frame copies) gives the exact body length and the final cursor for
 // the headers; the body then goes to the socket as it is, with no chunk framing or per-chunk
 // copies.
@@ -140,8 +149,9 @@ void FramesResponder::live(httplib::Response& res, std::shared_ptr<Player> playe
     set_stream_headers(res, StreamHeaders::live_stream(encode_cursor(start), start.index, hello.version, start.seed));
     auto plan = player_plan(player, hello.dump(), 0, hello.fps, hello.fps, *proto::parse_encoding(hello.encoding));
     plan->stop_reason = [entry]() -> const char* { return entry->removed ? proto::kEndTextureRemoved : nullptr; };
+    plan->holds = slot;   // a pacer may own the plan after this response is gone
     res.set_chunked_content_provider(
-        proto::kContentType, [this, plan, slot](size_t, httplib::DataSink& sink) { return run_logged(sink, *plan); });
+        proto::kContentType, [this, plan](size_t, httplib::DataSink& sink) { return run_live_logged(sink, plan); });
 }
 
 void FramesResponder::live(httplib::Response& res, std::shared_ptr<SessionClaim> claim, const Cursor& start,
@@ -162,9 +172,11 @@ void FramesResponder::live(httplib::Response& res, std::shared_ptr<SessionClaim>
     plan->cursor_every = frames_per_second(hello.fps);
     plan->encoding = *proto::parse_encoding(hello.encoding);
     plan->frame_count = s->entry->texture->frame_count();
-    res.set_chunked_content_provider(proto::kContentType, [this, plan, slot, claim](size_t, httplib::DataSink& sink) {
-        return run_logged(sink, *plan);
-    });
+    // What the stream holds goes with its plan (to a pacer, which may outlive this response).
+    plan->holds = std::make_shared<std::pair<std::shared_ptr<StreamSlot>, std::shared_ptr<SessionClaim>>>(
+        std::move(slot), std::move(claim));
+    res.set_chunked_content_provider(
+        proto::kContentType, [this, plan](size_t, httplib::DataSink& sink) { return run_live_logged(sink, plan); });
 }
 
 }   // namespace motex::server

@@ -72,6 +72,8 @@ public:
 private:
     // A stream's body: errors after the headers went out can only be logged and end the response.
     bool run_logged(httplib::DataSink& sink, const StreamPlan& plan);
+    // A live stream's body: handed to a pacer after its HELLO when the connection has them.
+    bool run_live_logged(httplib::DataSink& sink, std::shared_ptr<const StreamPlan> plan);
     Deps d_;
 };
 

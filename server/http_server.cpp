@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "server/connection_context.h"
+#include "server/pacer.h"
 #include "server/params.h"
 #include "server/request_id.h"
 #include "server/socket_stream.h"
@@ -71,6 +72,7 @@ bool HttpServer::process_and_close_socket(socket_t sock) {
     using std::chrono::microseconds;
     using std::chrono::seconds;
     ConnectionContext conn;   // this connection's state, for its stream and its handlers
+    conn.can_detach = pacers_ != nullptr;
     ConnectionScope serving(conn);
     SocketStream strm(sock, seconds(read_timeout_sec_) + microseconds(read_timeout_usec_),
                       seconds(write_timeout_sec_) + microseconds(write_timeout_usec_), &conn);
@@ -125,6 +127,13 @@ bool HttpServer::process_and_close_socket(socket_t sock) {
         strm.push_head(std::move(v.head), v.body_cap, &ctx.body_over_limit);
         bool connection_closed = false;
         ok = process_request(strm, left == 1, connection_closed, {});
+        if (conn.detached) {
+            // A live stream whose HELLO is out: its pacer owns the socket from here (anything the
+            // client pipelined behind the request is dropped: a live stream is its last).
+            auto plan = std::move(conn.detached);
+            pacers_->adopt(sock, std::move(plan), std::move(conn));
+            return true;
+        }
         if (ctx.body_over_limit) linger = true;
         if (!ok || connection_closed || ctx.body_over_limit) break;
     }

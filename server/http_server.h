@@ -14,6 +14,10 @@
 // is idle or sending its head; when more than --max-waiting-connections do so at once (a
 // slowloris, or idle keep-alive clients filling the pool), each of them that has waited over
 // a second is closed, so requests that arrive whole still get threads.
+//
+// A live stream's body stops after its HELLO when the connection has pacers
+// (ConnectionContext::detached, server/streaming.h run_live); the loop then gives the socket to a
+// pacer (server/pacer.h) instead of closing it, and the worker thread goes back to the pool.
 #pragma once
 #include <atomic>
 #include <functional>
@@ -34,6 +38,7 @@ static_assert(std::string_view(CPPHTTPLIB_VERSION) == "0.11.4",
               "server/http_server.cpp overrides cpp-httplib 0.11.4 internals; re-check them for this version");
 
 class SocketStream;
+class PacerPool;
 
 struct ConnectionLimits {
     HeadLimits head;
@@ -50,6 +55,8 @@ public:
     void set_connection_limits(const ConnectionLimits& limits) { limits_ = limits; }
     void set_log(std::function<void(const std::string&)> log) { log_ = std::move(log); }
     size_t waiting_connections() const { return waiting_; }
+    // Live streams go to these pacers once their HELLO is out (null: they stay on their worker).
+    void set_pacers(PacerPool* pacers) { pacers_ = pacers; }
 
 private:
     bool process_and_close_socket(socket_t sock) override;
@@ -59,6 +66,7 @@ private:
     ConnectionLimits limits_;
     std::function<void(const std::string&)> log_;
     std::atomic<size_t> waiting_{0};
+    PacerPool* pacers_ = nullptr;
 };
 
 }   // namespace motex::server

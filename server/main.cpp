@@ -18,6 +18,7 @@
 #include <malloc.h>
 #include <mutex>
 #include <pthread.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <thread>
 
@@ -29,6 +30,7 @@
 #include "server/jobs.h"
 #include "server/library.h"
 #include "server/metrics.h"
+#include "server/pacer.h"
 #include "server/sessions.h"
 #include "server/streaming.h"
 
@@ -104,6 +106,13 @@ int main(int argc, char** argv) {
     for (int s : {SIGTERM, SIGINT, SIGHUP, SIGUSR1}) sigaddset(&sigs, s);
     pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
 
+    // Every stream holds a socket: take the hard limit on open files (as nginx's
+    // worker_rlimit_nofile), so --max-streams is not cut short by a low default soft limit.
+    if (rlimit rl{}; ::getrlimit(RLIMIT_NOFILE, &rl) == 0 && rl.rlim_cur < rl.rlim_max) {
+        rl.rlim_cur = rl.rlim_max;
+        ::setrlimit(RLIMIT_NOFILE, &rl);
+    }
+
     try {
         fs::path dir = cfg.library_dir;
         if (!fs::exists(dir)) {
@@ -161,7 +170,14 @@ int main(int argc, char** argv) {
         HttpApi api({cfg, library, sessions, jobs, metrics, cache, shutdown, token, find_web_root(cfg.web_root),
                      log_line, &writers, &responses});
 
+        // Live streams leave their worker for a pacer once their HELLO is out (server/pacer.h).
+        std::unique_ptr<PacerPool> pacers;
+        if (cfg.pacers > 0)
+            pacers = std::make_unique<PacerPool>(PacerOptions{cfg.pacers, cfg.stream_send_budget, 1.0}, metrics,
+                                                 shutdown, log_line);
+
         HttpServer svr;
+        svr.set_pacers(pacers.get());
         const size_t pool = cfg.threads;
         svr.new_task_queue = [pool] { return new httplib::ThreadPool(pool); };
         set_timeout(cfg.read_timeout, [&](time_t s, time_t us) { svr.set_read_timeout(s, us); });
@@ -227,9 +243,10 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "motexd listening on %s:%d\n", cfg.host.c_str(), port);
         std::fflush(stderr);
         log_line("limits: " + std::to_string(api.stream_limit()) + " streams, " + std::to_string(cfg.max_sessions) +
-                 " sessions, " + std::to_string(pool) + " threads");
+                 " sessions, " + std::to_string(pool) + " threads, " + std::to_string(cfg.pacers) + " pacers");
 
         bool ok = svr.listen_after_bind();
+        if (pacers) pacers->stop();   // streams still open after the grace are closed here
         exiting = true;
         pthread_kill(signals.native_handle(), SIGUSR1);
         signals.join();

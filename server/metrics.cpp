@@ -25,6 +25,24 @@ void Metrics::observe_request(RouteId route, int status, double seconds) noexcep
     routes_[route].by_class[cls].observe(seconds);
 }
 
+void Metrics::add_pacers(size_t n) {
+    for (size_t i = 0; i < n; ++i) pacers_.emplace_back();
+}
+
+std::string Metrics::render_pacers() const {
+    std::ostringstream o;
+    if (pacers_.empty()) return {};
+    o << "# HELP motexd_pacer_frame_lateness_seconds How late live-stream frames were written after their due time, "
+         "per pacer thread.\n# TYPE motexd_pacer_frame_lateness_seconds histogram\n";
+    for (size_t i = 0; i < pacers_.size(); ++i)
+        pacers_[i].frame_lateness.render(o, "motexd_pacer_frame_lateness_seconds",
+                                         "pacer=\"" + std::to_string(i) + "\"");
+    o << "# HELP motexd_pacer_streams Live streams a pacer thread drives.\n# TYPE motexd_pacer_streams gauge\n";
+    for (size_t i = 0; i < pacers_.size(); ++i)
+        o << "motexd_pacer_streams{pacer=\"" << i << "\"} " << pacers_[i].streams.load() << '\n';
+    return o.str();
+}
+
 std::string Metrics::render_requests() const {
     std::ostringstream o;
     o << "# HELP motexd_requests_total HTTP requests answered, by status code.\n"
@@ -62,6 +80,10 @@ std::string render_prometheus(const Metrics& m, const MetricsSnapshot& s) {
     o << "# HELP motexd_stream_frame_lateness_seconds How late live-stream frames were written, after their due "
          "time.\n# TYPE motexd_stream_frame_lateness_seconds histogram\n";
     m.frame_lateness.render(o, "motexd_stream_frame_lateness_seconds", "");
+    counter("motexd_streams_over_budget_total",
+            "Live streams ended (END limit) because their reader fell behind by more than --stream-send-budget.",
+            m.streams_over_budget.load());
+    o << m.render_pacers();
     counter("motexd_morph_cache_hits_total", "Morph cache hits.", s.morph_hits);
     counter("motexd_morph_cache_misses_total", "Morph cache misses.", s.morph_misses);
     gauge("motexd_morph_cache_bytes", "Bytes held by the morph cache.", s.morph_bytes);

@@ -25,7 +25,18 @@ struct Metrics {
     std::atomic<uint64_t> frames_sent{0};
     std::atomic<uint64_t> sent_bytes{0};
     std::atomic<uint64_t> streams_total{0};
-    Histogram frame_lateness{kLatenessBuckets};   // live streams: how late each frame was written
+    Histogram frame_lateness{kLatenessBuckets};     // live streams: how late each frame was written
+    std::atomic<uint64_t> streams_over_budget{0};   // live streams ended by --stream-send-budget
+
+    // One pacer thread's streams (server/pacer.h): its own lateness histogram and stream count.
+    struct Pacer {
+        Histogram frame_lateness{kLatenessBuckets};
+        std::atomic<int64_t> streams{0};
+    };
+    // Adds `n` pacers' series (pacer="0".."n-1"). Only before serving, like add_route.
+    void add_pacers(size_t n);
+    Pacer& pacer(size_t i) { return pacers_[i]; }
+    size_t pacer_count() const { return pacers_.size(); }
 
     // Registers a route's labels (`method`, `route`: the pattern, e.g. /v1/textures/{id}/stream,
     // never the raw path, so the label set is bounded). Only before serving: the table is not
@@ -35,6 +46,7 @@ struct Metrics {
     void observe_request(RouteId route, int status, double seconds) noexcept;
 
     std::string render_requests() const;   // motexd_requests_total, motexd_http_request_duration_seconds
+    std::string render_pacers() const;     // motexd_pacer_frame_lateness_seconds, motexd_pacer_streams
 
 private:
     static constexpr int kMinStatus = 100, kMaxStatus = 599;
@@ -44,6 +56,7 @@ private:
         std::array<Histogram, kStatusClasses> by_class;
     };
     std::deque<Route> routes_;   // a deque: entries never move, observe() holds no lock
+    std::deque<Pacer> pacers_;
     std::array<std::atomic<uint64_t>, kMaxStatus - kMinStatus + 1> by_status_{};
 };
 

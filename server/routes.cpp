@@ -99,9 +99,10 @@ HttpApi::HttpApi(Deps deps)
       cors_(CorsPolicy::parse(d_.config.cors_origins)),
       frames_({d_.metrics, d_.shutdown, d_.morph_cache, d_.writers, d_.responses, d_.config.max_ranges, d_.log}),
       uploads_({d_.jobs, d_.library, d_.shutdown, d_.log, d_.config.build_threads, upload_limits(d_.config)}) {
+    // Without pacers every stream holds a worker thread: keep threads for plain requests.
     size_t t = d_.config.threads;
     size_t cap = t > 128 ? t - 64 : std::max<size_t>(1, t / 2);
-    stream_limit_ = std::min(d_.config.max_streams, cap);
+    stream_limit_ = d_.config.pacers > 0 ? d_.config.max_streams : std::min(d_.config.max_streams, cap);
 }
 
 HttpApi::Handler HttpApi::wrap(Handler h) {
@@ -206,21 +207,31 @@ void HttpApi::install(httplib::Server& svr) {
             return httplib::Server::HandlerResponse::Handled;
         return httplib::Server::HandlerResponse::Unhandled;
     });
-    svr.set_logger([this](const Request& req, const Response& res) {
-        auto info = request_info();
-        ConnectionContext& c = ConnectionContext::current();
+    // One request's log line and duration metric, from its connection's context.
+    auto log_request = [this](ConnectionContext& c, const std::string& method, const std::string& path, int status,
+                              uint64_t body_bytes) {
         const auto now = clock_type::now();
         // A request httplib refused before routing (a bad request line) never set a start.
-        const bool timed = info.start != clock_type::time_point{};
-        double ms = timed ? std::chrono::duration<double, std::milli>(now - info.start).count() : 0;
-        uint64_t bytes = res.body.size() + thread_stream_bytes();
-        d_.metrics.observe_request(c.route, res.status, ms / 1000);
+        const bool timed = c.request_start != clock_type::time_point{};
+        double ms = timed ? std::chrono::duration<double, std::milli>(now - c.request_start).count() : 0;
+        uint64_t bytes = body_bytes + c.stream_bytes;
+        d_.metrics.observe_request(c.route, status, ms / 1000);
         c.route = kUnmatchedRoute;   // the next request on this connection starts unmatched
-        info.start = {};
+        c.request_start = {};
         char line[96];
-        std::snprintf(line, sizeof line, " %d %llub %.1fms", res.status, (unsigned long long)bytes, ms);
-        d_.log("req=" + (info.id.empty() ? new_request_id() : info.id) + " " + req.method + " " + req.path + line);
-        info.id.clear();   // never the id of a later request the pre-routing handler does not see
+        std::snprintf(line, sizeof line, " %d %llub %.1fms", status, (unsigned long long)bytes, ms);
+        d_.log("req=" + (c.request_id.empty() ? new_request_id() : c.request_id) + " " + method + " " + path + line);
+        c.request_id.clear();   // never the id of a later request the pre-routing handler does not see
+    };
+    svr.set_logger([log_request](const Request& req, const Response& res) {
+        ConnectionContext& c = ConnectionContext::current();
+        if (c.detached) {   // a live stream a pacer goes on writing: logged when it ends
+            c.log_end = [log_request, method = req.method, path = req.path, status = res.status](ConnectionContext& e) {
+                log_request(e, method, path, status, 0);
+            };
+            return;
+        }
+        log_request(c, req.method, req.path, res.status, res.body.size());
     });
     svr.set_error_handler([](const Request&, Response& res) {
         // httplib refused the request before routing (a bad request line, a URI too long): it

@@ -112,6 +112,7 @@ void HttpApi::session_stream(const Request& req, Response& res) {
         s->start_stream(encoding == proto::FrameEncoding::Delta, encoding != proto::FrameEncoding::Weights);
     proto::Hello hello = stream_hello(*s->entry, start, s->seed, fps, encoding);
     hello.session = s->id;
+    if (d_.config.pacers > 0) res.set_header("Connection", "close");   // a pacer closes it at the END
     frames_.live(res, std::move(claim), start, hello, std::move(slot));
 }
 

@@ -52,12 +52,12 @@ proto::FrameHeader frame_header(const PlayedFrame& f) {
 }
 
 StreamWriter::StreamWriter(httplib::DataSink& sink, Metrics& metrics) : sink_(&sink), metrics_(&metrics) {
-    buf_.reserve(size_t(1) << 16);
+    own_.reserve(size_t(1) << 16);
 }
 
 void StreamWriter::preamble_and_hello(const std::string& hello_json) {
-    proto::append_preamble(buf_);
-    proto::append_hello(buf_, hello_json);
+    proto::append_preamble(*buf_);
+    proto::append_hello(*buf_, hello_json);
 }
 
 void StreamWriter::frame(const PlayedFrame& f) {
@@ -78,7 +78,7 @@ void StreamWriter::frame(const PlayedFrame& f) {
         h.flags |= key ? proto::kFlagGridKey : proto::kFlagGridDelta;
         sent_frame_ = true;
     }
-    if (!sink_) {
+    if (measuring()) {
         measured_ += proto::kFramePrefixSize + payload.size();
         return;
     }
@@ -86,21 +86,21 @@ void StreamWriter::frame(const PlayedFrame& f) {
     // 1,000 frames connections). Capacity grows only while smaller than the largest batch.
     uint8_t prefix[proto::kFramePrefixSize];
     proto::write_frame_prefix(prefix, h, payload.size());
-    buf_.insert(buf_.end(), prefix, prefix + sizeof prefix);
-    buf_.insert(buf_.end(), payload.begin(), payload.end());
+    buf_->insert(buf_->end(), prefix, prefix + sizeof prefix);
+    buf_->insert(buf_->end(), payload.begin(), payload.end());
     ++metrics_->frames_sent;
 }
 
-void StreamWriter::cursor(const Cursor& c) { proto::append_cursor(buf_, c.index, encode_cursor(c)); }
+void StreamWriter::cursor(const Cursor& c) { proto::append_cursor(*buf_, c.index, encode_cursor(c)); }
 
 void StreamWriter::end(const char* reason, const Cursor& c, bool send_cursor) {
     std::string text = encode_cursor(c);
-    if (send_cursor) proto::append_cursor(buf_, c.index, text);
-    proto::append_end(buf_, proto::end_json(reason, text, c.index));
+    if (send_cursor) proto::append_cursor(*buf_, c.index, text);
+    proto::append_end(*buf_, proto::end_json(reason, text, c.index));
 }
 
 void StreamWriter::error(const std::string& code, const std::string& message) {
-    proto::append_error(buf_, proto::error_json(code, message));
+    proto::append_error(*buf_, proto::error_json(code, message));
 }
 
 void StreamWriter::lateness(double seconds) {
@@ -109,18 +109,18 @@ void StreamWriter::lateness(double seconds) {
 
 bool StreamWriter::flush() {
     if (!ok_) return false;
-    if (buf_.empty()) return true;
+    if (buf_->empty() || buffering_) return true;
     if (!sink_) {
-        measured_ += buf_.size();
-        buf_.clear();
+        measured_ += buf_->size();
+        buf_->clear();
         return true;
     }
-    ok_ = sink_->write(reinterpret_cast<const char*>(buf_.data()), buf_.size());
+    ok_ = sink_->write(reinterpret_cast<const char*>(buf_->data()), buf_->size());
     if (ok_) {
-        metrics_->sent_bytes += buf_.size();
-        thread_stream_bytes() += buf_.size();
+        metrics_->sent_bytes += buf_->size();
+        thread_stream_bytes() += buf_->size();
     }
-    buf_.clear();   // keeps capacity
+    buf_->clear();   // keeps capacity
     return ok_;
 }
 
@@ -194,6 +194,18 @@ bool run_stream(httplib::DataSink& sink, const StreamPlan& plan, Metrics& metric
     if (!play_stream(w, plan, shutdown)) return false;
     if (sink.done) sink.done();   // Content-Length responses have no done()
     return true;
+}
+
+bool run_live(httplib::DataSink& sink, std::shared_ptr<const StreamPlan> plan, Metrics& metrics, Shutdown& shutdown) {
+    ConnectionContext& conn = ConnectionContext::current();
+    if (!plan->live() || !conn.can_detach) return run_stream(sink, *plan, metrics, shutdown);
+    StreamWriter w(sink, metrics);
+    w.preamble_and_hello(plan->hello_json);
+    if (!w.flush()) return false;
+    // false stops httplib's chunked writer before its last chunk; the connection loop sees the
+    // plan and hands the socket to a pacer (server/http_server.cpp), which writes the rest.
+    conn.detached = std::move(plan);
+    return false;
 }
 
 uint64_t measure_stream(const StreamPlan& plan) {

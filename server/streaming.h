@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -47,6 +48,12 @@ public:
     StreamWriter(httplib::DataSink& sink, Metrics& metrics);
     // Measuring writer: counts the bytes it would write (frames are not copied), writes nothing.
     StreamWriter() = default;
+    // Buffering writer (server/pacer.h): messages go into the buffer given by set_buffer(), which
+    // its owner sends; flush() is not used. Frames are still counted in `metrics`.
+    explicit StreamWriter(Metrics& metrics) : metrics_(&metrics), buffering_(true) {}
+    StreamWriter(const StreamWriter&) = delete;
+    StreamWriter& operator=(const StreamWriter&) = delete;
+    void set_buffer(std::vector<uint8_t>& buffer) { buf_ = &buffer; }
     uint64_t measured() const { return measured_; }
 
     // Queue messages into the buffer; flush() writes it. Each returns false once a write failed.
@@ -64,15 +71,18 @@ public:
     void end(const char* reason, const Cursor& c, bool send_cursor = true);
     void error(const std::string& code, const std::string& message);
     bool flush();
-    size_t buffered() const { return buf_.size(); }
+    size_t buffered() const { return buf_->size(); }
     bool ok() const { return ok_; }
     // A live frame left `seconds` after it was due (motexd_stream_frame_lateness_seconds).
     void lateness(double seconds);
 
 private:
-    httplib::DataSink* sink_ = nullptr;   // null: measuring
+    bool measuring() const { return !sink_ && !buffering_; }
+    httplib::DataSink* sink_ = nullptr;   // null: measuring or buffering
     Metrics* metrics_ = nullptr;
-    std::vector<uint8_t> buf_;
+    bool buffering_ = false;
+    std::vector<uint8_t> own_;
+    std::vector<uint8_t>* buf_ = &own_;
     uint64_t measured_ = 0;
     bool ok_ = true;
     proto::FrameEncoding encoding_ = proto::FrameEncoding::Draco;
@@ -91,11 +101,19 @@ struct StreamPlan {
     uint32_t cursor_every = 30;                                    // frames between CURSOR messages
     proto::FrameEncoding encoding = proto::FrameEncoding::Draco;   // delta: the texture has a grid
     uint32_t frame_count = 0;                                      // the texture's source frames (weights)
+    std::shared_ptr<void> holds;   // what must live as long as the stream (its slot, a session claim)
+
+    bool live() const { return fps > 0 && count == 0; }
 };
 
 // Runs a whole stream on `sink`; calls sink.done() when it ends cleanly. Returns false if the
 // client went away (a write failed).
 bool run_stream(httplib::DataSink& sink, const StreamPlan& plan, Metrics& metrics, Shutdown& shutdown);
+// A live stream (plan.live()): on a connection a pacer may take (ConnectionContext::can_detach),
+// writes the preamble and HELLO, marks the connection detached with `plan` and returns false,
+// so httplib stops and the connection loop hands the socket to a pacer (server/pacer.h);
+// elsewhere (--pacers 0) runs the whole stream on this thread as run_stream does.
+bool run_live(httplib::DataSink& sink, std::shared_ptr<const StreamPlan> plan, Metrics& metrics, Shutdown& shutdown);
 // The exact number of bytes run_stream would write for `plan` (for a Content-Length), without
 // copying frames. `plan` must be a finite stream with its own player.
 uint64_t measure_stream(const StreamPlan& plan);

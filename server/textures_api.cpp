@@ -152,6 +152,8 @@ void HttpApi::texture_stream(const Request& req, Response& res) {
     player->set_delta_frames(encoding == proto::FrameEncoding::Delta);
     const Cursor start = player->cursor();
     auto slot = acquire_stream_slot();
+    // A pacer writes the rest of the stream and closes the socket when it ends: say so.
+    if (d_.config.pacers > 0) res.set_header("Connection", "close");
     frames_.live(res, player, e, stream_hello(*e, start, start.seed, fps, encoding), std::move(slot));
 }
 

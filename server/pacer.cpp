@@ -1,0 +1,272 @@
+#include "server/pacer.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <fcntl.h>
+#include <queue>
+#include <stdexcept>
+#include <sys/epoll.h>
+#include <sys/eventfd.h>
+#include <unistd.h>
+#include <unordered_map>
+
+#include "server/metrics.h"
+#include "server/pacer_stream.h"
+
+namespace motex::server {
+
+using clock_type = std::chrono::steady_clock;
+
+// One pacer thread: an epoll loop over its streams' sockets and a heap of their deadlines.
+class Pacer {
+public:
+    Pacer(size_t index, const PacerOptions& o, Metrics& metrics, Shutdown& shutdown,
+          std::function<void(const std::string&)> log)
+        : index_(index), options_(o), metrics_(metrics), shutdown_(shutdown), log_(std::move(log)) {
+        ep_ = ::epoll_create1(EPOLL_CLOEXEC);
+        wake_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+        if (ep_ < 0 || wake_ < 0) throw std::runtime_error(std::string("pacer: epoll/eventfd: ") + strerror(errno));
+        epoll_event ev{};
+        ev.events = EPOLLIN;
+        ev.data.u64 = kWakeId;
+        ::epoll_ctl(ep_, EPOLL_CTL_ADD, wake_, &ev);
+        thread_ = std::thread([this] { run(); });
+    }
+    ~Pacer() {
+        stop();
+        ::close(ep_);
+        ::close(wake_);
+    }
+
+    void adopt(int fd, std::shared_ptr<const StreamPlan> plan, ConnectionContext conn) {
+        {
+            std::lock_guard lock(mutex_);
+            if (stopped_) {   // too late: close it here (its slot and claim go with the plan)
+                ::close(fd);
+                return;
+            }
+            inbox_.push_back({fd, std::move(plan), std::move(conn)});
+        }
+        wake();
+    }
+
+    void stop() {
+        {
+            std::lock_guard lock(mutex_);
+            if (stopped_) return;
+            stopped_ = true;
+        }
+        wake();
+        if (thread_.joinable()) thread_.join();
+    }
+
+private:
+    static constexpr uint64_t kWakeId = 0;
+    struct Arrival {
+        int fd;
+        std::shared_ptr<const StreamPlan> plan;
+        ConnectionContext conn;
+    };
+    struct Due {
+        clock_type::time_point when;
+        uint64_t id;
+        bool operator>(const Due& o) const { return when > o.when; }
+    };
+
+    void wake() {
+        uint64_t one = 1;
+        [[maybe_unused]] ssize_t n = ::write(wake_, &one, sizeof one);
+    }
+
+    // Runs `f` on a stream, logging what it throws (a player's error ends only its stream).
+    template <class F>
+    void guarded(PacedStream& s, F f) {
+        try {
+            f();
+        } catch (const std::exception& e) {
+            // As on a worker (frames_response.cpp): after the head, an error can only be logged
+            // and end the response.
+            log_("stream error: " + std::string(e.what()));
+            s.abort();
+        }
+    }
+
+    void take_arrivals(clock_type::time_point now) {
+        std::vector<Arrival> got;
+        {
+            std::lock_guard lock(mutex_);
+            got.swap(inbox_);
+        }
+        for (Arrival& a : got) {
+            const int fd = a.fd;
+            ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
+            const uint64_t id = next_id_++;
+            auto s = std::make_unique<PacedStream>(fd, std::move(a.plan), std::move(a.conn), metrics_,
+                                                   metrics_.pacer(index_).frame_lateness, options_.send_budget, now);
+            epoll_event ev{};
+            ev.events = EPOLLIN | EPOLLRDHUP;
+            ev.data.u64 = id;
+            if (::epoll_ctl(ep_, EPOLL_CTL_ADD, fd, &ev) != 0) continue;   // s closes the socket
+            watching_out_[id] = false;
+            heap_.push({now, id});
+            streams_.emplace(id, std::move(s));
+            ++metrics_.pacer(index_).streams;
+        }
+    }
+
+    // After any step: forget a finished stream, or follow whether it waits for EPOLLOUT.
+    void settle(uint64_t id, PacedStream& s) {
+        if (s.done()) {
+            ::epoll_ctl(ep_, EPOLL_CTL_DEL, s.fd(), nullptr);
+            watching_out_.erase(id);
+            streams_.erase(id);   // closes the socket, logs the request, releases slot and claim
+            --metrics_.pacer(index_).streams;
+            return;
+        }
+        bool& out = watching_out_[id];
+        if (out != s.wants_write()) {
+            out = s.wants_write();
+            epoll_event ev{};
+            ev.events = EPOLLIN | EPOLLRDHUP | (out ? EPOLLOUT : 0u);
+            ev.data.u64 = id;
+            ::epoll_ctl(ep_, EPOLL_CTL_MOD, s.fd(), &ev);
+        }
+    }
+
+    PacedStream* find(uint64_t id) {
+        auto it = streams_.find(id);
+        return it == streams_.end() ? nullptr : it->second.get();
+    }
+
+    void run() {
+        const auto drain = std::chrono::duration_cast<clock_type::duration>(
+            std::chrono::duration<double>(options_.drain_seconds));
+        std::vector<epoll_event> events(512);
+        bool ended_for_shutdown = false;
+        for (;;) {
+            {
+                std::lock_guard lock(mutex_);
+                if (stopped_) break;
+            }
+            auto now = clock_type::now();
+            // Sleep until the next deadline (1 ms granularity, rounded up so a frame is never
+            // early), at most 100 ms so shutdown is noticed.
+            int timeout_ms = 100;
+            if (!heap_.empty()) {
+                const auto wait = heap_.top().when - now;
+                timeout_ms = wait <= clock_type::duration::zero()
+                    ? 0
+                    : int(std::min<int64_t>(100, (std::chrono::duration_cast<std::chrono::microseconds>(wait).count() +
+                                                  999) /
+                                                     1000));
+            }
+            const int n = ::epoll_wait(ep_, events.data(), int(events.size()), timeout_ms);
+            now = clock_type::now();
+            for (int i = 0; i < n; ++i) {
+                const uint64_t id = events[size_t(i)].data.u64;
+                const uint32_t what = events[size_t(i)].events;
+                if (id == kWakeId) {
+                    uint64_t v;
+                    [[maybe_unused]] ssize_t r = ::read(wake_, &v, sizeof v);
+                    continue;
+                }
+                PacedStream* s = find(id);
+                if (!s) continue;
+                if (what & (EPOLLERR | EPOLLHUP)) {
+                    s->abort();   // reset or both directions shut: nothing more can be written
+                } else {
+                    if (what & (EPOLLIN | EPOLLRDHUP)) s->on_readable();
+                    if ((what & EPOLLOUT) && !s->done()) s->on_writable();
+                }
+                settle(id, *s);
+            }
+            take_arrivals(now);
+            const bool stopping = shutdown_.stopping();
+            if (stopping && !ended_for_shutdown) {
+                // END "shutdown" with its cursor on every stream at once; each then closes when
+                // drained or after the drain time.
+                ended_for_shutdown = true;
+                std::vector<uint64_t> ids;
+                for (auto& [id, s] : streams_) ids.push_back(id);
+                for (uint64_t id : ids) {
+                    PacedStream* s = find(id);
+                    guarded(*s, [&] { s->end(proto::kEndShutdown, now, drain); });
+                    heap_.push({s->due(), id});
+                    settle(id, *s);
+                }
+            }
+            // Every stream whose deadline passed, earliest first. `now` is read again every 64
+            // frames so a long catch-up does not hide newer deadlines behind a stale clock.
+            std::vector<uint8_t>& scratch = scratch_;
+            int since_clock = 0;
+            while (!heap_.empty() && heap_.top().when <= now) {
+                const Due d = heap_.top();
+                heap_.pop();
+                PacedStream* s = find(d.id);
+                if (!s || s->due() != d.when) continue;   // gone, or a stale entry
+                guarded(*s, [&] { s->on_due(now, stopping, scratch, drain); });
+                if (!s->done()) heap_.push({s->due(), d.id});
+                settle(d.id, *s);
+                if (++since_clock == 64) {
+                    since_clock = 0;
+                    now = clock_type::now();
+                }
+            }
+            // Keep the scratch buffer from growing without bound after one huge frame.
+            if (scratch_.capacity() > (size_t(4) << 20)) std::vector<uint8_t>().swap(scratch_);
+        }
+        // Stopped: whatever is left is closed (sockets, log lines, slots, claims).
+        for (auto& [id, s] : streams_) {
+            ::epoll_ctl(ep_, EPOLL_CTL_DEL, s->fd(), nullptr);
+            --metrics_.pacer(index_).streams;
+        }
+        streams_.clear();
+        std::vector<Arrival> late;
+        {
+            std::lock_guard lock(mutex_);
+            late.swap(inbox_);
+        }
+        for (Arrival& a : late) ::close(a.fd);
+    }
+
+    const size_t index_;
+    const PacerOptions options_;
+    Metrics& metrics_;
+    Shutdown& shutdown_;
+    std::function<void(const std::string&)> log_;
+    int ep_ = -1, wake_ = -1;
+
+    std::mutex mutex_;   // inbox_ and stopped_
+    std::vector<Arrival> inbox_;
+    bool stopped_ = false;
+
+    // Owned by the thread.
+    std::unordered_map<uint64_t, std::unique_ptr<PacedStream>> streams_;
+    std::unordered_map<uint64_t, bool> watching_out_;   // EPOLLOUT registered
+    std::priority_queue<Due, std::vector<Due>, std::greater<Due>> heap_;
+    std::vector<uint8_t> scratch_;
+    uint64_t next_id_ = 1;
+    std::thread thread_;   // last: started once everything above exists
+};
+
+PacerPool::PacerPool(const PacerOptions& options, Metrics& metrics, Shutdown& shutdown,
+                     std::function<void(const std::string&)> log) {
+    metrics.add_pacers(options.threads);
+    for (size_t i = 0; i < options.threads; ++i)
+        pacers_.push_back(std::make_unique<Pacer>(i, options, metrics, shutdown, log));
+}
+
+PacerPool::~PacerPool() { stop(); }
+
+void PacerPool::adopt(int fd, std::shared_ptr<const StreamPlan> plan, ConnectionContext conn) {
+    // Round robin: streams are alike, and a pacer's load follows its count.
+    const size_t i = next_.fetch_add(1, std::memory_order_relaxed) % pacers_.size();
+    pacers_[i]->adopt(fd, std::move(plan), std::move(conn));
+}
+
+void PacerPool::stop() {
+    for (auto& p : pacers_) p->stop();
+}
+
+}   // namespace motex::server

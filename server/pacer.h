@@ -1,0 +1,57 @@
+// Pacer threads: a fixed set of event loops (--pacers, default one per core) that drive every
+// live stream once its response head and HELLO are out, so a live stream holds no HTTP worker
+// thread (ARCHITECTURE.md, "The path of a live frame").
+//
+// The connection loop (server/http_server.cpp) hands a detached stream's socket, its plan and
+// its connection context to adopt(); from then on its pacer owns all three. Each pacer runs one
+// epoll loop over non-blocking sockets and a min-heap of deadlines: a stream's frame is written
+// when due (server/pacer_stream.h), a slow reader's unsent bytes are kept up to the send budget
+// and then the stream ends, a client that hangs up is noticed by EPOLLRDHUP at once. Shutdown
+// (Shutdown::stopping) ends every stream with END "shutdown" and its cursor; stop() joins the
+// threads after closing whatever is left.
+#pragma once
+#include <atomic>
+#include <chrono>
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "server/connection_context.h"
+#include "server/streaming.h"
+
+namespace motex::server {
+
+struct Metrics;
+class Pacer;
+
+struct PacerOptions {
+    size_t threads = 1;
+    size_t send_budget = size_t(256) << 10;   // bytes queued in motexd per stream before it ends
+    double drain_seconds = 1;                 // an ending stream's END gets this long to go out
+};
+
+class PacerPool {
+public:
+    PacerPool(const PacerOptions& options, Metrics& metrics, Shutdown& shutdown,
+              std::function<void(const std::string&)> log);
+    ~PacerPool();   // stop()
+    PacerPool(const PacerPool&) = delete;
+    PacerPool& operator=(const PacerPool&) = delete;
+
+    // Takes `fd` (a connected socket whose response head and HELLO were written; closed on
+    // every path) with its stream and its connection's context. Thread-safe.
+    void adopt(int fd, std::shared_ptr<const StreamPlan> plan, ConnectionContext conn);
+    // Closes every stream still open (their slots and claims released) and joins the threads.
+    void stop();
+    size_t size() const { return pacers_.size(); }
+
+private:
+    std::vector<std::unique_ptr<Pacer>> pacers_;
+    std::atomic<size_t> next_{0};
+};
+
+}   // namespace motex::server

@@ -1,0 +1,199 @@
+#include "server/pacer_stream.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "server/metrics.h"
+
+namespace motex::server {
+
+namespace {
+
+// Room kept in front of a chunk's data for its size line (8 hex digits + CRLF).
+constexpr size_t kChunkHead = 10;
+
+// Starts a chunk in `buf`: room for the size line, filled in by finish_chunk.
+void begin_chunk(std::vector<uint8_t>& buf) {
+    buf.clear();
+    buf.resize(kChunkHead);
+}
+
+// Writes the size line right before the data and CRLF after it; returns where the chunk starts.
+size_t finish_chunk(std::vector<uint8_t>& buf) {
+    const size_t size = buf.size() - kChunkHead;
+    char head[kChunkHead];
+    size_t n = 0;
+    char digits[16];
+    size_t d = 0;
+    for (size_t v = size; d == 0 || v > 0; v >>= 4) digits[d++] = "0123456789abcdef"[v & 15];
+    while (d > 0) head[n++] = digits[--d];
+    head[n++] = '\r';
+    head[n++] = '\n';
+    const size_t start = kChunkHead - n;
+    std::memcpy(buf.data() + start, head, n);
+    buf.push_back('\r');
+    buf.push_back('\n');
+    return start;
+}
+
+}   // namespace
+
+PacedStream::PacedStream(int fd, std::shared_ptr<const StreamPlan> plan, ConnectionContext conn, Metrics& metrics,
+                         Histogram& pacer_lateness, size_t send_budget, clock::time_point now)
+    : fd_(fd),
+      plan_(std::move(plan)),
+      conn_(std::move(conn)),
+      metrics_(metrics),
+      pacer_lateness_(pacer_lateness),
+      send_budget_(send_budget),
+      writer_(metrics),
+      deadline_(now),
+      cursor_every_(std::max<uint32_t>(1, plan_->cursor_every)) {
+    writer_.set_encoding(plan_->encoding, plan_->frame_count);
+    period_ = std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(1.0 / plan_->fps));
+    // As on a worker (streaming.cpp): a stream that fell behind catches up by up to a second of
+    // frames back to back; further behind, it restarts its schedule.
+    max_lag_ = std::max<clock::duration>(period_ * 2, std::chrono::seconds(1));
+}
+
+PacedStream::~PacedStream() {
+    ::shutdown(fd_, SHUT_RDWR);
+    ::close(fd_);
+    // The request's log line and duration metric, now that its body ended (routes.cpp).
+    if (conn_.log_end) {
+        ConnectionScope scope(conn_);
+        conn_.log_end(conn_);
+    }
+    // plan_ (and what it holds: the stream slot, a session claim) goes last.
+}
+
+bool PacedStream::flush_pending() {
+    while (pending_off_ < pending_.size()) {
+        ssize_t n = ::send(fd_, pending_.data() + pending_off_, pending_.size() - pending_off_,
+                           MSG_DONTWAIT | MSG_NOSIGNAL);
+        if (n > 0) {
+            pending_off_ += size_t(n);
+        } else if (n < 0 && errno == EINTR) {
+            continue;
+        } else if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+            return true;
+        } else {
+            return false;
+        }
+    }
+    pending_.clear();
+    pending_.shrink_to_fit();   // a reader that caught up holds no buffer
+    pending_off_ = 0;
+    return true;
+}
+
+bool PacedStream::send_or_queue(const uint8_t* data, size_t size) {
+    metrics_.sent_bytes += size;
+    conn_.stream_bytes += size;
+    size_t sent = 0;
+    if (!wants_write()) {
+        while (sent < size) {
+            ssize_t n = ::send(fd_, data + sent, size - sent, MSG_DONTWAIT | MSG_NOSIGNAL);
+            if (n > 0) {
+                sent += size_t(n);
+            } else if (n < 0 && errno == EINTR) {
+                continue;
+            } else if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+                break;
+            } else {
+                return false;
+            }
+        }
+    }
+    if (sent < size) {
+        if (pending_off_ > 0 && pending_off_ >= pending_.size() / 2) {   // drop what went out
+            pending_.erase(pending_.begin(), pending_.begin() + std::ptrdiff_t(pending_off_));
+            pending_off_ = 0;
+        }
+        pending_.insert(pending_.end(), data + sent, data + size);
+    }
+    return true;
+}
+
+void PacedStream::queue_end(const char* reason, std::vector<uint8_t>& scratch) {
+    begin_chunk(scratch);
+    writer_.set_buffer(scratch);
+    writer_.end(reason, plan_->cursor(), !cursor_just_sent_);
+    const size_t start = finish_chunk(scratch);
+    static const char kLast[] = "0\r\n\r\n";
+    scratch.insert(scratch.end(), kLast, kLast + 5);
+    if (!send_or_queue(scratch.data() + start, scratch.size() - start)) return close_now();
+}
+
+void PacedStream::end(const char* reason, clock::time_point now, clock::duration drain) {
+    if (ending_ || done_) return;
+    std::vector<uint8_t> buf;
+    queue_end(reason, buf);
+    ending_ = true;
+    close_by_ = now + drain;
+    if (!wants_write()) close_now();
+}
+
+void PacedStream::on_due(clock::time_point now, bool stopping, std::vector<uint8_t>& scratch, clock::duration drain) {
+    if (done_) return;
+    if (ending_) return close_now();   // the drain time passed with the END still unsent
+    const char* reason = stopping ? proto::kEndShutdown : plan_->stop_reason ? plan_->stop_reason() : nullptr;
+    if (reason) {
+        queue_end(reason, scratch);
+        ending_ = true;
+        close_by_ = now + drain;
+        if (!wants_write()) close_now();
+        return;
+    }
+    clock::duration rescheduled{0};   // how late this frame was when the schedule restarted
+    if (now - deadline_ > max_lag_) {
+        rescheduled = now - deadline_;
+        deadline_ = now;
+    }
+    begin_chunk(scratch);
+    writer_.set_buffer(scratch);
+    writer_.frame(plan_->next());
+    ++sent_;
+    cursor_just_sent_ = false;
+    if (sent_ % cursor_every_ == 0) {
+        writer_.cursor(plan_->cursor());
+        cursor_just_sent_ = true;
+    }
+    const size_t start = finish_chunk(scratch);
+    if (!send_or_queue(scratch.data() + start, scratch.size() - start)) return close_now();
+    // Measured once the kernel took the frame or it was queued behind a slow reader's bytes.
+    const double late = std::chrono::duration<double>(clock::now() - deadline_ + rescheduled).count();
+    metrics_.frame_lateness.observe(late);
+    pacer_lateness_.observe(late);
+    deadline_ += period_;
+    if (pending_.size() - pending_off_ > send_budget_) {
+        // The reader fell behind by more than the budget: END "limit" with its cursor, behind
+        // what it has not read (it may never read it: then the socket closes after `drain`).
+        ++metrics_.streams_over_budget;
+        queue_end(proto::kEndLimit, scratch);
+        ending_ = true;
+        close_by_ = now + drain;
+    }
+}
+
+void PacedStream::on_writable() {
+    if (done_) return;
+    if (!flush_pending()) return close_now();
+    if (ending_ && !wants_write()) close_now();
+}
+
+void PacedStream::on_readable() {
+    char buf[4096];
+    for (int i = 0; i < 16; ++i) {   // bounded: a client streaming bytes at us cannot hold the loop
+        ssize_t n = ::recv(fd_, buf, sizeof buf, MSG_DONTWAIT);
+        if (n > 0) continue;
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return;
+        return close_now();   // EOF or error: the client went away
+    }
+}
+
+}   // namespace motex::server

@@ -1,0 +1,84 @@
+// One live stream driven by a pacer thread (server/pacer.h): its socket, its plan (player,
+// cursor, stop reason, and what it holds: the stream slot, a session claim), its schedule, and
+// the bytes the kernel has not taken yet.
+//
+// A due frame is framed as one HTTP chunk (size line, FRAME message, a CURSOR every
+// cursor_every frames, CRLF) in the pacer's scratch buffer and sent at once without blocking;
+// only what the kernel does not take is copied into the stream's own `pending_` buffer, so an
+// idle stream that keeps up holds no frame bytes. When pending bytes pass the send budget the
+// stream ends: CURSOR + END "limit" (its cursor is the frame after the last one queued, so the
+// client resumes exactly) and the last chunk are queued behind them, and the socket is closed
+// once they are out or after the drain time, whichever comes first.
+#pragma once
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "server/connection_context.h"
+#include "server/streaming.h"
+
+namespace motex::server {
+
+struct Metrics;
+class Histogram;
+
+class PacedStream {
+public:
+    using clock = std::chrono::steady_clock;
+
+    // Takes `fd` (closed by the destructor) and the connection's context (its request log line is
+    // written by the destructor). The first frame is due at `now`.
+    PacedStream(int fd, std::shared_ptr<const StreamPlan> plan, ConnectionContext conn, Metrics& metrics,
+                Histogram& pacer_lateness, size_t send_budget, clock::time_point now);
+    ~PacedStream();
+    PacedStream(const PacedStream&) = delete;
+    PacedStream& operator=(const PacedStream&) = delete;
+
+    int fd() const { return fd_; }
+    bool done() const { return done_; }
+    bool wants_write() const { return pending_off_ < pending_.size(); }   // wait for EPOLLOUT
+    clock::time_point due() const { return ending_ ? close_by_ : deadline_; }
+
+    // The deadline came: writes the next frame (or ends the stream: shutdown, texture removed,
+    // session closed, over budget). `scratch` is the pacer's buffer, reused by every stream.
+    void on_due(clock::time_point now, bool stopping, std::vector<uint8_t>& scratch, clock::duration drain);
+    // The socket is writable again: sends what is pending.
+    void on_writable();
+    // Readable, hung up or failed: a client sends nothing on a live stream, so EOF or an error is
+    // a disconnect (anything it does send is read and dropped).
+    void on_readable();
+    // Closes the socket without another byte (the peer is gone, or the player failed).
+    void abort() { done_ = true; }
+    // Ends the stream now with END `reason` (shutdown), queued behind what is pending.
+    void end(const char* reason, clock::time_point now, clock::duration drain);
+
+private:
+    // Sends `data` behind what is pending; keeps what the kernel does not take. False: socket gone.
+    bool send_or_queue(const uint8_t* data, size_t size);
+    bool flush_pending();
+    void queue_end(const char* reason, std::vector<uint8_t>& scratch);
+    void close_now() { done_ = true; }
+
+    int fd_;
+    std::shared_ptr<const StreamPlan> plan_;
+    ConnectionContext conn_;
+    Metrics& metrics_;
+    Histogram& pacer_lateness_;
+    size_t send_budget_;
+    StreamWriter writer_;
+    std::vector<uint8_t> pending_;   // bytes the kernel has not taken yet (empty while the reader keeps up)
+    size_t pending_off_ = 0;
+
+    clock::duration period_;
+    clock::duration max_lag_;
+    clock::time_point deadline_;
+    clock::time_point close_by_{};   // ending: close at this time even if the END is not out
+    uint64_t sent_ = 0;
+    uint32_t cursor_every_;
+    bool cursor_just_sent_ = false;
+    bool ending_ = false;   // END queued: close once drained
+    bool done_ = false;     // close and forget
+};
+
+}   // namespace motex::server
