@@ -98,8 +98,8 @@ void add_options(CLI::App& app, Config& c) {
         ->envname("MOTEXD_PACERS")
         ->capture_default_str();
     app.add_option("--stream-send-budget", c.stream_send_budget,
-                   "Bytes a live stream may queue in motexd beyond what the kernel took; a reader that falls "
-                   "further behind gets END limit with its cursor (pacers only)")
+                   "Bytes of a live stream its reader has not taken (the socket's send queue plus motexd's); a "
+                   "reader that falls further behind gets END limit with its cursor (pacers only)")
         ->envname("MOTEXD_STREAM_SEND_BUDGET")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();

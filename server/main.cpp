@@ -173,8 +173,8 @@ int main(int argc, char** argv) {
         // Live streams leave their worker for a pacer once their HELLO is out (server/pacer.h).
         std::unique_ptr<PacerPool> pacers;
         if (cfg.pacers > 0)
-            pacers = std::make_unique<PacerPool>(PacerOptions{cfg.pacers, cfg.stream_send_budget, 1.0}, metrics,
-                                                 shutdown, log_line);
+            pacers = std::make_unique<PacerPool>(PacerOptions{cfg.pacers, cfg.stream_send_budget, cfg.write_timeout},
+                                                 metrics, shutdown, log_line);
 
         HttpServer svr;
         svr.set_pacers(pacers.get());

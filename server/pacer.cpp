@@ -140,8 +140,8 @@ private:
     }
 
     void run() {
-        const auto drain = std::chrono::duration_cast<clock_type::duration>(
-            std::chrono::duration<double>(options_.drain_seconds));
+        const auto drain =
+            std::chrono::duration_cast<clock_type::duration>(std::chrono::duration<double>(options_.drain_seconds));
         std::vector<epoll_event> events(512);
         bool ended_for_shutdown = false;
         for (;;) {
@@ -157,9 +157,8 @@ private:
                 const auto wait = heap_.top().when - now;
                 timeout_ms = wait <= clock_type::duration::zero()
                     ? 0
-                    : int(std::min<int64_t>(100, (std::chrono::duration_cast<std::chrono::microseconds>(wait).count() +
-                                                  999) /
-                                                     1000));
+                    : int(std::min<int64_t>(
+                          100, (std::chrono::duration_cast<std::chrono::microseconds>(wait).count() + 999) / 1000));
             }
             const int n = ::epoll_wait(ep_, events.data(), int(events.size()), timeout_ms);
             now = clock_type::now();

@@ -30,8 +30,8 @@ class Pacer;
 
 struct PacerOptions {
     size_t threads = 1;
-    size_t send_budget = size_t(256) << 10;   // bytes queued in motexd per stream before it ends
-    double drain_seconds = 1;                 // an ending stream's END gets this long to go out
+    size_t send_budget = size_t(1) << 20;   // bytes a reader has not taken (kernel + motexd) before its stream ends
+    double drain_seconds = 10;              // an ending stream's END gets this long to go out (--write-timeout)
 };
 
 class PacerPool {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <linux/sockios.h>
+#include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -72,8 +74,8 @@ PacedStream::~PacedStream() {
 
 bool PacedStream::flush_pending() {
     while (pending_off_ < pending_.size()) {
-        ssize_t n = ::send(fd_, pending_.data() + pending_off_, pending_.size() - pending_off_,
-                           MSG_DONTWAIT | MSG_NOSIGNAL);
+        ssize_t n =
+            ::send(fd_, pending_.data() + pending_off_, pending_.size() - pending_off_, MSG_DONTWAIT | MSG_NOSIGNAL);
         if (n > 0) {
             pending_off_ += size_t(n);
         } else if (n < 0 && errno == EINTR) {
@@ -169,13 +171,19 @@ void PacedStream::on_due(clock::time_point now, bool stopping, std::vector<uint8
     metrics_.frame_lateness.observe(late);
     pacer_lateness_.observe(late);
     deadline_ += period_;
-    if (pending_.size() - pending_off_ > send_budget_) {
+    // A syscall, so not at every frame of a reader that keeps up.
+    if (wants_write() || sent_ % cursor_every_ == 1) {
+        int queued = 0;
+        kernel_queued_ = ::ioctl(fd_, SIOCOUTQ, &queued) == 0 && queued > 0 ? size_t(queued) : 0;
+    }
+    if (kernel_queued_ + (pending_.size() - pending_off_) > send_budget_) {
         // The reader fell behind by more than the budget: END "limit" with its cursor, behind
         // what it has not read (it may never read it: then the socket closes after `drain`).
         ++metrics_.streams_over_budget;
         queue_end(proto::kEndLimit, scratch);
         ending_ = true;
         close_by_ = now + drain;
+        if (!wants_write()) close_now();
     }
 }
 

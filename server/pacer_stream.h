@@ -5,8 +5,9 @@
 // A due frame is framed as one HTTP chunk (size line, FRAME message, a CURSOR every
 // cursor_every frames, CRLF) in the pacer's scratch buffer and sent at once without blocking;
 // only what the kernel does not take is copied into the stream's own `pending_` buffer, so an
-// idle stream that keeps up holds no frame bytes. When pending bytes pass the send budget the
-// stream ends: CURSOR + END "limit" (its cursor is the frame after the last one queued, so the
+// idle stream that keeps up holds no frame bytes. The send budget bounds the bytes a reader has
+// not taken: those in the socket's send queue (SIOCOUTQ, sampled once a second, and at every
+// frame while the kernel takes nothing more) plus `pending_`. Past it the stream ends: CURSOR + END "limit" (its cursor is the frame after the last one queued, so the
 // client resumes exactly) and the last chunk are queued behind them, and the socket is closed
 // once they are out or after the drain time, whichever comes first.
 #pragma once
@@ -75,6 +76,7 @@ private:
     clock::time_point deadline_;
     clock::time_point close_by_{};   // ending: close at this time even if the END is not out
     uint64_t sent_ = 0;
+    size_t kernel_queued_ = 0;   // the socket's send queue (SIOCOUTQ), sampled about once a second
     uint32_t cursor_every_;
     bool cursor_just_sent_ = false;
     bool ending_ = false;   // END queued: close once drained
