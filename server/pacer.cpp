@@ -134,6 +134,18 @@ private:
         }
     }
 
+    // epoll_pwait2 (Linux 5.11+) sleeps to the microsecond; epoll_wait only to the millisecond,
+    // rounded up so a frame is never early.
+    int wait_events(std::vector<epoll_event>& events, std::chrono::nanoseconds wait) {
+        if (have_pwait2_) {
+            timespec ts{time_t(wait.count() / 1000000000), long(wait.count() % 1000000000)};
+            const int n = ::epoll_pwait2(ep_, events.data(), int(events.size()), &ts, nullptr);
+            if (n >= 0 || errno != ENOSYS) return n;
+            have_pwait2_ = false;
+        }
+        return ::epoll_wait(ep_, events.data(), int(events.size()), int((wait.count() + 999999) / 1000000));
+    }
+
     PacedStream* find(uint64_t id) {
         auto it = streams_.find(id);
         return it == streams_.end() ? nullptr : it->second.get();
@@ -150,17 +162,12 @@ private:
                 if (stopped_) break;
             }
             auto now = clock_type::now();
-            // Sleep until the next deadline (1 ms granularity, rounded up so a frame is never
-            // early), at most 100 ms so shutdown is noticed.
-            int timeout_ms = 100;
-            if (!heap_.empty()) {
-                const auto wait = heap_.top().when - now;
-                timeout_ms = wait <= clock_type::duration::zero()
-                    ? 0
-                    : int(std::min<int64_t>(
-                          100, (std::chrono::duration_cast<std::chrono::microseconds>(wait).count() + 999) / 1000));
-            }
-            const int n = ::epoll_wait(ep_, events.data(), int(events.size()), timeout_ms);
+            // Sleep until the next deadline, at most 100 ms so shutdown is noticed.
+            auto wait = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::milliseconds(100));
+            if (!heap_.empty())
+                wait = std::clamp(std::chrono::duration_cast<std::chrono::nanoseconds>(heap_.top().when - now),
+                                  std::chrono::nanoseconds(0), wait);
+            const int n = wait_events(events, wait);
             now = clock_type::now();
             for (int i = 0; i < n; ++i) {
                 const uint64_t id = events[size_t(i)].data.u64;
@@ -246,6 +253,7 @@ private:
     std::priority_queue<Due, std::vector<Due>, std::greater<Due>> heap_;
     std::vector<uint8_t> scratch_;
     uint64_t next_id_ = 1;
+    bool have_pwait2_ = true;
     std::thread thread_;   // last: started once everything above exists
 };
 

@@ -44,6 +44,8 @@ RunResult run_load(const Options& o, const Server& s, const std::string& texture
     double s0 = proc_cpu_seconds(s.pid), c0 = self_cpu_seconds();
     std::this_thread::sleep_until(Clock::time_point(std::chrono::nanoseconds(end)));
     double s1 = proc_cpu_seconds(s.pid), c1 = self_cpu_seconds();
+    std::fprintf(stderr, "bench_load: motexd with %d streams open: %lld threads, RSS %.1f MB\n", streams,
+                 (long long)proc_status_field(s.pid, "Threads"), double(proc_status_field(s.pid, "VmRSS")) / 1024);
     w.stop = true;
     for (auto& t : th) t.join();
 

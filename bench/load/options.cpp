@@ -37,6 +37,9 @@ Options parse_args(int argc, char** argv) {
     app.add_option("--source", o.source, "the pdance animation folder (default: ../shared/data/pdance)");
     app.add_option("--connect-rate", o.connect_rate, "new connections per second (all threads)")->capture_default_str();
     app.add_option("--encoding", o.encoding, "FRAME payloads: draco, delta or weights")->capture_default_str();
+    app.add_option("--pacers", o.pacers, "motexd --pacers (-1: its default; 0: every stream on a worker thread)")
+        ->capture_default_str();
+    app.add_option("--server-threads", o.server_threads, "motexd --threads (0: streams + 100)")->capture_default_str();
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

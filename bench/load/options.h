@@ -20,6 +20,8 @@ struct Options {
     std::string motexd, motex, source;
     double connect_rate = 2000;       // new connections per second (all threads)
     std::string encoding = "draco";   // FRAME payloads: draco (absolute), delta (key + grid deltas), weights (terms)
+    int pacers = -1;          // --pacers of the motexd started (-1: its default, one per core; 0: worker threads)
+    int server_threads = 0;   // --threads of the motexd started (0: streams + 100, a thread per stream)
 };
 
 // Exits (CLI11's status, or 2 for a bad --encoding, 1 for bad values) on a rejected command line.

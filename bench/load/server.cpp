@@ -94,7 +94,8 @@ void start_server(Server& s, const Options& o, int max_streams, std::string& tex
     } else {
         demo = true;   // flag or tree
     }
-    const int threads = max_streams + 100;   // every motexd stream holds a pool thread
+    // Without pacers every motexd stream holds a pool thread.
+    const int threads = o.server_threads > 0 ? o.server_threads : max_streams + 100;
     const fs::path port_file = s.dir / "port";
     support::Spawn spawn{{bin.string(), "--library", lib.string(), "--host", "127.0.0.1", "--port", "0", "--port-file",
                           port_file.string(), "--threads", std::to_string(threads), "--max-streams",
@@ -103,6 +104,10 @@ void start_server(Server& s, const Options& o, int max_streams, std::string& tex
                          true,
                          {}};
     if (demo) spawn.argv.push_back("--demo");
+    if (o.pacers >= 0) {
+        spawn.argv.push_back("--pacers");
+        spawn.argv.push_back(std::to_string(o.pacers));
+    }
     try {
         s.process.start(spawn, port_file, 60);   // a demo build can take a few seconds
     } catch (const support::ProcessError& e) {
@@ -152,6 +157,15 @@ double proc_cpu_seconds(pid_t pid) {
     if (fields.size() < 13) return -1;   // fields[0] is field 3 (state); utime = 14, stime = 15
     double ticks = double(std::stoull(fields[11]) + std::stoull(fields[12]));
     return ticks / double(sysconf(_SC_CLK_TCK));
+}
+
+int64_t proc_status_field(pid_t pid, const std::string& field) {
+    if (pid <= 0) return -1;
+    std::ifstream f("/proc/" + std::to_string(pid) + "/status");
+    std::string line;
+    while (std::getline(f, line))
+        if (line.rfind(field + ":", 0) == 0) return std::stoll(line.substr(field.size() + 1));
+    return -1;
 }
 
 double self_cpu_seconds() {

@@ -38,6 +38,8 @@ int64_t streams_active(const Server& s);
 
 // utime + stime of a process in seconds (from /proc/PID/stat), or -1.
 double proc_cpu_seconds(pid_t pid);
+// A number field of /proc/PID/status (Threads, VmRSS in kB), or -1.
+int64_t proc_status_field(pid_t pid, const std::string& field);
 // Of this process (getrusage).
 double self_cpu_seconds();
 
