@@ -325,3 +325,62 @@ TEST_CASE("pacers: --pacers 0 keeps every live stream on its worker thread") {
     CHECK(live.end()["reason"] == "shutdown");
     CHECK(live.end()["next_index"] == live.frames().size());
 }
+
+TEST_CASE("pacers: a session's stream takes a transition posted while it plays; its request is logged at its end") {
+    Fixture fx;
+    Motexd d(fx.lib);
+    auto c = d.client();
+    auto tex = MotionTexture::open((fx.lib / "flag.mtex").string());
+    auto created = c.Post("/v1/sessions", R"({"texture":"flag","seed":5})", "application/json");
+    REQUIRE(created);
+    REQUIRE(created->status == 201);
+    const std::string sid = json::parse(created->body)["session"];
+    uint32_t target = 0;
+    for (uint32_t f = 0; f < tex->frame_count(); ++f)
+        if (tex->playable(f)) target = f;
+    std::atomic<bool> playing{false}, posted{false};
+    StreamResult live;
+    std::thread reader([&] {
+        auto cc = d.client();
+        live = read_stream(cc, "/v1/sessions/" + sid + "/stream?fps=60", [&](const StreamResult& s) {
+            if (s.frames().size() >= 10) playing = true;
+            if (!posted || s.frames().empty()) return s.frames().size() >= 2000;
+            const auto h = s.frames().back()->frame_header();
+            return (h.on_demand() && h.source_frame == target) || s.frames().size() >= 2000;
+        });
+    });
+    CHECK(wait_for([&] { return playing.load(); }, std::chrono::seconds(10)));
+    auto tr = c.Post("/v1/sessions/" + sid + "/transition", json{{"to", target}}.dump(), "application/json");
+    REQUIRE(tr);
+    CHECK(tr->status == 202);
+    posted = true;
+    reader.join();
+    REQUIRE(live.status == 200);
+    CHECK(contiguous_from(live.frames(), 0));
+    bool reached = false;
+    for (auto* m : live.frames()) {
+        const auto h = m->frame_header();
+        reached |= h.on_demand() && h.source_frame == target;
+    }
+    CHECK(reached);
+    CHECK(live.frames().size() < 2000);
+
+    // The pacer notices the hang-up, frees the session and writes the request's log line with
+    // its bytes and its whole life, and its duration metric.
+    CHECK(wait_for([&] { return d.metric("motexd_streams_active") == 0; }, std::chrono::seconds(10)));
+    CHECK(json_of(c.Get(("/v1/sessions/" + sid).c_str()))["streaming"] == false);
+    CHECK(d.metric("motexd_http_request_duration_seconds_count{method=\"GET\",route=\"/v1/sessions/{id}/"
+                   "stream\",status_class=\"2xx\"}") == 1);
+    const std::string log = d.log();
+    const std::string key = " GET /v1/sessions/" + sid + "/stream 200 ";
+    const size_t at = log.find(key);
+    REQUIRE(at != std::string::npos);
+    const size_t eol = log.find('\n', at);
+    std::istringstream fields(log.substr(at + key.size(), eol - at - key.size()));   // "12345b 678.9ms"
+    uint64_t bytes = 0;
+    double ms = 0;
+    char unit = 0;
+    fields >> bytes >> unit >> ms;
+    CHECK(bytes > 10 * 36);         // HELLO and at least ten frames
+    CHECK(ms >= 9.0 / 60 * 1000);   // it lasted at least its ten frames' schedule
+}
