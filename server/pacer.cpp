@@ -202,9 +202,11 @@ private:
                     settle(id, *s);
                 }
             }
-            // Every stream whose deadline passed, earliest first. `now` is read again every 64
-            // frames so a long catch-up does not hide newer deadlines behind a stale clock.
+            // Every stream whose deadline passed, earliest first, one frame each per turn: a
+            // stream catching up goes back in the heap after the turn, so it cannot hold the
+            // others or the socket events. `now` is read again every 64 frames.
             std::vector<uint8_t>& scratch = scratch_;
+            again_.clear();
             int since_clock = 0;
             while (!heap_.empty() && heap_.top().when <= now) {
                 const Due d = heap_.top();
@@ -212,13 +214,14 @@ private:
                 PacedStream* s = find(d.id);
                 if (!s || s->due() != d.when) continue;   // gone, or a stale entry
                 guarded(*s, [&] { s->on_due(now, stopping, scratch, drain); });
-                if (!s->done()) heap_.push({s->due(), d.id});
+                if (!s->done()) again_.push_back({s->due(), d.id});
                 settle(d.id, *s);
                 if (++since_clock == 64) {
                     since_clock = 0;
                     now = clock_type::now();
                 }
             }
+            for (const Due& d : again_) heap_.push(d);
             // Keep the scratch buffer from growing without bound after one huge frame.
             if (scratch_.capacity() > (size_t(4) << 20)) std::vector<uint8_t>().swap(scratch_);
         }
@@ -252,6 +255,7 @@ private:
     std::unordered_map<uint64_t, bool> watching_out_;   // EPOLLOUT registered
     std::priority_queue<Due, std::vector<Due>, std::greater<Due>> heap_;
     std::vector<uint8_t> scratch_;
+    std::vector<Due> again_;   // re-scheduled during a turn, pushed after it
     uint64_t next_id_ = 1;
     bool have_pwait2_ = true;
     std::thread thread_;   // last: started once everything above exists

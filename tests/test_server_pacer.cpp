@@ -326,7 +326,7 @@ TEST_CASE("pacers: --pacers 0 keeps every live stream on its worker thread") {
     CHECK(live.end()["next_index"] == live.frames().size());
 }
 
-TEST_CASE("pacers: a session's stream takes a transition posted while it plays; its request is logged at its end") {
+TEST_CASE("pacers: a session's stream takes a transition posted while it plays and is logged at its end") {
     Fixture fx;
     Motexd d(fx.lib);
     auto c = d.client();
