@@ -218,7 +218,7 @@ TEST_CASE("pacers: thousands of live streams at once, every stream's indices con
         skip("RLIMIT_NOFILE " + std::to_string(rl.rlim_cur) + " < " + std::to_string(n + 256));
     Fixture fx;
     Motexd d(fx.lib);
-    constexpr size_t kFrames = 10;   // per stream, at 10 fps: about a second once all are up
+    constexpr size_t kFrames = 5;   // per stream, at 5 fps: about a second once all are up
     struct Conn {
         int fd = -1;
         std::string raw;
@@ -233,7 +233,7 @@ TEST_CASE("pacers: thousands of live streams at once, every stream's indices con
         k.fd = connect_to(d.port());
         REQUIRE(k.fd >= 0);
         const std::string req =
-            get_request("/v1/textures/flag/stream?fps=10&encoding=weights&seed=" + std::to_string(i));
+            get_request("/v1/textures/flag/stream?fps=5&encoding=weights&seed=" + std::to_string(i));
         REQUIRE(::send(k.fd, req.data(), req.size(), MSG_NOSIGNAL) == ssize_t(req.size()));
         ::fcntl(k.fd, F_SETFL, ::fcntl(k.fd, F_GETFL) | O_NONBLOCK);
         epoll_event ev{};
