@@ -1,8 +1,10 @@
 #include "server/config.h"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cctype>
 #include <stdexcept>
+#include <thread>
 
 #include "server/cors.h"
 
@@ -36,6 +38,8 @@ CLI::Option* positive(CLI::App& app, const std::string& flag, T& value, const st
 
 }   // namespace
 
+size_t default_pacers() { return std::max<size_t>(1, std::thread::hardware_concurrency()); }
+
 void add_options(CLI::App& app, Config& c) {
     option(app, "--library", c.library_dir, "Directory of .mtex textures (id = file stem)")->required();
     tunable(app, "--host", c.host, "Address to listen on");
@@ -66,7 +70,9 @@ void add_options(CLI::App& app, Config& c) {
     positive(app, "--max-fps", c.max_fps, "Max live stream fps");
     positive(app, "--min-fps", c.min_fps, "Min live stream fps");
     tunable(app, "--max-sessions", c.max_sessions, "Max live sessions");
-    tunable(app, "--max-streams", c.max_streams, "Max concurrent stream responses");
+    tunable(app, "--max-streams", c.max_streams,
+            "Max concurrent stream responses, live and frames (503 above it; with --pacers 0 also capped at "
+            "threads - 64); each holds a file descriptor");
     tunable(app, "--max-upload-bytes", c.max_upload_bytes, "Max upload body size");
     positive(app, "--max-upload-frames", c.max_upload_frames, "Max frames an upload may build");
     positive(app, "--max-upload-vertices", c.max_upload_vertices, "Max vertices of an upload's mesh");
@@ -74,7 +80,15 @@ void add_options(CLI::App& app, Config& c) {
     positive(app, "--max-upload-output-bytes", c.max_upload_output_bytes,
              "Max bytes of an upload's positions and cost matrix (F x V x 12 + F^2 x 4)");
     positive(app, "--session-idle-timeout", c.session_idle_timeout, "Seconds before an idle session expires");
-    positive(app, "--threads", c.threads, "HTTP worker threads (each stream holds one)");
+    positive(app, "--threads", c.threads,
+             "HTTP worker threads: connections served at once, idle keep-alive ones included (a live "
+             "stream leaves its worker for a pacer; with --pacers 0 it holds one)");
+    tunable(app, "--pacers", c.pacers,
+            "Pacer threads: event loops that write every live stream's frames when due (default: one per "
+            "core; 0: each live stream holds a worker thread)");
+    positive(app, "--stream-send-budget", c.stream_send_budget,
+             "Bytes of a live stream its reader has not taken (the socket's send queue plus motexd's); a "
+             "reader that falls further behind gets END limit with its cursor (pacers only)");
     tunable(app, "--morph-cache-bytes", c.morph_cache_bytes, "Shared morph cache size");
     positive(app, "--max-morph-computations", c.max_morph_computations,
              "Transitions computed at once; others wait (up to 10 s, then fail)");
