@@ -40,18 +40,17 @@ CLI::Option* positive(CLI::App& app, const std::string& flag, T& value, const st
 
 size_t default_pacers() { return std::max<size_t>(1, std::thread::hardware_concurrency()); }
 
+// One line per flag, as a table (clang-format would wrap the long help texts into look-alike runs).
+// clang-format off
 void add_options(CLI::App& app, Config& c) {
     option(app, "--library", c.library_dir, "Directory of .mtex textures (id = file stem)")->required();
     tunable(app, "--host", c.host, "Address to listen on");
     tunable(app, "--port", c.port, "Port (0: ephemeral)");
     option(app, "--token-file", c.token_file, "File holding the bearer token for write endpoints");
-    app.add_flag("--demo", c.demo, "Build the demo textures (flag, tree) into the library if missing")
-        ->envname(env_name("--demo"));
+    app.add_flag("--demo", c.demo, "Build the demo textures (flag, tree) into the library if missing")->envname(env_name("--demo"));
     option(app, "--web-root", c.web_root, "Static viewer directory served at /");
     option(app, "--port-file", c.port_file, "Write the bound port to this file");
-    option(app, "--cursor-key-file", c.cursor_key_file,
-           "File holding the cursors' MAC key (>= 16 bytes), the same on every replica; "
-           "without it a random key: cursors resume only on this process");
+    option(app, "--cursor-key-file", c.cursor_key_file, "File holding the cursors' MAC key (>= 16 bytes), the same on every replica; without it a random key: cursors resume only on this process");
     option(app, "--cors-origins", c.cors_origins,
            "Page origins allowed to read the API from a browser: comma list of scheme://host[:port], "
            "or *; default none (no CORS headers). Writes still need the token")
@@ -70,36 +69,24 @@ void add_options(CLI::App& app, Config& c) {
     positive(app, "--max-fps", c.max_fps, "Max live stream fps");
     positive(app, "--min-fps", c.min_fps, "Min live stream fps");
     tunable(app, "--max-sessions", c.max_sessions, "Max live sessions");
-    tunable(app, "--max-streams", c.max_streams,
-            "Max concurrent stream responses, live and frames (503 above it; with --pacers 0 also capped at "
-            "threads - 64); each holds a file descriptor");
+    tunable(app, "--max-streams", c.max_streams, "Max concurrent stream responses, live and frames (503 above it; with --pacers 0 also capped at threads - 64); each holds a file descriptor");
     tunable(app, "--max-upload-bytes", c.max_upload_bytes, "Max upload body size");
     positive(app, "--max-upload-frames", c.max_upload_frames, "Max frames an upload may build");
     positive(app, "--max-upload-vertices", c.max_upload_vertices, "Max vertices of an upload's mesh");
     positive(app, "--max-upload-seconds", c.max_upload_seconds, "Max duration of an upload's animation, seconds");
-    positive(app, "--max-upload-output-bytes", c.max_upload_output_bytes,
-             "Max bytes of an upload's positions and cost matrix (F x V x 12 + F^2 x 4)");
+    positive(app, "--max-upload-output-bytes", c.max_upload_output_bytes, "Max bytes of an upload's positions and cost matrix (F x V x 12 + F^2 x 4)");
     positive(app, "--session-idle-timeout", c.session_idle_timeout, "Seconds before an idle session expires");
-    positive(app, "--threads", c.threads,
-             "HTTP worker threads: connections served at once, idle keep-alive ones included (a live "
-             "stream leaves its worker for a pacer; with --pacers 0 it holds one)");
-    tunable(app, "--pacers", c.pacers,
-            "Pacer threads: event loops that write every live stream's frames when due (default: one per "
-            "core; 0: each live stream holds a worker thread)");
-    positive(app, "--stream-send-budget", c.stream_send_budget,
-             "Bytes of a live stream its reader has not taken (the socket's send queue plus motexd's); a "
-             "reader that falls further behind gets END limit with its cursor (pacers only)");
+    positive(app, "--threads", c.threads, "HTTP worker threads: connections served at once, idle keep-alive ones included (a live stream leaves its worker for a pacer; with --pacers 0 it holds one)");
+    tunable(app, "--pacers", c.pacers, "Pacer threads: event loops that write every live stream's frames when due (default: one per core; 0: each live stream holds a worker thread)");
+    positive(app, "--stream-send-budget", c.stream_send_budget, "Bytes of a live stream its reader has not taken (the socket's send queue plus motexd's); a reader that falls further behind gets END limit with its cursor (pacers only)");
     tunable(app, "--morph-cache-bytes", c.morph_cache_bytes, "Shared morph cache size");
-    positive(app, "--max-morph-computations", c.max_morph_computations,
-             "Transitions computed at once; others wait (up to 10 s, then fail)");
-    tunable(app, "--response-cache-bytes", c.response_cache_bytes,
-            "Cache of repeated frames responses, bytes (0: off; cached from a body's second request)");
+    positive(app, "--max-morph-computations", c.max_morph_computations, "Transitions computed at once; others wait (up to 10 s, then fail)");
+    tunable(app, "--response-cache-bytes", c.response_cache_bytes, "Cache of repeated frames responses, bytes (0: off; cached from a body's second request)");
     positive(app, "--read-timeout", c.read_timeout, "Socket read timeout, seconds");
     positive(app, "--write-timeout", c.write_timeout, "Socket write timeout, seconds");
     positive(app, "--keep-alive-timeout", c.keep_alive_timeout, "Idle keep-alive timeout, seconds");
     positive(app, "--keep-alive-requests", c.keep_alive_requests, "Requests per keep-alive connection");
-    tunable(app, "--max-active-writers", c.max_active_writers,
-            "Frames responses writing their bodies at once (0: no limit); others wait their turn");
+    tunable(app, "--max-active-writers", c.max_active_writers, "Frames responses writing their bodies at once (0: no limit); others wait their turn");
     positive(app, "--job-threads", c.job_threads, "Concurrent texture builds");
     tunable(app, "--build-threads", c.build_threads, "Threads per build (0: all cores)");
     tunable(app, "--shutdown-grace", c.shutdown_grace, "Seconds streams get to end on shutdown");
@@ -109,13 +96,11 @@ void add_options(CLI::App& app, Config& c) {
     positive(app, "--max-header-count", c.max_header_count, "Max header fields per request (431 over it)");
     positive(app, "--max-body-bytes", c.max_body_bytes, "Max request body but uploads, chunked too (413 over it)");
     positive(app, "--header-timeout", c.header_timeout, "Seconds a client gets to send a whole request head");
-    tunable(app, "--max-waiting-connections", c.max_waiting_connections,
-            "Idle or head-sending connections before those waiting over 1 s are closed (0: threads/2)");
+    tunable(app, "--max-waiting-connections", c.max_waiting_connections, "Idle or head-sending connections before those waiting over 1 s are closed (0: threads/2)");
     positive(app, "--max-ranges", c.max_ranges, "Max ranges in one Range header (more: ignored, 200)");
-    tunable(app, "--max-sessions-per-client", c.max_sessions_per_client,
-            "Max live sessions per client address (0: no limit)");
-    positive(app, "--max-glb-bytes", c.max_glb_bytes,
-             "Max bytes of a frames?format=glb answer (source frames as morph targets + weights per frame)");
+    tunable(app, "--max-sessions-per-client", c.max_sessions_per_client, "Max live sessions per client address (0: no limit)");
+    positive(app, "--max-glb-bytes", c.max_glb_bytes, "Max bytes of a frames?format=glb answer (source frames as morph targets + weights per frame)");
 }
+// clang-format on
 
 }   // namespace motex::server
