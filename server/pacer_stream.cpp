@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "server/metrics.h"
+#include "server/send_nonblocking.h"
 
 namespace motex::server {
 
@@ -73,18 +74,10 @@ PacedStream::~PacedStream() {
 }
 
 bool PacedStream::flush_pending() {
-    while (pending_off_ < pending_.size()) {
-        ssize_t n =
-            ::send(fd_, pending_.data() + pending_off_, pending_.size() - pending_off_, MSG_DONTWAIT | MSG_NOSIGNAL);
-        if (n > 0) {
-            pending_off_ += size_t(n);
-        } else if (n < 0 && errno == EINTR) {
-            continue;
-        } else if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
-            return true;
-        } else {
-            return false;
-        }
+    if (pending_off_ < pending_.size()) {
+        const SendResult r = send_nonblocking(fd_, pending_.data() + pending_off_, pending_.size() - pending_off_);
+        pending_off_ += r.sent;
+        if (r.status != SendStatus::Done) return r.status == SendStatus::WouldBlock;
     }
     pending_.clear();
     pending_.shrink_to_fit();   // a reader that caught up holds no buffer
@@ -97,18 +90,9 @@ bool PacedStream::send_or_queue(const uint8_t* data, size_t size) {
     conn_.stream_bytes += size;
     size_t sent = 0;
     if (!wants_write()) {
-        while (sent < size) {
-            ssize_t n = ::send(fd_, data + sent, size - sent, MSG_DONTWAIT | MSG_NOSIGNAL);
-            if (n > 0) {
-                sent += size_t(n);
-            } else if (n < 0 && errno == EINTR) {
-                continue;
-            } else if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
-                break;
-            } else {
-                return false;
-            }
-        }
+        const SendResult r = send_nonblocking(fd_, data, size);
+        if (r.status == SendStatus::Failed) return false;
+        sent = r.sent;
     }
     if (sent < size) {
         if (pending_off_ > 0 && pending_off_ >= pending_.size() / 2) {   // drop what went out

@@ -9,6 +9,7 @@
 #include <sys/socket.h>
 
 #include "server/connection_context.h"
+#include "server/send_nonblocking.h"
 #include "server/writer_gate.h"
 
 namespace motex::server {
@@ -113,18 +114,13 @@ ssize_t SocketStream::read_raw(char* ptr, size_t size) {
 ssize_t SocketStream::write(const char* ptr, size_t size) {
     size_t done = 0;
     while (done < size) {
-        ssize_t n = ::send(sock_, ptr + done, size - done, MSG_DONTWAIT | MSG_NOSIGNAL);
-        if (n > 0) {
-            done += size_t(n);
-        } else if (n < 0 && errno == EINTR) {
-            continue;
-        } else if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
-            // A frames response gives up its writer slot if this lasts (server/writer_gate.h).
-            if (WriterGate::wait_writable(sock_, write_timeout_ms_, conn_->held_gate) <= 0)
-                return -1;   // stalled reader
-        } else {
-            return -1;
-        }
+        const SendResult r = send_nonblocking(sock_, ptr + done, size - done);
+        done += r.sent;
+        if (r.status == SendStatus::Failed) return -1;
+        // A frames response gives up its writer slot if this lasts (server/writer_gate.h).
+        if (r.status == SendStatus::WouldBlock &&
+            WriterGate::wait_writable(sock_, write_timeout_ms_, conn_->held_gate) <= 0)
+            return -1;   // stalled reader
     }
     return ssize_t(done);
 }

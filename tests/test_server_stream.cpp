@@ -104,17 +104,23 @@ TEST_CASE("stream: 200 concurrent live streams all succeed") {
 
 TEST_CASE("stream: SIGTERM ends live streams with END shutdown and a resumable cursor, exit 0") {
     Fixture fx;
-    auto d = std::make_unique<Motexd>(fx.lib);
+    // A long grace: the stream must end at once, not when the grace runs out (a margin for a loaded
+    // machine without a tight timing bound).
+    auto d = std::make_unique<Motexd>(fx.lib, std::vector<std::string>{"--shutdown-grace", "30"});
     StreamResult r;
     std::thread reader([&] {
         auto c = d->client();
         r = read_stream(c, "/v1/textures/flag/stream?fps=30&seed=3");
     });
-    while (d->metric("motexd_streams_active") != 1) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    const auto started = clock_type::now();
+    while (d->metric("motexd_streams_active") != 1) {
+        REQUIRE(clock_type::now() - started < std::chrono::seconds(30));
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
     auto t0 = clock_type::now();
     CHECK(d->stop() == 0);
-    CHECK(clock_type::now() - t0 < std::chrono::seconds(3));
+    CHECK(clock_type::now() - t0 < std::chrono::seconds(15));
     reader.join();
     REQUIRE(r.status == 200);
     auto end = r.end();
