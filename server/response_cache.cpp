@@ -58,17 +58,4 @@ void ResponseCache::put(const std::string& key, std::shared_ptr<const CachedResp
     }
 }
 
-uint64_t ResponseCache::hits() const {
-    std::lock_guard lock(mutex_);
-    return hits_;
-}
-uint64_t ResponseCache::misses() const {
-    std::lock_guard lock(mutex_);
-    return misses_;
-}
-size_t ResponseCache::bytes() const {
-    std::lock_guard lock(mutex_);
-    return bytes_;
-}
-
 }   // namespace motex::server

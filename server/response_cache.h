@@ -14,6 +14,7 @@
 // at most one, and bodies over 1/64 of the capacity (1 MiB of the default 64 MiB) are never
 // cached: pdance's 7.4 MB bodies measured 3-6x slower when every second request captured one.
 #pragma once
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <list>
@@ -44,9 +45,10 @@ public:
     std::shared_ptr<void> admit(const std::string& key, uint64_t body_bytes);
     void put(const std::string& key, std::shared_ptr<const CachedResponse> r);
 
-    uint64_t hits() const;
-    uint64_t misses() const;
-    size_t bytes() const;
+    // Counters for /metrics: written under the lock, read without it.
+    uint64_t hits() const { return hits_.load(std::memory_order_relaxed); }
+    uint64_t misses() const { return misses_.load(std::memory_order_relaxed); }
+    size_t bytes() const { return bytes_.load(std::memory_order_relaxed); }
 
 private:
     using Lru = std::list<std::pair<std::string, std::shared_ptr<const CachedResponse>>>;
@@ -56,9 +58,9 @@ private:
     std::unordered_map<std::string, Lru::iterator> index_;
     std::list<std::string> seen_;   // keys requested once, most recent first (bounded)
     std::unordered_map<std::string, std::list<std::string>::iterator> seen_index_;
-    size_t bytes_ = 0;
+    std::atomic<size_t> bytes_{0};
     bool capturing_ = false;
-    uint64_t hits_ = 0, misses_ = 0;
+    std::atomic<uint64_t> hits_{0}, misses_{0};
 };
 
 }   // namespace motex::server
