@@ -35,6 +35,10 @@ foreach(src ${MOTEX_TEST_SOURCES})
   if(TARGET motexd_lib)
     target_link_libraries(${name} PRIVATE motexd_lib)
   endif()
+  # The CLI is an executable, not a library: its URL parsing is compiled into its test.
+  if(name STREQUAL "test_stream_url")
+    target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/cli/stream_url.cpp)
+  endif()
   # End-to-end tests run the built binaries.
   add_dependencies(${name} motex)
   if(TARGET motexd)
