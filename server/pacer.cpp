@@ -68,6 +68,10 @@ private:
         std::shared_ptr<const StreamPlan> plan;
         ConnectionContext conn;
     };
+    struct Tracked {
+        std::unique_ptr<PacedStream> stream;
+        bool watching_out = false;   // EPOLLOUT registered
+    };
     struct Due {
         clock_type::time_point when;
         uint64_t id;
@@ -108,23 +112,22 @@ private:
             ev.events = EPOLLIN | EPOLLRDHUP;
             ev.data.u64 = id;
             if (::epoll_ctl(ep_, EPOLL_CTL_ADD, fd, &ev) != 0) continue;   // s closes the socket
-            watching_out_[id] = false;
             heap_.push({now, id});
-            streams_.emplace(id, std::move(s));
+            streams_.emplace(id, Tracked{std::move(s)});
             ++metrics_.pacer(index_).streams;
         }
     }
 
     // After any step: forget a finished stream, or follow whether it waits for EPOLLOUT.
-    void settle(uint64_t id, PacedStream& s) {
+    void settle(uint64_t id, Tracked& t) {
+        const PacedStream& s = *t.stream;
         if (s.done()) {
             ::epoll_ctl(ep_, EPOLL_CTL_DEL, s.fd(), nullptr);
-            watching_out_.erase(id);
             streams_.erase(id);   // closes the socket, logs the request, releases slot and claim
             --metrics_.pacer(index_).streams;
             return;
         }
-        bool& out = watching_out_[id];
+        bool& out = t.watching_out;
         if (out != s.wants_write()) {
             out = s.wants_write();
             epoll_event ev{};
@@ -146,9 +149,9 @@ private:
         return ::epoll_wait(ep_, events.data(), int(events.size()), int((wait.count() + 999999) / 1000000));
     }
 
-    PacedStream* find(uint64_t id) {
+    Tracked* find(uint64_t id) {
         auto it = streams_.find(id);
-        return it == streams_.end() ? nullptr : it->second.get();
+        return it == streams_.end() ? nullptr : &it->second;
     }
 
     void run() {
@@ -177,15 +180,16 @@ private:
                     [[maybe_unused]] ssize_t r = ::read(wake_, &v, sizeof v);
                     continue;
                 }
-                PacedStream* s = find(id);
-                if (!s) continue;
+                Tracked* t = find(id);
+                if (!t) continue;
+                PacedStream* s = t->stream.get();
                 if (what & (EPOLLERR | EPOLLHUP)) {
                     s->abort();   // reset or both directions shut: nothing more can be written
                 } else {
                     if (what & (EPOLLIN | EPOLLRDHUP)) s->on_readable();
                     if ((what & EPOLLOUT) && !s->done()) s->on_writable();
                 }
-                settle(id, *s);
+                settle(id, *t);
             }
             take_arrivals(now);
             const bool stopping = shutdown_.stopping();
@@ -194,12 +198,13 @@ private:
                 // drained or after the drain time.
                 ended_for_shutdown = true;
                 std::vector<uint64_t> ids;
-                for (auto& [id, s] : streams_) ids.push_back(id);
+                for (auto& [id, t] : streams_) ids.push_back(id);
                 for (uint64_t id : ids) {
-                    PacedStream* s = find(id);
+                    Tracked* t = find(id);
+                    PacedStream* s = t->stream.get();
                     guarded(*s, [&] { s->end(proto::kEndShutdown, now, drain); });
                     heap_.push({s->due(), id});
-                    settle(id, *s);
+                    settle(id, *t);
                 }
             }
             // Every stream whose deadline passed, earliest first, one frame each per turn: a
@@ -211,11 +216,12 @@ private:
             while (!heap_.empty() && heap_.top().when <= now) {
                 const Due d = heap_.top();
                 heap_.pop();
-                PacedStream* s = find(d.id);
-                if (!s || s->due() != d.when) continue;   // gone, or a stale entry
+                Tracked* t = find(d.id);
+                if (!t || t->stream->due() != d.when) continue;   // gone, or a stale entry
+                PacedStream* s = t->stream.get();
                 guarded(*s, [&] { s->on_due(now, stopping, scratch, drain); });
                 if (!s->done()) again_.push_back({s->due(), d.id});
-                settle(d.id, *s);
+                settle(d.id, *t);
                 if (++since_clock == 64) {
                     since_clock = 0;
                     now = clock_type::now();
@@ -226,8 +232,8 @@ private:
             if (scratch_.capacity() > (size_t(4) << 20)) std::vector<uint8_t>().swap(scratch_);
         }
         // Stopped: whatever is left is closed (sockets, log lines, slots, claims).
-        for (auto& [id, s] : streams_) {
-            ::epoll_ctl(ep_, EPOLL_CTL_DEL, s->fd(), nullptr);
+        for (auto& [id, t] : streams_) {
+            ::epoll_ctl(ep_, EPOLL_CTL_DEL, t.stream->fd(), nullptr);
             --metrics_.pacer(index_).streams;
         }
         streams_.clear();
@@ -251,8 +257,7 @@ private:
     bool stopped_ = false;
 
     // Owned by the thread.
-    std::unordered_map<uint64_t, std::unique_ptr<PacedStream>> streams_;
-    std::unordered_map<uint64_t, bool> watching_out_;   // EPOLLOUT registered
+    std::unordered_map<uint64_t, Tracked> streams_;
     std::priority_queue<Due, std::vector<Due>, std::greater<Due>> heap_;
     std::vector<uint8_t> scratch_;
     std::vector<Due> again_;   // re-scheduled during a turn, pushed after it
