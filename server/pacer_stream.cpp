@@ -104,7 +104,8 @@ bool PacedStream::send_or_queue(const uint8_t* data, size_t size) {
     return true;
 }
 
-void PacedStream::queue_end(const char* reason, std::vector<uint8_t>& scratch) {
+void PacedStream::queue_end(const char* reason, std::vector<uint8_t>& scratch, clock::time_point now,
+                            clock::duration drain) {
     begin_chunk(scratch);
     writer_.set_buffer(scratch);
     writer_.end(reason, plan_->cursor(), !cursor_just_sent_);
@@ -112,15 +113,15 @@ void PacedStream::queue_end(const char* reason, std::vector<uint8_t>& scratch) {
     static const char kLast[] = "0\r\n\r\n";
     scratch.insert(scratch.end(), kLast, kLast + 5);
     if (!send_or_queue(scratch.data() + start, scratch.size() - start)) return close_now();
+    ending_ = true;
+    close_by_ = now + drain;
+    if (!wants_write()) close_now();
 }
 
 void PacedStream::end(const char* reason, clock::time_point now, clock::duration drain) {
     if (ending_ || done_) return;
     std::vector<uint8_t> buf;
-    queue_end(reason, buf);
-    ending_ = true;
-    close_by_ = now + drain;
-    if (!wants_write()) close_now();
+    queue_end(reason, buf, now, drain);
 }
 
 void PacedStream::on_due(clock::time_point now, bool stopping, std::vector<uint8_t>& scratch, clock::duration drain) {
@@ -128,11 +129,7 @@ void PacedStream::on_due(clock::time_point now, bool stopping, std::vector<uint8
     if (ending_) return close_now();   // the drain time passed with the END still unsent
     const char* reason = stopping ? proto::kEndShutdown : plan_->stop_reason ? plan_->stop_reason() : nullptr;
     if (reason) {
-        queue_end(reason, scratch);
-        ending_ = true;
-        close_by_ = now + drain;
-        if (!wants_write()) close_now();
-        return;
+        return queue_end(reason, scratch, now, drain);
     }
     clock::duration rescheduled{0};   // how late this frame was when the schedule restarted
     if (now - deadline_ > max_lag_) {
@@ -164,10 +161,7 @@ void PacedStream::on_due(clock::time_point now, bool stopping, std::vector<uint8
         // The reader fell behind by more than the budget: END "limit" with its cursor, behind
         // what it has not read (it may never read it: then the socket closes after `drain`).
         ++metrics_.streams_over_budget;
-        queue_end(proto::kEndLimit, scratch);
-        ending_ = true;
-        close_by_ = now + drain;
-        if (!wants_write()) close_now();
+        queue_end(proto::kEndLimit, scratch, now, drain);
     }
 }
 

@@ -58,7 +58,9 @@ private:
     // Sends `data` behind what is pending; keeps what the kernel does not take. False: socket gone.
     bool send_or_queue(const uint8_t* data, size_t size);
     bool flush_pending();
-    void queue_end(const char* reason, std::vector<uint8_t>& scratch);
+    // Queues CURSOR + END `reason` and the last chunk; the socket closes once they are out, or at
+    // now + drain.
+    void queue_end(const char* reason, std::vector<uint8_t>& scratch, clock::time_point now, clock::duration drain);
     void close_now() { done_ = true; }
 
     int fd_;
