@@ -47,22 +47,27 @@ bool write_cached(httplib::DataSink& sink, const CachedResponse& r, size_t offse
 
 }   // namespace
 
-bool FramesResponder::run_logged(httplib::DataSink& sink, const StreamPlan& plan) {
+namespace {
+
+// After the response head an error can only be logged and end the response.
+template <class Log, class Run>
+bool logging_errors(const Log& log, Run run) {
     try {
-        return run_stream(sink, plan, d_.metrics, d_.shutdown);
+        return run();
     } catch (const std::exception& ex) {
-        d_.log("stream error: " + std::string(ex.what()));
+        log("stream error: " + std::string(ex.what()));
         return false;
     }
 }
 
+}   // namespace
+
+bool FramesResponder::run_logged(httplib::DataSink& sink, const StreamPlan& plan) {
+    return logging_errors(d_.log, [&] { return run_stream(sink, plan, d_.metrics, d_.shutdown); });
+}
+
 bool FramesResponder::run_live_logged(httplib::DataSink& sink, std::shared_ptr<const StreamPlan> plan) {
-    try {
-        return run_live(sink, std::move(plan), d_.metrics, d_.shutdown);
-    } catch (const std::exception& ex) {
-        d_.log("stream error: " + std::string(ex.what()));
-        return false;
-    }
+    return logging_errors(d_.log, [&] { return run_live(sink, std::move(plan), d_.metrics, d_.shutdown); });
 }
 
 // A first, measuring pass (no frame copies) gives the exact body length and the final cursor for
