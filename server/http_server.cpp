@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "server/connection_context.h"
+#include "server/idle_parker.h"
 #include "server/pacer.h"
 #include "server/params.h"
 #include "server/request_id.h"
@@ -52,6 +53,41 @@ void linger_close(int sock) {
 
 }   // namespace
 
+// The worker pool listen() creates and owns. listen() calls shutdown() once its accept loop has
+// ended: the parker stops first, so no parked connection is resumed into a pool that is going.
+class WorkerQueue : public httplib::TaskQueue {
+public:
+    WorkerQueue(HttpServer& server, size_t threads) : server_(server), pool_(threads) { server_.workers_ = this; }
+    void enqueue(std::function<void()> fn) override { pool_.enqueue(std::move(fn)); }
+    void shutdown() override {
+        if (server_.parker_) server_.parker_->stop();
+        server_.workers_ = nullptr;
+        pool_.shutdown();
+    }
+
+private:
+    HttpServer& server_;
+    httplib::ThreadPool pool_;
+};
+
+HttpServer::HttpServer() = default;
+HttpServer::~HttpServer() = default;
+
+void HttpServer::set_workers(size_t threads, bool park_idle, std::atomic<int64_t>* parked_gauge) {
+    new_task_queue = [this, threads] { return new WorkerQueue(*this, threads); };
+    if (park_idle)
+        parker_ = std::make_unique<IdleParker>([this](int s, size_t served) { resume(s, served); }, parked_gauge);
+}
+
+size_t HttpServer::parked_connections() const { return parker_ ? parker_->parked() : 0; }
+
+void HttpServer::resume(int sock, size_t served) {
+    if (WorkerQueue* q = workers_.load())
+        q->enqueue([this, sock, served] { serve(sock, served); });
+    else
+        ::close(sock);
+}
+
 void HttpServer::set_idle_timeout(double seconds) {
     idle_timeout_ms_ = int(std::max<long>(1, std::lround(seconds * 1000)));
     set_keep_alive_timeout(std::max<time_t>(1, time_t(std::ceil(seconds))));   // sent in Keep-Alive
@@ -68,7 +104,9 @@ void HttpServer::reject(SocketStream& strm, int status, const std::string& code,
         log_("req=" + current_request_id() + " rejected before routing: " + std::to_string(status) + " " + message);
 }
 
-bool HttpServer::process_and_close_socket(socket_t sock) {
+bool HttpServer::process_and_close_socket(socket_t sock) { return serve(sock, 0); }
+
+bool HttpServer::serve(socket_t sock, size_t served) {
     using std::chrono::microseconds;
     using std::chrono::seconds;
     ConnectionContext conn;   // this connection's state, for its stream and its handlers
@@ -94,7 +132,14 @@ bool HttpServer::process_and_close_socket(socket_t sock) {
     };
     bool ok = false, linger = false;
     std::string head;
-    for (size_t left = keep_alive_max_count_; left > 0 && svr_sock_ != INVALID_SOCKET; --left) {
+    const size_t max_requests = std::max<size_t>(1, keep_alive_max_count_);
+    for (size_t left = max_requests - std::min(served, max_requests - 1); left > 0 && svr_sock_ != INVALID_SOCKET;
+         --left, ++served) {
+        if (parker_ && !strm.has_buffered_input() && poll_socket(sock, POLLIN, 0) == 0) {
+            // Nothing to read yet: wait in the parker, not on this thread (it owns the socket now).
+            parker_->park(sock, served, steady::now() + std::chrono::milliseconds(idle_timeout_ms_));
+            return ok;
+        }
         bool got = false, too_large = false;
         {
             Counted waiting(waiting_);

@@ -15,13 +15,20 @@
 // slowloris, or idle keep-alive clients filling the pool), each of them that has waited over
 // a second is closed, so requests that arrive whole still get threads.
 //
+// With idle parking on, a connection with nothing to read (a fresh one whose request has not
+// arrived, or a keep-alive one between requests) leaves its worker for server/idle_parker.h,
+// which hands it back when bytes arrive: idle connections hold no thread, so the pool can be
+// small and a slowloris of idle connections cannot starve requests.
+//
 // A live stream's body stops after its HELLO when the connection has pacers
 // (ConnectionContext::detached, server/streaming.h run_live); the loop then gives the socket to a
 // pacer (server/pacer.h) instead of closing it, and the worker thread goes back to the pool.
 #pragma once
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <httplib.h>
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -39,6 +46,8 @@ static_assert(std::string_view(CPPHTTPLIB_VERSION) == "0.11.4",
 
 class SocketStream;
 class PacerPool;
+class IdleParker;
+class WorkerQueue;
 
 struct ConnectionLimits {
     HeadLimits head;
@@ -49,6 +58,13 @@ struct ConnectionLimits {
 
 class HttpServer : public httplib::Server {
 public:
+    HttpServer();
+    ~HttpServer() override;
+    // Serves connections on `threads` workers; with `park_idle`, idle connections wait in an
+    // IdleParker instead of on a worker (`parked_gauge`, may be null, counts them). Call before
+    // listening.
+    void set_workers(size_t threads, bool park_idle, std::atomic<int64_t>* parked_gauge = nullptr);
+    size_t parked_connections() const;
     int listen_socket() const { return svr_sock_; }
     // Idle keep-alive connections are closed after this long.
     void set_idle_timeout(double seconds);
@@ -59,7 +75,11 @@ public:
     void set_pacers(PacerPool* pacers) { pacers_ = pacers; }
 
 private:
+    friend class WorkerQueue;
     bool process_and_close_socket(socket_t sock) override;
+    // One connection's keep-alive loop, from its `served`-th request (it was parked before).
+    bool serve(socket_t sock, size_t served);
+    void resume(int sock, size_t served);
     void reject(SocketStream& strm, int status, const std::string& code, const std::string& message);
 
     int idle_timeout_ms_ = 5000;
@@ -67,6 +87,8 @@ private:
     std::function<void(const std::string&)> log_;
     std::atomic<size_t> waiting_{0};
     PacerPool* pacers_ = nullptr;
+    std::unique_ptr<IdleParker> parker_;
+    std::atomic<WorkerQueue*> workers_{nullptr};   // the pool listen() made, while it runs
 };
 
 }   // namespace motex::server

@@ -179,7 +179,8 @@ int main(int argc, char** argv) {
         HttpServer svr;
         svr.set_pacers(pacers.get());
         const size_t pool = cfg.threads;
-        svr.new_task_queue = [pool] { return new httplib::ThreadPool(pool); };
+        svr.set_workers(pool, cfg.pacers > 0,
+                        &metrics.idle_connections);   // with pacers, idle connections wait in a parker
         set_timeout(cfg.read_timeout, [&](time_t s, time_t us) { svr.set_read_timeout(s, us); });
         set_timeout(cfg.write_timeout, [&](time_t s, time_t us) { svr.set_write_timeout(s, us); });
         svr.set_idle_timeout(cfg.keep_alive_timeout);

@@ -84,6 +84,9 @@ std::string render_prometheus(const Metrics& m, const MetricsSnapshot& s) {
             "Live streams ended (END limit) because their reader fell behind by more than --stream-send-budget.",
             m.streams_over_budget.load());
     o << m.render_pacers();
+    gauge("motexd_idle_connections",
+          "Keep-alive or new connections waiting for a request in the idle parker, holding no worker thread.",
+          m.idle_connections.load());
     counter("motexd_morph_cache_hits_total", "Morph cache hits.", s.morph_hits);
     counter("motexd_morph_cache_misses_total", "Morph cache misses.", s.morph_misses);
     gauge("motexd_morph_cache_bytes", "Bytes held by the morph cache.", s.morph_bytes);

@@ -27,6 +27,7 @@ struct Metrics {
     std::atomic<uint64_t> streams_total{0};
     Histogram frame_lateness{kLatenessBuckets};     // live streams: how late each frame was written
     std::atomic<uint64_t> streams_over_budget{0};   // live streams ended by --stream-send-budget
+    std::atomic<int64_t> idle_connections{0};       // connections waiting in the idle parker
 
     // One pacer thread's streams (server/pacer.h): its own lateness histogram and stream count.
     struct Pacer {
