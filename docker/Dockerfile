@@ -7,7 +7,7 @@
 # CMake/Ninja, tests and benches off, no -march=native so the image runs on any x86-64),
 # runtime (debian:12-slim with only the shared libraries motexd links, curl for HEALTHCHECK,
 # a non-root user). Extra motexd flags go after the image name; limits can also be set
-# with MOTEXD_* environment variables (see server/config.h), e.g. -e MOTEXD_THREADS=2100.
+# with MOTEXD_* environment variables (see server/config.h), e.g. -e MOTEXD_MAX_STREAMS=5000.
 
 # ---- web viewer ----------------------------------------------------------------------------
 FROM node:20-bookworm-slim AS web

@@ -28,7 +28,6 @@ x-motexd: &motexd
   environment: &motexd-env
     MOTEXD_TOKEN_FILE: /run/secrets/motex_token
     MOTEXD_CURSOR_KEY_FILE: /run/secrets/motex_cursor_key   # the same on every replica: cursors resume anywhere
-    MOTEXD_THREADS: "1100"          # every stream holds a thread: threads >= max streams + 64
     MOTEXD_MAX_STREAMS: "1000"
     MOTEXD_MAX_SESSIONS: "10000"
     MOTEXD_SHUTDOWN_GRACE: "5"

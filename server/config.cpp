@@ -40,6 +40,11 @@ CLI::Option* positive(CLI::App& app, const std::string& flag, T& value, const st
 
 size_t default_pacers() { return std::max<size_t>(1, std::thread::hardware_concurrency()); }
 
+size_t worker_threads(const Config& c) {
+    if (c.threads) return c.threads;
+    return c.pacers > 0 ? 64 : 1100;
+}
+
 // One line per flag, as a table (clang-format would wrap the long help texts into look-alike runs).
 // clang-format off
 void add_options(CLI::App& app, Config& c) {
@@ -76,7 +81,7 @@ void add_options(CLI::App& app, Config& c) {
     positive(app, "--max-upload-seconds", c.max_upload_seconds, "Max duration of an upload's animation, seconds");
     positive(app, "--max-upload-output-bytes", c.max_upload_output_bytes, "Max bytes of an upload's positions and cost matrix (F x V x 12 + F^2 x 4)");
     positive(app, "--session-idle-timeout", c.session_idle_timeout, "Seconds before an idle session expires");
-    positive(app, "--threads", c.threads, "HTTP worker threads: connections served at once, idle keep-alive ones included (a live stream leaves its worker for a pacer; with --pacers 0 it holds one)");
+    tunable(app, "--threads", c.threads, "HTTP worker threads: requests served at once (0: 64 with pacers, where idle connections and live streams hold none; 1100 with --pacers 0, where each holds one)");
     tunable(app, "--pacers", c.pacers, "Pacer threads: event loops that write every live stream's frames when due (default: one per core; 0: each live stream holds a worker thread)");
     positive(app, "--stream-send-budget", c.stream_send_budget, "Bytes of a live stream its reader has not taken (the socket's send queue plus motexd's); a reader that falls further behind gets END limit with its cursor (pacers only)");
     tunable(app, "--morph-cache-bytes", c.morph_cache_bytes, "Shared morph cache size");

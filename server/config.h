@@ -13,6 +13,11 @@ namespace motex::server {
 
 // The default --pacers: one per core.
 size_t default_pacers();
+// The worker pool --threads asks for, or by default: 64 with pacers (idle connections and live
+// streams hold no worker, so workers only serve requests), 1100 with --pacers 0 (each idle
+// connection and each live stream holds one).
+struct Config;
+size_t worker_threads(const Config& c);
 
 struct Config {
     // Where and what to serve.
@@ -39,8 +44,7 @@ struct Config {
     double max_upload_seconds = 600;
     uint64_t max_upload_output_bytes = uint64_t(1) << 30;   // positions + cost matrix: F x V x 12 + F^2 x 4
     double session_idle_timeout = 300;                      // seconds
-    size_t threads = 1100;              // HTTP worker pool: one per connection being served (idle keep-alive ones
-                                        // too); a live stream leaves it for a pacer (--pacers 0: holds it)
+    size_t threads = 0;                 // HTTP worker pool, one per request being served (0: worker_threads())
     size_t pacers = default_pacers();   // event-loop threads driving live streams (0: workers do)
     size_t stream_send_budget = size_t(1) << 20;   // bytes of a live stream its reader has not taken (socket
                                                    // send queue + motexd's); over it the stream ends (END limit)

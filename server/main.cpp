@@ -178,7 +178,7 @@ int main(int argc, char** argv) {
 
         HttpServer svr;
         svr.set_pacers(pacers.get());
-        const size_t pool = cfg.threads;
+        const size_t pool = worker_threads(cfg);
         svr.set_workers(pool, cfg.pacers > 0,
                         &metrics.idle_connections);   // with pacers, idle connections wait in a parker
         set_timeout(cfg.read_timeout, [&](time_t s, time_t us) { svr.set_read_timeout(s, us); });

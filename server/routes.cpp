@@ -100,7 +100,7 @@ HttpApi::HttpApi(Deps deps)
       frames_({d_.metrics, d_.shutdown, d_.morph_cache, d_.writers, d_.responses, d_.config.max_ranges, d_.log}),
       uploads_({d_.jobs, d_.library, d_.shutdown, d_.log, d_.config.build_threads, upload_limits(d_.config)}) {
     // Without pacers every stream holds a worker thread: keep threads for plain requests.
-    size_t t = d_.config.threads;
+    size_t t = worker_threads(d_.config);
     size_t cap = t > 128 ? t - 64 : std::max<size_t>(1, t / 2);
     stream_limit_ = d_.config.pacers > 0 ? d_.config.max_streams : std::min(d_.config.max_streams, cap);
 }

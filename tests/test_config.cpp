@@ -61,9 +61,15 @@ TEST_CASE("a motexd setting comes from its variable unless the flag is given", "
     CHECK(c.port == Config{}.port);
 }
 
+TEST_CASE("motexd's worker pool is small with pacers, thread-per-connection without", "[config]") {
+    CHECK(worker_threads(parse({"--library", "x", "--pacers", "2"})) == 64);
+    CHECK(worker_threads(parse({"--library", "x", "--pacers", "0"})) == 1100);
+    CHECK(worker_threads(parse({"--library", "x", "--pacers", "0", "--threads", "8"})) == 8);
+    CHECK(worker_threads(parse({"--library", "x", "--threads", "0"})) == 64);   // 0: the default
+}
+
 TEST_CASE("motexd refuses 0 for a positive setting, a missing --library and a bad --cors-origins", "[config]") {
     CHECK_THROWS_AS(parse({"--library", "x", "--max-frames", "0"}), CLI::ValidationError);
-    CHECK_THROWS_AS(parse({"--library", "x", "--threads", "0"}), CLI::ValidationError);
     {
         ScopedEnv env("MOTEXD_MAX_HEADER_COUNT", "0");
         CHECK_THROWS_AS(parse({"--library", "x"}), CLI::ValidationError);

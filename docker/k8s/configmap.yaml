@@ -5,7 +5,6 @@ metadata:
   name: motexd-config
   labels: { app.kubernetes.io/name: motexd }
 data:
-  MOTEXD_THREADS: "1100"            # every stream holds one thread: keep >= MOTEXD_MAX_STREAMS + 64
   MOTEXD_MAX_STREAMS: "1000"
   MOTEXD_MAX_SESSIONS: "10000"
   MOTEXD_MAX_FRAMES: "10000"
