@@ -4,8 +4,10 @@
 #include <cmath>
 #include <functional>
 #include <map>
+#include <optional>
 
 #include "core/offline/walk_tuning.h"
+#include "core/offline/way_back.h"
 
 namespace motex {
 
@@ -129,6 +131,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
         return std::make_pair(best, false);
     };
     const uint32_t last = n - 1;
+    std::optional<Transition> back_to_start;
     {
         std::vector<MorphPlan> tries;
         tries.push_back(plan_to(src, last, 0, params.mode, limits));
@@ -152,11 +155,13 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
             row.clear();
             for (uint32_t b = 0; b + 2 < n && b < half; ++b) row.push_back({cost(last, b), last, b});
             std::sort(row.begin(), row.end(), [](auto& x, auto& y) { return x.cost < y.cost; });
-            for (uint32_t e : {n / 8, n / 4})
-                if (e > 0 && e + 2 < n) {
-                    tries.push_back(plan_to(src, last, e, params.mode, far));
-                    tries.back().transition.cost = cost(last, e);
-                }
+            // Landings spread over the first half: how source-like the loop plays depends on
+            // the landing more than on its cost (core/offline/way_back.h).
+            const uint32_t stride = std::max<uint32_t>(1, half / 12);
+            for (uint32_t e = stride; e < half && e + 2 < n; e += stride) {
+                tries.push_back(plan_to(src, last, e, params.mode, far));
+                tries.back().transition.cost = cost(last, e);
+            }
             for (size_t i = 0; i < row.size() && i < 4; ++i) {
                 if (row[i].match > 0) {
                     tries.push_back(plan_to(src, last, row[i].match, params.mode, far));
@@ -167,14 +172,23 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
                 p.transition.cost = row[i].cost;
                 tries.push_back(p);
             }
-            // Prefer the smooth ones, then the least synthesized share of a pass through the clip
-            // (a long way back to an early frame beats a short one that replays only the end).
+            // Prefer the smooth ones, then the loop whose accelerations and speeds are most like
+            // the source's (a long spline's frames accelerate less than any source step; how
+            // much less depends on the landing), then the least synthesized share of a pass.
             auto share = [&](const MorphPlan& p) {
                 return double(p.transition.steps) / double(p.transition.steps + last - p.transition.landing);
             };
-            std::stable_sort(tries.begin(), tries.end(), [&](const MorphPlan& x, const MorphPlan& y) {
-                return x.within_limits != y.within_limits ? x.within_limits : share(x) < share(y);
+            const SourceSteps source_steps = sorted_source_steps(src);
+            std::vector<std::pair<double, size_t>> order;
+            for (size_t i = 0; i < tries.size(); ++i)
+                order.push_back({tries[i].within_limits ? loop_ks(src, tries[i].transition, source_steps) : 2.0, i});
+            std::stable_sort(order.begin(), order.end(), [&](const auto& x, const auto& y) {
+                const double kx = std::round(x.first * 50), ky = std::round(y.first * 50);   // 0.02 apart
+                return kx != ky ? kx < ky : share(tries[x.second]) < share(tries[y.second]);
             });
+            std::vector<MorphPlan> sorted;
+            for (const auto& [ks, i] : order) sorted.push_back(tries[i]);
+            tries.swap(sorted);
             planned += tries.size();
             std::vector<Transition> exits;
             for (const MorphPlan& p : tries) {
@@ -186,6 +200,14 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
                 exits.push_back(p.transition);
                 exits.back().weight = 1.0f / ((1.0f + p.transition.cost) * float(p.transition.steps));
             }
+            // The most source-like way back to the start itself: kept in case no other way
+            // into frame 0 fits (4b), or the opening would never play.
+            for (const MorphPlan& p : tries)
+                if (p.within_limits && p.transition.landing <= 1) {
+                    back_to_start = p.transition;
+                    back_to_start->weight = 1.0f / ((1.0f + p.transition.cost) * float(p.transition.steps));
+                    break;
+                }
             at.erase(last);
             if (exits.empty()) {
                 auto [p, fit] = best_of(tries);
@@ -233,7 +255,15 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
             crawl.slow_band = 3;
             std::tie(p, fit) = way_in(crawl, 4);
         }
-        if (fit) accept(p);
+        if (fit) {
+            accept(p);
+        } else if (back_to_start) {
+            // No way in from inside the clip: the way back lands on the start instead of the
+            // least source-like of the others.
+            std::vector<Transition>& exits = at[last];
+            if (exits.size() >= max_choices) exits.pop_back();
+            exits.push_back(*back_to_start);
+        }
     }
     g.candidates_planned = uint32_t(planned);
 
