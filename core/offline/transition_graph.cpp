@@ -271,7 +271,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
         for (const Transition& t : choices) g.transitions.push_back(t);
     std::vector<uint8_t> leavable;   // playable frames reached by a normal step: where to leave from
     restrict_to_strongly_connected(n, g.transitions, g.playable, &leavable);
-    detail::tune_walk(n, g, params);
+    detail::tune_walk(src, g, params);
     // Frames the walk rarely reaches (e.g. a one-shot's opening, when no way back lands there)
     // get a transition into them from a frame it does reach, a few rounds.
     for (int round = 0; round < 3 && g.walk.rarest_visits < detail::kMinVisits; ++round) {
@@ -297,7 +297,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
         }
         if (!added) break;
         restrict_to_strongly_connected(n, g.transitions, g.playable, &leavable);
-        detail::tune_walk(n, g, params);
+        detail::tune_walk(src, g, params);
     }
     // Too few locations for a random walk (it settles into a fixed period, or the likeliest
     // continuation is too likely): forward jumps set aside above are admitted at new locations,
@@ -322,7 +322,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
             return x.from != y.from ? x.from < y.from : x.landing < y.landing;
         });
         restrict_to_strongly_connected(n, g.transitions, g.playable, &leavable);
-        detail::tune_walk(n, g, params);
+        detail::tune_walk(src, g, params);
     }
     std::vector<uint32_t> locations;
     for (const Transition& t : g.transitions) locations.push_back(t.from);

@@ -28,8 +28,21 @@ bool periodic(const std::vector<uint64_t>& tokens) {
 
 }   // namespace
 
+double ks_sorted(const std::vector<float>& a, const std::vector<float>& b) {
+    if (a.empty() || b.empty()) return 1.0;
+    size_t i = 0, j = 0;
+    double d = 0;
+    while (i < a.size() && j < b.size()) {
+        const float v = std::min(a[i], b[j]);
+        while (i < a.size() && a[i] <= v) ++i;
+        while (j < b.size() && b[j] <= v) ++j;
+        d = std::max(d, std::fabs(double(i) / double(a.size()) - double(j) / double(b.size())));
+    }
+    return d;
+}
+
 WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const std::vector<uint8_t>& playable,
-                          double leave, uint64_t frames, int runs) {
+                          double leave, uint64_t frames, int runs, const StepValues* values) {
     WalkFigures w;
     std::vector<uint32_t> frames_playable;
     for (uint32_t f = 0; f < n; ++f)
@@ -52,10 +65,15 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
         double surprise = 0;
         std::vector<uint64_t> tokens;
         tokens.reserve(frames);
+        std::vector<float> accel, speed;   // the run's per-step values (with `values`)
         while (out < frames) {
             ++visits[f];
             ++out;
             tokens.push_back(f);
+            if (values) {
+                accel.push_back(values->frame_accel[f]);
+                speed.push_back(values->frame_speed[f]);
+            }
             const bool dead_end = f + 1 >= n || !playable[f + 1];
             const auto& choices = at[f];
             if (!choices.empty() && !dead_end && arrived_normally) surprise -= std::log(std::max(leave, 1 - leave));
@@ -75,6 +93,11 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
                 const uint64_t s = std::min<uint64_t>(pick->steps - 1u, frames - out);
                 const uint64_t id = uint64_t(pick - ts.data());
                 for (uint64_t k = 0; k < s; ++k) tokens.push_back(uint64_t(n) + (id << 16) + k);
+                if (values) {
+                    const auto &a = values->accel[id], &v = values->speed[id];
+                    speed.back() = v[0];
+                    for (uint64_t k = 0; k < s; ++k) accel.push_back(a[k]), speed.push_back(v[k + 1]);
+                }
                 synthesized += s;
                 out += s;
                 f = pick->landing;
@@ -86,6 +109,13 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
             arrived_normally = true;
         }
         w.periodic_runs += periodic(tokens);
+        if (values) {
+            std::sort(accel.begin(), accel.end());
+            std::sort(speed.begin(), speed.end());
+            const double ks = std::max(ks_sorted(values->source_accel, accel), ks_sorted(values->source_speed, speed));
+            w.ks_mean += ks / runs;
+            w.ks_max = std::max(w.ks_max, ks);
+        }
         for (uint32_t g = 0; g < n; ++g) all_visits[g] += visits[g];
         uint64_t seen = 0, total = 0;
         for (uint32_t g : frames_playable) seen += visits[g] > 0, total += visits[g];

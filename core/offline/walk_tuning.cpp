@@ -5,14 +5,24 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/offline/way_back.h"
+
 namespace motex {
+
+namespace detail {
+void sort_transitions(std::vector<Transition>& ts) {
+    std::sort(ts.begin(), ts.end(), [](const Transition& a, const Transition& b) {
+        if (a.from != b.from) return a.from < b.from;
+        if (a.landing != b.landing) return a.landing < b.landing;
+        return a.steps != b.steps ? a.steps < b.steps : a.kind < b.kind;
+    });
+}
+}   // namespace detail
 
 void balance_weights(uint32_t n, std::vector<Transition>& ts, const std::vector<uint8_t>& playable,
                      float leave_probability) {
     if (ts.empty() || n < 2) return;
-    std::sort(ts.begin(), ts.end(), [](const Transition& a, const Transition& b) {
-        return a.from != b.from ? a.from < b.from : a.landing < b.landing;
-    });
+    detail::sort_transitions(ts);
     std::vector<std::pair<size_t, size_t>> at(n, {0, 0});   // choices of each frame: [first, last)
     for (size_t i = 0; i < ts.size();) {
         size_t j = i;
@@ -68,7 +78,11 @@ float spacing_of(uint32_t n, const TransitionParams& params) {
 
 }   // namespace
 
-void tune_walk(uint32_t n, TransitionGraph& g, const TransitionParams& params) {
+void tune_walk(const FrameView& src, TransitionGraph& g, const TransitionParams& params) {
+    const uint32_t n = src.frame_count;
+    // Values for the KS estimate, aligned with the order every balance_weights leaves.
+    sort_transitions(g.transitions);
+    const StepValues values = step_values(src, g.transitions);
     constexpr uint64_t kFrames = 2000;
     constexpr int kRuns = 12;
     // Loops play well as they are; one-shots need their way back, which is already synthesized.
@@ -77,26 +91,33 @@ void tune_walk(uint32_t n, TransitionGraph& g, const TransitionParams& params) {
     double leave = automatic ? 0.5 : params.leave_probability;
     std::vector<Transition> initial = g.transitions;   // each balance starts from the cost weights
     balance_weights(n, g.transitions, g.playable, float(leave));
-    g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns);
+    g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns, &values);
     if (automatic) {
-        // The leave probability with the least synthesized share (the largest within the target)
-        // that keeps the walk random enough never to settle into a fixed period.
+        // The leave probability whose walk has the smallest estimated KS distances (where they
+        // differ by more than the estimate's noise), else the least synthesized share (the
+        // largest within the target), that keeps the walk random enough never to settle into a
+        // fixed period.
         constexpr double kMinSurprise = 12;   // -ln P per 1,000 frames: a repeat is ~e^-12 likely
+        constexpr double kKsNoise = 0.01, kKsSafe = 0.15;
         double best = leave;
         WalkFigures best_walk = g.walk;
         for (double p : {0.35, 0.25, 0.18, 0.12, 0.08, 0.05}) {
-            if (best_walk.synthesized_share <= target) break;
+            if (best_walk.synthesized_share <= target && best_walk.ks_mean <= kKsSafe) break;
             g.transitions = initial;
             balance_weights(n, g.transitions, g.playable, float(p));
-            const WalkFigures w = simulate_walk(n, g.transitions, g.playable, p, kFrames, kRuns);
+            const WalkFigures w = simulate_walk(n, g.transitions, g.playable, p, kFrames, kRuns, &values);
             if (w.surprise < kMinSurprise && w.surprise < best_walk.surprise) continue;
-            if (w.synthesized_share <= target || w.synthesized_share < best_walk.synthesized_share - 0.005)
+            const bool closer = w.ks_mean < best_walk.ks_mean - kKsNoise;
+            const bool comparable = std::fabs(w.ks_mean - best_walk.ks_mean) <= kKsNoise;
+            if (closer ||
+                (comparable &&
+                 (w.synthesized_share <= target || w.synthesized_share < best_walk.synthesized_share - 0.005)))
                 best = p, best_walk = w;
         }
         leave = best;
         g.transitions = initial;
         balance_weights(n, g.transitions, g.playable, float(leave));
-        g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns);
+        g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns, &values);
     }
     // Too few random decisions (few locations, one likely choice each), or simulated runs that
     // settle into a fixed period: flatten the weights, then leave more often.
@@ -108,7 +129,7 @@ void tune_walk(uint32_t n, TransitionGraph& g, const TransitionParams& params) {
             // each location are skipped more often (coverage).
             leave = std::max(leave, std::min(0.5, leave + 0.15));
         }
-        g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns);
+        g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns, &values);
     }
     // Attractors: a stretch of n/4 frames holding far more than its share of the walk loses
     // weight on the choices that land in it (where a location has others), a few rounds.
@@ -134,8 +155,51 @@ void tune_walk(uint32_t n, TransitionGraph& g, const TransitionParams& params) {
             i = j;
         }
         if (!changed) break;
-        g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns);
+        g.walk = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns, &values);
     }
+    // Source-likeness: a coordinate search on the weights against the walk's estimated KS
+    // distances (the judge's figures), the choices least like the source's steps first (a long
+    // spline accelerates less than any of them). A change is kept where the estimate drops and
+    // coverage, spread and randomness hold; ways out of frames with one choice are not choices.
+    std::vector<std::pair<double, size_t>> unlike;
+    for (size_t i = 0; i < g.transitions.size(); ++i) {
+        double score = 0;
+        for (float a : values.accel[i]) {
+            const auto& s = values.source_accel;
+            const double q =
+                double(std::lower_bound(s.begin(), s.end(), a) - s.begin()) / double(std::max<size_t>(1, s.size()));
+            score += std::fabs(2 * q - 1);
+        }
+        unlike.push_back({score, i});
+    }
+    std::sort(unlike.begin(), unlike.end(), [](auto& a, auto& b) { return a.first > b.first; });
+    auto choices_at = [&](uint32_t from) {
+        size_t c = 0;
+        for (const Transition& t : g.transitions) c += t.from == from;
+        return c;
+    };
+    int budget = 64;   // simulations
+    for (int round = 0; round < 2 && budget > 0; ++round)
+        for (size_t u = 0; u < unlike.size() && budget > 0; ++u) {
+            Transition& t = g.transitions[unlike[u].second];
+            if (choices_at(t.from) < 2) continue;
+            for (float factor : {0.35f, 2.5f}) {
+                const float saved = t.weight;
+                t.weight *= factor;
+                --budget;
+                const WalkFigures w = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns, &values);
+                const WalkFigures& c = g.walk;
+                const bool better = w.ks_mean < c.ks_mean - 0.002 && w.coverage >= std::min(1.0, c.coverage) &&
+                    w.rarest_visits >= std::min(kMinVisits, c.rarest_visits) &&
+                    w.worst_stretch <= std::max(1.6, c.worst_stretch) && w.periodic_runs <= c.periodic_runs &&
+                    w.surprise >= std::min(12.0, c.surprise);
+                if (better) {
+                    g.walk = w;
+                    break;
+                }
+                t.weight = saved;
+            }
+        }
     g.leave_probability = float(leave);
 }
 

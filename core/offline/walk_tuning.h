@@ -11,7 +11,11 @@ namespace motex::detail {
 // seeds miss it; the judge counts coverage per run).
 inline constexpr double kMinVisits = 5;
 
-// Balances the weights of g.transitions, picks g.leave_probability and fills g.walk.
-void tune_walk(uint32_t frame_count, TransitionGraph& g, const TransitionParams& params);
+// Balances the weights of g.transitions, picks g.leave_probability and fills g.walk. Sorts
+// g.transitions (sort_transitions).
+void tune_walk(const FrameView& src, TransitionGraph& g, const TransitionParams& params);
+
+// By from, landing, steps, kind: the order balance_weights and tune_walk leave.
+void sort_transitions(std::vector<Transition>& ts);
 
 }   // namespace motex::detail

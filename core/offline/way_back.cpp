@@ -5,26 +5,9 @@
 
 #include "core/runtime/morph.h"
 #include "core/runtime/motion_stats.h"
+#include "core/offline/walk_check.h"
 
 namespace motex {
-
-namespace {
-
-// Largest gap between the empirical CDFs of two sorted samples.
-double ks_sorted(const std::vector<float>& a, const std::vector<float>& b) {
-    if (a.empty() || b.empty()) return 1.0;
-    size_t i = 0, j = 0;
-    double d = 0;
-    while (i < a.size() && j < b.size()) {
-        const float v = std::min(a[i], b[j]);
-        while (i < a.size() && a[i] <= v) ++i;
-        while (j < b.size() && b[j] <= v) ++j;
-        d = std::max(d, std::fabs(double(i) / double(a.size()) - double(j) / double(b.size())));
-    }
-    return d;
-}
-
-}   // namespace
 
 SourceSteps sorted_source_steps(const FrameView& src) {
     SourceSteps s;
@@ -55,6 +38,34 @@ double loop_ks(const FrameView& src, const Transition& t, const SourceSteps& sou
     std::sort(accel.begin(), accel.end());
     std::sort(speed.begin(), speed.end());
     return std::max(ks_sorted(source.accel, accel), ks_sorted(source.speed, speed));
+}
+
+StepValues step_values(const FrameView& src, const std::vector<Transition>& ts) {
+    StepValues v;
+    const SourceSteps source = sorted_source_steps(src);
+    v.source_accel = source.accel;
+    v.source_speed = source.speed;
+    const uint32_t n = src.frame_count, nv = src.vertex_count;
+    v.frame_accel.resize(n);
+    v.frame_speed.resize(n);
+    for (uint32_t f = 0; f < n; ++f) {
+        const uint32_t c = std::clamp<uint32_t>(f, 1, n >= 3 ? n - 2 : 1);   // ends: the nearest interior frame
+        v.frame_accel[f] = n >= 3 ? max_second_difference(src.frame(c - 1), src.frame(c), src.frame(c + 1), nv) : 0.0f;
+        v.frame_speed[f] = mean_step_length(src.frame(f), src.frame(f + 1 < n ? f + 1 : f), nv);
+    }
+    for (const Transition& t : ts) {
+        const std::vector<float> mid = synthesize(src, t);
+        std::vector<const float*> chain{src.frame(t.from)};
+        for (uint32_t k = 1; k < t.steps; ++k) chain.push_back(mid.data() + (k - 1) * src.floats_per_frame());
+        chain.push_back(src.frame(t.landing));
+        std::vector<float> accel, speed;
+        for (size_t k = 0; k + 1 < chain.size(); ++k) speed.push_back(mean_step_length(chain[k], chain[k + 1], nv));
+        for (size_t k = 1; k + 1 < chain.size(); ++k)
+            accel.push_back(max_second_difference(chain[k - 1], chain[k], chain[k + 1], nv));
+        v.accel.push_back(std::move(accel));
+        v.speed.push_back(std::move(speed));
+    }
+    return v;
 }
 
 }   // namespace motex

@@ -13,6 +13,7 @@
 
 #include "core/format/frame_view.h"
 #include "core/format/transition.h"
+#include "core/offline/walk_check.h"
 
 namespace motex {
 
@@ -26,5 +27,9 @@ SourceSteps sorted_source_steps(const FrameView& src);
 // The larger of the two KS distances between the loop landing .. from, t's frames, landing
 // (every step of it, the joins included) and the source. t must be a backward transition.
 double loop_ks(const FrameView& src, const Transition& t, const SourceSteps& source);
+
+// What the frames of `ts` and of the source contribute to a simulated walk's KS estimate
+// (core/offline/walk_check.h), aligned with `ts`.
+StepValues step_values(const FrameView& src, const std::vector<Transition>& ts);
 
 }   // namespace motex
