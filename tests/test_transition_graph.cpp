@@ -122,3 +122,36 @@ TEST_CASE("one-shot demos whose end is far from the start: ways back to early fr
         CHECK(tex->metadata()["stats"]["way_back"].size() == exits.size());
     }
 }
+
+// Issue 9, KS accel on long one-shots: the walk estimates the judge's KS distances from each
+// frame's step values. Synthesized frames that accelerate less than any source step (a long
+// spline between distant poses) put their whole share between the two distributions.
+TEST_CASE("simulated walk: the KS estimate of frames unlike the source is their share") {
+    const uint32_t n = 40;
+    std::vector<uint8_t> playable(n, 1);
+    std::vector<Transition> back{{39, 0, 5, TransitionKind::Spline, 0, 1.0f, 1.0f}};
+    StepValues v;
+    for (uint32_t f = 0; f < n; ++f) {
+        v.frame_accel.push_back(1.0f + float(f));   // every source step accelerates 1 .. 40
+        v.frame_speed.push_back(1.0f);
+    }
+    v.source_accel = v.frame_accel;
+    v.source_speed = v.frame_speed;
+    v.accel = {std::vector<float>(4, 0.0f)};   // 4 synthesized frames, below every source step
+    v.speed = {std::vector<float>(5, 1.0f)};   // at the source's speed
+    WalkFigures w = simulate_walk(n, back, playable, 0.5, 2000, 4, &v);
+    CHECK(w.ks_mean == Approx(w.synthesized_share).margin(0.01));
+    CHECK(w.ks_max >= w.ks_mean);
+    // The same frames accelerating like the source's middle steps: the distance is far smaller.
+    v.accel = {std::vector<float>{10.0f, 18.0f, 26.0f, 34.0f}};
+    CHECK(simulate_walk(n, back, playable, 0.5, 2000, 4, &v).ks_mean < 0.05);
+    // Without values, nothing is estimated.
+    CHECK(simulate_walk(n, back, playable, 0.5, 2000, 4).ks_mean == 0.0);
+}
+
+TEST_CASE("KS of sorted samples") {
+    CHECK(ks_sorted({1, 2, 3}, {1, 2, 3}) == 0.0);
+    CHECK(ks_sorted({1, 2, 3, 4}, {5, 6}) == 1.0);
+    CHECK(ks_sorted({1, 2, 3, 4}, {2.5f, 10}) == Approx(0.5));
+    CHECK(ks_sorted({}, {1}) == 1.0);
+}

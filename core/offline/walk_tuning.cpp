@@ -88,6 +88,9 @@ void tune_walk(const FrameView& src, TransitionGraph& g, const TransitionParams&
     // Loops play well as they are; one-shots need their way back, which is already synthesized.
     const double target = g.loop ? 0.08 : 0.2;
     const bool automatic = !(params.leave_probability > 0);
+    // Estimated KS distances closer than this are the same: 12 runs' noise (a search finer than
+    // it fits the simulation's random streams, not the walk).
+    constexpr double kKsNoise = 0.01;
     double leave = automatic ? 0.5 : params.leave_probability;
     std::vector<Transition> initial = g.transitions;   // each balance starts from the cost weights
     balance_weights(n, g.transitions, g.playable, float(leave));
@@ -98,7 +101,7 @@ void tune_walk(const FrameView& src, TransitionGraph& g, const TransitionParams&
         // largest within the target), that keeps the walk random enough never to settle into a
         // fixed period.
         constexpr double kMinSurprise = 12;   // -ln P per 1,000 frames: a repeat is ~e^-12 likely
-        constexpr double kKsNoise = 0.01, kKsSafe = 0.15;
+        constexpr double kKsSafe = 0.15;
         double best = leave;
         WalkFigures best_walk = g.walk;
         for (double p : {0.35, 0.25, 0.18, 0.12, 0.08, 0.05}) {
@@ -159,7 +162,7 @@ void tune_walk(const FrameView& src, TransitionGraph& g, const TransitionParams&
     }
     // Source-likeness: a coordinate search on the weights against the walk's estimated KS
     // distances (the judge's figures), the choices least like the source's steps first (a long
-    // spline accelerates less than any of them). A change is kept where the estimate drops and
+    // spline accelerates less than any of them). A change is kept where the estimate drops by more than its noise and
     // coverage, spread and randomness hold; ways out of frames with one choice are not choices.
     std::vector<std::pair<double, size_t>> unlike;
     for (size_t i = 0; i < g.transitions.size(); ++i) {
@@ -189,7 +192,7 @@ void tune_walk(const FrameView& src, TransitionGraph& g, const TransitionParams&
                 --budget;
                 const WalkFigures w = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns, &values);
                 const WalkFigures& c = g.walk;
-                const bool better = w.ks_mean < c.ks_mean - 0.002 && w.coverage >= std::min(1.0, c.coverage) &&
+                const bool better = w.ks_mean < c.ks_mean - kKsNoise && w.coverage >= std::min(1.0, c.coverage) &&
                     w.rarest_visits >= std::min(kMinVisits, c.rarest_visits) &&
                     w.worst_stretch <= std::max(1.6, c.worst_stretch) && w.periodic_runs <= c.periodic_runs &&
                     w.surprise >= std::min(12.0, c.surprise);
