@@ -106,15 +106,11 @@ TEST_CASE("quality: horse-gallop") {
 TEST_CASE("quality: pdance") {
     auto tex = shared("pdance");
     if (!tex) return;
-    check_quality(tex, "pdance", {true, false});
+    check_quality(tex, "pdance");   // KS accel met since its ways back are ranked by the loop they close
     // The naive loop is what motex must beat: its jump from the last frame to the first.
     CHECK(analyze_loop(*tex, 2000).accel_ratio > 3.0);
     // Less morph, more source.
     CHECK(analyze_playback(tex, 1, 2000).synthesized_share <= 0.4);
-}
-
-TEST_CASE("quality gap: pdance", "[!mayfail]") {
-    if (auto tex = shared("pdance")) check_gap(tex, "pdance");
 }
 
 // A short one-shot clip whose forced exit once landed so near the end that playback looped there.

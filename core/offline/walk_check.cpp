@@ -112,7 +112,10 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
         if (values) {
             std::sort(accel.begin(), accel.end());
             std::sort(speed.begin(), speed.end());
-            const double ks = std::max(ks_sorted(values->source_accel, accel), ks_sorted(values->source_speed, speed));
+            const double ka = ks_sorted(values->source_accel, accel), kv = ks_sorted(values->source_speed, speed);
+            const double ks = std::max(ka, kv);
+            w.ks_accel_mean += ka / runs;
+            w.ks_speed_mean += kv / runs;
             w.ks_mean += ks / runs;
             w.ks_max = std::max(w.ks_max, ks);
         }

@@ -28,6 +28,7 @@ struct WalkFigures {
     // mean vertex speed, output against source), estimated from each run's frames; the larger
     // of the two, mean and max over runs (0 without StepValues).
     double ks_mean = 0, ks_max = 0;
+    double ks_accel_mean = 0, ks_speed_mean = 0;   // each distance alone, mean over runs
 };
 
 // What each frame of a walk contributes to the judge's per-step distributions: a source frame f

@@ -192,7 +192,8 @@ void tune_walk(const FrameView& src, TransitionGraph& g, const TransitionParams&
                 --budget;
                 const WalkFigures w = simulate_walk(n, g.transitions, g.playable, leave, kFrames, kRuns, &values);
                 const WalkFigures& c = g.walk;
-                const bool better = w.ks_mean < c.ks_mean - kKsNoise && w.coverage >= std::min(1.0, c.coverage) &&
+                const bool better = w.ks_mean < c.ks_mean - kKsNoise && w.ks_accel_mean <= c.ks_accel_mean &&
+                    w.ks_speed_mean <= c.ks_speed_mean && w.coverage >= std::min(1.0, c.coverage) &&
                     w.rarest_visits >= std::min(kMinVisits, c.rarest_visits) &&
                     w.worst_stretch <= std::max(1.6, c.worst_stretch) && w.periodic_runs <= c.periodic_runs &&
                     w.surprise >= std::min(12.0, c.surprise);
