@@ -87,7 +87,8 @@ TEST_CASE("quality gap: demo drape", "[!mayfail]") { check_gap(test::demo_textur
 // first, a braked transition; and its way into frame 0 used to leave from a frame reached only by
 // a landing: coverage 0.60).
 TEST_CASE("quality: demo drape, 45 frames (still settling at the end)") {
-    check_quality(test::demo_texture("drape", 45), "drape-45", {true, false, true});
+    // Its tempo is met since its ways back are ranked by the loop they close (speed 0.57 before).
+    check_quality(test::demo_texture("drape", 45), "drape-45", {true, false});
 }
 TEST_CASE("quality gap: demo drape, 45 frames", "[!mayfail]") {
     check_gap(test::demo_texture("drape", 45), "drape-45");
