@@ -120,6 +120,12 @@ TEST_CASE("one-shot demos whose end is far from the start: ways back to early fr
         CHECK(walk["worst_stretch"].get<double>() <= 2.0);
         CHECK(walk["coverage"].get<double>() >= 0.9);
         CHECK(tex->metadata()["stats"]["way_back"].size() == exits.size());
+        // No two choices of one location land on the same frame (tree once had 36 -> 2 twice:
+        // a transition into its rarest frame added beside an identical one).
+        const auto& ts = tex->transitions();
+        for (size_t i = 0; i < ts.size(); ++i)
+            for (size_t j = i + 1; j < ts.size(); ++j)
+                CHECK_FALSE((ts[i].from == ts[j].from && ts[i].landing == ts[j].landing));
     }
 }
 

@@ -281,8 +281,10 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
         for (uint32_t a = 1; a < n; ++a) {
             if (!leavable[a] || std::fabs(float(a) - float(r)) < min_jump) continue;
             size_t choices = 0;
-            for (const Transition& t : g.transitions) choices += t.from == a;
-            if (choices < max_choices) froms.push_back({cost(a, r), a, r});
+            bool distinct = true;   // a second choice to the same landing would only repeat the first
+            for (const Transition& t : g.transitions)
+                if (t.from == a) ++choices, distinct &= std::fabs(float(t.landing) - float(r)) >= spacing / 2;
+            if (choices < max_choices && distinct) froms.push_back({cost(a, r), a, r});
         }
         std::sort(froms.begin(), froms.end(), [](auto& x, auto& y) { return x.cost < y.cost; });
         bool added = false;
