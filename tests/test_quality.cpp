@@ -87,7 +87,8 @@ TEST_CASE("quality gap: demo drape", "[!mayfail]") { check_gap(test::demo_textur
 // first, a braked transition; and its way into frame 0 used to leave from a frame reached only by
 // a landing: coverage 0.60).
 TEST_CASE("quality: demo drape, 45 frames (still settling at the end)") {
-    check_quality(test::demo_texture("drape", 45), "drape-45", {true, false, true});
+    // Its tempo is met since its ways back are ranked by the loop they close (speed 0.57 before).
+    check_quality(test::demo_texture("drape", 45), "drape-45", {true, false});
 }
 TEST_CASE("quality gap: demo drape, 45 frames", "[!mayfail]") {
     check_gap(test::demo_texture("drape", 45), "drape-45");
@@ -106,15 +107,11 @@ TEST_CASE("quality: horse-gallop") {
 TEST_CASE("quality: pdance") {
     auto tex = shared("pdance");
     if (!tex) return;
-    check_quality(tex, "pdance", {true, false});
+    check_quality(tex, "pdance");   // KS accel met since its ways back are ranked by the loop they close
     // The naive loop is what motex must beat: its jump from the last frame to the first.
     CHECK(analyze_loop(*tex, 2000).accel_ratio > 3.0);
     // Less morph, more source.
     CHECK(analyze_playback(tex, 1, 2000).synthesized_share <= 0.4);
-}
-
-TEST_CASE("quality gap: pdance", "[!mayfail]") {
-    if (auto tex = shared("pdance")) check_gap(tex, "pdance");
 }
 
 // A short one-shot clip whose forced exit once landed so near the end that playback looped there.
