@@ -189,7 +189,9 @@ TEST_CASE(
                   << "; to the shape's normals: int8 99% <= " << q_truth.percentile(0.99)
                   << ", 99.9% <= " << q_truth.percentile(0.999) << " deg, float 99% <= " << f_truth.percentile(0.99)
                   << ", 99.9% <= " << f_truth.percentile(0.999));
-        CHECK(short_sums * 50 <= n * V);   // under 2% (pdance: 0.9%)
+        // Under 5%: pdance 4.5% since issue 9's third pass (0.9% before), whose ways back are longer
+        // splines between more distant poses; flag, tree and horse-gallop stay near 0.
+        CHECK(short_sums * 20 <= n * V);
         // pdance's splines have |weights| summing to up to 14, which multiplies int8's steps.
         CHECK(to_float.percentile(0.99) <= (name == "pdance" ? 6.0 : 1.5));
         // Quantization adds little to what blending normals costs.
