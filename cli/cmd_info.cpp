@@ -16,6 +16,15 @@ nlohmann::json describe(const MotionTexture& t) {
                                {"kind", to_string(x.kind)},
                                {"cost", x.cost},
                                {"weight", x.weight}});
+    nlohmann::json surface = {{"uv0", !t.uv0().empty()}, {"material", nullptr}};
+    if (!t.material().is_null()) {
+        size_t image_bytes = 0;
+        for (auto img : t.material_images()) image_bytes += img.size();
+        surface["material"] = {{"name", t.material()["material"].value("name", "")},
+                               {"textures", t.material()["textures"].size()},
+                               {"images", t.material_images().size()},
+                               {"image_bytes", image_bytes}};
+    }
     uint32_t playable = 0;
     for (uint32_t f = 0; f < t.frame_count(); ++f) playable += t.playable(f);
     return {{"name", t.name()},
@@ -26,6 +35,7 @@ nlohmann::json describe(const MotionTexture& t) {
             {"fps", t.fps()},
             {"bytes", t.size_bytes()},
             {"playable_frames", playable},
+            {"surface", surface},
             {"transitions", transitions},
             {"metadata", t.metadata()}};
 }
@@ -47,6 +57,14 @@ void add_info(CLI::App& app) {
         std::printf("%s  version %s\n", t->name().c_str(), t->version().c_str());
         std::printf("  %u frames x %u vertices, %zu faces, %.3g fps, %.1f KiB\n", t->frame_count(), t->vertex_count(),
                     t->triangles().size() / 3, t->fps(), t->size_bytes() / 1024.0);
+        const auto& sf = d["surface"];
+        if (sf["material"].is_null())
+            std::printf("  surface: %s, no material\n", sf["uv0"].get<bool>() ? "UVs (TEXCOORD_0)" : "no UVs");
+        else
+            std::printf("  surface: %s, material \"%s\" (%zu textures, %zu images, %.1f KiB)\n",
+                        sf["uv0"].get<bool>() ? "UVs (TEXCOORD_0)" : "no UVs",
+                        sf["material"]["name"].get<std::string>().c_str(), sf["material"]["textures"].get<size_t>(),
+                        sf["material"]["images"].get<size_t>(), sf["material"]["image_bytes"].get<double>() / 1024);
         std::printf("  playable frames: %u of %u\n", d["playable_frames"].get<uint32_t>(), t->frame_count());
         std::printf(
             "  transitions: %zu at %d locations (%d cuts, %d splines, %d blends, %d braked, %d synthesized frames)\n",

@@ -23,6 +23,12 @@
 //   optional delta frames (core/format/grid_codec.h), all four or none, with META "grid":
 //            GKOF (u64 x F+1) + GKEY: frame f on the grid, absolute (a key frame)
 //            GDOF (u64 x F+1) + GDLT: grid(f + 1) - grid(f); empty for the last frame
+//   optional surface of a glTF source (core/format/surface.h), absent for OBJ / PC2 sources:
+//            UV0  (f32 x 2V: TEXCOORD_0 per vertex, the POS vertex order)
+//            MATL (JSON, <= 64 KiB: the material document) + MIMG (its images, PNG / JPEG,
+//                 concatenated in MATL "images" order; present iff MATL names an image)
+//            Added within version 1: older readers ignore them (they play the texture and export
+//            a GLB without UVs / material); the content hash, hence the version, covers them.
 //   Readers ignore sections with unknown ids (room for additions within a version);
 //   any change to a known section's meaning bumps the format version.
 // See ARCHITECTURE.md for the versioning rules.
@@ -50,7 +56,7 @@ inline constexpr uint32_t kMeta = fourcc("META"), kTris = fourcc("TRIS"), kPos =
                           kTrns = fourcc("TRNS"), kTidx = fourcc("TIDX"), kPlay = fourcc("PLAY"),
                           kFofs = fourcc("FOFS"), kFdrc = fourcc("FDRC"), kTdrc = fourcc("TDRC"),
                           kGkof = fourcc("GKOF"), kGkey = fourcc("GKEY"), kGdof = fourcc("GDOF"),
-                          kGdlt = fourcc("GDLT");
+                          kGdlt = fourcc("GDLT"), kUv0 = fourcc("UV0 "), kMatl = fourcc("MATL"), kMimg = fourcc("MIMG");
 std::string fourcc_name(uint32_t id);   // "POS ", or hex when not printable
 }   // namespace mtex_layout
 

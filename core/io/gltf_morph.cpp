@@ -20,6 +20,7 @@
 #include "core/format/error.h"
 #include "core/io/gltf_extensions.h"
 #include "core/io/gltf_files.h"
+#include "core/io/gltf_surface.h"
 #include "core/io/load_limits.h"
 
 // libdraco.so exports its own, older tinygltf under the same symbol names and precedes
@@ -28,9 +29,9 @@
 // here, in a namespace of our own, so the classes and code always match.
 #define tinygltf motex_tinygltf
 #define TINYGLTF_IMPLEMENTATION
-#define TINYGLTF_NO_STB_IMAGE   // positions only: images are never decoded
+#define TINYGLTF_NO_STB_IMAGE   // images are never decoded (gltf_surface.cpp copies a material's bytes)
 #define TINYGLTF_NO_STB_IMAGE_WRITE
-#define TINYGLTF_NO_EXTERNAL_IMAGE
+#define TINYGLTF_NO_EXTERNAL_IMAGE   // gltf_surface.cpp reads a material's own, through the folder checks
 #include <tiny_gltf.h>
 
 namespace motex {
@@ -43,23 +44,32 @@ using tinygltf::Model;
 
 std::string indexed(const char* array, size_t i) { return std::string(array) + "[" + std::to_string(i) + "]"; }
 
-// Textures are irrelevant to positions: skip decoding them.
+// Images are not decoded; a material's are read as bytes by gltf_surface.cpp.
 bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) {
     return true;
 }
 
+// A loaded glTF, its top-level JSON (the material is read from it) and the folder it may read.
+struct LoadedModel {
+    Model model;
+    nlohmann::json top;
+    FolderAccess access;
+};
+
 // `folder`: where external buffers may be read from ("" : nowhere; data: URIs always work).
-Model load_model(std::span<const uint8_t> bytes, const std::string& file, const std::string& folder) {
+LoadedModel load_model(std::span<const uint8_t> bytes, const std::string& file, const std::string& folder) {
     if (bytes.size() > std::numeric_limits<unsigned int>::max())
         throw InputError(file, "", "file is larger than 4 GiB");
-    FolderAccess access = folder_access(folder, file);
+    LoadedModel loaded{{}, {}, folder_access(folder, file)};
+    FolderAccess& access = loaded.access;
     tinygltf::TinyGLTF loader;
     loader.SetImageLoader(skip_image, nullptr);
     loader.SetFsCallbacks(tinygltf::FsCallbacks{folder_file_exists, folder_expand, folder_read, folder_write, &access});
-    Model model;
+    Model& model = loaded.model;
     std::string err, warn;
     const bool glb = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
-    const nlohmann::json top = gltf_top_level_json(bytes, glb);
+    loaded.top = gltf_top_level_json(bytes, glb);
+    const nlohmann::json& top = loaded.top;
     check_gltf_extensions(top, file);
     const bool ok = glb
         ? loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), access.root)
@@ -81,7 +91,7 @@ Model load_model(std::span<const uint8_t> bytes, const std::string& file, const 
     for (const std::string& ext : model.extensionsRequired)   // also checked before loading
         if (!supported_gltf_extension(ext))
             throw InputError(file, "extensionsRequired", "unsupported required extension " + ext);
-    return model;
+    return loaded;
 }
 
 // An integer component: normalized, it maps to [0,1] (unsigned) or [-1,1] (signed: -128 and
@@ -272,12 +282,44 @@ struct MorphSource {
     std::vector<uint32_t> triangles;
     glm::dmat4 world{1.0};
     WeightTrack track;
-    std::string name;   // the file's stem, like the other readers
+    std::string name;         // the file's stem, like the other readers
+    std::vector<float> uv0;   // TEXCOORD_0 of the primitive, or empty
+    SurfaceMaterial material;
 };
+
+// The primitive's TEXCOORD_0 (float, or integers: normalized u8 / u16, KHR_mesh_quantization's
+// others), one per POSITION vertex, and its material (core/io/gltf_surface.h).
+void read_surface(LoadedModel& loaded, const tinygltf::Primitive& prim, const std::string& prim_where,
+                  const std::string& file, const LoadLimits& limits, MorphSource& src) {
+    const Model& m = loaded.model;
+    const size_t vertices = src.base.size() / 3;
+    if (auto uv = prim.attributes.find("TEXCOORD_0"); uv != prim.attributes.end()) {
+        const std::string where = prim_where + ".attributes.TEXCOORD_0";
+        if (uv->second >= 0 && size_t(uv->second) < m.accessors.size() &&
+            m.accessors[size_t(uv->second)].componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+            throw InputError(file, where, "texture coordinates cannot be unsigned int");
+        src.uv0 = read_accessor<float>(m, uv->second, 2, file, limits.max_vertices);
+        if (src.uv0.size() != 2 * vertices)
+            throw InputError(
+                file, where,
+                "has " + std::to_string(src.uv0.size() / 2) + " elements, POSITION has " + std::to_string(vertices));
+        if (const std::string e = texcoord_problem(src.uv0); !e.empty()) throw InputError(file, where, e);
+    }
+    if (prim.material < 0) return;
+    const GltfViewBytes view = [&](int v, const std::string& where) -> std::span<const uint8_t> {
+        if (v < 0 || size_t(v) >= m.bufferViews.size())
+            throw InputError(file, where, "buffer view " + std::to_string(v) + " does not exist");
+        const size_t n = m.bufferViews[size_t(v)].byteLength;
+        return {view_bytes(m, v, 0, n, file, where), n};
+    };
+    src.material = read_gltf_material(loaded.top, prim.material, !src.uv0.empty(), file, loaded.access, view,
+                                      limits.max_image_bytes);
+}
 
 MorphSource load_morph_source(std::span<const uint8_t> bytes, const std::string& file, const std::string& folder,
                               const LoadLimits& limits) {
-    const Model m = load_model(bytes, file, folder);
+    LoadedModel loaded = load_model(bytes, file, folder);
+    const Model& m = loaded.model;
     MorphSource src;
     src.name = std::filesystem::path(file).stem().string();
 
@@ -317,6 +359,8 @@ MorphSource load_morph_source(std::span<const uint8_t> bytes, const std::string&
                              "morph target " + std::to_string(src.targets.size() - 1) +
                                  " has a different vertex count than POSITION");
     }
+
+    read_surface(loaded, *prim, prim_where, file, limits, src);
 
     if (prim->indices >= 0) {
         std::vector<double> idx = read_accessor<double>(m, prim->indices, 1, file, 12 * limits.max_vertices);
@@ -391,6 +435,8 @@ MeshSequence sample(const MorphSource& src, const std::vector<double>& times, fl
     seq.vertex_count = uint32_t(src.base.size() / 3);
     seq.frame_count = uint32_t(times.size());
     seq.triangles = src.triangles;
+    seq.uv0 = src.uv0;
+    seq.material = src.material;
     seq.positions.resize(times.size() * src.base.size());
     std::vector<double> p(src.base.size());
     for (size_t f = 0; f < times.size(); ++f) {

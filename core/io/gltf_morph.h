@@ -19,6 +19,9 @@ namespace motex {
 // are not applied (the static transform is). Rejects with InputError: non-triangle primitives,
 // skinned meshes, required extensions other than KHR_mesh_quantization (e.g. Draco), malformed
 // accessors, samplers or node hierarchies. The sequence is named after the file's stem.
+// The primitive's TEXCOORD_0 and material (with its textures' images) are carried in the
+// sequence's uv0 / material (core/io/gltf_surface.h says what is kept); TEXCOORD_0 of morph
+// targets is not (UVs are static).
 // External buffers (`uri`) are read only from the file's own folder (no absolute paths, no
 // "..", no symlink out of it); data: URIs always. Sizes are checked against `limits` before
 // the allocations they drive.

@@ -7,6 +7,7 @@
 
 #include "core/offline/atomic_file.h"
 #include "core/format/error.h"
+#include "core/format/surface.h"
 
 namespace motex {
 
@@ -176,12 +177,32 @@ std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTer
         vertex_normals(p0, V, basis.triangles, nullptr, n0.data());
         attributes["NORMAL"] = b.accessor(b.view(n0.data(), per * 4, kArrayBuffer), 0, kFloat, V, "VEC3");
     }
+    if (!basis.uv0.empty()) {   // static: no target moves them
+        if (basis.uv0.size() != 2 * V || !texcoord_problem(basis.uv0).empty())
+            throw UsageError("GLB: " + name + "'s texture coordinates are not 2 finite numbers per vertex");
+        attributes["TEXCOORD_0"] = b.accessor(b.view(basis.uv0.data(), V * 8, kArrayBuffer), 0, kFloat, V, "VEC2");
+    }
     nlohmann::json primitive = {{"attributes", attributes}, {"indices", indices}, {"mode", 4}};
     nlohmann::json mesh = {{"name", name}};
     nlohmann::json gltf = {{"asset", {{"version", "2.0"}, {"generator", "motex"}}},
                            {"scene", 0},
                            {"scenes", {{{"nodes", {0}}}}},
                            {"nodes", {{{"mesh", 0}, {"name", name}}}}};
+    if (basis.material && !basis.material->is_null()) {
+        // The document is glTF already (surface.h): textures index "textures", each image a view.
+        const nlohmann::json& doc = *basis.material;
+        if (const std::string e = material_problem(doc, basis.images); !e.empty())
+            throw UsageError("GLB: " + name + "'s material: " + e);
+        primitive["material"] = 0;
+        gltf["materials"] = {doc["material"]};
+        if (!doc["textures"].empty()) gltf["textures"] = doc["textures"];
+        if (!doc["samplers"].empty()) gltf["samplers"] = doc["samplers"];
+        nlohmann::json images = nlohmann::json::array();
+        for (size_t i = 0; i < basis.images.size(); ++i)
+            images.push_back({{"bufferView", b.view(basis.images[i].data(), basis.images[i].size())},
+                              {"mimeType", doc["images"][i]["mimeType"]}});
+        if (!images.empty()) gltf["images"] = std::move(images);
+    }
     gltf["asset"]["extras"]["motex"] = {{"base_frame", 0}, {"source_frames", F}, {"output_frames", frames.size()}};
     if (!basis.version.empty()) gltf["asset"]["extras"]["motex"]["texture_version"] = basis.version;
 
@@ -308,6 +329,9 @@ std::vector<uint8_t> weights_glb(const MotionTexture& tex, std::span<const Frame
     basis.name = tex.name();
     basis.fps = tex.fps();
     basis.version = tex.version();
+    basis.uv0 = tex.uv0();
+    if (!tex.material().is_null()) basis.material = &tex.material();
+    basis.images.assign(tex.material_images().begin(), tex.material_images().end());
     return weights_glb(basis, frames, options);
 }
 
@@ -324,6 +348,9 @@ std::vector<uint8_t> glb_bytes(const MeshSequence& seq, const GlbOptions& option
     basis.triangles = seq.triangles;
     basis.name = seq.name;
     basis.fps = seq.fps;
+    basis.uv0 = seq.uv0;
+    if (!seq.material.empty()) basis.material = &seq.material.doc;
+    basis.images = seq.material.image_spans();
     std::vector<FrameTerms> frames(seq.frame_count);
     for (uint32_t k = 0; k < seq.frame_count; ++k) frames[k] = FrameTerms::source(k);
     return weights_glb(basis, frames, options);

@@ -21,13 +21,16 @@
 //              asset.extras.motex.target_scales. A blend of normals is not exactly the blended
 //              shape's normal (three.js renormalizes). GlbOptions::normals = false leaves them out
 //              (about a quarter smaller; three.js then shades flat, from the morphed positions).
-// Not carried: UVs and materials (the .mtex has none).
+//   surface:   a glTF source's TEXCOORD_0 (float VEC2 on the base primitive; morph targets do
+//              not move UVs) and its material, textures, samplers and images (each image one
+//              buffer view, written once), as the .mtex carries them (core/format/surface.h).
 #pragma once
 #include <cstddef>   // before core/runtime/frame_terms.h, which uses size_t without including it
 #include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
+#include <nlohmann/json.hpp>
 
 #include "core/runtime/frame_terms.h"
 #include "core/offline/mesh_sequence.h"
@@ -54,12 +57,16 @@ struct GlbBasis {
     std::span<const uint32_t> triangles;
     std::string name;
     float fps = 30;
-    std::string version;   // written to asset.extras.motex ("" : none)
+    std::string version;                              // written to asset.extras.motex ("" : none)
+    std::span<const float> uv0{};                     // empty, or vertex_count * 2 (TEXCOORD_0)
+    const nlohmann::json* material = nullptr;         // a material document (surface.h), or none
+    std::vector<std::span<const uint8_t>> images{};   // its images, in its "images" order
 };
 
 // One key per element of `frames`. Throws UsageError for: no frames, no faces, more than
 // kMaxGlbSourceFrames source frames, terms that are not 1..4 distinct ascending frames of the
-// basis with finite weights (|w| <= 1e30), a file over 4 GiB.
+// basis with finite weights (|w| <= 1e30), a file over 4 GiB, UVs or a material that
+// surface.h's checks refuse.
 std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTerms> frames,
                                  const GlbOptions& options = {});
 std::vector<uint8_t> weights_glb(const MotionTexture& tex, std::span<const FrameTerms> frames,

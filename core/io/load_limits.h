@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "core/format/surface.h"        // kMaxMaterialImageBytes
 #include "core/format/value_limits.h"   // kMaxCoordinate
 
 namespace motex {
@@ -12,8 +13,9 @@ namespace motex {
 struct LoadLimits {
     uint64_t max_frames = 20000;   // the build's cost matrix is frames^2 floats (1.6 GB)
     uint64_t max_vertices = 10000000;
-    double max_seconds = 3600;                        // duration: frames / fps, or the last key time
-    uint64_t max_output_bytes = uint64_t(16) << 30;   // positions and cost matrix: F x V x 12 + F^2 x 4
+    double max_seconds = 3600;                           // duration: frames / fps, or the last key time
+    uint64_t max_output_bytes = uint64_t(16) << 30;      // positions and cost matrix: F x V x 12 + F^2 x 4
+    uint64_t max_image_bytes = kMaxMaterialImageBytes;   // a glTF material's images, together
 };
 
 // Throws InputError(source, where, ...) when a sequence of this shape exceeds `limits`.

@@ -26,6 +26,14 @@ void validate(const MeshSequence& seq, const std::string& source) {
         if (!std::isfinite(seq.positions[i]))
             throw InputError(source, "frame " + std::to_string(i / per_frame),
                              "non-finite coordinate at vertex " + std::to_string((i % per_frame) / 3));
+    if (!seq.uv0.empty() && seq.uv0.size() != size_t(seq.vertex_count) * 2)
+        throw InputError(source, "TEXCOORD_0",
+                         std::to_string(seq.uv0.size() / 2) + " texture coordinates for " +
+                             std::to_string(seq.vertex_count) + " vertices");
+    if (const std::string e = texcoord_problem(seq.uv0); !e.empty()) throw InputError(source, "TEXCOORD_0", e);
+    if (!seq.material.empty())
+        if (const std::string e = material_problem(seq.material.doc, seq.material.image_spans()); !e.empty())
+            throw InputError(source, "material", e);
 }
 
 float Bounds::diagonal() const {

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "core/format/surface.h"
+
 namespace motex {
 
 struct MeshSequence {
@@ -15,6 +17,9 @@ struct MeshSequence {
     std::vector<uint32_t> triangles;   // 3 indices per face, into [0, vertex_count)
     std::vector<float> positions;      // frame_count * vertex_count * 3
     std::string name;                  // e.g. file stem of the source, for messages and metadata
+    // A glTF source's surface (core/format/surface.h), carried to the .mtex and GLB exports.
+    std::vector<float> uv0{};     // empty, or vertex_count * 2 (TEXCOORD_0)
+    SurfaceMaterial material{};   // empty: none
 
     const float* frame(uint32_t f) const { return positions.data() + size_t(f) * vertex_count * 3; }
     float* frame(uint32_t f) { return positions.data() + size_t(f) * vertex_count * 3; }
@@ -22,7 +27,7 @@ struct MeshSequence {
     size_t floats_per_frame() const { return size_t(vertex_count) * 3; }
 };
 
-// Checks sizes, index ranges and that every coordinate is finite.
+// Checks sizes, index ranges, that every coordinate is finite, and the surface (UVs, material).
 // Throws InputError naming `source` (and the frame / face at fault).
 void validate(const MeshSequence& seq, const std::string& source);
 

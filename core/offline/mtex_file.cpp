@@ -51,9 +51,21 @@ void check_contents(const MtexContents& c) {
     need(c.grid_keys.size() == c.grid_steps.size(), "grid_keys and grid_steps differ in size");
     need(c.grid_keys.empty() || (c.grid_keys.size() == F && c.metadata.contains("grid")),
          "delta frames need frame_count keys, frame_count steps and metadata \"grid\"");
+    need(c.uv0.empty() || c.uv0.size() == V * 2, "uv0 size != vertex_count * 2");
+    need(texcoord_problem(c.uv0).empty(), texcoord_problem(c.uv0));
+    if (!c.material.empty()) {
+        const std::string e = material_problem(c.material.doc, c.material.image_spans());
+        need(e.empty(), "material: " + e);
+    }
     for (const Transition& t : c.transitions)
         need(t.from < F && t.landing < F && t.steps >= 1 && uint8_t(t.kind) <= uint8_t(kLastTransitionKind),
              "transition " + std::to_string(t.from) + "->" + std::to_string(t.landing) + " is invalid");
+}
+
+void need_small(const std::string& matl) {
+    if (matl.size() > kMaxMaterialJsonBytes)
+        throw UsageError("serialize_mtex: material JSON is " + std::to_string(matl.size()) + " bytes, over " +
+                         std::to_string(kMaxMaterialJsonBytes));
 }
 
 struct Section {
@@ -124,6 +136,17 @@ std::vector<uint8_t> serialize_mtex(const MtexContents& c) {
     if (!c.grid_keys.empty()) {
         blobs(kGkof, kGkey, c.grid_keys, gkof, sections);
         blobs(kGdof, kGdlt, c.grid_steps, gdof, sections);
+    }
+
+    // The surface of a glTF source.
+    const std::string matl_text = c.material.empty() ? std::string() : c.material.doc.dump();
+    if (!c.uv0.empty()) sections.push_back({kUv0, {raw(c.uv0)}});
+    if (!c.material.empty()) {
+        need_small(matl_text);
+        sections.push_back({kMatl, {{reinterpret_cast<const uint8_t*>(matl_text.data()), matl_text.size()}}});
+        Section mimg{kMimg, {}};
+        for (const auto& img : c.material.images) mimg.parts.push_back(raw(img));
+        if (!mimg.parts.empty()) sections.push_back(std::move(mimg));
     }
 
     // Lay out: header, table, then each section at the next 64-byte boundary.

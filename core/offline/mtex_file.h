@@ -11,6 +11,7 @@
 
 #include "core/offline/atomic_file.h"
 #include "core/format/mtex_layout.h"
+#include "core/format/surface.h"
 #include "core/format/transition.h"
 
 namespace motex {
@@ -32,6 +33,9 @@ struct MtexContents {
     // Delta frames: both empty (no grid), or frame_count buffers each, and metadata "grid".
     std::vector<std::vector<uint8_t>> grid_keys{};    // frame f, absolute grid coordinates
     std::vector<std::vector<uint8_t>> grid_steps{};   // f -> f + 1 (the last one empty)
+    // A glTF source's surface (sections UV0, MATL, MIMG): empty for OBJ / PC2 sources.
+    std::vector<float> uv0{};     // empty or vertex_count * 2
+    SurfaceMaterial material{};   // empty: no MATL
 };
 
 // Throws UsageError when the contents are inconsistent (sizes, ranges, missing metadata).

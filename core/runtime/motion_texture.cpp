@@ -15,6 +15,7 @@
 #include "core/format/error.h"
 #include "core/runtime/morph.h"
 #include "core/format/mtex_layout.h"
+#include "core/format/surface.h"
 #include "core/format/value_limits.h"
 #include "core/runtime/playback_params.h"
 
@@ -352,6 +353,40 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
         for (size_t f = 0; f < frame_count_; ++f)
             if (key_offsets_[f + 1] == key_offsets_[f])
                 ck.fail(gkof->offset + 8 * f, "GKEY holds no key frame for frame " + std::to_string(f));
+    }
+
+    // The surface of a glTF source: as hostile as the rest, it ends up in every GLB export.
+    if (const SectionRef* uv = optional_section(kUv0)) {
+        ck.expect_size(*uv, "UV0", V * 8, "vertex_count * 2 floats");
+        uv0_ = ck.view<float>(*uv);
+        if (const std::string e = texcoord_problem(uv0_); !e.empty()) ck.fail(uv->offset, "UV0: " + e);
+    }
+    const SectionRef *matl = optional_section(kMatl), *mimg = optional_section(kMimg);
+    if (mimg && !matl) ck.fail(mimg->entry, "section MIMG without MATL");
+    if (matl) {
+        try {
+            material_ = parse_material_json({reinterpret_cast<const char*>(base + matl->offset), size_t(matl->size)});
+        } catch (const std::runtime_error& e) {
+            ck.fail(matl->offset, e.what());
+        }
+        // MIMG split by the images' byteLength, in order; material_problem checks the rest.
+        const std::span<const uint8_t> all = mimg ? ck.view<uint8_t>(*mimg) : std::span<const uint8_t>{};
+        uint64_t at = 0;
+        if (auto imgs = material_.is_object() ? material_.find("images") : material_.end();
+            material_.is_object() && imgs != material_.end() && imgs->is_array() && imgs->size() <= kMaxMaterialImages)
+            for (const auto& img : *imgs) {
+                const auto n = img.is_object() ? img.find("byteLength") : img.end();
+                if (!img.is_object() || n == img.end() || !n->is_number_unsigned()) break;
+                if (n->get<uint64_t>() > all.size() - at)
+                    ck.fail(mimg ? mimg->entry + 16 : matl->offset,
+                            "MATL's images need more bytes than section MIMG's " + std::to_string(all.size()));
+                material_images_.push_back(all.subspan(size_t(at), size_t(n->get<uint64_t>())));
+                at += n->get<uint64_t>();
+            }
+        if (const std::string e = material_problem(material_, material_images_); !e.empty())
+            ck.fail(matl->offset, "MATL: " + e);
+        if (at != all.size())
+            ck.fail(mimg->entry + 16, "section MIMG has " + std::to_string(all.size() - at) + " bytes no image uses");
     }
 }
 

@@ -59,6 +59,12 @@ public:
     std::span<const uint8_t> encoded_key(uint32_t f) const;
     std::span<const uint8_t> encoded_step(uint32_t f) const;
 
+    // A glTF source's surface (core/format/surface.h; sections UV0, MATL, MIMG), validated at open:
+    // TEXCOORD_0 per vertex (empty: none), the material document (null: none) and its images.
+    std::span<const float> uv0() const { return uv0_; }
+    const nlohmann::json& material() const { return material_; }
+    std::span<const std::span<const uint8_t>> material_images() const { return material_images_; }
+
     std::span<const float> cost_matrix() const { return cost_; }               // n x n row-major
     std::span<const Transition> transitions() const { return transitions_; }   // sorted by from
     std::span<const Transition> transitions_from(uint32_t f) const;            // throws std::out_of_range
@@ -94,6 +100,9 @@ private:
     std::span<const uint32_t> transition_index_;   // frame_count + 1 offsets into transitions_
     std::span<const uint8_t> playable_;
     nlohmann::json metadata_;
+    std::span<const float> uv0_;
+    nlohmann::json material_;
+    std::vector<std::span<const uint8_t>> material_images_;
 };
 
 }   // namespace motex
