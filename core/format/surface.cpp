@@ -10,6 +10,9 @@ namespace {
 
 using nlohmann::json;
 
+// A non-negative integer, whether parsed (unsigned) or built in memory (signed).
+bool is_count(const json& v) { return v.is_number_integer() && (v.is_number_unsigned() || v.get<int64_t>() >= 0); }
+
 // Checks of one JSON object: every key known, every value of its type and range. The first
 // problem is kept (with its path); later checks then do nothing.
 struct Check {
@@ -53,14 +56,14 @@ struct Check {
     bool index(const json& o, const char* key, const std::string& path, size_t n, bool required = false) {
         auto it = o.find(key);
         if (it == o.end()) return required ? fail(path + "." + key, "is missing") : true;
-        if (!it->is_number_unsigned() || it->get<uint64_t>() >= n)
+        if (!is_count(*it) || it->get<uint64_t>() >= n)
             return fail(path + "." + key, "must be an index below " + std::to_string(n));
         return true;
     }
     bool one_of(const json& o, const char* key, const std::string& path, std::initializer_list<int> values) {
         auto it = o.find(key);
         if (it == o.end()) return true;
-        if (it->is_number_unsigned())
+        if (is_count(*it))
             for (int v : values)
                 if (it->get<uint64_t>() == uint64_t(v)) return true;
         return fail(path + "." + key, "is not a glTF sampler value");
@@ -109,7 +112,7 @@ std::string material_problem(const json& doc, std::span<const std::span<const ui
         const auto mime = imgs[i].find("mimeType");
         const auto length = imgs[i].find("byteLength");
         if (mime == imgs[i].end() || !mime->is_string()) return p + ".mimeType must be a string";
-        if (length == imgs[i].end() || !length->is_number_unsigned() || length->get<uint64_t>() != images[i].size())
+        if (length == imgs[i].end() || !is_count(*length) || length->get<uint64_t>() != images[i].size())
             return p + ".byteLength must be the image's size, " + std::to_string(images[i].size());
         const std::string actual = image_mime_type(images[i]);
         if (actual.empty()) return p + " is neither PNG nor JPEG (by its first bytes)";
