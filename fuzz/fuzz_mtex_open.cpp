@@ -8,6 +8,7 @@
 
 #include "core/format/content_hash.h"
 #include "core/format/error.h"
+#include "core/io/gltf_weights_writer.h"
 #include "core/runtime/motion_texture.h"
 #include "core/offline/mtex_file.h"
 #include "core/runtime/player.h"
@@ -42,6 +43,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     for (uint32_t f = 0; f < tex->frame_count(); ++f) {
         (void)tex->encoded_frame(f);
         (void)tex->transitions_from(f);
+    }
+    // An accepted surface (UV0, MATL, MIMG) must export: open's checks are the GLB writer's.
+    if ((!tex->uv0().empty() || !tex->material().is_null()) && !tex->triangles().empty() &&
+        tex->frame_count() <= motex::kMaxGlbSourceFrames) {
+        const motex::FrameTerms one = motex::FrameTerms::source(0);
+        (void)motex::weights_glb(*tex, std::span<const motex::FrameTerms>(&one, 1));
     }
     try {
         auto cache = std::make_shared<motex::MorphCache>(size_t(64) << 20);

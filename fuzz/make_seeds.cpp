@@ -10,6 +10,7 @@
 #include "core/offline/build.h"
 #include "core/runtime/cursor.h"
 #include "core/io/gltf_morph.h"
+#include "fuzz/tiny_textured.h"
 #include "core/io/obj_sequence.h"
 #include "core/io/pc2.h"
 #include "core/runtime/motion_texture.h"
@@ -127,6 +128,8 @@ int main(int argc, char** argv) {
     put("mtex_open", "tiny.mtex", mtex);
     params.grid_error = 0;
     put("mtex_open", "tiny-no-grid.mtex", serialize_mtex(build_texture(fuzz::tiny_sequence(12), params)));
+    // A glTF source's surface: sections UV0, MATL, MIMG (issue 12).
+    put("mtex_open", "tiny-textured.mtex", serialize_mtex(build_texture(fuzz::tiny_textured_sequence(12), params)));
 
     auto tex = MotionTexture::from_bytes(mtex, "tiny.mtex");
     {
@@ -153,6 +156,7 @@ int main(int argc, char** argv) {
     }
     put("pc2", "tiny.pc2", pc2_bytes(fuzz::tiny_sequence(6)));
     put("gltf", "tiny.glb", glb_bytes(fuzz::tiny_sequence(6)));
+    put("gltf", "tiny-textured.glb", glb_bytes(fuzz::tiny_textured_sequence(6)));
     for (const char* q : {"n=10&seed=42&format=pc2", "fps=29.97&encoding=delta", "cursor=AAAA&n=1&n=2",
                           "seed=18446744073709551615&fps=1e3", "format=glb&n=-1&x=%41%00%zz"})
         put("query", std::string("q") + std::to_string(std::hash<std::string>{}(q) % 100000), std::string(q));
