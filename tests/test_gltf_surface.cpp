@@ -3,6 +3,7 @@
 // `motex synth -o x.glb` and by a real motexd's frames?format=glb; the Khronos glTF-Validator on
 // both; textures from OBJ / PC2 sources stay without the sections.
 #include <catch2/catch.hpp>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +12,7 @@
 #include "core/format/mtex_layout.h"
 #include "core/io/gltf_morph.h"
 #include "core/io/load_animation.h"
+#include "core/offline/mesh_sequence.h"
 #include "core/runtime/motion_texture.h"
 #include "fuzz/tiny_textured.h"
 #include "tests/server_harness.h"
@@ -234,4 +236,37 @@ TEST_CASE("textures from OBJ / PC2 sources have no surface sections, and their G
     CHECK(s.images.empty());
     const auto r = test::run(motex_cmd() + " info '" + m.string() + "'");
     CHECK(r.output.find("surface: no UVs, no material") != std::string::npos);
+}
+
+// BENCHMARKS.md "GLB export": the size a surface adds to a 2,000-frame GLB (pdance with planar
+// UVs and a 256 x 256 PNG, stored uncompressed: 197 KB). Not a check, a measurement:
+//   build/tests/test_gltf_surface "[.glb_size]"
+TEST_CASE("GLB size of 2,000 pdance frames with and without a surface", "[.glb_size]") {
+    const fs::path pdance = test::require_shared_data("pdance");
+    MeshSequence seq = load_animation(pdance.string(), {});
+    const Bounds b = bounds(seq);
+    for (uint32_t v = 0; v < seq.vertex_count; ++v)
+        seq.uv0.insert(seq.uv0.end(),
+                       {(seq.frame(0)[3 * v] - b.min[0]) / (b.max[0] - b.min[0]),
+                        (seq.frame(0)[3 * v + 1] - b.min[1]) / (b.max[1] - b.min[1])});
+    MeshSequence plain = fuzz::tiny_textured_sequence(2);   // borrow its material, with a bigger image
+    seq.material = plain.material;
+    seq.material.images = {fuzz::checker_png(256, 200, 40, 40), plain.material.images[1]};
+    for (size_t i = 0; i < 2; ++i) seq.material.doc["images"][i]["byteLength"] = seq.material.images[i].size();
+    test::TempDir tmp("glb-size");
+    const fs::path textured = tmp / "pdance-textured.mtex";
+    const auto built = test::build_in_memory(seq);
+    std::ofstream(textured, std::ios::binary)
+        .write(reinterpret_cast<const char*>(built->bytes().data()), std::streamsize(built->bytes().size()));
+    const fs::path untextured = tmp / "pdance.mtex";
+    const auto bytes = test::shared_mtex_bytes(pdance);
+    std::ofstream(untextured, std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    for (const fs::path& m : {untextured, textured}) {
+        run_ok(motex_cmd() + " synth '" + m.string() + "' -n 2000 --seed 1 -o '" + (tmp / "out.glb").string() + "'");
+        size_t images = 0;
+        for (const auto& i : glb_surface(read_bytes(tmp / "out.glb")).images) images += i.size();
+        std::printf("%s: %zu bytes (images %zu)\n", m.filename().c_str(), size_t(fs::file_size(tmp / "out.glb")),
+                    images);
+    }
 }

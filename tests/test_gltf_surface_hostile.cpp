@@ -53,8 +53,8 @@ size_t add_view(CraftedGltf& g, const std::vector<uint8_t>& bytes) {
 
 // TEXCOORD_0 of `count` elements of `component` type from `bytes`.
 void add_uv(CraftedGltf& g, const std::vector<uint8_t>& bytes, int component, size_t count, bool normalized) {
-    nlohmann::json a = {{"bufferView", add_view(g, bytes)}, {"componentType", component}, {"count", count},
-                        {"type", "VEC2"}};
+    nlohmann::json a = {
+        {"bufferView", add_view(g, bytes)}, {"componentType", component}, {"count", count}, {"type", "VEC2"}};
     if (normalized) a["normalized"] = true;
     g.json["accessors"].push_back(a);
     g.json["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = g.json["accessors"].size() - 1;
@@ -137,7 +137,8 @@ TEST_CASE("glTF surface: an image file next to the glTF loads; a uri outside its
     REQUIRE(s.material.images.size() == 1);
     CHECK(s.material.images[0] == kPng);
 
-    for (const std::string& uri : std::vector<std::string>{"../outside.png", (tmp / "outside.png").string(), "%2E%2E/outside.png"}) {
+    for (const std::string& uri :
+         std::vector<std::string>{"../outside.png", (tmp / "outside.png").string(), "%2E%2E/outside.png"}) {
         INFO(uri);
         add_material(g, {{"uri", uri}});
         write_file(tmp / "upload" / "bad.glb", g.glb());
