@@ -356,7 +356,9 @@ paths:
         inside the body (bytes=<len>-) is 416 with `Content-Range: bytes */<len>` and a JSON
         error; units other than bytes, malformed headers and more than --max-ranges ranges are
         ignored (200). format=pc2 is produced in bounded pieces whatever n; format=glb is built
-        in memory and over --max-glb-bytes of positions is a 413 naming `n`.
+        in memory and over --max-glb-bytes of positions is a 413 naming `n`. A texture built
+        from a glTF source carries its TEXCOORD_0 and material (textures, samplers, PNG/JPEG
+        images, written once) into format=glb (README "GLB from motex synth").
       parameters:
         - {$ref: "#/components/parameters/N"}
         - {$ref: "#/components/parameters/Seed"}
