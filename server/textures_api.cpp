@@ -97,9 +97,12 @@ void HttpApi::texture_export(const Request&, Response& res, const std::string& f
     auto tex = e->texture;
     const Cursor start = player->cursor();
     // A glb holds the source frames once (float positions and int8 normals: 16 bytes per vertex
-    // each) and <= 4 sparse weights per output frame (8 bytes each, plus key time and index).
+    // each) and <= 4 sparse weights per output frame (8 bytes each, plus key time and index),
+    // and a glTF source's UVs and images once.
+    uint64_t surface_bytes = tex->uv0().size() * 4;
+    for (auto image : tex->material_images()) surface_bytes += image.size();
     const uint64_t glb_estimate = uint64_t(tex->frame_count()) * tex->vertex_count() * 16 +
-        uint64_t(tex->triangles().size()) * 4 + uint64_t(n) * 52;
+        uint64_t(tex->triangles().size()) * 4 + uint64_t(n) * 52 + surface_bytes;
     if (format == "glb" && glb_estimate > d_.config.max_glb_bytes)
         throw ApiError(413, "too_large",
                        "a glb of " + std::to_string(n) + " frames would be about " + std::to_string(glb_estimate) +

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <thread>
 
 #include "core/format/content_hash.h"
 #include "core/format/error.h"
@@ -17,6 +18,7 @@
 #include "core/runtime/motion_texture.h"
 #include "fuzz/tiny_textured.h"
 #include "tests/hostile_gltf.h"
+#include "tests/server_harness.h"
 #include "tests/test_support.h"
 
 using namespace motex;
@@ -341,4 +343,53 @@ TEST_CASE(".mtex surface sections: bad UV0, MATL and MIMG fail open with the fil
         m.set_id(kMatl, "XXXX");   // MIMG left without its MATL
         has(m.open_error(), "section MIMG without MATL");
     }
+}
+
+TEST_CASE("server: an uploaded .glb whose image uri leaves the upload fails cleanly; a textured one serves its surface",
+          "[gltf_surface]") {
+    test::ServerLibrary lib("surface-upload", "surface-token");
+    test::Motexd d(lib.lib, lib.auth());
+    auto c = d.client();
+    const httplib::Headers bearer = {{"Authorization", "Bearer surface-token"}};
+    const auto upload = [&](const std::string& id, const std::vector<uint8_t>& glb) {
+        auto up =
+            c.Put(("/v1/textures/" + id).c_str(), bearer, std::string(glb.begin(), glb.end()), "model/gltf-binary");
+        REQUIRE(up);
+        INFO(up->body);
+        REQUIRE(up->status == 202);
+        const std::string job = nlohmann::json::parse(up->body)["id"];
+        nlohmann::json j;
+        for (int i = 0; i < 1200; ++i) {
+            j = test::json_of(c.Get(("/v1/jobs/" + job).c_str()));
+            if (j["state"] == "done" || j["state"] == "failed") break;
+            std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        }
+        return j;
+    };
+    for (const std::string& uri : std::vector<std::string>{"../../../../etc/passwd", "/etc/passwd"}) {
+        CraftedGltf g;
+        add_float_uv(g, {0, 0, 1, 0, 0.5f, 1});
+        add_material(g, {{"uri", uri}});
+        const nlohmann::json job = upload("stolen", g.glb());
+        INFO(job.dump());
+        CHECK(job["state"] == "failed");
+        const std::string error = job["error"].dump();
+        CHECK(error.find("images[0]") != std::string::npos);
+        CHECK(error.find("outside the glTF's folder") != std::string::npos);
+        CHECK(error.find("passwd") == std::string::npos);
+    }
+    test::check_error(c.Get("/v1/textures/stolen"), 404);
+
+    const MeshSequence src = fuzz::tiny_textured_sequence(24);
+    const nlohmann::json ok = upload("sheet", glb_bytes(src));
+    INFO(ok.dump());
+    REQUIRE(ok["state"] == "done");
+    auto r = c.Get("/v1/textures/sheet/frames?n=50&seed=3&format=glb");
+    REQUIRE(r);
+    REQUIRE(r->status == 200);
+    const MeshSequence back =
+        read_gltf_morph_bytes(std::vector<uint8_t>(r->body.begin(), r->body.end()), "served.glb", "");
+    CHECK(back.uv0 == src.uv0);
+    CHECK(back.material.doc == src.material.doc);
+    CHECK(back.material.images == src.material.images);
 }
