@@ -3,6 +3,8 @@
 // targets, software GL) and plays its animation with an AnimationMixer; at every key the mesh's
 // morphed positions (base + sum of mixer's morphTargetInfluences x targets, computed on the CPU
 // from the loaded geometry) must equal the frames of the same request as format=pc2.
+// A textured glTF source (fuzz/corpus/gltf/tiny-textured.glb) uploaded and built: its GLB loads
+// with its UVs, both PNG textures decoded and its material's factors (issue 12).
 //
 //   node --test tests/browser/glb_three.test.mjs      (MOTEXD=path/to/motexd, CHROMIUM=...)
 //
@@ -16,7 +18,9 @@ import { dirname, extname, join, normalize, resolve } from 'node:path';
 import { after, before, test } from 'node:test';
 import { fileURLToPath } from 'node:url';
 
-import { makeWorkdir, startMotexd } from '../../clients/js/test/harness.mjs';
+import { readFileSync } from 'node:fs';
+
+import { TOKEN, makeWorkdir, startMotexd } from '../../clients/js/test/harness.mjs';
 
 const repo = resolve(dirname(fileURLToPath(import.meta.url)), '..', '..');
 const pkg = join(repo, 'clients', 'js');
@@ -103,6 +107,36 @@ window.run = async (glbUrl, pc2Url) => {
   for (let i = 0; i < px.length; i += 4) if (px[i] + px[i + 1] + px[i + 2] > 30) ++out.lit;
   return out;
 };
+// A textured GLB (a glTF source's UVs and material, issue 12): what three made of its surface.
+window.surface = async (glbUrl) => {
+  const bytes = await (await fetch(glbUrl)).arrayBuffer();
+  const gltf = await new Promise((ok, fail) => new GLTFLoader().parse(bytes, '', ok, fail));
+  let mesh = null;
+  gltf.scene.traverse((o) => { if (o.isMesh && !mesh) mesh = o; });
+  const m = mesh.material, g = mesh.geometry;
+  const renderer = new THREE.WebGLRenderer({ preserveDrawingBuffer: true });
+  renderer.setSize(240, 180);
+  document.body.appendChild(renderer.domElement);
+  const scene = new THREE.Scene();
+  scene.add(new THREE.HemisphereLight(0xffffff, 0x404040, 3));
+  scene.add(gltf.scene);
+  g.computeBoundingSphere();
+  const s = g.boundingSphere;
+  const camera = new THREE.PerspectiveCamera(40, 240 / 180, s.radius * 0.01, s.radius * 100);
+  camera.position.set(s.center.x, s.center.y, s.center.z + s.radius * 3.5);
+  camera.lookAt(s.center);
+  renderer.render(scene, camera);
+  const uv = g.attributes.uv;
+  return {
+    vertices: g.attributes.position.count, uvCount: uv?.count ?? 0,
+    uv: uv ? Array.from(uv.array.slice(0, 8)) : [],
+    uvMorphs: g.morphAttributes.uv?.length ?? 0, targets: g.morphAttributes.position?.length ?? 0,
+    type: m.type, name: m.name, roughness: m.roughness, metalness: m.metalness,
+    map: m.map ? [m.map.image.width, m.map.image.height] : null,
+    normalMap: m.normalMap ? [m.normalMap.image.width, m.normalMap.image.height] : null,
+    doubleSided: m.side === THREE.DoubleSide, alphaTest: m.alphaTest,
+  };
+};
 window.ready = true;
 </script></body></html>`;
 
@@ -181,4 +215,40 @@ test('frames?format=glb plays in three.js GLTFLoader + AnimationMixer: every key
   const blends = out.keys.filter((k) => k.nonzero >= 2).length;
   assert.ok(blends > 0, 'transitions were played');
   console.log(`# ${n} keys equal pc2 within ${out.tolerance}; ${blends} blends; ${out.lit} lit pixels`);
+});
+
+test('a textured glTF source, uploaded: frames?format=glb loads in three.js with its UVs, textures and material', async () => {
+  // fuzz/corpus/gltf/tiny-textured.glb: the sheet of fuzz/tiny_textured.h (make_seeds writes it).
+  const glb = readFileSync(join(repo, 'fuzz', 'corpus', 'gltf', 'tiny-textured.glb'));
+  const up = await fetch(`${daemon.base}/v1/textures/sheet`, {
+    method: 'PUT', body: glb, headers: { authorization: `Bearer ${TOKEN}`, 'content-type': 'model/gltf-binary' },
+  });
+  assert.equal(up.status, 202, await up.clone().text());
+  const job = (await up.json()).id;
+  let state;
+  for (let i = 0; i < 1200 && !['done', 'failed'].includes(state?.state); ++i) {
+    await new Promise((r) => setTimeout(r, 50));
+    state = await (await fetch(`${daemon.base}/v1/jobs/${job}`)).json();
+  }
+  assert.equal(state.state, 'done', JSON.stringify(state));
+  const page = await browser.newPage();
+  const problems = [];
+  page.on('pageerror', (e) => problems.push(e.message));
+  await page.goto(`${origin}/`);
+  await page.waitForFunction(() => window.ready === true);
+  const out = await page.evaluate((u) => window.surface(u), `${daemon.base}/v1/textures/sheet/frames?n=90&seed=2&format=glb`);
+  await page.close();
+  assert.deepEqual(problems, []);
+  assert.equal(out.uvCount, out.vertices);
+  assert.deepEqual(out.uv.map((x) => Math.round(x * 1000) / 1000), [0, 0, 0.333, 0, 0.667, 0, 1, 0]);
+  assert.equal(out.uvMorphs, 0, 'UVs are written once, not per target');
+  assert.ok(out.targets > 0);
+  assert.equal(out.type, 'MeshStandardMaterial');
+  assert.equal(out.name, 'sheet');
+  assert.ok(Math.abs(out.roughness - 0.7) < 1e-6 && out.metalness === 0);
+  assert.deepEqual(out.map, [8, 8], 'the base color PNG decoded');
+  assert.deepEqual(out.normalMap, [4, 4], 'the normal PNG decoded');
+  assert.equal(out.doubleSided, true);
+  assert.equal(out.alphaTest, 0.25);
+  console.log(`# textured GLB: ${out.vertices} vertices with UVs, map ${out.map}, normalMap ${out.normalMap}`);
 });
