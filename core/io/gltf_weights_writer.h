@@ -11,7 +11,7 @@
 //              the weights sum to 1, so frame = p[0] + sum w_f (p[f] - p[0])), each times its
 //              target's s_t. At most 4 non-zero weights per key; the output accessor is sparse
 //              (only those) unless told dense.
-//   normals:   the .mtex stores positions only, so smooth vertex normals (area-weighted face
+//   normals:   the .mtex stores no normals, so smooth vertex normals (area-weighted face
 //              normals) are computed per source frame: NORMAL = frame 0's (float, unit), targets
 //              hold the differences n[t+1] - n[0] as normalized int8 (KHR_mesh_quantization,
 //              required; 4 bytes per vertex, a third of float's) divided by s_t, the smallest power of
