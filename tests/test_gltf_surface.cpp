@@ -114,7 +114,7 @@ struct TexturedFixture {
 
 }   // namespace
 
-TEST_CASE("a textured glTF source builds into a texture holding its UVs and material; motex info says so",
+TEST_CASE("a textured glTF source builds into a texture holding its UVs and material, and motex info says so",
           "[gltf_surface]") {
     TexturedFixture fx;
     // The loader reads the source's surface back exactly (what the builder stores).

@@ -100,7 +100,7 @@ MeshSequence load_glb(const CraftedGltf& g, const std::string& folder = "", cons
 
 }   // namespace
 
-TEST_CASE("glTF surface: float, normalized u8 and u16 UVs load per vertex; an image from a data: uri",
+TEST_CASE("glTF surface: float, normalized u8 and u16 UVs load per vertex, and an image from a data: uri",
           "[gltf_surface][io]") {
     CraftedGltf f;
     add_float_uv(f, {0, 0, 1, 0, 0.5f, 1});
@@ -125,7 +125,7 @@ TEST_CASE("glTF surface: float, normalized u8 and u16 UVs load per vertex; an im
     CHECK(s.material.doc["images"][0]["mimeType"] == "image/png");
 }
 
-TEST_CASE("glTF surface: an image file next to the glTF loads; a uri outside its folder fails cleanly",
+TEST_CASE("glTF surface: an image file next to the glTF loads, and a uri outside its folder fails cleanly",
           "[gltf_surface][io]") {
     test::TempDir tmp("surface-uri");
     fs::create_directories(tmp / "upload");
@@ -214,7 +214,7 @@ TEST_CASE("glTF surface: hostile UVs and images are InputErrors naming the file 
     }
 }
 
-TEST_CASE("glTF surface: textures on another TEXCOORD, or without UVs, are left out; the factors stay",
+TEST_CASE("glTF surface: textures on another TEXCOORD, or without UVs, are left out, and the factors stay",
           "[gltf_surface][io]") {
     CraftedGltf g;
     add_material(g, {{"bufferView", add_view(g, kPng)}, {"mimeType", "image/png"}});   // no TEXCOORD_0
@@ -345,7 +345,7 @@ TEST_CASE(".mtex surface sections: bad UV0, MATL and MIMG fail open with the fil
     }
 }
 
-TEST_CASE("server: an uploaded .glb whose image uri leaves the upload fails cleanly; a textured one serves its surface",
+TEST_CASE("server: an uploaded .glb whose image uri leaves the upload fails cleanly, and a textured one serves its surface",
           "[gltf_surface]") {
     test::ServerLibrary lib("surface-upload", "surface-token");
     test::Motexd d(lib.lib, lib.auth());
