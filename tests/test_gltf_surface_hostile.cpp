@@ -345,8 +345,9 @@ TEST_CASE(".mtex surface sections: bad UV0, MATL and MIMG fail open with the fil
     }
 }
 
-TEST_CASE("server: an uploaded .glb whose image uri leaves the upload fails cleanly, and a textured one serves its surface",
-          "[gltf_surface]") {
+TEST_CASE(
+    "server: an uploaded .glb whose image uri leaves the upload fails cleanly, and a textured one serves its surface",
+    "[gltf_surface]") {
     test::ServerLibrary lib("surface-upload", "surface-token");
     test::Motexd d(lib.lib, lib.auth());
     auto c = d.client();
