@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "core/runtime/motion_stats.h"
+
 namespace motex {
 
 namespace {
@@ -30,15 +32,7 @@ bool periodic(const std::vector<uint64_t>& tokens) {
 
 double ks_sorted(const std::vector<float>& a, const std::vector<float>& b) {
     if (a.empty() || b.empty()) return 1.0;
-    size_t i = 0, j = 0;
-    double d = 0;
-    while (i < a.size() && j < b.size()) {
-        const float v = std::min(a[i], b[j]);
-        while (i < a.size() && a[i] <= v) ++i;
-        while (j < b.size() && b[j] <= v) ++j;
-        d = std::max(d, std::fabs(double(i) / double(a.size()) - double(j) / double(b.size())));
-    }
-    return d;
+    return ks_of_sorted(a, b);
 }
 
 WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const std::vector<uint8_t>& playable,

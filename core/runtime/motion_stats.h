@@ -8,6 +8,8 @@
 //             flip_share: steps where fewer than kMinMovingShare of the vertices move report 0;
 //             reversal_share (what planning and analysis use): no such floor.
 #pragma once
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 #include "core/format/frame_view.h"
@@ -50,5 +52,21 @@ struct MotionStats {
     float mean_speed = 0;       // mean over steps of the mean vertex step length
 };
 MotionStats source_stats(const FrameView& src);
+
+// Two-sample Kolmogorov-Smirnov statistic of two ascending, non-empty samples: the largest gap
+// between their empirical CDFs. The build's walk estimate (float) and `motex analyze` (double)
+// both measure the judge's KS with it.
+template <class A, class B>
+double ks_of_sorted(const A& a, const B& b) {
+    size_t i = 0, j = 0;
+    double d = 0;
+    while (i < a.size() && j < b.size()) {
+        const auto x = std::min(a[i], b[j]);
+        while (i < a.size() && a[i] <= x) ++i;
+        while (j < b.size() && b[j] <= x) ++j;
+        d = std::max(d, std::fabs(double(i) / double(a.size()) - double(j) / double(b.size())));
+    }
+    return d;
+}
 
 }   // namespace motex

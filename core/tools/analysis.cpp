@@ -15,15 +15,7 @@ double ks_statistic(std::vector<double> a, std::vector<double> b) {
     if (a.empty() || b.empty()) return a.empty() && b.empty() ? 0.0 : 1.0;
     std::sort(a.begin(), a.end());
     std::sort(b.begin(), b.end());
-    size_t i = 0, j = 0;
-    double d = 0;
-    while (i < a.size() && j < b.size()) {
-        const double x = std::min(a[i], b[j]);
-        while (i < a.size() && a[i] <= x) ++i;
-        while (j < b.size() && b[j] <= x) ++j;
-        d = std::max(d, std::fabs(double(i) / a.size() - double(j) / b.size()));
-    }
-    return d;
+    return ks_of_sorted(a, b);
 }
 
 namespace {
