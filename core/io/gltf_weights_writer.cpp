@@ -194,7 +194,8 @@ std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTer
         if (const std::string e = material_problem(doc, basis.images); !e.empty())
             throw UsageError("GLB: " + name + "'s material: " + e);
         primitive["material"] = 0;
-        gltf["materials"] = {doc["material"]};
+        // Not `= {x}`: clang (unlike gcc) reads a one-element brace list as a copy of x.
+        gltf["materials"] = nlohmann::json::array({doc["material"]});
         if (!doc["textures"].empty()) gltf["textures"] = doc["textures"];
         if (!doc["samplers"].empty()) gltf["samplers"] = doc["samplers"];
         nlohmann::json images = nlohmann::json::array();
