@@ -8,6 +8,7 @@
 // and Response, so they reach the context through current(): one thread-local pointer, set by a
 // ConnectionScope for as long as the loop serves the connection.
 #pragma once
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <functional>
@@ -27,6 +28,7 @@ struct ConnectionContext {
     std::chrono::steady_clock::time_point request_start;   // for the request log
     uint64_t stream_bytes = 0;                             // stream body bytes of this request (request log)
     WriterGate* held_gate = nullptr;                       // the gate whose slot this connection's writer holds
+    const std::atomic<size_t>* pool_backlog = nullptr;     // connections waiting for a worker (null: not known)
     size_t route = 0;   // the route answering (Metrics RouteId, for its duration histogram); 0: none matched
 
     // Live streams handed to a pacer (server/pacer.h): the loop sets can_detach when it has

@@ -58,7 +58,14 @@ void linger_close(int sock) {
 class WorkerQueue : public httplib::TaskQueue {
 public:
     WorkerQueue(HttpServer& server, size_t threads) : server_(server), pool_(threads) { server_.workers_ = this; }
-    void enqueue(std::function<void()> fn) override { pool_.enqueue(std::move(fn)); }
+    void enqueue(std::function<void()> fn) override {
+        ++backlog_;
+        pool_.enqueue([this, fn = std::move(fn)] {
+            --backlog_;
+            fn();
+        });
+    }
+    const std::atomic<size_t>& backlog() const { return backlog_; }
     void shutdown() override {
         if (server_.parker_) server_.parker_->stop();
         server_.workers_ = nullptr;
@@ -67,6 +74,7 @@ public:
 
 private:
     HttpServer& server_;
+    std::atomic<size_t> backlog_{0};   // connections queued for a worker
     httplib::ThreadPool pool_;
 };
 
@@ -111,6 +119,7 @@ bool HttpServer::serve(socket_t sock, size_t served) {
     using std::chrono::seconds;
     ConnectionContext conn;   // this connection's state, for its stream and its handlers
     conn.can_detach = pacers_ != nullptr;
+    if (WorkerQueue* q = workers_.load()) conn.pool_backlog = &q->backlog();
     ConnectionScope serving(conn);
     SocketStream strm(sock, seconds(read_timeout_sec_) + microseconds(read_timeout_usec_),
                       seconds(write_timeout_sec_) + microseconds(write_timeout_usec_), &conn);

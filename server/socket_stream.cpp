@@ -117,12 +117,26 @@ ssize_t SocketStream::write(const char* ptr, size_t size) {
         const SendResult r = send_nonblocking(sock_, ptr + done, size - done);
         done += r.sent;
         if (r.status == SendStatus::Failed) return -1;
-        // A frames response gives up its writer slot if this lasts (server/writer_gate.h).
-        if (r.status == SendStatus::WouldBlock &&
-            WriterGate::wait_writable(sock_, write_timeout_ms_, conn_->held_gate) <= 0)
-            return -1;   // stalled reader
+        if (r.status == SendStatus::WouldBlock && wait_writable() <= 0) return -1;   // stalled reader
     }
     return ssize_t(done);
+}
+
+int SocketStream::wait_writable() {
+    constexpr int kBackloggedStallMs = 1000;
+    // A frames response gives up its writer slot while its reader stalls (server/writer_gate.h)
+    // and takes it back when the reader does; waited here in slices to look at the pool between.
+    WriterGate* const gate = conn_->held_gate;
+    for (int left = write_timeout_ms_;;) {
+        const int slice = conn_->pool_backlog ? std::min(left, kBackloggedStallMs) : left;
+        const int r = WriterGate::wait_writable(sock_, slice, conn_->held_gate);
+        if (r != 0) {
+            if (r > 0) WriterGate::take_back(gate, conn_->held_gate);   // given up in an earlier slice
+            return r;
+        }
+        left -= slice;
+        if (left <= 0 || conn_->pool_backlog->load(std::memory_order_relaxed) > 0) return 0;
+    }
 }
 
 void SocketStream::get_remote_ip_and_port(std::string& ip, int& port) const {

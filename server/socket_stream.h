@@ -1,6 +1,10 @@
 // httplib::Stream over one accepted TCP socket, owned by motexd's connection loop
 // (server/http_server.h) instead of httplib's internal SocketStream.
 //
+// A reader that takes nothing for a second while other connections wait for a worker is dropped
+// (the pool is small, server/http_server.h): a few clients that stop reading long bodies must not
+// hold every worker for the whole write timeout.
+//
 // Reads go through a small buffer (httplib parses request lines a byte at a time), so a request
 // that arrived with the previous one is seen by has_buffered_input(). Writes are non-blocking
 // sends that wait in poll() only when the socket buffer is full, and fail after the write
@@ -45,6 +49,9 @@ public:
 
 private:
     ssize_t read_raw(char* ptr, size_t size);
+    // Waits until the socket takes bytes: > 0 ready, 0 stalled (past the write timeout, or past
+    // kBackloggedStallMs while connections wait for a worker), < 0 error.
+    int wait_writable();
     std::string pending_;   // served first (a rewritten head)
     size_t pending_off_ = 0;
     size_t head_left_ = 0;   // bytes of pending_ that are head, not body

@@ -61,6 +61,12 @@ size_t WriterGate::waiting() const {
     return waiting_;
 }
 
+void WriterGate::take_back(WriterGate* gate, WriterGate*& held) {
+    if (!gate || held) return;
+    gate->acquire();
+    held = gate;
+}
+
 int WriterGate::wait_writable(int sock, int timeout_ms) { return wait_writable(sock, timeout_ms, held_gate()); }
 
 int WriterGate::wait_writable(int sock, int timeout_ms, WriterGate*& held) {

@@ -46,6 +46,9 @@ public:
     // the two-argument form uses the current connection's.
     static int wait_writable(int sock, int timeout_ms, WriterGate*& held);
     static int wait_writable(int sock, int timeout_ms);
+    // For a caller that waits in slices (server/socket_stream.cpp): a slot one slice gave up and
+    // a later one did not take back is taken back here, in arrival order, when `held` is empty.
+    static void take_back(WriterGate* gate, WriterGate*& held);
 
     size_t waiting() const;
 

@@ -109,3 +109,23 @@ TEST_CASE("idle: with --pacers 0 connections wait on their workers as before") {
     REQUIRE(conn.send(kHealth));
     CHECK(one_answer(conn).status == 200);
 }
+
+TEST_CASE("idle: clients that stop reading long bodies do not hold a small pool for the write timeout") {
+    ServerLibrary lib("server-idle-stall");
+    // Without the stall rule /healthz would wait for the 60 s write timeout of one of them.
+    Motexd d(lib.lib, {"--threads", "4", "--write-timeout", "60"});
+    std::vector<std::unique_ptr<RawConn>> stalled;
+    for (int i = 0; i < 8; ++i) {
+        stalled.push_back(std::make_unique<RawConn>(d.port()));
+        const int small = 4096;
+        ::setsockopt(stalled.back()->fd(), SOL_SOCKET, SO_RCVBUF, &small, sizeof small);
+        REQUIRE(stalled.back()->send("GET /v1/textures/flag/frames?n=10000&seed=" + std::to_string(i + 1) +
+                                     " HTTP/1.1\r\nHost: x\r\n\r\n"));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    httplib::Client c("127.0.0.1", d.port());
+    c.set_read_timeout(20);
+    auto r = c.Get("/healthz");
+    REQUIRE(r);
+    CHECK(r->status == 200);
+}
