@@ -13,12 +13,15 @@ export function findUi() {
     restart: $('restart'),
     play: $('play'),
     speed: $('speed'),
+    encoding: $('encoding'),
     selected: $('selected'),
     heatmap: $('heatmap'),
     banner: $('error-banner'),
     bannerText: document.querySelector('#error-banner .message'),
     fps: $('ov-fps'),
     bytes: $('ov-bytes'),
+    encodingShown: $('ov-encoding'),
+    frameBytes: $('ov-frame-bytes'),
     frame: $('ov-frame'),
     transitions: $('ov-transitions'),
     instance: $('ov-instance'),
@@ -36,6 +39,7 @@ export function bindControls(ui, viewer, view) {
   ui.restart.addEventListener('click', () => viewer.setSeed(ui.seed.value));
   ui.play.addEventListener('click', () => viewer.setPaused(!state.paused));
   ui.speed.addEventListener('change', () => viewer.setSpeed(ui.speed.value));
+  ui.encoding.addEventListener('change', () => viewer.setEncoding(ui.encoding.value));
   ui.selected.addEventListener('change', () => viewer.select(ui.selected.value));
   window.addEventListener('keydown', (ev) => {
     if (ev.code === 'Space' && !(ev.target instanceof HTMLInputElement || ev.target instanceof HTMLSelectElement)) {

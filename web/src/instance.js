@@ -16,12 +16,14 @@
 //
 // The methods are grouped by concern: instance_connection.js (connection loop, reconnects,
 // resume), instance_playback.js (decode queue, playback clock, transitions), instance_mesh.js
-// (geometry, positions), grid_delta.js (delta reconstruction), stream_slots.js (shared slots).
+// (geometry, positions), instance_weights.js (encoding=weights: basis, morph targets),
+// grid_delta.js (delta reconstruction), stream_slots.js (shared slots).
 
 import { api, ApiError } from './api.js';
 import { BACKOFF_MIN_MS, connectionMethods } from './instance_connection.js';
 import { playbackMethods } from './instance_playback.js';
 import { meshMethods } from './instance_mesh.js';
+import { weightsMethods } from './instance_weights.js';
 import { GridDelta } from './grid_delta.js';
 
 export { StreamSlots } from './stream_slots.js';
@@ -33,11 +35,12 @@ export class Instance {
    * ctx: {decodeFrame(ArrayBuffer) -> Promise<Float32Array>,
    *       getTopology(textureId, version) -> Promise<Topology>,
    *       onApplied(inst), onTransition(inst, frame), onProblem(inst, message, retryMs),
-   *       onHealthy(inst), onTopology(inst, topology), slots: StreamSlots}
+   *       onHealthy(inst), onTopology(inst, topology), slots: StreamSlots,
+   *       basisStore: BasisStore, renderer: THREE.WebGLRenderer, playback: 'auto' | 'cpu'}
    */
   constructor(ctx, { index, textureId, seed, fps, material, live = true, encoding = 'draco' }) {
     this.ctx = ctx;
-    this.encoding = encoding;     // 'draco' (absolute frames) or 'delta' (key + grid deltas)
+    this.encoding = encoding;     // 'draco' (absolute frames), 'delta' (key + grid deltas) or 'weights'
     this.grid = new GridDelta();  // delta: reconstruction state
     this.index = index;
     this.textureId = textureId;
@@ -54,6 +57,11 @@ export class Instance {
     this.topology = null;
     this.mesh = null;
     this.normalsDirty = false;
+    this.basis = null;           // weights: the version's source frames (shared, basis.js)
+    this.morphGeometry = null;   // weights on the GPU: the shared morph geometry on the mesh
+    this.playback = null;        // weights: 'gpu' or 'cpu' once topology and basis are in
+    this.playbackWhy = null;
+    this.shownTerms = null;      // weights: the terms of the frame on screen
 
     this.running = false;
     this.paused = false;
@@ -71,7 +79,7 @@ export class Instance {
 
     this.stats = {
       framesReceived: 0, framesDecoded: 0, framesApplied: 0, framesSkipped: 0, underruns: 0,
-      bytes: 0, connects: 0, errors: 0, transitions: 0, onDemandTransitions: 0,
+      bytes: 0, frameBytes: 0, connects: 0, errors: 0, transitions: 0, onDemandTransitions: 0,
     };
     this.sourceFrame = null;     // last real source frame shown
     this.frameHeader = null;     // header of the frame shown
@@ -119,7 +127,7 @@ export class Instance {
     this.stop();
     if (this.sessionId) api.deleteSession(this.sessionId);
     if (this.mesh) {
-      this.mesh.geometry.dispose();
+      this._dropGeometry(this.mesh.geometry);
       this.mesh.removeFromParent();
     }
   }
@@ -165,6 +173,11 @@ export class Instance {
     if (!this.sessionId) throw new ApiError(0, 'no_session', 'no session yet');
     this.pendingRequest = { to, at: performance.now() };
     await api.transition(this.sessionId, to);
+  }
+
+  /** Mean size of the FRAME messages received (header included), in bytes. */
+  get bytesPerFrame() {
+    return this.stats.framesReceived ? this.stats.frameBytes / this.stats.framesReceived : null;
   }
 
   get measuredFps() {
@@ -213,8 +226,13 @@ export class Instance {
       positionsChecksum: this.positionsChecksum,
       version: this.hello?.version ?? null,
       encoding: this.hello?.encoding ?? null,
+      bytesPerFrame: this.bytesPerFrame,
+      playback: this.playback,
+      playbackWhy: this.playbackWhy,
+      shownTerms: this.shownTerms,
+      morph: this.morphState(),
     };
   }
 }
 
-Object.assign(Instance.prototype, connectionMethods, playbackMethods, meshMethods);
+Object.assign(Instance.prototype, connectionMethods, playbackMethods, meshMethods, weightsMethods);

@@ -198,6 +198,7 @@ export const connectionMethods = {
       case 'hello':
         this.hello = msg;
         if (!this.topology || this.topology.version !== msg.version) this._loadTopology(msg.version);
+        if (msg.encoding === 'weights') this._loadBasis(msg);
         break;
       case 'frame':
         if (this.resumeFrom) {
@@ -207,6 +208,7 @@ export const connectionMethods = {
         if (msg.index <= this.lastIndex) return;      // already have it (resumed stream)
         this.lastIndex = msg.index;
         this.stats.framesReceived++;
+        this.stats.frameBytes += msg.bytes;   // the FRAME message alone, for bytes per frame
         if ((msg.flags & FrameFlags.ON_DEMAND) && msg.steps > 0 && msg.step === msg.steps) {
           this.lastOnDemandReceived = { to: msg.sourceFrame, index: msg.index, at: performance.now() };
         }

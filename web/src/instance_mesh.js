@@ -34,15 +34,35 @@ export const meshMethods = {
     geometry.boundingSphere = topology.boundingSphere.clone();
     geometry.boundingSphere.radius *= 1.5;   // frames move: a generous sphere for picking
     if (this.mesh) {
-      this.mesh.geometry.dispose();
-      this.mesh.geometry = geometry;
+      this._setGeometry(geometry);
     } else {
       this.mesh = new THREE.Mesh(geometry, this.material);
       this.mesh.frustumCulled = false;
       this.mesh.userData.instance = this;
     }
+    this.playback = null;    // the mesh has its own geometry again until the basis fits it
     this.ctx.onTopology(this, topology);
+    this._attachBasis();   // encoding=weights: GPU or CPU playback once the basis is in too
     this._pump();
+  },
+
+  /** Puts `geometry` on the mesh; frees the old one if it was ours, releases it if shared. */
+  _setGeometry(geometry) {
+    const old = this.mesh.geometry;
+    if (old === geometry) return;
+    this.mesh.geometry = geometry;
+    this._dropGeometry(old);
+  },
+
+  _dropGeometry(geometry) {
+    if (geometry === this.morphGeometry) {
+      this.morphGeometry = null;
+      this.ctx.basisStore.releaseGeometry(geometry);
+      this.mesh.morphTargetInfluences = undefined;
+      this.mesh.morphTargetDictionary = undefined;
+    } else {
+      geometry.dispose();
+    }
   },
 
   _applyPositions(frame, positions, visible) {
@@ -60,10 +80,7 @@ export const meshMethods = {
     attr.array.set(positions);
     attr.needsUpdate = true;
     this.normalsDirty = true;
-
-    const now = performance.now();
-    this.appliedTimes.push(now);
-    while (this.appliedTimes.length && now - this.appliedTimes[0] > 1000) this.appliedTimes.shift();
+    this._noteApplied();
 
     this.positionsSample = Array.from(positions.subarray(0, 6));
     const vertices = positions.length / 3;
@@ -77,6 +94,13 @@ export const meshMethods = {
     this.positionsSpread = spread;
     this.positionsChecksum = checksum;
     this.ctx.onApplied(this);
+  },
+
+  /** For the measured fps: one more frame on screen. */
+  _noteApplied() {
+    const now = performance.now();
+    this.appliedTimes.push(now);
+    while (this.appliedTimes.length && now - this.appliedTimes[0] > 1000) this.appliedTimes.shift();
   },
 
   /** Called before rendering: normals follow the positions at most once per rendered frame. */

@@ -2,7 +2,7 @@
 // reconstruction in stream order), the playback clock, and the transition bookkeeping of the
 // frames shown. Installed on Instance.prototype (instance.js).
 
-import { FrameFlags, NO_FRAME } from './stream.js';
+import { FrameFlags, NO_FRAME, parseWeights } from './stream.js';
 
 const LIVE_MAX_LAG = 8;           // live: more than this in hand (clock drift): skip ahead
 const DECODE_AHEAD = 6;           // frames being decoded or decoded ahead of the playback clock
@@ -11,8 +11,21 @@ export const playbackMethods = {
   /** Keeps a few frames decoded ahead of the playback clock, several decodes in flight. */
   _pump() {
     if (!this.topology || !this.running) return;
+    if (this.hello?.encoding === 'weights' && !this.playback) return;   // the basis is not in yet
     while (this.encoded.length && this.ready.length < DECODE_AHEAD) {
       const frame = this.encoded.shift();
+      if (frame.flags & FrameFlags.WEIGHTS) {
+        // Terms, not positions: nothing to decode; summed (CPU) or set (GPU) when shown.
+        try {
+          this.ready.push({ frame, terms: parseWeights(frame.data), done: true });
+          this.stats.framesDecoded++;
+        } catch (e) {
+          this.lastError = `weights frame ${frame.index}: ${e.message}`;
+          this.stats.errors++;
+          this.ctx.onProblem(this, this.lastError, 0);
+        }
+        continue;
+      }
       const slot = { frame, positions: null, done: false };
       this.ready.push(slot);   // in stream order; filled when its decode finishes
       // Decodes run in parallel on workers; delta reconstruction must follow stream order.
@@ -65,9 +78,10 @@ export const playbackMethods = {
     this._pump();
   },
 
-  _show({ frame, positions }, visible) {
+  _show({ frame, positions, terms }, visible) {
     this._applyHeader(frame);
-    if (positions) this._applyPositions(frame, positions, visible);
+    if (terms) this._applyTerms(frame, terms, visible);
+    else if (positions) this._applyPositions(frame, positions, visible);
   },
 
   /** Transition bookkeeping from a FRAME header, when that frame is shown. */

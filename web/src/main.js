@@ -57,6 +57,7 @@ async function main() {
     ui.count.value = String(state.count);
     ui.seed.value = state.seedBase;
     ui.speed.value = String(state.speed);
+    ui.encoding.value = state.encoding;
     document.body.classList.toggle('field', state.mode === 'field');
     startRenderLoop(viewer, view, heatmap, overlay);
     if (!(await viewer.loadLibrary())) return;

@@ -1,5 +1,6 @@
-// The overlay: fps, bytes per second, source frame or transition, transition count, instance,
-// for the selected instance (and the field's totals). Also measures the render rate.
+// The overlay: fps, bytes per second, encoding (and weights' GPU/CPU playback), bytes per frame,
+// source frame or transition, transition count, instance, for the selected instance (and the
+// field's totals). Also measures the render rate.
 
 const formatBytes = (b) => (b >= 1e6 ? `${(b / 1e6).toFixed(2)} MB` : b >= 1e3 ? `${(b / 1e3).toFixed(1)} kB` : `${b | 0} B`);
 
@@ -39,6 +40,11 @@ export class Overlay {
       ? `${sel.measuredFps} (avg ${avgFps.toFixed(1)}, ${sel.fps} asked)`
       : `${sel.measuredFps} / ${sel.fps}`;
     ui.bytes.textContent = `${formatBytes(this.bytesPerSecond)}/s`;
+    const enc = sel.hello?.encoding || sel.encoding;
+    ui.encodingShown.textContent = enc === 'weights' && sel.playback
+      ? `weights · ${sel.playback === 'gpu' ? 'GPU' : 'CPU'}` : enc;
+    ui.encodingShown.title = sel.playbackWhy || '';
+    ui.frameBytes.textContent = sel.bytesPerFrame == null ? '–' : formatBytes(sel.bytesPerFrame);
     const h = sel.frameHeader;
     let frameText = sel.sourceFrame == null ? '–' : String(sel.sourceFrame);
     if (h && h.steps > 0 && h.step < h.steps) {

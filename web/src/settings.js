@@ -1,7 +1,9 @@
-// Viewer settings from the URL parameters (texture, mode, count, seed, speed, selected, workers)
-// and the viewer's mutable state.
+// Viewer settings from the URL parameters (texture, mode, count, seed, speed, encoding,
+// playback, selected, workers) and the viewer's mutable state.
 
 export const MAX_INSTANCES = 64;
+/** Stream encodings, preferred first (viewer.js encodingFor). */
+export const ENCODINGS = ['weights', 'delta', 'draco'];
 
 /** Reads the settings from a query string; returns {state, workers}. */
 export function readSettings(search) {
@@ -18,6 +20,10 @@ export function readSettings(search) {
     count: intParam('count', 16, 1, MAX_INSTANCES),
     seedBase: params.get('seed') && /^\d+$/.test(params.get('seed')) ? params.get('seed') : '1',
     speed: Number(params.get('speed')) > 0 ? Number(params.get('speed')) : 1,
+    // 'auto': the first of ENCODINGS the texture offers.
+    encoding: ENCODINGS.includes(params.get('encoding')) ? params.get('encoding') : 'auto',
+    // weights: 'auto' plays on the GPU (morph targets) when the basis fits; 'cpu' always sums on the CPU.
+    playback: params.get('playback') === 'cpu' ? 'cpu' : 'auto',
     paused: false,
     selected: intParam('selected', 0, 0, MAX_INSTANCES - 1),
     instances: [],

@@ -3,7 +3,8 @@
 
 import { api } from './api.js';
 import { Instance, StreamSlots } from './instance.js';
-import { MAX_INSTANCES } from './settings.js';
+import { MAX_INSTANCES, ENCODINGS } from './settings.js';
+import { BasisStore } from './basis.js';
 
 // Browsers allow 6 HTTP/1.1 connections per host. Up to LIVE_LIMIT instances hold their own live
 // stream; in a bigger field only the selected one does and the rest share BURST_SLOTS
@@ -16,8 +17,12 @@ export class Viewer {
   constructor({ state, ui, view, banner, decoder, heatmap }) {
     Object.assign(this, { state, ui, view, banner, decoder, heatmap });
     this.slots = new StreamSlots(BURST_SLOTS);
+    this.basisStore = new BasisStore(decoder.decodeFrame);   // one basis per texture version
     this.instanceCtx = {
       slots: this.slots,
+      basisStore: this.basisStore,
+      renderer: view.renderer,
+      playback: state.playback,
       decodeFrame: decoder.decodeFrame,
       getTopology: decoder.getTopology,
       onApplied: () => { view.needsRender = true; },
@@ -66,9 +71,7 @@ export class Viewer {
     ui.selected.value = String(state.selected);
     ui.selected.max = String(n - 1);
     const base = BigInt(state.seedBase);
-    // Delta frames (a key, then grid differences: about a third of the bytes) when the texture has them.
-    const summary = state.textures.find((t) => t.id === state.textureId);
-    const encoding = summary?.encodings?.includes('delta') ? 'delta' : 'draco';
+    const encoding = this.encodingFor(state.textures.find((t) => t.id === state.textureId));
     state.instances = [];
     for (let i = 0; i < n; i++) {
       const inst = new Instance(this.instanceCtx, {
@@ -82,6 +85,17 @@ export class Viewer {
     }
     view.updateSelectionLook(state.instances, state.selected);
     view.needsRender = true;
+  }
+
+  /**
+   * The encoding to stream `summary` (a texture of the list) in: the one asked for when the
+   * texture offers it, else the smallest offered — weights (terms over the basis, a few dozen
+   * bytes per frame), then delta (a key, then grid differences: about a third of draco's bytes).
+   */
+  encodingFor(summary) {
+    const offered = summary?.encodings || ['draco'];
+    if (this.state.encoding !== 'auto' && offered.includes(this.state.encoding)) return this.state.encoding;
+    return ENCODINGS.find((e) => offered.includes(e)) || 'draco';
   }
 
   /** A click on the heatmap: the selected instance transitions to `frame`. */
@@ -158,6 +172,7 @@ export class Viewer {
     q.set('count', String(state.count));
     q.set('seed', state.seedBase);
     q.set('speed', String(state.speed));
+    q.set('encoding', state.encoding);
     history.replaceState(null, '', `${location.pathname}?${q}`);
   }
 
@@ -186,6 +201,14 @@ export class Viewer {
     state.seedBase = /^\d+$/.test(s) ? BigInt(s).toString() : state.seedBase;
     this.ui.seed.value = state.seedBase;
     this.rebuildInstances();   // new sessions: the same seed replays the same animation
+    this.syncUrl();
+  }
+
+  setEncoding(encoding) {
+    const { state } = this;
+    state.encoding = encoding === 'auto' || ENCODINGS.includes(encoding) ? encoding : 'auto';
+    this.ui.encoding.value = state.encoding;
+    this.rebuildInstances();
     this.syncUrl();
   }
 
