@@ -7,127 +7,13 @@
 // Starts motexd on a fresh temp library with --demo, opens the viewer in headless Chromium
 // (software WebGL) and checks what a person would see. Artifacts (screenshots, motexd log) go to
 // $MOTEX_ARTIFACTS or build/test-artifacts/. Prints one PASS/FAIL line per check and exits 0/1
-// (77 = skipped when Chromium is absent).
+// (77 = skipped when Chromium is absent). The harness: viewer_harness.mjs.
 
-import { spawn } from 'node:child_process';
-import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync, createWriteStream, readdirSync } from 'node:fs';
-import { createRequire } from 'node:module';
-import { tmpdir } from 'node:os';
-import { dirname, join, resolve } from 'node:path';
-import { fileURLToPath } from 'node:url';
+import { writeFileSync } from 'node:fs';
+import { join } from 'node:path';
+import { artifacts, fail, finish, log, openPage, pass, setup, sleep } from './viewer_harness.mjs';
 
-const repo = resolve(dirname(fileURLToPath(import.meta.url)), '..', '..');
-const webDir = join(repo, 'web');
-const webRoot = join(webDir, 'dist');
-const artifacts = resolve(process.env.MOTEX_ARTIFACTS || join(repo, 'build', 'test-artifacts'));
-const OVERALL_TIMEOUT_MS = Number(process.env.MOTEX_BROWSER_TIMEOUT_MS || 120_000);
 const FIELD = 16;
-
-const results = [];
-let daemon = null;
-let browser = null;
-let tmp = null;
-let finished = false;
-
-function pass(name, detail = '') {
-  results.push({ name, ok: true });
-  console.log(`PASS ${name}${detail ? `: ${detail}` : ''}`);
-}
-function fail(name, detail) {
-  results.push({ name, ok: false });
-  console.log(`FAIL ${name}: ${detail}`);
-}
-function log(msg) {
-  console.log(`     ${msg}`);
-}
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
-
-function findMotexd() {
-  const given = process.argv[2] || process.env.MOTEXD;
-  if (given) return resolve(given);
-  const builds = readdirSync(repo).filter((d) => d.startsWith('build')).map((d) => join(repo, d, 'server', 'motexd'));
-  return builds.find((p) => existsSync(p)) || null;
-}
-
-async function cleanup() {
-  if (browser) {
-    const b = browser;
-    browser = null;
-    await Promise.race([b.close().catch(() => {}), sleep(5000)]);
-  }
-  if (daemon && daemon.exitCode === null && daemon.signalCode === null) {
-    const d = daemon;
-    d.kill('SIGTERM');
-    const exited = await Promise.race([new Promise((r) => d.once('exit', () => r(true))), sleep(7000).then(() => false)]);
-    if (!exited) d.kill('SIGKILL');
-  }
-  daemon = null;
-  if (tmp) rmSync(tmp, { recursive: true, force: true });
-  tmp = null;
-}
-
-// Exit 77 = skipped for ctest (SKIP_RETURN_CODE); scripts/test.sh fails the run if the path exists.
-async function skipMissing(path) {
-  finished = true;
-  await cleanup();
-  console.log(`SKIPPED: missing ${path}`);
-  process.exit(77);
-}
-
-async function finish(code) {
-  if (finished) return;
-  finished = true;
-  await cleanup();
-  const passed = results.filter((r) => r.ok).length;
-  const failed = results.length - passed + (code !== 0 && results.every((r) => r.ok) ? 1 : 0);
-  console.log(`browser viewer: ${passed} passed, ${failed} failed`);
-  process.exit(failed ? 1 : code);
-}
-
-const overall = setTimeout(() => {
-  fail('overall', `timed out after ${OVERALL_TIMEOUT_MS / 1000} s`);
-  finish(1);
-}, OVERALL_TIMEOUT_MS);
-overall.unref?.();
-for (const sig of ['SIGINT', 'SIGTERM']) process.on(sig, () => { fail('overall', `got ${sig}`); finish(1); });
-
-async function startDaemon(motexd) {
-  tmp = mkdtempSync(join(tmpdir(), 'motex-viewer-'));
-  const library = join(tmp, 'library');
-  mkdirSync(library);
-  const portFile = join(tmp, 'port');
-  const logPath = join(artifacts, 'motexd.log');
-  const out = createWriteStream(logPath);
-  const args = ['--library', library, '--port', '0', '--port-file', portFile, '--demo', '--web-root', webRoot];
-  log(`starting ${motexd} ${args.join(' ')}`);
-  daemon = spawn(motexd, args, { stdio: ['ignore', 'pipe', 'pipe'] });
-  daemon.stdout.pipe(out);
-  daemon.stderr.pipe(out);
-  let exited = null;
-  daemon.once('exit', (code, signal) => { exited = { code, signal }; });
-  daemon.once('error', (e) => { exited = { error: e.message }; });
-  const deadline = Date.now() + 60_000;   // the demo textures are built at start
-  while (Date.now() < deadline) {
-    if (exited) throw new Error(`motexd exited early (${JSON.stringify(exited)}); see ${logPath}`);
-    if (existsSync(portFile)) {
-      const port = Number.parseInt(readFileSync(portFile, 'utf8'), 10);
-      if (port > 0) {
-        const base = `http://127.0.0.1:${port}`;
-        try {
-          const r = await fetch(`${base}/v1/textures`);
-          if (r.ok) {
-            const ids = ((await r.json()).textures || []).map((t) => t.id);
-            if (ids.includes('flag')) return { base, ids };
-          }
-        } catch {
-          // not listening yet
-        }
-      }
-    }
-    await sleep(200);
-  }
-  throw new Error(`motexd did not serve the "flag" texture within 60 s; see ${logPath}`);
-}
 
 /** Pixel statistics of two screenshots, computed by the browser itself (no PNG decoder here). */
 async function comparePngs(page, a, b, masks) {
@@ -173,54 +59,14 @@ const snapshot = (page) => page.evaluate(() => {
 });
 
 async function main() {
-  mkdirSync(artifacts, { recursive: true });
-  const motexd = findMotexd();
-  if (!motexd || !existsSync(motexd)) {
-    fail('setup', `motexd not found (give its path as argument or MOTEXD=...; looked in ${repo}/build*/server/motexd)`);
-    return finish(1);
-  }
-  if (!existsSync(join(webRoot, 'index.html'))) {
-    fail('setup', `${webRoot}/index.html missing: run \`npm ci && npm run build\` in web/`);
-    return finish(1);
-  }
-  let chromium;
-  try {
-    ({ chromium } = createRequire(join(webDir, 'package.json'))('playwright-core'));
-  } catch (e) {
-    fail('setup', `playwright-core not installed in web/node_modules (run \`npm ci\` in web/): ${e.message}`);
-    return finish(1);
-  }
-  const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
-  if (!existsSync(chromiumPath)) return skipMissing(chromiumPath);   // apt-get install -y chromium
+  const up = await setup('browser viewer', 'motexd.log');
+  if (!up) return;
+  const { base, browser } = up;
+  const { page, errors: consoleErrors } = await openPage(browser);
 
-  let base;
-  try {
-    ({ base } = await startDaemon(motexd));
-    pass('motexd starts', `${base}, demo textures ready`);
-  } catch (e) {
-    fail('motexd starts', e.message);
-    return finish(1);
-  }
-
-  browser = await chromium.launch({
-    executablePath: chromiumPath,
-    headless: true,
-    args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
-           '--disable-component-update', '--disable-sync', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
-           '--disable-renderer-backgrounding', '--disable-background-timer-throttling'],
-  });
-  const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
-  const consoleErrors = [];
-  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(`console: ${m.text()} (${m.location()?.url || ''})`); });
-  page.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.message}`));
-  page.on('requestfailed', (r) => {
-    if (!/transition|frames|stream/.test(r.url()) || r.failure()?.errorText !== 'net::ERR_ABORTED') {
-      consoleErrors.push(`request failed: ${r.url()} ${r.failure()?.errorText}`);
-    }
-  });
-
+  // The delta path (encoding=delta asked for: auto would pick weights, viewer_weights.test.mjs).
   // 1. The page loads, picks the flag and plays it on one mesh.
-  await page.goto(`${base}/?texture=flag`);
+  await page.goto(`${base}/?texture=flag&encoding=delta`);
   try {
     await page.waitForFunction(() => window.motexViewer && window.motexViewer.ready === true, null, { timeout: 20_000 });
     await page.waitForFunction(() => window.motexViewer.instances[0]?.framesDecoded >= 30, null, { timeout: 20_000 });

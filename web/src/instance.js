@@ -93,6 +93,7 @@ export class Instance {
     this.positionsSample = [];
     this.positionsSpread = [];
     this.positionsChecksum = 0;
+    this.positionsIndex = null;  // stream index of the frame positionsSpread is from
   }
 
   /** Frames in hand (received, not shown yet), in seconds of playback. */
@@ -224,6 +225,7 @@ export class Instance {
       positionsSample: this.positionsSample,
       positionsSpread: this.positionsSpread,
       positionsChecksum: this.positionsChecksum,
+      positionsIndex: this.positionsIndex,
       version: this.hello?.version ?? null,
       encoding: this.hello?.encoding ?? null,
       bytesPerFrame: this.bytesPerFrame,

@@ -93,6 +93,7 @@ export const meshMethods = {
     for (let i = 0; i < positions.length; i++) checksum += positions[i] * ((i % 7) + 1);
     this.positionsSpread = spread;
     this.positionsChecksum = checksum;
+    this.positionsIndex = frame.index;
     this.ctx.onApplied(this);
   },
 

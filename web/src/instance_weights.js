@@ -76,22 +76,25 @@ export const weightsMethods = {
     this.shownTerms = terms;
     this._noteApplied();
     this._sampleMorph();
+    this.positionsIndex = frame.index;
     this.ctx.onApplied(this);
   },
 
-  // The positions three.js draws for the sample vertices, from the mesh's own state (base +
-  // Σ influence × target, as the morph shader does): what the browser test compares.
+  // The positions three.js draws for the sample vertices, from the mesh's own state as the morph
+  // shader computes them (base × baseInfluence + Σ influence × target; baseInfluence is 1 for
+  // relative targets, WebGLMorphtargets.js): what the browser test compares.
   _sampleMorph() {
     const g = this.mesh.geometry;
     const base = g.getAttribute('position').array;
     const targets = g.morphAttributes.position;
     const influences = this.mesh.morphTargetInfluences;
+    const baseInfluence = g.morphTargetsRelative ? 1 : 1 - influences.reduce((s, w) => s + w, 0);
     const vertices = base.length / 3;
     const spread = [];
     for (let k = 0; k < SAMPLE_POINTS; k++) {
       const v = Math.floor(((k + 0.5) * vertices) / SAMPLE_POINTS) * 3;
       for (let c = 0; c < 3; c++) {
-        let p = base[v + c];
+        let p = base[v + c] * baseInfluence;
         influences.forEach((w, f) => { if (w !== 0) p += w * targets[f].array[v + c]; });
         spread.push(p);
       }
