@@ -23,6 +23,9 @@ export const weightsMethods = {
     try {
       const basis = await this.ctx.basisStore.get(ref);
       if (this.basisPending !== ref.url || !this.running) return;
+      // A new version's basis: the mesh's morph geometry is the old one's until the new
+      // topology is in too, so hold the frames (_pump) rather than show them on it.
+      if (this.morphGeometry && this.basis && this.basis.url !== basis.url) this.playback = null;
       this.basis = basis;
       this._attachBasis();
     } catch (e) {
@@ -37,7 +40,7 @@ export const weightsMethods = {
   _attachBasis() {
     const { basis, topology, mesh } = this;
     if (!basis || !topology || !mesh || basis.version !== topology.version) return;
-    if (this.morphGeometry && this.mesh.geometry === this.morphGeometry) return;
+    if (this.playback && (this.playback === 'cpu' || this.mesh.geometry === this.morphGeometry)) return;
     const cap = morphCapacity(this.ctx.renderer, topology.vertexCount);
     const gpu = this.ctx.playback !== 'cpu' && basis.frames.length <= cap.limit;
     this.playback = gpu ? 'gpu' : 'cpu';
