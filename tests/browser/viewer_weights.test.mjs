@@ -118,6 +118,29 @@ async function main() {
       'overlay: encoding and bytes per frame', `encoding "${ov.enc}", bytes/frame "${ov.bpf}"`);
   }
 
+  // 4b. An on-demand transition (what a heatmap click asks for) lands in weights too: the
+  // landing frame is its source frame alone.
+  {
+    const name = 'on-demand transition lands on the asked frame (weights)';
+    try {
+      const cur = await page.evaluate(() => window.motexViewer.instances[0].sourceFrame);
+      const c = (cur + 60) % flag.frames;
+      const t0 = await page.evaluate(() => performance.now());
+      await page.evaluate((c) => window.motexViewer.requestTransition(0, c), c);
+      const landed = await page.waitForFunction(({ c, t0 }) => {
+        const i = window.motexViewer.instances[0];
+        const t = i.lastOnDemandTransition;
+        return t && t.to === c && t.at >= t0 ? { t, terms: i.shownTerms, index: i.positionsIndex } : null;
+      }, { c, t0 }, { timeout: 5000, polling: 20 }).then((h) => h.jsonValue());
+      // Polled every 20 ms, the landing frame is usually still the one on screen: then its terms are c alone.
+      const alone = landed.index !== landed.t.index || sameTerms(landed.terms, [{ frame: c, weight: 1 }]);
+      (alone ? pass : fail)(name, `asked ${c}, landed at stream index ${landed.t.index} after ${(landed.t.at - t0).toFixed(0)} ms; `
+        + `terms then ${JSON.stringify(landed.terms)} (index ${landed.index})`);
+    } catch (e) {
+      fail(name, e.message.split('\n')[0]);
+    }
+  }
+
   // 5. A field of 16: one basis download, one shared morph geometry, each instance its own terms.
   await page.selectOption('#mode', 'field');
   try {
