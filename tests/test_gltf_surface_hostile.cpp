@@ -75,7 +75,7 @@ void add_material(CraftedGltf& g, const nlohmann::json& image, int tex_coord = 0
                             {"pbrMetallicRoughness", {{"baseColorTexture", ref}, {"roughnessFactor", 0.25}}},
                             {"doubleSided", true}}};
     g.json["textures"] = {{{"source", 0}}};
-    g.json["images"] = {image};
+    g.json["images"] = nlohmann::json::array({image});   // not {image}: clang copies one element
     g.json["meshes"][0]["primitives"][0]["material"] = 0;
 }
 
