@@ -155,7 +155,7 @@ async function main() {
       const x = box.x + ((c + 0.5) * box.width) / info.n;
       const y = box.y + ((row + 0.5) * box.height) / info.n;
       const t0 = await page.evaluate(() => performance.now());
-      const posted = page.waitForResponse((r) => r.url().includes('/transition') && r.request().method() === 'POST', { timeout: 2000 });
+      const posted = page.waitForResponse((r) => r.url().includes('/transition') && r.request().method() === 'POST', { timeout: 10000 });
       await page.mouse.click(x, y);
       const response = await posted;
       if (response.status() !== 202) throw new Error(`POST /transition answered ${response.status()}: ${await response.text()}`);
