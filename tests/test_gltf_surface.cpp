@@ -16,6 +16,7 @@
 #include "core/runtime/motion_texture.h"
 #include "fuzz/tiny_textured.h"
 #include "tests/server_harness.h"
+#include "tests/glb_chunks.h"
 #include "tests/test_support.h"
 
 using namespace motex;
@@ -48,16 +49,9 @@ struct GlbSurface {
 };
 
 GlbSurface glb_surface(const std::vector<uint8_t>& b) {
-    auto u32 = [&](size_t at) {
-        uint32_t v;
-        std::memcpy(&v, b.data() + at, 4);
-        return v;
-    };
-    REQUIRE(b.size() >= 28);
-    REQUIRE(u32(0) == 0x46546C67);
-    const uint32_t jl = u32(12);
-    const auto j = nlohmann::json::parse(b.begin() + 20, b.begin() + 20 + jl);
-    const uint8_t* bin = b.data() + 28 + jl;
+    const test::Glb g = test::split_glb(b);
+    const nlohmann::json& j = g.json;
+    const uint8_t* bin = g.bin.data();
     const auto view = [&](size_t v) {
         const auto& bv = j["bufferViews"][v];
         const size_t off = bv.value("byteOffset", size_t(0)), len = bv["byteLength"];

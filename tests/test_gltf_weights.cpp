@@ -15,6 +15,7 @@
 #include "core/runtime/player.h"
 #include "core/offline/mesh_sequence.h"
 #include "core/runtime/motion_texture.h"
+#include "tests/glb_chunks.h"
 #include "tests/test_support.h"
 
 using namespace motex;
@@ -42,26 +43,8 @@ void synth(const fs::path& mtex, const std::string& args, const fs::path& out) {
 }
 
 // The JSON chunk and BIN chunk of a GLB.
-struct Glb {
-    nlohmann::json json;
-    std::vector<uint8_t> bin;
-};
-Glb split(const std::vector<uint8_t>& b) {
-    auto u32 = [&](size_t at) {
-        uint32_t v;
-        std::memcpy(&v, b.data() + at, 4);
-        return v;
-    };
-    REQUIRE(b.size() >= 28);
-    REQUIRE(u32(0) == 0x46546C67);
-    REQUIRE(u32(8) == b.size());
-    const uint32_t jl = u32(12);
-    Glb g;
-    g.json = nlohmann::json::parse(b.begin() + 20, b.begin() + 20 + jl);
-    const uint32_t bl = u32(20 + jl);
-    g.bin.assign(b.begin() + 28 + jl, b.begin() + 28 + jl + bl);
-    return g;
-}
+using test::Glb;
+Glb split(const std::vector<uint8_t>& b) { return test::split_glb(b); }
 std::vector<uint8_t> read_bytes(const fs::path& p) {
     std::ifstream in(p, std::ios::binary);
     return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
