@@ -6,6 +6,10 @@
 //   bench_cost_matrix --frames N --vertices V [--threads T] [--ref-frames R]
 //   bench_cost_matrix --sizes             grid 100/1000/3000 frames x 1k/10k/50k vertices
 //
+// The optimized kernel's instruction set is chosen at run time (core/offline/isa.h); MOTEX_ISA=
+// scalar|avx2|avx512 caps it, and the implementation column names it. bench/isa_dispatch.sh
+// compares a portable build (-DMOTEX_NATIVE=OFF, the Docker image's) with a -march=native one.
+//
 // Throughput unit: pair*vertex/s = frames^2 x vertices / seconds (all ordered pairs of the
 // output matrix, whatever work the implementation actually skips). The reference is slow, so
 // on big clips it is timed on the first R frames only (default 100); its pair*vertex/s is
@@ -105,7 +109,8 @@ double run_optimized(const MeshSequence& s, int threads, const std::string& note
     const double cpu = cpu_seconds() - c0;
     const double rate = pair_vertices(s.frame_count, s.vertex_count) / sec;
     const int shown = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
-    rows.push_back({s.frame_count, s.vertex_count, "optimized", shown, sec, rate, "", note, cpu});
+    rows.push_back({s.frame_count, s.vertex_count, std::string("optimized (") + to_string(best_isa()) + ")", shown, sec,
+                    rate, "", note, cpu});
     if (m.values.size() != size_t(m.n) * m.n) std::abort();
     return rate;
 }

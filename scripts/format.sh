@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 fmt=$(command -v clang-format-14 || command -v clang-format)
-mapfile -t files < <(git ls-files '*.cpp' '*.h' | grep -v '^web/')
+mapfile -t files < <(git ls-files '*.cpp' '*.h' '*.inl' | grep -v '^web/')
 if [[ ${1:-} == --check ]]; then
     # One clang-format process for the whole tree (one per file took ~30 s); it names each
     # violation as FILE:LINE:COL: error: ...

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cmath>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -76,9 +77,12 @@ bool close(float a, float b, double rel = 1e-4, double abs = 1e-6) {
 
 // Compares compute_cost_matrix with the reference; mismatching pairs are only allowed when
 // the reference's reversal share is within 1e-6 of the threshold.
-void check_against_reference(const MeshSequence& seq, const CostParams& params, int threads) {
-    INFO("frames " << seq.frame_count << ", vertices " << seq.vertex_count << ", threads " << threads);
-    const CostMatrix opt = compute_cost_matrix(seq, params, threads);
+void check_against_reference(const MeshSequence& seq, const CostParams& params, int threads,
+                             std::optional<Isa> isa = std::nullopt) {
+    INFO("frames " << seq.frame_count << ", vertices " << seq.vertex_count << ", threads " << threads << ", isa "
+                   << to_string(isa.value_or(best_isa())));
+    const CostMatrix opt = isa ? detail::compute_cost_matrix(seq, params, threads, {}, size_t(8) << 20, *isa)
+                               : compute_cost_matrix(seq, params, threads);
     const CostMatrix ref = reference_cost_matrix(seq, params);
     REQUIRE(opt.n == seq.frame_count);
     REQUIRE(ref.n == seq.frame_count);
@@ -165,6 +169,16 @@ TEST_CASE("optimized cost matrix matches the reference", "[cost]") {
         const MeshSequence seq = random_sequence(c.frames, c.vertices, seed++);
         for (int threads : {1, 2}) check_against_reference(seq, params, threads);
     }
+    SECTION("every kernel this CPU runs (run-time dispatch), not only the widest") {
+        const MeshSequence seq = random_sequence(70, 600, 99);
+        int ran = 0;
+        for (Isa isa : {Isa::Scalar, Isa::Avx2, Isa::Avx512})
+            if (isa_supported(isa)) {
+                check_against_reference(seq, params, 2, isa);
+                ++ran;
+            }
+        CHECK(ran >= 1);
+    }
     SECTION("several tiles and vertex chunks") {
         const MeshSequence seq = random_sequence(70, 600, 99);
         check_against_reference(seq, params, 2);
@@ -174,7 +188,7 @@ TEST_CASE("optimized cost matrix matches the reference", "[cost]") {
         const MeshSequence seq = random_sequence(45, 700, 21);
         const CostMatrix ref = reference_cost_matrix(seq, params);
         for (int threads : {1, 2}) {
-            const CostMatrix a = detail::compute_cost_matrix(seq, params, threads, {}, 1);
+            const CostMatrix a = detail::compute_cost_matrix(seq, params, threads, {}, 1, best_isa());
             const CostMatrix b = compute_cost_matrix(seq, params, threads);
             for (size_t k = 0; k < a.values.size(); ++k) {
                 REQUIRE(close(a.values[k], ref.values[k]));
@@ -360,4 +374,21 @@ TEST_CASE("degenerate sequences", "[cost]") {
     MeshSequence bad = random_sequence(3, 9, 4);
     bad.positions.pop_back();
     CHECK_THROWS(compute_cost_matrix(bad, CostParams{}));
+}
+
+TEST_CASE("instruction sets: names round-trip, scalar always runs, MOTEX_ISA caps the choice", "[cost]") {
+    for (Isa isa : {Isa::Scalar, Isa::Avx2, Isa::Avx512}) REQUIRE(parse_isa(to_string(isa)) == isa);
+    CHECK_FALSE(parse_isa("sse9"));
+    CHECK(isa_supported(Isa::Scalar));
+    CHECK(isa_supported(best_isa()));
+    // The cap is read once per process: separate runs of the CLI check it (and a bad value).
+    const std::string motex = test::binary("motex").string();
+    const test::TempDir dir("isa");
+    const std::string d = dir.path.string();
+    REQUIRE(test::run(motex + " demo flag -o " + d + "/flag").status == 0);
+    CHECK(test::run("MOTEX_ISA=scalar " + motex + " build " + d + "/flag -o " + d + "/s.mtex").status == 0);
+    CHECK(test::run(motex + " build " + d + "/flag -o " + d + "/w.mtex").status == 0);
+    const auto bad = test::run("MOTEX_ISA=sse9 " + motex + " build " + d + "/flag -o " + d + "/b.mtex");
+    CHECK(bad.status == 1);
+    CHECK_THAT(bad.output, Catch::Contains("MOTEX_ISA=sse9: expected scalar, avx2 or avx512"));
 }

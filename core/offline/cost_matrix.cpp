@@ -18,7 +18,8 @@
 //    in L2 while all pairs of the tile use it. Inner kernel: four frames j (held in L1) against
 //    each frame i of the block, i's data loaded once per vector for the four pairs.
 //  * Vectorization: explicit AVX-512 (compare masks + popcount for the reversal counts), AVX2,
-//    or a scalar fallback, selected at compile time; full chunks have a compile-time length.
+//    or a scalar fallback (cost_matrix_{avx512,avx2,scalar}.cpp, one kernel source:
+//    cost_matrix_tiles.inl), chosen at run time (isa.h); full chunks have a compile-time length.
 //  * Precision. Each lane accumulates floats over one chunk; chunk sums are added into doubles
 //    per pair. Reversal counts are exact integers.
 //  * Threads. std::thread workers pull work items (frames to build, tiles) from an atomic
@@ -33,61 +34,26 @@
 #include <exception>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
+#include <string>
 #include <new>
 #include <thread>
 #include <utility>
 
 #include "core/offline/cost_matrix.h"
 #include "core/format/error.h"
-#include "core/offline/cost_matrix_simd.h"
+#include "core/offline/cost_matrix_layout.h"
+#include "core/offline/isa.h"
 #include "core/offline/job_threads.h"
 
 namespace motex {
 
 namespace {
 
-using detail::cost_simd::Simd;
-
-constexpr uint32_t kPad = 16;      // vertex padding (one AVX-512 vector of floats)
-constexpr uint32_t kChunk = 256;   // vertices per chunk (multiple of kPad)
-constexpr uint32_t kBlock = 32;    // frames per tile side
-constexpr uint32_t kComp = 9;      // x y z ux uy uz ax ay az
-constexpr uint32_t kGroup = 4;     // frames j per kernel call
+using namespace detail::cost;
 
 struct FreeDeleter {
     void operator()(float* p) const { std::free(p); }
-};
-
-// Geometry of the structure-of-arrays data. Vertices are padded to a multiple of kPad and cut
-// into chunks of kChunk (the last one may be shorter); a phase covers `per_phase` consecutive
-// chunks. A phase buffer holds, for those chunks, [chunk][frame][component][vertex in chunk].
-struct Layout {
-    uint32_t n = 0, vertices = 0, padded = 0, chunks = 0, per_phase = 1, phases = 0;
-    uint32_t chunk_len(uint32_t c) const { return std::min(kChunk, padded - c * kChunk); }
-    size_t chunk_floats() const { return size_t(n) * kComp * kChunk; }
-    uint32_t phase_begin(uint32_t p) const { return p * per_phase; }
-    uint32_t phase_end(uint32_t p) const { return std::min(chunks, (p + 1) * per_phase); }
-    // Real (unpadded) vertices of phase p.
-    uint32_t phase_vertices(uint32_t p) const {
-        return std::min(vertices, phase_end(p) * kChunk) - std::min(vertices, phase_begin(p) * kChunk);
-    }
-};
-
-struct PhaseBuffer {
-    const Layout* layout = nullptr;
-    float* data = nullptr;
-    uint32_t c0 = 0;   // first chunk held
-    const float* frame(uint32_t c, uint32_t f) const {
-        return data + size_t(c - c0) * layout->chunk_floats() + size_t(f) * kComp * layout->chunk_len(c);
-    }
-    float* frame(uint32_t c, uint32_t f) { return const_cast<float*>(std::as_const(*this).frame(c, f)); }
-};
-
-// Per-pair accumulators.
-struct PairAcc {
-    double p = 0, a = 0;
-    float u = 0;
-    uint32_t against_ij = 0, against_ji = 0;
 };
 
 // Fills frame f of a phase buffer: positions, unit velocities, accelerations of the phase's
@@ -126,110 +92,20 @@ uint32_t fill_frame(const MeshSequence& seq, const Layout& l, PhaseBuffer& buf, 
     return moving;
 }
 
-// ---- kernel: frame i against G frames j over one chunk ----------------------------------------
-// LEN: chunk length known at compile time (full chunks: component offsets become immediates),
-// or 0 for the runtime `len` of the last chunk. Reversal counts are packed per chunk:
-// low 16 bits R_ij, high 16 bits R_ji (a chunk has <= 256 vertices).
-template <int G, uint32_t LEN>
-inline void kernel(const float* fi, const float* const* fj, uint32_t len_rt, float thr2, PairAcc* const* acc) {
-    using S = Simd;
-    using F = S::F;
-    const uint32_t len = LEN ? LEN : len_rt;
-    const F thr = S::set1(thr2);
-    F ps[G], as[G], um[G];
-    uint32_t cnt[G];
-    const float* q[G];
-    for (int g = 0; g < G; ++g) {
-        ps[g] = as[g] = um[g] = S::zero();
-        cnt[g] = 0;
-        q[g] = fj[g];
-    }
-    for (uint32_t v = 0; v < len; v += S::W) {
-        const float* a = fi + v;
-        const F xi = S::load(a), yi = S::load(a + len), zi = S::load(a + 2 * len);
-        const F uxi = S::load(a + 3 * len), uyi = S::load(a + 4 * len), uzi = S::load(a + 5 * len);
-        const F axi = S::load(a + 6 * len), ayi = S::load(a + 7 * len), azi = S::load(a + 8 * len);
-        for (int g = 0; g < G; ++g) {
-            const float* b = q[g] + v;
-            const F dx = S::sub(S::load(b), xi), dy = S::sub(S::load(b + len), yi),
-                    dz = S::sub(S::load(b + 2 * len), zi);
-            const F p = S::fmadd(dz, dz, S::fmadd(dy, dy, S::mul(dx, dx)));
-            ps[g] = S::add(ps[g], p);
-            const auto valid = S::gt(p, thr);
-            const F uxj = S::load(b + 3 * len), uyj = S::load(b + 4 * len), uzj = S::load(b + 5 * len);
-            const F di = S::fmadd(uzi, dz, S::fmadd(uyi, dy, S::mul(uxi, dx)));
-            const F dj = S::fmadd(uzj, dz, S::fmadd(uyj, dy, S::mul(uxj, dx)));
-            cnt[g] += S::count_lt0(valid, di) + (S::count_gt0(valid, dj) << 16);
-            const F ex = S::sub(uxi, uxj), ey = S::sub(uyi, uyj), ez = S::sub(uzi, uzj);
-            um[g] = S::max(um[g], S::fmadd(ez, ez, S::fmadd(ey, ey, S::mul(ex, ex))));
-            const F bx = S::sub(axi, S::load(b + 6 * len)), by = S::sub(ayi, S::load(b + 7 * len)),
-                    bz = S::sub(azi, S::load(b + 8 * len));
-            as[g] = S::add(as[g], S::fmadd(bz, bz, S::fmadd(by, by, S::mul(bx, bx))));
-        }
-    }
-    for (int g = 0; g < G; ++g) {
-        PairAcc& r = *acc[g];
-        r.p += double(S::hsum(ps[g]));
-        r.a += double(S::hsum(as[g]));
-        r.u = std::max(r.u, S::hmax(um[g]));
-        r.against_ij += cnt[g] & 0xffffu;
-        r.against_ji += cnt[g] >> 16;
-    }
-}
-
-template <uint32_t LEN>
-void chunk_pairs(const PhaseBuffer& s, uint32_t c, uint32_t i0, uint32_t i1, uint32_t j0, uint32_t j1, float thr2,
-                 PairAcc* acc) {
-    static_assert(kChunk <= 256, "packed reversal counts need <= 256 vertices per chunk");
-    const uint32_t len = s.layout->chunk_len(c);
-    const float* fj[kGroup];
-    PairAcc* pa[kGroup];
-    // Groups of kGroup frames j stay in L1 while the frames i stream past them.
-    uint32_t jg = j0;
-    for (; jg < j1; jg += kGroup) {
-        const uint32_t gn = std::min(kGroup, j1 - jg);
-        for (uint32_t g = 0; g < gn; ++g) fj[g] = s.frame(c, jg + g);
-        for (uint32_t i = i0; i < i1 && i + 1 < jg + gn; ++i) {
-            const float* fi = s.frame(c, i);
-            PairAcc* row = acc + size_t(i - i0) * kBlock + (jg - j0);
-            if (gn == kGroup && i < jg) {
-                for (uint32_t g = 0; g < kGroup; ++g) pa[g] = row + g;
-                kernel<int(kGroup), LEN>(fi, fj, len, thr2, pa);
-            } else {
-                for (uint32_t g = 0; g < gn; ++g)
-                    if (jg + g > i) {
-                        PairAcc* one = row + g;
-                        kernel<1, LEN>(fi, fj + g, len, thr2, &one);
-                    }
-            }
-        }
-    }
-}
-
-// All pairs i < j of tile (bi, bj) over the chunks [buf.c0, c1), accumulated into
-// acc[(i - i0) * kBlock + (j - j0)]. Chunks outermost: both blocks' data for one chunk
-// (2 x 32 frames x 9 KB) stays in L2 while every pair of the tile uses it.
-void process_tile(const PhaseBuffer& buf, uint32_t c1, uint32_t bi, uint32_t bj, float thr2, PairAcc* acc) {
-    const Layout& l = *buf.layout;
-    const uint32_t i0 = bi * kBlock, i1 = std::min(l.n, i0 + kBlock);
-    const uint32_t j0 = bj * kBlock, j1 = std::min(l.n, j0 + kBlock);
-    for (uint32_t c = buf.c0; c < c1; ++c) {
-        if (l.chunk_len(c) == kChunk)
-            chunk_pairs<kChunk>(buf, c, i0, i1, j0, j1, thr2, acc);
-        else
-            chunk_pairs<0>(buf, c, i0, i1, j0, j1, thr2, acc);
-    }
-}
-
 }   // namespace
 
 CostMatrix compute_cost_matrix(const MeshSequence& seq, const CostParams& params, int threads,
                                const ProgressFn& progress) {
-    return detail::compute_cost_matrix(seq, params, threads, progress, size_t(8) << 20);
+    return detail::compute_cost_matrix(seq, params, threads, progress, size_t(8) << 20, best_isa());
 }
 
 CostMatrix detail::compute_cost_matrix(const MeshSequence& seq, const CostParams& params, int threads,
-                                       const ProgressFn& progress, size_t phase_bytes) {
+                                       const ProgressFn& progress, size_t phase_bytes, Isa isa) {
+    if (!isa_supported(isa))
+        throw std::invalid_argument(std::string("cost matrix: this CPU cannot run the ") + to_string(isa) + " kernel");
+    const TileFn process_tile = isa == Isa::Avx512 ? process_tile_avx512
+        : isa == Isa::Avx2                         ? process_tile_avx2
+                                                   : process_tile_scalar;
     const uint32_t n = seq.frame_count;
     if (seq.positions.size() != size_t(n) * seq.floats_per_frame())
         throw InputError(seq.name, "", "position buffer size does not match frames x vertices");

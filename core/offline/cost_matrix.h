@@ -30,6 +30,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/offline/isa.h"
 #include "core/offline/mesh_sequence.h"
 #include "core/offline/progress.h"
 
@@ -100,9 +101,10 @@ namespace detail {
 void frame_kinematics(const MeshSequence& seq, uint32_t f, uint32_t v0, uint32_t v1, float* velocity,
                       float* acceleration);
 // compute_cost_matrix with the size of its phase buffers (bytes; 1 chunk of 256 vertices per phase
-// at least): the public function uses 8 MB. For tests of the multi-phase path.
+// at least; the public function uses 8 MB) and the kernel's instruction set (the public function:
+// best_isa(); one this CPU lacks throws std::invalid_argument). For tests of each path.
 CostMatrix compute_cost_matrix(const MeshSequence& seq, const CostParams& params, int threads,
-                               const ProgressFn& progress, size_t phase_bytes);
+                               const ProgressFn& progress, size_t phase_bytes, Isa isa);
 // sum over vertices of |x_{f+1} - x_f|^2 (double); kinematic_step adds these in frame order.
 double step_sum(const MeshSequence& seq, uint32_t f);
 // step from the sums of step_sum over all f in [0, n-2], with the fallbacks.
