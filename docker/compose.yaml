@@ -5,14 +5,16 @@
 #   motex play http://localhost:8080/v1/textures/flag
 #
 # The library volume is shared: a texture uploaded through nginx is written (atomically) into
-# /library by the replica that got the request; the others pick it up on their next library
-# reload. The `reloader` service POSTs /v1/library/reload to every replica every 30 s (writes
-# need the token in secrets/motex_token; create it: `openssl rand -hex 32 > docker/secrets/motex_token`).
+# /library by the replica that got the request, and every replica watches the directory and
+# serves it (or ends the streams of a deleted one) within 2 s; build jobs are in /library/.jobs,
+# so any replica answers /v1/jobs/ID (writes need the token in secrets/motex_token; create it:
+# `openssl rand -hex 32 > docker/secrets/motex_token`).
 # Without a token, writes are disabled (403) and the library is whatever is in the volume
 # (the first replica builds the demo textures flag and tree into it).
 # Cursors are MACed with the key in secrets/motex_cursor_key, shared by the replicas so a client
 # resumes on any of them: `openssl rand -hex 32 > docker/secrets/motex_cursor_key`.
-name: motex
+# No top-level `name:` (Debian's docker-compose 1.29 rejects it): the project name is the
+# folder's, `docker`, or `-p motex`. Checked by ctest compose_config with compose v1.
 
 x-motexd: &motexd
   build:
@@ -68,24 +70,6 @@ services:
       interval: 10s
       timeout: 3s
       retries: 3
-    restart: unless-stopped
-
-  # Makes uploads reach every replica: reload each replica's view of the shared directory.
-  reloader:
-    image: curlimages/curl:8.5.0
-    secrets:
-      - motex_token
-    entrypoint: ["/bin/sh", "-c"]
-    command:
-      - |
-        while sleep 30; do
-          for h in motexd1 motexd2 motexd3; do
-            curl -fsS -o /dev/null -X POST -H "Authorization: Bearer $$(cat /run/secrets/motex_token)" \
-                 "http://$$h:8080/v1/library/reload" || echo "reload of $$h failed"
-          done
-        done
-    depends_on:
-      - nginx
     restart: unless-stopped
 
 volumes:

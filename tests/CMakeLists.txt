@@ -110,6 +110,25 @@ if(NOT MOTEX_SANITIZE AND TARGET motexd)
   set_tests_properties(install_package PROPERTIES TIMEOUT 600 LABELS install)
 endif()
 
+# docker/k8s rendered and checked offline against the Kubernetes schemas and the pod security
+# rules (tests/node/k8s_check.mjs, npm kubernetes-models + typescript), and docker/compose.yaml
+# parsed by Debian's compose v1 (no Docker engine needed for `config`).
+if(NODE_EXE)
+  add_test(NAME k8s_manifests COMMAND bash -c
+    "test -d \"$0/node_modules/kubernetes-models\" || { echo \"SKIPPED: missing $0/node_modules/kubernetes-models\"; exit 77; }; exec \"$1\" \"$0/k8s_check.mjs\" \"$2\""
+    ${CMAKE_CURRENT_SOURCE_DIR}/node ${NODE_EXE} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(k8s_manifests PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+endif()
+add_test(NAME compose_config COMMAND bash -c
+  "command -v docker-compose >/dev/null || { echo 'SKIPPED: missing /usr/bin/docker-compose'; exit 77; }; cd \"$0\" && docker-compose -f docker/compose.yaml config -q && echo 'compose v1: docker/compose.yaml ok'"
+  ${PROJECT_SOURCE_DIR})
+set_tests_properties(compose_config PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+# docker/Dockerfile's runtime stage installs exactly the libraries the binaries link.
+if(TARGET motexd)
+  add_test(NAME dockerfile_runtime_libs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dockerfile_runtime_libs.sh
+    ${PROJECT_SOURCE_DIR} $<TARGET_FILE:motexd> $<TARGET_FILE:motex>)
+endif()
+
 # README "Blender" in headless Blender; skipped (exit 77) where Blender is not installed.
 add_test(NAME blender_mesh_cache COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender_mesh_cache.sh
   $<TARGET_FILE:motex> ${PROJECT_SOURCE_DIR})

@@ -1,7 +1,13 @@
-# One library shared by every replica. ReadWriteMany (NFS, CephFS, EFS, Filestore...) lets the
-# replica that receives an upload write the .mtex; the others see it after a reload (SIGHUP or
-# POST /v1/library/reload). For a read-only fleet fed by a CI job, use ReadOnlyMany and mount it
-# readOnly in deployment.yaml.
+# One library shared by every replica: a ReadWriteMany volume (NFS, CephFS, EFS, Filestore,
+# Azure Files). The replica that receives an upload writes ID.mtex into it atomically (temp
+# file + rename) and job state into .jobs/; every replica polls the directory
+# (MOTEXD_LIBRARY_POLL in configmap.yaml: inotify does not see another node's writes on a
+# network filesystem) and serves the change within a poll interval.
+#
+# The default storage classes of the big managed clusters are ReadWriteOnce (GKE standard-rwo,
+# EKS gp2/gp3, AKS managed-csi): with them this claim stays Pending and so do the pods. Either
+# name a ReadWriteMany class below, or use the object-store variant, which needs no shared
+# volume: kubectl apply -k docker/k8s/object-store (README "Kubernetes").
 apiVersion: v1
 kind: PersistentVolumeClaim
 metadata:
@@ -12,4 +18,4 @@ spec:
   resources:
     requests:
       storage: 10Gi
-  # storageClassName: nfs-client
+  # storageClassName: nfs-client        # a ReadWriteMany class of your cluster
