@@ -4,7 +4,8 @@
 #   docker run --rm -p 8080:8080 -v motex-library:/library motexd --demo
 #
 # Stages: web (the static viewer, web/dist), build (Debian 12 toolchain + -dev packages,
-# CMake/Ninja, tests and benches off, no -march=native so the image runs on any x86-64),
+# CMake/Ninja, tests and benches off, no -march=native so the image runs on any x86-64; the
+# cost matrix still runs its AVX-512 or AVX2 kernel where the CPU has one: core/offline/isa.h),
 # runtime (debian:12-slim with only the shared libraries motexd links, curl for HEALTHCHECK,
 # a non-root user). Extra motexd flags go after the image name; limits can also be set
 # with MOTEXD_* environment variables (see server/config.h), e.g. -e MOTEXD_MAX_STREAMS=5000.
@@ -47,10 +48,12 @@ RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release \
 # ---- runtime -------------------------------------------------------------------------------
 FROM debian:12-slim AS runtime
 ARG DEBIAN_FRONTEND=noninteractive
-# Runtime libraries of motexd/motex (ldd): libdraco7, libcpp-httplib0.11 (pulls libssl3, zlib,
-# brotli), libtinygltf2d, libtinyobjloader2rc10, libxxhash0, libstb0. curl: HEALTHCHECK.
+# Runtime libraries of motexd/motex, exactly what they link (ldd; ctest dockerfile_runtime_libs
+# checks this list against the built binaries): libdraco7, libcpp-httplib0.11 (pulls libssl3,
+# brotli), libtinyobjloader2rc10, libxxhash0; libstdc++6 and zlib are in the base image
+# (tinygltf and stb are compiled in). curl: HEALTHCHECK.
 RUN apt-get update && apt-get install -y --no-install-recommends \
-        libdraco7 libcpp-httplib0.11 libtinygltf2d libtinyobjloader2rc10 libxxhash0 libstb0 \
+        libdraco7 libcpp-httplib0.11 libtinyobjloader2rc10 libxxhash0 \
         curl ca-certificates tini \
     && rm -rf /var/lib/apt/lists/* \
     && groupadd --system --gid 10001 motex \
