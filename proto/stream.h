@@ -185,10 +185,19 @@ inline void write_preamble(uint8_t* out) {   // 8 bytes
     le::put16(out + 6, 0);
 }
 
-inline void write_header(uint8_t* out, MsgType type, uint32_t length) {   // 8 bytes
+// `instance`: 0 in single streams; a multiplexed stream's instance (STREAM.md).
+inline void write_header(uint8_t* out, MsgType type, uint32_t length, uint16_t instance = 0) {   // 8 bytes
     le::put32(out, length);
     le::put16(out + 4, uint16_t(type));
-    le::put16(out + 6, 0);
+    le::put16(out + 6, instance);
+}
+
+// Sets the instance field of every whole message in [begin, end) (headers the append_* functions wrote).
+inline void set_instance(uint8_t* begin, const uint8_t* end, uint16_t instance) {
+    while (end - begin >= std::ptrdiff_t(kHeaderSize)) {
+        le::put16(begin + 6, instance);
+        begin += kHeaderSize + le::get32(begin);
+    }
 }
 
 // Message header + FrameHeader for a frame whose Draco buffer has `draco_size` bytes. The
@@ -288,6 +297,7 @@ inline std::string error_json(std::string_view code, std::string_view message) {
 
 struct Message {
     uint16_t type = 0;
+    uint16_t instance = 0;   // multiplexed streams: the instance of a FRAME, CURSOR or END (header offset 6)
     std::vector<uint8_t> payload;
 
     MsgType msg_type() const { return MsgType(type); }
@@ -353,6 +363,7 @@ public:
             if (avail() < kHeaderSize) return std::nullopt;
             uint32_t length = le::get32(cur());
             uint16_t type = le::get16(cur() + 4);
+            const uint16_t instance = le::get16(cur() + 6);
             if (length > max_payload_)
                 fail("motex stream: message length " + std::to_string(length) + " over the limit of " +
                      std::to_string(max_payload_));
@@ -366,6 +377,7 @@ public:
             }
             Message m;
             m.type = type;
+            m.instance = instance;
             m.payload.assign(p, p + length);
             if (type == uint16_t(MsgType::Frame) && length < kFrameHeaderSize)
                 fail("motex stream: FRAME payload shorter than 28 bytes");

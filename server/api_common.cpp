@@ -43,14 +43,18 @@ proto::FrameEncoding encoding_param(const httplib::Request& req, const Entry& e)
 std::optional<Cursor> cursor_param(const httplib::Request& req, const MotionTexture& tex) {
     auto text = query(req, "cursor");
     if (!text) return std::nullopt;
+    return parse_cursor(*text, tex, "cursor");
+}
+
+Cursor parse_cursor(const std::string& text, const MotionTexture& tex, const std::string& param) {
     Cursor c;
     try {
-        c = decode_cursor(*text);
+        c = decode_cursor(text);
     } catch (const CursorError& e) {
-        throw bad_parameter("cursor", std::string("not a valid cursor: ") + e.what());
+        throw bad_parameter(param, std::string("not a valid cursor: ") + e.what());
     }
     if (c.texture != tex.version_id())
-        throw bad_parameter("cursor", "the cursor is for another version of this texture (now " + tex.version() + ")");
+        throw bad_parameter(param, "the cursor is for another version of this texture (now " + tex.version() + ")");
     return c;
 }
 

@@ -25,6 +25,8 @@ nlohmann::json texture_summary(const Entry& e);
 proto::FrameEncoding encoding_param(const httplib::Request& req, const Entry& e);
 // cursor= parameter -> Cursor checked against the texture version.
 std::optional<Cursor> cursor_param(const httplib::Request& req, const MotionTexture& tex);
+// A cursor's text -> Cursor checked against the texture version; 400 naming `param` otherwise.
+Cursor parse_cursor(const std::string& text, const MotionTexture& tex, const std::string& param);
 // seed= parameter; without one, a seed from the kernel's CSPRNG (reported in HELLO and
 // X-Motex-Seed, so the run can be replayed), so clients that omit it play different sequences.
 uint64_t seed_param(const httplib::Request& req);

@@ -83,6 +83,7 @@ void add_options(CLI::App& app, Config& c) {
     positive(app, "--session-idle-timeout", c.session_idle_timeout, "Seconds before an idle session expires");
     tunable(app, "--threads", c.threads, "HTTP worker threads: requests served at once (0: 64 with pacers, where idle connections and live streams hold none; 1100 with --pacers 0, where each holds one)");
     tunable(app, "--pacers", c.pacers, "Pacer threads: event loops that write every live stream's frames when due (default: one per core; 0: each live stream holds a worker thread)");
+    positive(app, "--max-mux-instances", c.max_mux_instances, "Max instances of one multiplexed live stream (/v1/textures/{id}/streams; <= 65535); it takes one stream slot");
     positive(app, "--stream-send-budget", c.stream_send_budget, "Bytes of a live stream its reader has not taken (the socket's send queue plus motexd's); a reader that falls further behind gets END limit with its cursor (pacers only)");
     tunable(app, "--morph-cache-bytes", c.morph_cache_bytes, "Shared morph cache size");
     positive(app, "--max-morph-computations", c.max_morph_computations, "Transitions computed at once; others wait (up to 10 s, then fail)");

@@ -48,6 +48,7 @@ struct Config {
     size_t pacers = default_pacers();   // event-loop threads driving live streams (0: workers do)
     size_t stream_send_budget = size_t(1) << 20;   // bytes of a live stream its reader has not taken (socket
                                                    // send queue + motexd's); over it the stream ends (END limit)
+    size_t max_mux_instances = 1024;               // instances of one multiplexed stream (STREAM.md)
     size_t morph_cache_bytes = size_t(256) << 20;
     size_t max_morph_computations = 4;                // transitions computed at once (core/runtime/morph_cache.h)
     size_t response_cache_bytes = size_t(64) << 20;   // repeated frames responses (0: off)

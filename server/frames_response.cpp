@@ -159,6 +159,22 @@ void FramesResponder::live(httplib::Response& res, std::shared_ptr<Player> playe
         proto::kContentType, [this, plan](size_t, httplib::DataSink& sink) { return run_live_logged(sink, plan); });
 }
 
+void FramesResponder::live_mux(httplib::Response& res, std::shared_ptr<StreamPlan> mux, std::shared_ptr<Entry> entry,
+                               const proto::Hello& hello, std::string hello_json, std::shared_ptr<StreamSlot> slot) {
+    set_stream_headers(res,
+                       StreamHeaders::live_stream(encode_cursor(mux->lanes.front()->cursor()), hello.start_index,
+                                                  hello.version, hello.seed));
+    mux->hello_json = std::move(hello_json);
+    mux->fps = hello.fps;
+    mux->cursor_every = frames_per_second(hello.fps);
+    mux->encoding = *proto::parse_encoding(hello.encoding);
+    mux->frame_count = entry->texture->frame_count();
+    mux->stop_reason = [entry]() -> const char* { return entry->removed ? proto::kEndTextureRemoved : nullptr; };
+    mux->holds = slot;
+    res.set_chunked_content_provider(
+        proto::kContentType, [this, mux](size_t, httplib::DataSink& sink) { return run_live_logged(sink, mux); });
+}
+
 void FramesResponder::live(httplib::Response& res, std::shared_ptr<SessionClaim> claim, const Cursor& start,
                            const proto::Hello& hello, std::shared_ptr<StreamSlot> slot) {
     Session* s = &**claim;   // alive while the claim is: the provider holds it

@@ -65,6 +65,10 @@ public:
     // A live stream of `player`, which plays `entry` (ends with texture_removed when it goes).
     void live(httplib::Response& res, std::shared_ptr<Player> player, std::shared_ptr<Entry> entry,
               const proto::Hello& hello, std::shared_ptr<StreamSlot> slot);
+    // A multiplexed live stream (STREAM.md): `mux`'s lanes, one per instance, all of `entry`
+    // (every lane ends with texture_removed when it goes); `hello` is instance 0's, for the headers.
+    void live_mux(httplib::Response& res, std::shared_ptr<StreamPlan> mux, std::shared_ptr<Entry> entry,
+                  const proto::Hello& hello, std::string hello_json, std::shared_ptr<StreamSlot> slot);
     // A live stream of a claimed session's player (ends when the session closes).
     void live(httplib::Response& res, std::shared_ptr<SessionClaim> claim, const Cursor& start,
               const proto::Hello& hello, std::shared_ptr<StreamSlot> slot);

@@ -75,6 +75,8 @@ private:
     void texture_export(const httplib::Request&, httplib::Response&, const std::string& format,
                         std::shared_ptr<Entry> e, std::shared_ptr<Player> player, int64_t n);
     void texture_stream(const httplib::Request&, httplib::Response&);
+    // mux_api.cpp: GET|POST /v1/textures/{id}/streams
+    void texture_mux(const httplib::Request&, httplib::Response&);
     void delete_texture(const httplib::Request&, httplib::Response&);
     void reload(const httplib::Request&, httplib::Response&);
     void get_job(const httplib::Request&, httplib::Response&);

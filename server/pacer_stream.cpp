@@ -52,10 +52,18 @@ PacedStream::PacedStream(int fd, std::shared_ptr<const StreamPlan> plan, Connect
       metrics_(metrics),
       pacer_lateness_(pacer_lateness),
       send_budget_(send_budget),
-      writer_(metrics),
       deadline_(now),
       cursor_every_(std::max<uint32_t>(1, plan_->cursor_every)) {
-    writer_.set_encoding(plan_->encoding, plan_->frame_count);
+    const auto add_lane = [&](std::shared_ptr<const StreamPlan> p) {
+        auto& lane = lanes_.emplace_back(std::make_unique<Lane>(std::move(p), metrics));
+        lane->writer.set_encoding(lane->plan->encoding, lane->plan->frame_count);
+        lane->writer.set_instance(uint16_t(lanes_.size() - 1));
+    };
+    if (plan_->multiplexed())
+        for (const auto& lane : plan_->lanes) add_lane(lane);
+    else
+        add_lane(plan_);
+    open_lanes_ = lanes_.size();
     period_ = std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(1.0 / plan_->fps));
     // As on a worker (streaming.cpp): a stream that fell behind catches up by up to a second of
     // frames back to back; further behind, it restarts its schedule.
@@ -104,11 +112,18 @@ bool PacedStream::send_or_queue(const uint8_t* data, size_t size) {
     return true;
 }
 
+void PacedStream::end_lane(Lane& lane, const char* reason, std::vector<uint8_t>& scratch) {
+    lane.writer.set_buffer(scratch);
+    lane.writer.end(reason, lane.plan->cursor(), !lane.cursor_just_sent);
+    lane.ended = true;
+    --open_lanes_;
+}
+
 void PacedStream::queue_end(const char* reason, std::vector<uint8_t>& scratch, clock::time_point now,
                             clock::duration drain) {
     begin_chunk(scratch);
-    writer_.set_buffer(scratch);
-    writer_.end(reason, plan_->cursor(), !cursor_just_sent_);
+    for (auto& lane : lanes_)
+        if (!lane->ended) end_lane(*lane, reason, scratch);
     const size_t start = finish_chunk(scratch);
     static const char kLast[] = "0\r\n\r\n";
     scratch.insert(scratch.end(), kLast, kLast + 5);
@@ -137,15 +152,33 @@ void PacedStream::on_due(clock::time_point now, bool stopping, std::vector<uint8
         deadline_ = now;
     }
     begin_chunk(scratch);
-    writer_.set_buffer(scratch);
-    writer_.frame(plan_->next());
     ++sent_;
-    cursor_just_sent_ = false;
-    if (sent_ % cursor_every_ == 0) {
-        writer_.cursor(plan_->cursor());
-        cursor_just_sent_ = true;
+    const bool cursors = sent_ % cursor_every_ == 0;
+    for (auto& lane : lanes_) {
+        if (lane->ended) continue;
+        // A lane of a multiplexed stream may end alone (its session closed) while the others
+        // play on; a single stream's own reason was asked above.
+        const char* own = nullptr;
+        if (lane->plan != plan_ && lane->plan->stop_reason) own = lane->plan->stop_reason();
+        if (own) {
+            end_lane(*lane, own, scratch);
+            continue;
+        }
+        lane->writer.set_buffer(scratch);
+        lane->writer.frame(lane->plan->next());
+        lane->cursor_just_sent = cursors;
+        if (cursors) lane->writer.cursor(lane->plan->cursor());
     }
     const size_t start = finish_chunk(scratch);
+    if (open_lanes_ == 0) {   // every lane has ended: the last chunk, then close
+        static const char kLast[] = "0\r\n\r\n";
+        scratch.insert(scratch.end(), kLast, kLast + 5);
+        if (!send_or_queue(scratch.data() + start, scratch.size() - start)) return close_now();
+        ending_ = true;
+        close_by_ = now + drain;
+        if (!wants_write()) close_now();
+        return;
+    }
     if (!send_or_queue(scratch.data() + start, scratch.size() - start)) return close_now();
     // Measured once the kernel took the frame or it was queued behind a slow reader's bytes.
     const double late = std::chrono::duration<double>(clock::now() - deadline_ + rescheduled).count();

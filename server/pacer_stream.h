@@ -10,6 +10,11 @@
 // frame while the kernel takes nothing more) plus `pending_`. Past it the stream ends: CURSOR + END "limit" (its cursor is the frame after the last one queued, so the
 // client resumes exactly) and the last chunk are queued behind them, and the socket is closed
 // once they are out or after the drain time, whichever comes first.
+//
+// A multiplexed stream (StreamPlan::lanes, STREAM.md) is the same with one lane per instance:
+// each due tick frames every open lane's next frame into the one chunk (one send for K
+// instances), each lane keeps its own writer (delta state), cursor cadence and END, and the
+// stream closes after the last lane's END. A single stream is one lane, instance 0.
 #pragma once
 #include <chrono>
 #include <cstdint>
@@ -55,6 +60,15 @@ public:
     void end(const char* reason, clock::time_point now, clock::duration drain);
 
 private:
+    struct Lane {
+        Lane(std::shared_ptr<const StreamPlan> p, Metrics& metrics) : plan(std::move(p)), writer(metrics) {}
+        std::shared_ptr<const StreamPlan> plan;
+        StreamWriter writer;
+        bool cursor_just_sent = false;
+        bool ended = false;
+    };
+    // Appends CURSOR + END `reason` of one lane to `scratch` (inside an open chunk).
+    void end_lane(Lane& lane, const char* reason, std::vector<uint8_t>& scratch);
     // Sends `data` behind what is pending; keeps what the kernel does not take. False: socket gone.
     bool send_or_queue(const uint8_t* data, size_t size);
     bool flush_pending();
@@ -69,7 +83,8 @@ private:
     Metrics& metrics_;
     Histogram& pacer_lateness_;
     size_t send_budget_;
-    StreamWriter writer_;
+    std::vector<std::unique_ptr<Lane>> lanes_;   // one, or one per instance
+    size_t open_lanes_ = 0;
     std::vector<uint8_t> pending_;   // bytes the kernel has not taken yet (empty while the reader keeps up)
     size_t pending_off_ = 0;
 
@@ -80,7 +95,6 @@ private:
     uint64_t sent_ = 0;
     size_t kernel_queued_ = 0;   // the socket's send queue (SIOCOUTQ), sampled about once a second
     uint32_t cursor_every_;
-    bool cursor_just_sent_ = false;
     bool ending_ = false;   // END queued: close once drained
     bool done_ = false;     // close and forget
 };

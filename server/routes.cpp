@@ -301,6 +301,8 @@ void HttpApi::install(httplib::Server& svr) {
     get("/v1/textures/{id}/basis", "/v1/textures/" + id + "/basis", bind(&HttpApi::get_basis));
     get("/v1/textures/{id}/frames", "/v1/textures/" + id + "/frames", bind(&HttpApi::texture_frames));
     get("/v1/textures/{id}/stream", "/v1/textures/" + id + "/stream", bind(&HttpApi::texture_stream));
+    get("/v1/textures/{id}/streams", "/v1/textures/" + id + "/streams", bind(&HttpApi::texture_mux));
+    post("/v1/textures/{id}/streams", "/v1/textures/" + id + "/streams", bind(&HttpApi::texture_mux));
     get("/v1/textures/{id}", "/v1/textures/(.*)", bind(&HttpApi::get_texture));   // also catches ids with '/': 400
     del("/v1/textures/{id}", "/v1/textures/(.*)", bind(&HttpApi::delete_texture));
 

@@ -86,17 +86,28 @@ void StreamWriter::frame(const PlayedFrame& f) {
     // 1,000 frames connections). Capacity grows only while smaller than the largest batch.
     uint8_t prefix[proto::kFramePrefixSize];
     proto::write_frame_prefix(prefix, h, payload.size());
+    if (instance_) proto::set_instance(prefix, prefix + proto::kHeaderSize, instance_);
     buf_->insert(buf_->end(), prefix, prefix + sizeof prefix);
     buf_->insert(buf_->end(), payload.begin(), payload.end());
     ++metrics_->frames_sent;
 }
 
-void StreamWriter::cursor(const Cursor& c) { proto::append_cursor(*buf_, c.index, encode_cursor(c)); }
+void StreamWriter::stamp(size_t from) {
+    if (instance_) proto::set_instance(buf_->data() + from, buf_->data() + buf_->size(), instance_);
+}
+
+void StreamWriter::cursor(const Cursor& c) {
+    const size_t from = buf_->size();
+    proto::append_cursor(*buf_, c.index, encode_cursor(c));
+    stamp(from);
+}
 
 void StreamWriter::end(const char* reason, const Cursor& c, bool send_cursor) {
+    const size_t from = buf_->size();
     std::string text = encode_cursor(c);
     if (send_cursor) proto::append_cursor(*buf_, c.index, text);
     proto::append_end(*buf_, proto::end_json(reason, text, c.index));
+    stamp(from);
 }
 
 void StreamWriter::error(const std::string& code, const std::string& message) {
@@ -198,6 +209,12 @@ bool run_stream(httplib::DataSink& sink, const StreamPlan& plan, Metrics& metric
 
 bool run_live(httplib::DataSink& sink, std::shared_ptr<const StreamPlan> plan, Metrics& metrics, Shutdown& shutdown) {
     ConnectionContext& conn = ConnectionContext::current();
+    if (plan->multiplexed() && !conn.can_detach) {   // the router refuses these without pacers
+        StreamWriter w(sink, metrics);
+        w.preamble_and_hello(plan->hello_json);
+        w.error("not_implemented", "multiplexed streams need pacers (--pacers > 0)");
+        return w.flush();
+    }
     if (!plan->live() || !conn.can_detach) return run_stream(sink, *plan, metrics, shutdown);
     StreamWriter w(sink, metrics);
     w.preamble_and_hello(plan->hello_json);

@@ -65,6 +65,8 @@ public:
         encoding_ = e;
         frame_count_ = frame_count;
     }
+    // Multiplexed streams: the instance every later FRAME, CURSOR and END carries (STREAM.md).
+    void set_instance(uint16_t instance) { instance_ = instance; }
     void frame(const PlayedFrame& f);
     void cursor(const Cursor& c);
     // CURSOR (unless one was just sent for the same position) then END.
@@ -88,6 +90,8 @@ private:
     proto::FrameEncoding encoding_ = proto::FrameEncoding::Draco;
     uint32_t frame_count_ = 0;
     bool sent_frame_ = false;   // a key went out: deltas may follow
+    uint16_t instance_ = 0;
+    void stamp(size_t from);   // instance_ into the headers appended since buf_->size() was `from`
 };
 
 // What a stream plays and when it must stop early.
@@ -102,8 +106,13 @@ struct StreamPlan {
     proto::FrameEncoding encoding = proto::FrameEncoding::Draco;   // delta: the texture has a grid
     uint32_t frame_count = 0;                                      // the texture's source frames (weights)
     std::shared_ptr<void> holds;   // what must live as long as the stream (its slot, a session claim)
+    // A multiplexed stream (STREAM.md): one plan per instance, written by a pacer, each tick's
+    // frames in one chunk, each message tagged with its lane's position. Empty: a single stream
+    // (this plan's own next/cursor). A multiplexed plan's stop_reason ends every lane.
+    std::vector<std::shared_ptr<const StreamPlan>> lanes;
 
     bool live() const { return fps > 0 && count == 0; }
+    bool multiplexed() const { return !lanes.empty(); }
 };
 
 // Runs a whole stream on `sink`; calls sink.done() when it ends cleanly. Returns false if the

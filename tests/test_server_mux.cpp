@@ -1,0 +1,314 @@
+// Multiplexed live streams (proto/STREAM.md "Multiplexed streams", server/mux_api.cpp) against
+// the real motexd: each instance equals its own single stream (every encoding), a cursor
+// resumes one instance exactly, a session instance takes on-demand transitions and ends alone,
+// 1,024 instances in one stream slot, texture_removed ends them all, and the errors.
+#include <catch2/catch.hpp>
+
+#include <map>
+
+#include "tests/raw_http.h"
+#include "tests/server_harness.h"
+
+using namespace motex;
+using namespace motex::test;
+using json = nlohmann::json;
+
+namespace {
+
+struct Fixture : ServerLibrary {
+    Fixture() : ServerLibrary("server-mux") {}
+};
+
+// A multiplexed (or single) stream read over a raw socket until `enough` says so or it ends.
+struct Mux {
+    int status = 0;
+    std::string body;   // the error body, when status != 200
+    json hello;
+    std::map<uint16_t, std::vector<proto::Message>> by_instance;   // FRAME, CURSOR, END per instance
+    bool complete = false;                                         // the last chunk came
+    std::vector<const proto::Message*> frames(uint16_t i) const {
+        std::vector<const proto::Message*> out;
+        if (auto it = by_instance.find(i); it != by_instance.end())
+            for (auto& m : it->second)
+                if (m.is(proto::MsgType::Frame)) out.push_back(&m);
+        return out;
+    }
+    const proto::Message* end(uint16_t i) const {
+        if (auto it = by_instance.find(i); it != by_instance.end())
+            for (auto& m : it->second)
+                if (m.is(proto::MsgType::End)) return &m;
+        return nullptr;
+    }
+};
+
+Mux read_mux(int port, const std::string& request, const std::function<bool(const Mux&)>& enough,
+             const std::function<void()>& after_hello = {}) {
+    Mux out;
+    RawConn conn(port);
+    REQUIRE(conn.ok());
+    REQUIRE(conn.send(request));
+    std::string raw, chunk_buf;
+    size_t head_end = std::string::npos, pos = 0;
+    proto::StreamDecoder dec;
+    char buf[65536];
+    while (conn.readable(10000)) {
+        const ssize_t n = ::recv(conn.fd(), buf, sizeof buf, 0);
+        if (n <= 0) break;
+        raw.append(buf, size_t(n));
+        if (head_end == std::string::npos) {
+            head_end = raw.find("\r\n\r\n");
+            if (head_end == std::string::npos) continue;
+            out.status = std::stoi(raw.substr(9, 3));
+            pos = head_end + 4;
+        }
+        if (out.status != 200) continue;   // read the error body to the close
+        // Dechunk what is whole so far.
+        for (;;) {
+            const size_t eol = raw.find("\r\n", pos);
+            if (eol == std::string::npos) break;
+            const size_t size = std::stoul(raw.substr(pos, eol - pos), nullptr, 16);
+            if (size == 0) {
+                out.complete = true;
+                break;
+            }
+            if (raw.size() < eol + 2 + size + 2) break;
+            dec.feed(raw.data() + eol + 2, size);
+            pos = eol + 2 + size + 2;
+        }
+        while (auto m = dec.next()) {
+            if (m->is(proto::MsgType::Hello)) {
+                out.hello = json::parse(m->text());
+                if (after_hello) after_hello();
+            } else {
+                out.by_instance[m->instance].push_back(std::move(*m));
+            }
+        }
+        if (out.complete || (enough && enough(out))) break;
+    }
+    if (out.status != 200 && head_end != std::string::npos) out.body = raw.substr(head_end + 4);
+    return out;
+}
+
+std::string get(const std::string& path) { return "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"; }
+std::string post(const std::string& path, const json& body) {
+    const std::string b = body.dump();
+    return "POST " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: " +
+        std::to_string(b.size()) + "\r\n\r\n" + b;
+}
+
+// Every instance has at least n frames.
+std::function<bool(const Mux&)> frames_each(size_t k, size_t n) {
+    return [k, n](const Mux& m) {
+        for (uint16_t i = 0; i < k; ++i)
+            if (m.frames(i).size() < n) return false;
+        return true;
+    };
+}
+
+// What a frame is, for comparing two streams: index, source frame, flags, payload.
+std::vector<std::tuple<uint64_t, uint32_t, uint32_t, std::vector<uint8_t>>> seq(
+    const std::vector<const proto::Message*>& frames, size_t n) {
+    std::vector<std::tuple<uint64_t, uint32_t, uint32_t, std::vector<uint8_t>>> out;
+    for (size_t i = 0; i < n && i < frames.size(); ++i) {
+        const auto h = frames[i]->frame_header();
+        out.emplace_back(h.index, h.source_frame, h.flags, frames[i]->payload);
+    }
+    return out;
+}
+
+void check_error_body(const Mux& m, int status, const std::string& parameter) {
+    INFO(m.body);
+    CHECK(m.status == status);
+    const auto j = json::parse(m.body.substr(m.body.find('{')), nullptr, false);
+    REQUIRE(j.is_object());
+    CHECK(j["error"]["message"].is_string());
+    if (!parameter.empty()) CHECK(j["error"].value("parameter", "") == parameter);
+}
+
+}   // namespace
+
+TEST_CASE("mux: each instance plays exactly its own single stream, in every encoding", "[server][mux]") {
+    Fixture f;
+    Motexd d(f.lib);
+    for (const std::string enc : {"weights", "draco", "delta"}) {
+        INFO("encoding " << enc);
+        constexpr size_t k = 4, n = 125;   // past the first CURSOR (every fps frames)
+        const Mux m = read_mux(d.port(), get("/v1/textures/flag/streams?instances=4&seed=100&fps=120&encoding=" + enc),
+                               frames_each(k, n));
+        REQUIRE(m.status == 200);
+        CHECK(m.hello["mux"] == true);
+        REQUIRE(m.hello["instances"].size() == k);
+        for (uint16_t i = 0; i < k; ++i) {
+            CHECK(m.hello["instances"][i]["seed"] == std::to_string(100 + i));
+            const Mux one = read_mux(
+                d.port(), get("/v1/textures/flag/stream?seed=" + std::to_string(100 + i) + "&fps=120&encoding=" + enc),
+                frames_each(1, n));
+            REQUIRE(one.status == 200);
+            CHECK_FALSE(one.hello.contains("mux"));
+            CHECK(seq(m.frames(i), n) == seq(one.frames(0), n));
+            // Its CURSOR is the single stream's too (same position, same MAC).
+            auto cursor_of = [](const std::vector<proto::Message>& msgs) {
+                for (auto& x : msgs)
+                    if (x.is(proto::MsgType::Cursor)) return x.payload;
+                return std::vector<uint8_t>{};
+            };
+            CHECK_FALSE(cursor_of(m.by_instance.at(i)).empty());
+            CHECK(cursor_of(m.by_instance.at(i)) == cursor_of(one.by_instance.at(0)));
+        }
+        // Instances are independent: different seeds, different sequences.
+        CHECK(seq(m.frames(0), n) != seq(m.frames(1), n));
+    }
+}
+
+TEST_CASE("mux: a cursor resumes one instance exactly, beside a seed and a drawn seed", "[server][mux]") {
+    Fixture f;
+    Motexd d(f.lib);
+    // A single stream cut after its first CURSOR, and what followed it.
+    const Mux one =
+        read_mux(d.port(), get("/v1/textures/flag/stream?seed=9&fps=120&encoding=weights"), frames_each(1, 135));
+    std::string cursor;
+    uint64_t next = 0;
+    for (auto& x : one.by_instance.at(0))
+        if (x.is(proto::MsgType::Cursor) && cursor.empty()) {
+            next = x.cursor_next_index();
+            cursor = std::string(x.cursor_text());
+        }
+    REQUIRE_FALSE(cursor.empty());
+    const json body = {{"instances", json::array({json{{"seed", "7"}}, json{{"cursor", cursor}}, json::object()})},
+                       {"encoding", "weights"},
+                       {"fps", 120}};
+    const Mux m = read_mux(d.port(), post("/v1/textures/flag/streams", body), frames_each(3, 10));
+    REQUIRE(m.status == 200);
+    REQUIRE(m.hello["instances"].size() == 3);
+    CHECK(m.hello["instances"][1]["start_index"] == next);
+    const auto resumed = m.frames(1);
+    REQUIRE(resumed.size() >= 10);
+    CHECK(resumed[0]->frame_header().index == next);
+    // The frames after the cursor, as the uncut stream had them.
+    std::vector<const proto::Message*> after;
+    for (auto* x : one.frames(0))
+        if (x->frame_header().index >= next) after.push_back(x);
+    CHECK(seq(resumed, 10) == seq(after, 10));
+    CHECK(m.hello["instances"][0]["seed"] == "7");
+    CHECK(m.hello["instances"][2]["seed"].get<std::string>() != "");
+}
+
+TEST_CASE("mux: a session instance takes on-demand transitions and ends alone", "[server][mux]") {
+    Fixture f;
+    Motexd d(f.lib);
+    auto c = d.client();
+    const json s = json_of(c.Post("/v1/sessions", R"({"texture": "flag", "seed": "5"})", "application/json"));
+    const std::string id = s["session"];
+    const json body = {{"instances", json::array({json{{"seed", "1"}}, json{{"session", id}}})}, {"fps", 60}};
+    bool asked = false, deleted = false;
+    const Mux m = read_mux(d.port(), post("/v1/textures/flag/streams", body), [&](const Mux& x) {
+        const auto fr = x.frames(1);
+        if (!asked && fr.size() >= 5) {
+            asked = true;
+            auto cc = d.client();
+            auto r = cc.Post(("/v1/sessions/" + id + "/transition").c_str(), R"({"to": 40})", "application/json");
+            CHECK((r && r->status == 202));
+        }
+        bool on_demand = false;
+        for (auto* fm : fr) on_demand |= fm->frame_header().on_demand();
+        if (on_demand && !deleted) {
+            deleted = true;
+            auto cc = d.client();
+            auto r = cc.Delete(("/v1/sessions/" + id).c_str());
+            CHECK((r && r->status == 200));
+        }
+        return x.end(1) != nullptr && x.frames(0).size() >= x.frames(1).size() + 10;
+    });
+    REQUIRE(m.status == 200);
+    REQUIRE(m.end(1));
+    CHECK(json::parse(m.end(1)->text())["reason"] == "session_closed");
+    CHECK(m.end(0) == nullptr);   // the seeded instance played on
+    // A session streams in one place at a time: a second claim is a conflict.
+    const json s2 = json_of(c.Post("/v1/sessions", R"({"texture": "flag"})", "application/json"));
+    const std::string id2 = s2["session"];
+    bool tried = false;
+    read_mux(d.port(), post("/v1/textures/flag/streams", json{{"instances", json::array({json{{"session", id2}}})}}),
+             [&](const Mux& x) {
+                 if (!tried && x.frames(0).size() >= 2) {
+                     tried = true;
+                     const Mux again =
+                         read_mux(d.port(),
+                                  post("/v1/textures/flag/streams",
+                                       json{{"instances", json::array({json::object(), json{{"session", id2}}})}}),
+                                  {});
+                     check_error_body(again, 409, "");
+                 }
+                 return tried;
+             });
+    CHECK(tried);
+}
+
+TEST_CASE("mux: 1,024 weights instances in one stream slot, every instance contiguous", "[server][mux]") {
+    Fixture f;
+    Motexd d(f.lib);
+    constexpr size_t k = 1024;
+    double active = -1;
+    const Mux m = read_mux(d.port(), get("/v1/textures/flag/streams?instances=1024&encoding=weights&fps=30"),
+                           frames_each(k, 3), [&] { active = d.metric("motexd_streams_active"); });
+    REQUIRE(m.status == 200);
+    CHECK(active == 1);
+    REQUIRE(m.hello["instances"].size() == k);
+    for (uint16_t i = 0; i < k; ++i) {
+        const auto fr = m.frames(i);
+        REQUIRE(fr.size() >= 3);
+        const uint64_t start = m.hello["instances"][i]["start_index"];
+        for (size_t j = 0; j < fr.size(); ++j) REQUIRE(fr[j]->frame_header().index == start + j);
+    }
+}
+
+TEST_CASE("mux: texture_removed ends every instance, then the response", "[server][mux]") {
+    Fixture f;
+    Motexd d(f.lib, f.auth());
+    bool removed = false;
+    const Mux m = read_mux(d.port(), get("/v1/textures/flag/streams?instances=3&fps=60"), [&](const Mux& x) {
+        if (!removed && x.frames(2).size() >= 3) {
+            removed = true;
+            auto c = d.client();
+            httplib::Headers h{{"Authorization", "Bearer test-token"}};
+            auto r = c.Delete("/v1/textures/flag", h);
+            CHECK((r && r->status == 200));
+        }
+        return false;   // to the end of the response
+    });
+    REQUIRE(m.status == 200);
+    CHECK(m.complete);
+    for (uint16_t i = 0; i < 3; ++i) {
+        REQUIRE(m.end(i));
+        CHECK(json::parse(m.end(i)->text())["reason"] == "texture_removed");
+    }
+}
+
+TEST_CASE("mux: bad requests get JSON errors naming the parameter or the instance", "[server][mux]") {
+    Fixture f;
+    Motexd d(f.lib, {"--max-mux-instances", "8"});
+    check_error_body(read_mux(d.port(), get("/v1/textures/flag/streams"), {}), 400, "instances");
+    check_error_body(read_mux(d.port(), get("/v1/textures/flag/streams?instances=0"), {}), 400, "instances");
+    check_error_body(read_mux(d.port(), get("/v1/textures/flag/streams?instances=9"), {}), 400, "instances");
+    check_error_body(read_mux(d.port(), get("/v1/textures/nope/streams?instances=2"), {}), 404, "");
+    check_error_body(read_mux(d.port(), get("/v1/textures/flag/streams?instances=2&encoding=zip"), {}), 400,
+                     "encoding");
+    const auto bad = [&](const json& instances, const std::string& param) {
+        check_error_body(read_mux(d.port(), post("/v1/textures/flag/streams", json{{"instances", instances}}), {}), 400,
+                         param);
+    };
+    bad(json::array({json::object(), json{{"seed", "-3"}}}), "instances[1]");
+    bad(json::array({json{{"cursor", "not-a-cursor"}}}), "instances[0]");
+    bad(json::array({json{{"seed", 1}, {"cursor", "x"}}}), "instances[0]");
+    bad(json::array({json{{"colour", "red"}}}), "instances[0]");
+    bad(json::array({1, 2}), "instances[0]");
+    bad(json::array(), "instances");
+    bad("three", "instances");
+    check_error_body(
+        read_mux(d.port(),
+                 post("/v1/textures/flag/streams", json{{"instances", json::array({json{{"session", "s-none"}}})}}),
+                 {}),
+        404, "");
+    // Written by the pacers only.
+    Motexd workers(f.lib, {"--pacers", "0"});
+    check_error_body(read_mux(workers.port(), get("/v1/textures/flag/streams?instances=2"), {}), 501, "");
+}
