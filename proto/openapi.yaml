@@ -390,6 +390,56 @@ paths:
         "400": {$ref: "#/components/responses/BadRequest"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Unavailable"}
+  /v1/textures/{id}/streams:
+    parameters: [{$ref: "#/components/parameters/TextureId"}]
+    get:
+      summary: Multiplexed live stream, K instances in one response (proto/STREAM.md)
+      description: >-
+        Instance i plays seed S + i (or a drawn seed each). Every FRAME, CURSOR and END carries its
+        instance in the message header's u16 at offset 6; HELLO (once) lists the instances. Written by
+        the pacers only (501 with --pacers 0); one stream slot whatever K.
+      parameters:
+        - {name: instances, in: query, required: true, schema: {type: integer, minimum: 1, maximum: 1024}, description: "K, up to --max-mux-instances"}
+        - {$ref: "#/components/parameters/Seed"}
+        - {$ref: "#/components/parameters/Fps"}
+        - {$ref: "#/components/parameters/Encoding"}
+      responses:
+        "200": {$ref: "#/components/responses/Stream"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "501": {description: the server runs with --pacers 0, content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}}
+        "503": {$ref: "#/components/responses/Unavailable"}
+    post:
+      summary: Multiplexed live stream of named instances (seeds, cursors to resume, sessions)
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              required: [instances]
+              properties:
+                instances:
+                  type: array
+                  minItems: 1
+                  maxItems: 1024
+                  items:
+                    type: object
+                    description: at most one of seed, cursor, session; {} draws a seed
+                    properties:
+                      seed: {oneOf: [{type: string, pattern: "^[0-9]+$"}, {type: integer, minimum: 0}]}
+                      cursor: {type: string}
+                      session: {type: string}
+                    additionalProperties: false
+                encoding: {type: string, enum: [draco, delta, weights]}
+                fps: {type: number}
+      responses:
+        "200": {$ref: "#/components/responses/Stream"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {description: a session instance is already streamed, content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}}
+        "501": {description: the server runs with --pacers 0, content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}}
+        "503": {$ref: "#/components/responses/Unavailable"}
   /v1/library/reload:
     post:
       summary: Rescan the library directory (also on SIGHUP)
