@@ -2,7 +2,8 @@
 # The cost-matrix rate of a portable build (-DMOTEX_NATIVE=OFF: what docker/Dockerfile builds)
 # against a -march=native build, same machine, same run, rounds alternating; the portable one
 # also capped to each instruction set (MOTEX_ISA), so the table shows what run-time dispatch
-# gains over the scalar path that portable builds ran before it.
+# gains over the scalar path that portable builds ran before it. On a shared machine compare the
+# per-round ratios (each round runs the four back to back), not the rates.
 #
 #   bench/isa_dispatch.sh [--rounds 3] [--frames 1000] [--vertices 10000] [--threads 2]
 #
@@ -40,11 +41,15 @@ isa=$(build-portable/bench/bench_cost_matrix --frames 40 --vertices 100 --ref-fr
 echo
 echo "$frames frames x $vertices vertices, $threads threads, $rounds rounds; portable build's default kernel:$isa"
 echo
-echo "| build | pair·vertex/s per round | median | median / native |"
-echo "|---|---|---:|---:|"
+echo "| build | pair·vertex/s per round | median | ratio to native, per round | median ratio |"
+echo "|---|---|---:|---|---:|"
 median() { tr ' ' '\n' <<<"$1" | sort -g | awk '{a[NR]=$1} END {print a[int((NR + 1) / 2)]}'; }
-nat=$(median "${runs[native]}")
+read -ra nat <<<"${runs[native]}"
 for l in "${labels[@]}"; do
-    m=$(median "${runs[$l]}")
-    printf '| %s | %s | %s | %.2f |\n' "$l" "${runs[$l]}" "$m" "$(awk -v a="$m" -v b="$nat" 'BEGIN {print a / b}')"
+    read -ra v <<<"${runs[$l]}"
+    ratios=""
+    for ((r = 0; r < ${#v[@]}; ++r)); do
+        ratios="$ratios${ratios:+ }$(awk -v a="${v[$r]}" -v b="${nat[$r]}" 'BEGIN {printf "%.2f", a / b}')"
+    done
+    printf '| %s | %s | %s | %s | %s |\n' "$l" "${runs[$l]}" "$(median "${runs[$l]}")" "$ratios" "$(median "$ratios")"
 done
