@@ -8,7 +8,7 @@
 #if MOTEX_X86
 #include <immintrin.h>
 
-MOTEX_TARGET_PUSH("avx2,fma")
+MOTEX_TARGET_PUSH("avx2,fma,popcnt")
 namespace motex::detail::cost {
 namespace avx2 {
 

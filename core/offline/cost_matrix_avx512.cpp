@@ -13,7 +13,7 @@
 #endif
 #include <immintrin.h>
 
-MOTEX_TARGET_PUSH("avx512f,avx2,fma")
+MOTEX_TARGET_PUSH("avx512f,avx2,fma,popcnt")
 namespace motex::detail::cost {
 namespace avx512 {
 

@@ -28,9 +28,9 @@ bool isa_supported(Isa isa) {
     // libgcc / compiler-rt check the OS's xgetbv state too, not only the cpuid bits.
     __builtin_cpu_init();
     switch (isa) {
-        case Isa::Avx512:
-            return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-        case Isa::Avx2: return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+        case Isa::Avx512: return __builtin_cpu_supports("avx512f") && isa_supported(Isa::Avx2);
+        case Isa::Avx2:   // the kernels count reversals with popcnt (every AVX2 CPU has it)
+            return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("popcnt");
         case Isa::Scalar: return true;
     }
     return false;
