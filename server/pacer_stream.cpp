@@ -97,6 +97,9 @@ bool PacedStream::send_or_queue(const uint8_t* data, size_t size) {
     metrics_.sent_bytes += size;
     conn_.stream_bytes += size;
     size_t sent = 0;
+    // What is pending first: a stream catching up runs several ticks before the loop sees its
+    // EPOLLOUT, and the kernel may have room by now (a large multiplexed tick).
+    if (wants_write() && !flush_pending()) return false;
     if (!wants_write()) {
         const SendResult r = send_nonblocking(fd_, data, size);
         if (r.status == SendStatus::Failed) return false;
@@ -190,7 +193,12 @@ void PacedStream::on_due(clock::time_point now, bool stopping, std::vector<uint8
         int queued = 0;
         kernel_queued_ = ::ioctl(fd_, SIOCOUTQ, &queued) == 0 && queued > 0 ? size_t(queued) : 0;
     }
-    if (kernel_queued_ + (pending_.size() - pending_off_) > send_budget_) {
+    // A tick of a multiplexed stream can be larger than the budget (1,024 draco frames: 2.7 MB;
+    // a delta stream's first tick is all keys): such a stream may fall 4 of its largest ticks
+    // behind (for K single streams it would be K budgets).
+    largest_tick_ = std::max(largest_tick_, scratch.size() - start);
+    const size_t budget = std::max(send_budget_, 4 * largest_tick_);
+    if (kernel_queued_ + (pending_.size() - pending_off_) > budget) {
         // The reader fell behind by more than the budget: END "limit" with its cursor, behind
         // what it has not read (it may never read it: then the socket closes after `drain`).
         ++metrics_.streams_over_budget;

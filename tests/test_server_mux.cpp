@@ -312,3 +312,19 @@ TEST_CASE("mux: bad requests get JSON errors naming the parameter or the instanc
     Motexd workers(f.lib, {"--pacers", "0"});
     check_error_body(read_mux(workers.port(), get("/v1/textures/flag/streams?instances=2"), {}), 501, "");
 }
+
+TEST_CASE("mux: a tick larger than the send budget does not end the stream (1,024 draco, delta keys)",
+          "[server][mux]") {
+    Fixture f;
+    Motexd d(f.lib);
+    for (const std::string enc : {"draco", "delta"}) {
+        INFO("encoding " << enc);
+        const Mux m = read_mux(d.port(), get("/v1/textures/flag/streams?instances=1024&fps=5&encoding=" + enc),
+                               frames_each(1024, 20));
+        REQUIRE(m.status == 200);
+        for (uint16_t i = 0; i < 1024; ++i) {
+            REQUIRE(m.frames(i).size() >= 20);
+            REQUIRE(m.end(i) == nullptr);
+        }
+    }
+}
