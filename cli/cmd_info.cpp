@@ -25,6 +25,10 @@ nlohmann::json describe(const MotionTexture& t) {
                                {"images", t.material_images().size()},
                                {"image_bytes", image_bytes}};
     }
+    // XFRM: the glTF node's world matrix the positions already have (null: local = world).
+    nlohmann::json node_transform = nullptr;
+    if (!t.node_transform().empty())
+        node_transform = std::vector<double>(t.node_transform().begin(), t.node_transform().end());
     uint32_t playable = 0;
     for (uint32_t f = 0; f < t.frame_count(); ++f) playable += t.playable(f);
     return {{"name", t.name()},
@@ -36,6 +40,7 @@ nlohmann::json describe(const MotionTexture& t) {
             {"bytes", t.size_bytes()},
             {"playable_frames", playable},
             {"surface", surface},
+            {"node_transform", node_transform},
             {"transitions", transitions},
             {"metadata", t.metadata()}};
 }
@@ -65,6 +70,14 @@ void add_info(CLI::App& app) {
                         sf["uv0"].get<bool>() ? "UVs (TEXCOORD_0)" : "no UVs",
                         sf["material"]["name"].get<std::string>().c_str(), sf["material"]["textures"].get<size_t>(),
                         sf["material"]["images"].get<size_t>(), sf["material"]["image_bytes"].get<double>() / 1024);
+        if (const auto m = t->node_transform(); m.empty()) {
+            std::printf("  node transform: none (positions are the mesh's local space)\n");
+        } else {   // rows of the column-major matrix
+            std::printf("  node transform (world matrix, applied to the positions; exports write local space):\n");
+            for (int r = 0; r < 3; ++r)
+                std::printf("    %.9g %.9g %.9g %.9g\n", m[size_t(r)], m[size_t(4 + r)], m[size_t(8 + r)],
+                            m[size_t(12 + r)]);
+        }
         std::printf("  playable frames: %u of %u\n", d["playable_frames"].get<uint32_t>(), t->frame_count());
         std::printf(
             "  transitions: %zu at %d locations (%d cuts, %d splines, %d blends, %d braked, %d synthesized frames)\n",

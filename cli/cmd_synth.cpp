@@ -1,5 +1,6 @@
 // motex synth FILE.mtex --frames N --seed S -o OUT (.pc2, .glb, or a folder of OBJ frames)
 //
+// .pc2 / OBJ frames: in the mesh's local space by default (--space, core/io/export_space.h).
 // .glb: the texture's source frames as morph targets and the output as a weights animation
 // (core/io/gltf_weights_writer.h), so its size grows with the clip, not with N.
 // --loop: exactly N frames, ending on a transition into the output's own first frame (below).
@@ -16,6 +17,7 @@
 #include "cli/progress_bar.h"
 #include "cli/output_checks.h"
 #include "core/format/error.h"
+#include "core/io/export_space.h"
 #include "core/io/gltf_weights_writer.h"
 #include "core/io/load_animation.h"
 #include "core/runtime/frame_terms.h"
@@ -141,7 +143,7 @@ bool is_glb(const std::string& path) {
 
 void add_synth(CLI::App& app) {
     struct Opts {
-        std::string file, output, seed = "0", cursor;
+        std::string file, output, seed = "0", cursor, space = "local";
         uint64_t frames = 0;
         bool print_cursor = false, loop = false, no_normals = false, quiet = false;
     };
@@ -161,6 +163,12 @@ void add_synth(CLI::App& app) {
         "--loop", o->loop,
         "exactly N frames ending on a transition into the first frame, so the output can repeat (the frame after the "
         "last is the first); an error names the nearest N that work when this one cannot");
+    cmd->add_option("--space", o->space,
+                    ".pc2 / OBJ frames: local (the mesh's own space: a glTF source's node transform left to the "
+                    "object, as motex export-base writes the base mesh) or world (the texture's positions, as "
+                    "motexd streams them); the same without a node transform. A .glb is world space")
+        ->check(CLI::IsMember({"local", "world"}))
+        ->capture_default_str();
     cmd->add_flag("-q,--quiet", o->quiet, "no progress bar (there is none when stderr is not a terminal)");
     cmd->add_flag("--no-normals", o->no_normals,
                   ".glb: leave out vertex normals (a quarter smaller: int8 normal targets are 4 bytes per vertex, "
@@ -204,6 +212,7 @@ void add_synth(CLI::App& app) {
             seq.frame_count = uint32_t(out.terms.size());
             seq.triangles.assign(tex->triangles().begin(), tex->triangles().end());
             seq.positions = std::move(out.positions);
+            to_export_space(*tex, parse_export_space(o->space), seq.positions);   // README "Blender"
             save_animation(seq, o->output);
         }
         bar.update("write", 1, 1);

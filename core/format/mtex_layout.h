@@ -29,6 +29,11 @@
 //                 concatenated in MATL "images" order; present iff MATL names an image)
 //            Added within version 1: older readers ignore them (they play the texture and export
 //            a GLB without UVs / material); the content hash, hence the version, covers them.
+//   optional node transform of a glTF source (core/format/node_transform.h), absent when it is
+//            the identity and for OBJ / PC2 sources:
+//            XFRM (f64 x 16: the mesh node's world matrix, column-major, that POS already has
+//                 applied; exports take POS back to the mesh's local space with its inverse)
+//            Added within version 1 as UV0 was: older readers ignore it (and export world space).
 //   Readers ignore sections with unknown ids (room for additions within a version);
 //   any change to a known section's meaning bumps the format version.
 // See ARCHITECTURE.md for the versioning rules.
@@ -56,7 +61,8 @@ inline constexpr uint32_t kMeta = fourcc("META"), kTris = fourcc("TRIS"), kPos =
                           kTrns = fourcc("TRNS"), kTidx = fourcc("TIDX"), kPlay = fourcc("PLAY"),
                           kFofs = fourcc("FOFS"), kFdrc = fourcc("FDRC"), kTdrc = fourcc("TDRC"),
                           kGkof = fourcc("GKOF"), kGkey = fourcc("GKEY"), kGdof = fourcc("GDOF"),
-                          kGdlt = fourcc("GDLT"), kUv0 = fourcc("UV0 "), kMatl = fourcc("MATL"), kMimg = fourcc("MIMG");
+                          kGdlt = fourcc("GDLT"), kUv0 = fourcc("UV0 "), kMatl = fourcc("MATL"), kMimg = fourcc("MIMG"),
+                          kXfrm = fourcc("XFRM");
 std::string fourcc_name(uint32_t id);   // "POS ", or hex when not printable
 }   // namespace mtex_layout
 

@@ -7,10 +7,6 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <glm/glm.hpp>
-#include <glm/gtc/matrix_transform.hpp>
-#include <glm/gtc/quaternion.hpp>
-#include <glm/gtc/type_ptr.hpp>
 #include <iterator>
 #include <limits>
 #include <span>
@@ -20,6 +16,7 @@
 #include "core/format/error.h"
 #include "core/io/gltf_extensions.h"
 #include "core/io/gltf_files.h"
+#include "core/io/gltf_node_transform.h"
 #include "core/io/gltf_surface.h"
 #include "core/io/load_limits.h"
 
@@ -202,35 +199,6 @@ std::vector<T> read_accessor(const Model& m, int index, int components, const st
     return out;
 }
 
-glm::dmat4 local_transform(const tinygltf::Node& n) {
-    if (n.matrix.size() == 16) return glm::make_mat4(n.matrix.data());   // both column-major
-    glm::dmat4 m(1.0);
-    if (n.translation.size() == 3) m = glm::translate(m, glm::make_vec3(n.translation.data()));
-    if (n.rotation.size() == 4)
-        m *= glm::mat4_cast(glm::dquat(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]));
-    if (n.scale.size() == 3) m = glm::scale(m, glm::make_vec3(n.scale.data()));
-    return m;
-}
-
-// The node's transform composed with all its ancestors'.
-glm::dmat4 world_transform(const Model& m, int node, const std::string& file) {
-    std::vector<int> parent(m.nodes.size(), -1);
-    for (size_t i = 0; i < m.nodes.size(); ++i)
-        for (int c : m.nodes[i].children) {
-            if (c < 0 || size_t(c) >= m.nodes.size() || parent[size_t(c)] >= 0)
-                throw InputError(file, indexed("nodes", i), "bad child " + std::to_string(c));
-            parent[size_t(c)] = int(i);
-        }
-    glm::dmat4 world(1.0);
-    size_t depth = 0;
-    for (int n = node; n >= 0; n = parent[size_t(n)]) {
-        if (++depth > m.nodes.size())
-            throw InputError(file, indexed("nodes", size_t(node)), "node hierarchy has a cycle");
-        world = local_transform(m.nodes[size_t(n)]) * world;
-    }
-    return world;
-}
-
 // A keyframed sampler of morph weights.
 struct WeightTrack {
     std::vector<float> times;
@@ -280,7 +248,7 @@ struct MorphSource {
     std::vector<float> base;                   // vertices x 3
     std::vector<std::vector<float>> targets;   // per target: vertices x 3 displacements
     std::vector<uint32_t> triangles;
-    glm::dmat4 world{1.0};
+    NodeMatrix world = kIdentityMatrix;
     WeightTrack track;
     std::string name;         // the file's stem, like the other readers
     std::vector<float> uv0;   // TEXCOORD_0 of the primitive, or empty
@@ -385,7 +353,7 @@ MorphSource load_morph_source(std::span<const uint8_t> bytes, const std::string&
     if (node < 0) throw InputError(file, indexed("meshes", size_t(mesh)), "no node uses this mesh");
     if (m.nodes[size_t(node)].skin >= 0)
         throw InputError(file, indexed("nodes", size_t(node)), "skinned meshes are not supported");
-    src.world = world_transform(m, node, file);
+    src.world = gltf_world_matrix(m, node, file);
 
     const tinygltf::AnimationSampler* sampler = nullptr;
     std::string sampler_where;
@@ -437,6 +405,7 @@ MeshSequence sample(const MorphSource& src, const std::vector<double>& times, fl
     seq.triangles = src.triangles;
     seq.uv0 = src.uv0;
     seq.material = src.material;
+    if (src.world != kIdentityMatrix) seq.node_transform = src.world;   // positions are world space
     seq.positions.resize(times.size() * src.base.size());
     std::vector<double> p(src.base.size());
     for (size_t f = 0; f < times.size(); ++f) {
@@ -446,10 +415,10 @@ MeshSequence sample(const MorphSource& src, const std::vector<double>& times, fl
             if (w[t] != 0)   // most weights are zero in per-frame morph animations
                 for (size_t i = 0; i < p.size(); ++i) p[i] += w[t] * src.targets[t][i];
         float* out = seq.frame(uint32_t(f));
-        for (size_t v = 0; v < p.size(); v += 3) {
-            const glm::dvec4 q = src.world * glm::dvec4(p[v], p[v + 1], p[v + 2], 1.0);
-            out[v] = float(q.x), out[v + 1] = float(q.y), out[v + 2] = float(q.z);
-        }
+        const NodeMatrix& m = src.world;
+        for (size_t v = 0; v < p.size(); v += 3)   // summed as glm's dmat4 * dvec4 did: the same floats
+            for (size_t r = 0; r < 3; ++r)
+                out[v + r] = float((m[r] * p[v] + m[4 + r] * p[v + 1]) + (m[8 + r] * p[v + 2] + m[12 + r] * 1.0));
     }
     return seq;
 }

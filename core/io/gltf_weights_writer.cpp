@@ -188,6 +188,7 @@ std::vector<uint8_t> weights_glb(const GlbBasis& basis, std::span<const FrameTer
                            {"scene", 0},
                            {"scenes", {{{"nodes", {0}}}}},
                            {"nodes", {{{"mesh", 0}, {"name", name}}}}};
+    if (options.node_matrix) gltf["nodes"][0]["matrix"] = *options.node_matrix;
     if (basis.material && !basis.material->is_null()) {
         // The document is glTF already (surface.h): textures index "textures", each image a view.
         const nlohmann::json& doc = *basis.material;

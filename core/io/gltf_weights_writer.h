@@ -27,11 +27,13 @@
 #pragma once
 #include <cstddef>   // before core/runtime/frame_terms.h, which uses size_t without including it
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
 #include <nlohmann/json.hpp>
 
+#include "core/format/node_transform.h"
 #include "core/runtime/frame_terms.h"
 #include "core/offline/mesh_sequence.h"
 #include "core/runtime/motion_texture.h"
@@ -48,6 +50,9 @@ struct GlbOptions {
     bool normals = true;          // NORMAL on the base and in every target
     bool float_normals = false;   // normal targets as float deltas, scales 1 (3x their int8 size)
     bool sparse_weights = true;   // weights output as a sparse accessor (false: dense keys x targets)
+    // The node's "matrix" (a glTF source's node transform, when the positions are in the mesh's
+    // local space: core/io/base_mesh.h); none: no transform, the positions are world space.
+    std::optional<NodeMatrix> node_matrix{};
 };
 
 // A basis: frame_count frames of vertex_count xyz floats, frame-major, and its faces.

@@ -111,6 +111,7 @@ MtexContents build_texture(const MeshSequence& seq, const BuildParams& params, c
     m.encoded_topology = encode_topology(seq.frame(0), seq.vertex_count, seq.triangles, params.draco);
     m.uv0 = seq.uv0;   // a glTF source's surface, for GLB exports
     m.material = seq.material;
+    m.node_transform = seq.node_transform;   // positions stay world space; exports may undo it
     const double encode_seconds = seconds_since(t);
 
     PlaybackParams playback;

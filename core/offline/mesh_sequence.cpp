@@ -34,6 +34,9 @@ void validate(const MeshSequence& seq, const std::string& source) {
     if (!seq.material.empty())
         if (const std::string e = material_problem(seq.material.doc, seq.material.image_spans()); !e.empty())
             throw InputError(source, "material", e);
+    if (seq.node_transform)
+        if (const std::string e = node_matrix_problem(*seq.node_transform); !e.empty())
+            throw InputError(source, "node transform", "the mesh node's world matrix " + e);
 }
 
 float Bounds::diagonal() const {

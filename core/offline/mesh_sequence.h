@@ -2,10 +2,12 @@
 // output of synthesis. Frames are stored frame-major, xyz interleaved, float32.
 #pragma once
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "core/format/node_transform.h"
 #include "core/format/surface.h"
 
 namespace motex {
@@ -20,6 +22,10 @@ struct MeshSequence {
     // A glTF source's surface (core/format/surface.h), carried to the .mtex and GLB exports.
     std::vector<float> uv0{};     // empty, or vertex_count * 2 (TEXCOORD_0)
     SurfaceMaterial material{};   // empty: none
+    // A glTF source's node world matrix, already applied to `positions` (which are world space);
+    // none for the identity and for OBJ / PC2 sources. Carried to the .mtex (XFRM) for exports
+    // in the mesh's local space (README "Blender").
+    std::optional<NodeMatrix> node_transform{};
 
     const float* frame(uint32_t f) const { return positions.data() + size_t(f) * vertex_count * 3; }
     float* frame(uint32_t f) { return positions.data() + size_t(f) * vertex_count * 3; }

@@ -57,6 +57,9 @@ void check_contents(const MtexContents& c) {
         const std::string e = material_problem(c.material.doc, c.material.image_spans());
         need(e.empty(), "material: " + e);
     }
+    if (c.node_transform)
+        need(node_matrix_problem(*c.node_transform).empty(),
+             "node transform " + node_matrix_problem(*c.node_transform));
     for (const Transition& t : c.transitions)
         need(t.from < F && t.landing < F && t.steps >= 1 && uint8_t(t.kind) <= uint8_t(kLastTransitionKind),
              "transition " + std::to_string(t.from) + "->" + std::to_string(t.landing) + " is invalid");
@@ -148,6 +151,9 @@ std::vector<uint8_t> serialize_mtex(const MtexContents& c) {
         for (const auto& img : c.material.images) mimg.parts.push_back(raw(img));
         if (!mimg.parts.empty()) sections.push_back(std::move(mimg));
     }
+
+    if (c.node_transform)
+        sections.push_back({kXfrm, {{reinterpret_cast<const uint8_t*>(c.node_transform->data()), 128}}});
 
     // Lay out: header, table, then each section at the next 64-byte boundary.
     std::vector<size_t> offsets;

@@ -5,12 +5,14 @@
 #pragma once
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "core/offline/atomic_file.h"
 #include "core/format/mtex_layout.h"
+#include "core/format/node_transform.h"
 #include "core/format/surface.h"
 #include "core/format/transition.h"
 
@@ -36,6 +38,9 @@ struct MtexContents {
     // A glTF source's surface (sections UV0, MATL, MIMG): empty for OBJ / PC2 sources.
     std::vector<float> uv0{};     // empty or vertex_count * 2
     SurfaceMaterial material{};   // empty: no MATL
+    // A glTF source's node world matrix, already applied to `positions` (section XFRM): none
+    // for the identity and for OBJ / PC2 sources.
+    std::optional<NodeMatrix> node_transform{};
 };
 
 // Throws UsageError when the contents are inconsistent (sizes, ranges, missing metadata).

@@ -15,6 +15,7 @@
 #include "core/format/error.h"
 #include "core/runtime/morph.h"
 #include "core/format/mtex_layout.h"
+#include "core/format/node_transform.h"
 #include "core/format/surface.h"
 #include "core/format/value_limits.h"
 #include "core/runtime/playback_params.h"
@@ -387,6 +388,12 @@ MotionTexture::MotionTexture(std::shared_ptr<Storage> storage, const std::string
             ck.fail(matl->offset, "MATL: " + e);
         if (at != all.size())
             ck.fail(mimg->entry + 16, "section MIMG has " + std::to_string(all.size() - at) + " bytes no image uses");
+    }
+    if (const SectionRef* x = optional_section(kXfrm)) {   // exports apply its inverse
+        ck.expect_size(*x, "XFRM", 128, "16 doubles");
+        node_transform_ = ck.view<double>(*x);
+        if (const std::string e = node_matrix_problem(node_transform_); !e.empty())
+            ck.fail(x->offset, "XFRM: matrix " + e);
     }
 }
 

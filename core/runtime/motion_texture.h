@@ -65,6 +65,10 @@ public:
     const nlohmann::json& material() const { return material_; }
     std::span<const std::span<const uint8_t>> material_images() const { return material_images_; }
 
+    // A glTF source's node world matrix (section XFRM, core/format/node_transform.h), already
+    // applied to every frame: 16 doubles column-major, or empty (none: local space = world space).
+    std::span<const double> node_transform() const { return node_transform_; }
+
     std::span<const float> cost_matrix() const { return cost_; }               // n x n row-major
     std::span<const Transition> transitions() const { return transitions_; }   // sorted by from
     std::span<const Transition> transitions_from(uint32_t f) const;            // throws std::out_of_range
@@ -103,6 +107,7 @@ private:
     std::span<const float> uv0_;
     nlohmann::json material_;
     std::vector<std::span<const uint8_t>> material_images_;
+    std::span<const double> node_transform_;
 };
 
 }   // namespace motex
