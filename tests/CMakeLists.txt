@@ -114,3 +114,7 @@ endif()
 add_test(NAME blender_mesh_cache COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender_mesh_cache.sh
   $<TARGET_FILE:motex> ${PROJECT_SOURCE_DIR})
 set_tests_properties(blender_mesh_cache PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 LABELS blender)
+# The same on the original morph-sphere glTF (issue 16's x100 node); skipped without the shared data.
+add_test(NAME blender_mesh_cache_morph_sphere COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender_mesh_cache.sh
+  $<TARGET_FILE:motex> ${PROJECT_SOURCE_DIR} morph-sphere ${PROJECT_SOURCE_DIR}/../shared/data)
+set_tests_properties(blender_mesh_cache_morph_sphere PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 LABELS blender)
