@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs everything motex needs on Debian 12 (run as root): the compilers (gcc; clang-14 for
 # the sanitizer and fuzz builds) and libraries from
-# Debian's packages, Chromium and nginx for the browser and failover tests, and the npm packages
+# Debian's packages, Chromium and nginx for the browser and failover tests, Blender for the
+# README "Blender" tests (blender_mesh_cache*: Blender 3.4.1, ~48 s to install, ~760 MB; plus
+# python3-numpy, which its glTF importer needs and the package does not depend on), and the npm packages
 # of the viewer and the test tools from their lock files.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -12,6 +14,7 @@ packages=(
   libtinyobjloader-dev libtinygltf-dev libcli11-dev libstb-dev libxxhash-dev zlib1g-dev libssl-dev ccache
   chromium nginx-light wrk python3
   clang-14 libclang-rt-14-dev llvm-14 clang-format-14
+  blender python3-numpy
 )
 command -v node >/dev/null && command -v npm >/dev/null || packages+=(nodejs npm)
 
