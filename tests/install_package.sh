@@ -31,7 +31,10 @@ echo "installed into $p: SONAME $soname, $api motex::api symbols exported, none 
 "$p/bin/motex" demo flag -o "$t/flag" >/dev/null 2>&1
 "$p/bin/motex" build "$t/flag" -o "$t/flag.mtex" >/dev/null 2>"$t/build.log" || { cat "$t/build.log"; fail "motex build"; }
 seed=11 frames=500
-"$p/bin/motex" synth "$t/flag.mtex" --seed $seed --frames $frames -o "$t/expected.pc2"
+# --space world: libmotex's positions are the texture's (world space, as motexd streams them);
+# `motex synth` writes the mesh's local space by default, the same bytes for this demo (no node
+# transform), not for a glTF source with one (README "Blender").
+"$p/bin/motex" synth "$t/flag.mtex" --seed $seed --frames $frames --space world -o "$t/expected.pc2"
 
 check() {   # check NAME PROGRAM: runs it and compares its PC2 with motex synth's
     "$2" "$t/flag.mtex" $seed $frames "$t/$1.pc2" >/dev/null

@@ -1,6 +1,6 @@
 // The base mesh of a PC2 (core/io/base_mesh.h, `motex export-base`): it reads back as the
 // texture's faces and source frame in vertex order, a synthesized PC2 applies to it, and for a
-// glTF source it is in the same (world) space as the PC2.
+// glTF source it is in the same space as the PC2 (local by default: tests/test_node_transform.cpp).
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <fstream>
@@ -59,22 +59,27 @@ TEST_CASE("base mesh: motex export-base writes the mesh a synthesized PC2 applie
     CHECK(missing.output.find("none.mtex") != std::string::npos);
 }
 
-TEST_CASE("base mesh: a glTF source's node transform is in the base mesh as in the PC2 (morph-sphere)") {
+TEST_CASE(
+    "base mesh: a glTF source's node transform is on the object in local space, in the points in world space "
+    "(morph-sphere)") {
     const auto gltf = test::require_shared_data("morph-sphere") / "gltf" / "AnimatedMorphSphere.gltf";
-    // The case this documents: the node scales its mesh by 100 (README "Blender").
+    // The case this documents: the node scales its mesh by 100 (README "Blender", issue 16).
     const auto doc = nlohmann::json::parse(test::read_text(gltf));
     REQUIRE(doc["nodes"][0]["scale"][0].get<double>() == 100.0);
     const MeshSequence seq = load_animation(gltf.string(), {});
     const auto tex = MotionTexture::from_bytes(test::shared_mtex_bytes(gltf), "morph-sphere.mtex");
-    const MeshSequence base = read_obj_text(base_obj_text(*tex, 0), "base.obj");
-    // The texture's frames, hence every PC2 it plays, and the base are the loaded (world-space) frames.
-    CHECK(std::equal(base.positions.begin(), base.positions.end(), seq.frame(0)));
-    // 100 times the accessor's bounds (those of the mesh data a glTF importer creates).
+    // World space: the texture's frames (what motexd streams) and `--space world` exports.
+    const MeshSequence world = read_obj_text(base_obj_text(*tex, 0, ExportSpace::World), "base.obj");
+    CHECK(std::equal(world.positions.begin(), world.positions.end(), seq.frame(0)));
+    // Local space (the default): the accessor's bounds, those of the mesh data a glTF importer
+    // creates under the object that carries the x100 node.
+    const MeshSequence local = read_obj_text(base_obj_text(*tex, 0), "base.obj");
     const auto& accessor = doc["accessors"][doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"].get<int>()];
     double raw = 0;
     for (int i = 0; i < 3; ++i) {
         const double e = accessor["max"][i].get<double>() - accessor["min"][i].get<double>();
         raw += e * e;
     }
-    CHECK(double(bounds(base).diagonal()) == Approx(100 * std::sqrt(raw)).epsilon(1e-3));
+    CHECK(double(bounds(world).diagonal()) == Approx(100 * std::sqrt(raw)).epsilon(1e-3));
+    CHECK(double(bounds(local).diagonal()) == Approx(std::sqrt(raw)).epsilon(1e-3));
 }

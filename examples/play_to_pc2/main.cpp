@@ -1,6 +1,8 @@
 // play_to_pc2 TEXTURE.mtex SEED FRAMES OUT.pc2: plays FRAMES frames of TEXTURE from SEED with
 // libmotex and writes them as a PC2 point cache (the same bytes as `motex synth --seed SEED
-// --frames FRAMES -o OUT.pc2`). PC2 is little-endian, as this machine is assumed to be.
+// --frames FRAMES --space world -o OUT.pc2`: libmotex plays the texture's world-space positions;
+// for a glTF source with a node transform, motex synth's default is the mesh's local space).
+// PC2 is little-endian, as this machine is assumed to be.
 #include <motex/motex.h>
 
 #include <cstdint>
