@@ -10,7 +10,8 @@
 # given the axes that convert the PC2 the same way: Forward +Z, Up -Y (found by trying all 36
 # pairs on Blender 3.4.1: the only one giving (x, -z, y); an importer's "Y up" pair, Forward -Z
 # Up +Y, gives (x, -z, -y)). Its mesh keeps the
-# glTF's vertex count and order (checked: every compared vertex is the PC2's, index by index).
+# glTF's vertex order (checked: every compared vertex is the PC2's, index by index) and count
+# when every vertex is in a face (the importer keeps the indexed ones: np.unique of the indices).
 # WORLD.pc2 (`motex synth --space world`, same seed and length): the evaluated vertices through
 # the object's matrix_world must be its samples, converted to Z-up.
 # Exits 1 (an exception) on any mismatch. Scene frame f shows PC2 sample f - 1: the PC2 starts
