@@ -216,9 +216,10 @@ TEST_CASE("hostile XFRM: a wrong size, a singular, non-affine or non-finite matr
     has(open_error(with_xfrm(good, bad)), "XFRM: matrix entry 14 is not a finite number");
 }
 
-TEST_CASE("local space: synth PC2 and export-base of a transformed glTF are inverse(node) x world; --space world is "
-          "the texture's",
-          "[node_transform]") {
+TEST_CASE(
+    "local space: synth PC2 and export-base of a transformed glTF are inverse(node) x world; --space world is "
+    "the texture's",
+    "[node_transform]") {
     test::TempDir dir("local-space");
     const NodeMatrix m = trs();
     const fs::path src = transformed_source(dir, m);
@@ -226,7 +227,7 @@ TEST_CASE("local space: synth PC2 and export-base of a transformed glTF are inve
     run_ok(motex_exe() + " build '" + src.string() + "' -o '" + mtex + "' -q --grid-error 0");
     for (const char* out : {"local.pc2", "world.pc2", "default.pc2"})
         run_ok(motex_exe() + " synth '" + mtex + "' --seed 4 -n 200 -o '" + (dir / out).string() + "'" +
-               (std::string(out) == "local.pc2"   ? " --space local"
+               (std::string(out) == "local.pc2"       ? " --space local"
                     : std::string(out) == "world.pc2" ? " --space world"
                                                       : ""));
     run_ok(motex_exe() + " export-base '" + mtex + "' -o '" + (dir / "local.obj").string() + "'");
@@ -362,8 +363,8 @@ TEST_CASE("export-base: an unknown output extension is refused, naming .obj and 
         CHECK(r.output.find("(supported: .obj, .glb)") != std::string::npos);
         CHECK_FALSE(fs::exists(dir / out));
     }
-    const auto bad_space = test::run(motex_exe() + " export-base '" + mtex + "' --space model -o '" +
-                                     (dir / "base.obj").string() + "'");
+    const auto bad_space =
+        test::run(motex_exe() + " export-base '" + mtex + "' --space model -o '" + (dir / "base.obj").string() + "'");
     CHECK(bad_space.status == 2);
     // The library function says the same.
     try {

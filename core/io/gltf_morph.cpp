@@ -18,6 +18,7 @@
 #include "core/io/gltf_files.h"
 #include "core/io/gltf_node_transform.h"
 #include "core/io/gltf_surface.h"
+#include "core/io/gltf_weight_track.h"
 #include "core/io/load_limits.h"
 
 // libdraco.so exports its own, older tinygltf under the same symbol names and precedes
@@ -198,50 +199,6 @@ std::vector<T> read_accessor(const Model& m, int index, int components, const st
     }
     return out;
 }
-
-// A keyframed sampler of morph weights.
-struct WeightTrack {
-    std::vector<float> times;
-    std::vector<float> values;   // keys x targets, or keys x 3 x targets for CUBICSPLINE
-    enum class Kind { Linear, Step, Cubic } kind = Kind::Linear;
-    size_t targets = 0;
-
-    float value(size_t key, size_t target) const {
-        return kind == Kind::Cubic ? values[(key * 3 + 1) * targets + target] : values[key * targets + target];
-    }
-
-    // Weights at time t; clamped to the first and last keys outside them.
-    std::vector<double> at(double t) const {
-        std::vector<double> w(targets);
-        // Sample times computed as k / fps may land a rounding error before a key: snap them to it.
-        const double tolerance = 1e-6 * std::max(1.0, std::abs(t));
-        const size_t upper = size_t(std::upper_bound(times.begin(), times.end(), t + tolerance) - times.begin());
-        if (upper == 0 || upper == times.size()) {
-            const size_t key = upper == 0 ? 0 : times.size() - 1;
-            for (size_t j = 0; j < targets; ++j) w[j] = value(key, j);
-            return w;
-        }
-        const size_t k = upper - 1;
-        const double dt = double(times[k + 1]) - times[k];
-        const double s = std::clamp((t - times[k]) / dt, 0.0, 1.0);
-        for (size_t j = 0; j < targets; ++j) {
-            const double a = value(k, j), b = value(k + 1, j);
-            switch (kind) {
-                case Kind::Step: w[j] = a; break;
-                case Kind::Linear: w[j] = a + (b - a) * s; break;
-                case Kind::Cubic: {   // glTF Hermite: out-tangent of key k, in-tangent of key k + 1
-                    const double out_tangent = values[(k * 3 + 2) * targets + j];
-                    const double in_tangent = values[((k + 1) * 3) * targets + j];
-                    const double s2 = s * s, s3 = s2 * s;
-                    w[j] = (2 * s3 - 3 * s2 + 1) * a + (s3 - 2 * s2 + s) * dt * out_tangent + (-2 * s3 + 3 * s2) * b +
-                        (s3 - s2) * dt * in_tangent;
-                    break;
-                }
-            }
-        }
-        return w;
-    }
-};
 
 // What a sampled frame needs: the morph basis, the faces and the node's transform.
 struct MorphSource {
