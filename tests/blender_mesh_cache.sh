@@ -37,7 +37,8 @@ check() {   # check BASE PC2 FPS [WORLD.pc2]: mesh_cache_check.py in Blender, it
 fps_of() { "$motex" info "$1" --json | python3 -c 'import json, sys; print(json.load(sys.stdin)["fps"])'; }
 need_numpy() {
     if [[ ! -d $numpy ]]; then
-        echo "SKIPPED: missing $numpy (Blender's glTF importer needs python3-numpy)"
+        echo "Blender's glTF importer needs python3-numpy (scripts/install-deps.sh installs it)"
+        echo "SKIPPED: missing $numpy"
         exit 77
     fi
 }
