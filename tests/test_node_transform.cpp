@@ -236,6 +236,14 @@ TEST_CASE(
     const MeshSequence world = read_pc2((dir / "world.pc2").string(), (dir / "world.obj").string());
     check_local_is_inverse_of_world(local, world, m);
     CHECK(read_bytes(dir / "default.pc2") == read_bytes(dir / "local.pc2"));   // local is the default
+    // OBJ frames follow the same rule.
+    run_ok(motex_exe() + " synth '" + mtex + "' --seed 4 -n 200 -o '" + (dir / "frames").string() + "/'");
+    const MeshSequence frames = read_obj_sequence((dir / "frames").string());
+    CHECK(frames.positions == local.positions);
+    const auto bad =
+        test::run(motex_exe() + " synth '" + mtex + "' -n 2 --space object -o '" + (dir / "x.pc2").string() + "'");
+    CHECK(bad.status == 2);
+    CHECK(bad.output.find("--space") != std::string::npos);
 
     // World space is what the texture (and every stream) plays.
     const auto tex = MotionTexture::open(mtex);
