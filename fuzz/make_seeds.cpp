@@ -130,6 +130,13 @@ int main(int argc, char** argv) {
     put("mtex_open", "tiny-no-grid.mtex", serialize_mtex(build_texture(fuzz::tiny_sequence(12), params)));
     // A glTF source's surface: sections UV0, MATL, MIMG (issue 12).
     put("mtex_open", "tiny-textured.mtex", serialize_mtex(build_texture(fuzz::tiny_textured_sequence(12), params)));
+    // A glTF source's node transform: section XFRM (issue 16).
+    {
+        MeshSequence moved = fuzz::tiny_sequence(12);
+        moved.node_transform = NodeMatrix{0, 2, 0, 0, -2, 0, 0, 0, 0, 0, 0.5, 0, 1, -1, 3, 1};
+        transform_points(*moved.node_transform, moved.positions);
+        put("mtex_open", "tiny-moved.mtex", serialize_mtex(build_texture(moved, params)));
+    }
 
     auto tex = MotionTexture::from_bytes(mtex, "tiny.mtex");
     {
