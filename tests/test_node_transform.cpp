@@ -23,6 +23,7 @@
 #include "core/runtime/motion_texture.h"
 #include "fuzz/tiny_textured.h"
 #include "tests/glb_chunks.h"
+#include "tests/hostile_gltf.h"
 #include "tests/test_support.h"
 
 using namespace motex;
@@ -116,7 +117,7 @@ std::string open_error(const std::vector<uint8_t>& bytes) {
 
 }   // namespace
 
-TEST_CASE("node matrix: inverse_affine undoes a TRS, and singular, skew-free non-affine or huge matrices are refused",
+TEST_CASE("node matrix: inverse_affine undoes a TRS, and singular, non-affine or huge matrices are refused",
           "[node_transform]") {
     const NodeMatrix m = trs();
     CHECK(node_matrix_problem(m).empty());
@@ -214,6 +215,34 @@ TEST_CASE("hostile XFRM: a wrong size, a singular, non-affine or non-finite matr
     bad = trs();
     bad[14] = std::numeric_limits<double>::infinity();
     has(open_error(with_xfrm(good, bad)), "XFRM: matrix entry 14 is not a finite number");
+}
+
+TEST_CASE("hostile glTF: a mesh node whose world matrix is singular is an InputError naming the node",
+          "[node_transform]") {
+    // A parent that flattens x, and one whose columns 0 and 1 are nearly the same (a 1e-12 skew).
+    const std::vector<nlohmann::json> parents = {
+        {{"children", {0}}, {"scale", {0.0, 1.0, 1.0}}},
+        {{"children", {0}}, {"matrix", {1, 0, 0, 0, 1, 1e-12, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}}}};
+    for (const nlohmann::json& parent : parents) {
+        test::CraftedGltf g;
+        g.json["nodes"] = {{{"mesh", 0}}, parent};
+        try {
+            read_gltf_morph_bytes(g.glb(), "flat.glb", "");
+            FAIL("no InputError");
+        } catch (const InputError& e) {
+            INFO(e.what());
+            CHECK(std::string(e.what()).find("flat.glb") == 0);
+            CHECK(std::string(e.what()).find("nodes[0]") != std::string::npos);
+            CHECK(std::string(e.what()).find("singular") != std::string::npos);
+        }
+    }
+    // A parent that moves a scaled child is fine: the child's world matrix is their product.
+    test::CraftedGltf g;
+    g.json["nodes"] = {{{"mesh", 0}, {"scale", {2, 2, 2}}}, {{"children", {0}}, {"translation", {0, 0, 5}}}};
+    const MeshSequence seq = read_gltf_morph_bytes(g.glb(), "ok.glb", "");
+    REQUIRE(seq.node_transform);
+    CHECK((*seq.node_transform)[0] == 2);
+    CHECK((*seq.node_transform)[14] == 5);
 }
 
 TEST_CASE(
