@@ -246,7 +246,7 @@ TEST_CASE("hostile glTF: a mesh node whose world matrix is singular is an InputE
 }
 
 TEST_CASE(
-    "local space: synth PC2 and export-base of a transformed glTF are inverse(node) x world; --space world is "
+    "local space: synth PC2 and export-base of a transformed glTF are inverse(node) x world, and --space world is "
     "the texture's",
     "[node_transform]") {
     test::TempDir dir("local-space");
