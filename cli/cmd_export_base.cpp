@@ -9,6 +9,7 @@
 #include "cli/output_checks.h"
 #include "core/io/base_mesh.h"
 #include "core/io/export_space.h"
+#include "core/io/output_kind.h"
 #include "core/runtime/motion_texture.h"
 
 namespace motex::cli {
@@ -40,6 +41,12 @@ void add_export_base(CLI::App& app) {
                      o->output.c_str(), tex->vertex_count(), tex->triangles().size() / 3, o->frame, to_string(space),
                      tex->node_transform().empty() ? ", the texture has no node transform" : "",
                      tex->uv0().empty() ? "no UVs, the .mtex has none" : "with UVs");
+        // What Blender's Mesh Cache needs to line a synthesized PC2 up (README "Blender").
+        std::fprintf(stderr,
+                     "motex: a PC2 from motex synth (same --space) starts at frame 0, one sample per frame, at %g fps "
+                     "(Mesh Cache: Frame Start 1%s)\n",
+                     double(tex->fps()),
+                     lower_extension(o->output) == ".obj" ? "" : ", Forward +Z, Up -Y for a glTF import");
     });
 }
 

@@ -356,7 +356,9 @@ TEST_CASE("export-base: the GLB has the local mesh, UVs, material and the node m
     const std::string mtex = (dir / "moved.mtex").string();
     run_ok(motex_exe() + " build '" + transformed_source(dir, m).string() + "' -o '" + mtex + "' -q --grid-error 0");
     const fs::path glb = dir / "base.glb", glb_world = dir / "world.glb";
-    run_ok(motex_exe() + " export-base '" + mtex + "' -o '" + glb.string() + "'");
+    const auto said = run_ok(motex_exe() + " export-base '" + mtex + "' -o '" + glb.string() + "'");
+    CHECK(said.output.find("starts at frame 0, one sample per frame, at 30 fps") != std::string::npos);
+    CHECK(said.output.find("Forward +Z, Up -Y") != std::string::npos);
     run_ok(motex_exe() + " export-base '" + mtex + "' --space world -o '" + glb_world.string() + "'");
     const auto tex = MotionTexture::open(mtex);
 
