@@ -5,6 +5,7 @@
 import { MotexError } from './errors.js';
 import { resolveDracoDecoder } from './draco.js';
 import { readStream } from './protocol.js';
+import { MotexMuxStream } from './mux.js';
 import { MotexStream } from './stream.js';
 
 const enc = encodeURIComponent;
@@ -176,6 +177,14 @@ export class MotexClient {
    */
   stream(options) {
     return new MotexStream(this, options);
+  }
+
+  /**
+   * K live sequences of one texture over one connection (MotexMuxStream): `instances` is K
+   * (instance i plays `seed` + i) or [{seed} | {cursor} | {session} | {}]. Call start().
+   */
+  muxStream(options) {
+    return new MotexMuxStream(this, options);
   }
 
   /**

@@ -2,6 +2,7 @@
 // 'motex-client/three'.
 export { MotexClient, errorOf } from './client.js';
 export { MotexStream } from './stream.js';
+export { MotexMuxStream } from './mux.js';
 export { MotexError, StreamFormatError } from './errors.js';
 export { FrameReconstructor, weigh } from './positions.js';
 export { createDracoDecoder, resolveDracoDecoder } from './draco.js';

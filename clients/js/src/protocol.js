@@ -53,8 +53,15 @@ export function parseWeights(payload) {
 /**
  * One message payload (a Uint8Array the caller owns) as an object, or null for an unknown
  * type (which must be skipped). A FRAME's `data` is the bytes after its 28-byte header.
+ * `instance` is the header's u16 at offset 6: the instance of a multiplexed stream (0 elsewhere).
  */
-export function decodeMessage(type, payload) {
+export function decodeMessage(type, payload, instance = 0) {
+  const msg = decodeBody(type, payload);
+  if (msg) msg.instance = instance;
+  return msg;
+}
+
+function decodeBody(type, payload) {
   const view = new DataView(payload.buffer, payload.byteOffset, payload.byteLength);
   switch (type) {
     case MessageType.HELLO:
@@ -139,11 +146,12 @@ export class StreamParser {
     while (this.buffered >= MESSAGE_HEADER_BYTES) {
       const length = view.getUint32(this.start, true);
       const type = view.getUint16(this.start + 4, true);
+      const instance = view.getUint16(this.start + 6, true);
       if (length > MAX_PAYLOAD) throw new StreamFormatError(`message length ${length} exceeds 64 MiB`);
       if (this.buffered < MESSAGE_HEADER_BYTES + length) break;
       const from = this.start + MESSAGE_HEADER_BYTES;
       this.start = from + length;
-      const msg = decodeMessage(type, this.buf.slice(from, from + length));
+      const msg = decodeMessage(type, this.buf.slice(from, from + length), instance);
       if (msg) out.push(msg);
     }
     if (this.start === this.end) this.start = this.end = 0;

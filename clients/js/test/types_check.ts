@@ -36,5 +36,16 @@ async function example(): Promise<void> {
   console.log(n.frames[0].index, n.hello.grid?.step, n.nextIndex);
   const basis = await client.basis(id);
   console.log(basis.frames.length);
+  const mux = client.muxStream({ texture: id, instances: [{ seed: 7 }, { cursor: 'c' }, { session: session.session }, {}], fps: 30 });
+  mux.on('hello', (h) => console.log(h.instances?.[0].seed, h.mux));
+  mux.on('frame', (f) => console.log(f.instance, f.terms?.[0].frame));
+  mux.on('cursor', (c) => console.log(c.instance, c.nextIndex, c.cursor));
+  mux.on('end', (e) => console.log(e.instance, e.reason));
+  mux.start();
+  await mux.transition(2, 5);
+  const ends = await mux.run();
+  console.log(ends?.[0]?.reason, mux.instances[1].lastIndex, mux.live.length, mux.stats.bytes);
+  const many = client.muxStream({ texture: id, instances: 1024, seed: '9', encoding: 'weights', positions: false });
+  many.stop();
 }
 void example;

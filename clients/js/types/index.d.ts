@@ -238,6 +238,89 @@ export class MotexStream extends Emitter<StreamEvents> {
   transition(to: number): Promise<SessionInfo & { [field: string]: unknown }>;
 }
 
+/** One instance of a multiplexed stream, as asked for (proto/STREAM.md "Multiplexed streams"). */
+export type MuxInstanceSpec =
+  | { seed: string | number }
+  | { cursor: string }
+  | { session: string }
+  | Record<string, never>;
+
+export interface MuxStreamOptions {
+  texture: string;
+  /** K (GET form: instance i plays `seed` + i, or a drawn seed each) or one spec per instance (POST form). */
+  instances: number | MuxInstanceSpec[];
+  /** With `instances: K`: instance 0's seed. */
+  seed?: string | number | null;
+  /** Default 'weights'. */
+  encoding?: Encoding;
+  fps?: number | null;
+  /** Resume after a cut, END shutdown or limit with every live instance's cursor (default true). */
+  reconnect?: boolean;
+  backoffMs?: number;
+  maxBackoffMs?: number;
+  /** A connection silent this long is dropped and resumed (default 10000; 0: never). */
+  stallMs?: number;
+  basisPrecision?: BasisPrecision;
+  /** Decode positions per instance on the CPU (default false: frames carry terms / data, for GPU playback). */
+  positions?: boolean;
+}
+
+/** A multiplexed HELLO: a single stream's, plus each instance's seed and start. */
+export interface MuxHello extends Hello {
+  mux?: true;
+  instances?: { instance: number; seed: string; start_index: number; cursor: string; [field: string]: unknown }[];
+}
+
+export interface MuxInstance {
+  /** Our instance number (stable across reconnects; the wire number may differ after some ended). */
+  readonly instance: number;
+  spec: MuxInstanceSpec | null;
+  seed: string | null;
+  /** Session id of a session instance (a new one after a resume). */
+  session: string | null;
+  cursor: Cursor | null;
+  lastIndex: number;
+  received: number;
+  /** Its END once it is over. */
+  ended: End | null;
+}
+
+export interface MuxStreamEvents {
+  hello: MuxHello;
+  frame: Frame & { instance: number };
+  cursor: Cursor & { instance: number };
+  /** One instance is over (session_closed, texture_removed, ...). */
+  end: End & { instance: number };
+  reconnect: { delayMs: number; instances: number };
+  /** A session instance was resumed in a new session made from its cursor. */
+  session: SessionInfo & { instance: number };
+  /** The texture was replaced: every instance restarts from its seed. */
+  version: { texture: string; previous: string | null; version: string };
+  error: MotexError | StreamFormatError | Error;
+  close: { instances: { lastIndex: number; cursor: Cursor | null }[] };
+}
+
+export class MotexMuxStream extends Emitter<MuxStreamEvents> {
+  constructor(client: MotexClient, options: MuxStreamOptions);
+  readonly client: MotexClient;
+  readonly options: MuxStreamOptions;
+  textureId: string;
+  hello: MuxHello | null;
+  version: string | null;
+  basis: Basis | null;
+  running: boolean;
+  readonly instances: MuxInstance[];
+  /** The instances still playing. */
+  readonly live: MuxInstance[];
+  stats: { bytes: number; frames: number; connects: number; reconnects: number; errors: number };
+  start(): this;
+  /** Resolves with every instance's END once all are over, null after stop(); rejects on a fatal error. */
+  run(): Promise<(End | null)[] | null>;
+  stop(): void;
+  /** On-demand transition of a session instance. */
+  transition(instance: number, to: number): Promise<SessionInfo & { [field: string]: unknown }>;
+}
+
 export class MotexClient {
   constructor(options?: ClientOptions);
   readonly baseUrl: string;
@@ -255,6 +338,8 @@ export class MotexClient {
   transition(sessionId: string, to: number): Promise<SessionInfo & { [field: string]: unknown }>;
   deleteSession(id: string): Promise<{ deleted: string }>;
   stream(options: StreamOptions): MotexStream;
+  /** K live sequences of one texture over one connection. */
+  muxStream(options: MuxStreamOptions): MotexMuxStream;
   frames(options: Omit<StreamOptions, 'live' | 'reconnect'> & { n: number }): Promise<{
     hello: Hello; frames: Frame[]; cursor: string | undefined; nextIndex: number | undefined;
   }>;
@@ -299,18 +384,20 @@ export interface RawFrame {
   index: number; sourceFrame: number; flags: number; transitionFrom: number; transitionLanding: number;
   step: number; steps: number; data: Uint8Array; bytes: number;
 }
-export type Message =
+/** Every parsed message carries `instance`: the header's u16 at offset 6 (multiplexed streams; else 0). */
+export type Message = (
   | Hello
   | RawFrame
   | { type: 'cursor'; nextIndex: number; cursor: string }
   | (End & { type: 'end' })
-  | { type: 'error'; error: { code: string; message: string; parameter?: string } };
+  | { type: 'error'; error: { code: string; message: string; parameter?: string } }
+) & { instance: number };
 
 export class StreamParser {
   readonly buffered: number;
   push(chunk: Uint8Array): Message[];
 }
-export function decodeMessage(type: number, payload: Uint8Array): Message | null;
+export function decodeMessage(type: number, payload: Uint8Array, instance?: number): Message | null;
 export function parseWeights(payload: Uint8Array): Term[];
 export function readStream(response: Response, handlers: {
   onMessage: (msg: Message) => boolean | void | Promise<boolean | void>;
