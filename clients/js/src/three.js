@@ -83,3 +83,4 @@ export class MotexMesh extends THREE.Mesh {
 }
 
 export { MotexField } from './three_field.js';
+export { MotexGpuField, GPU_FIELD_GLSL } from './three_gpu_field.js';

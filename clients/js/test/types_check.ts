@@ -1,7 +1,7 @@
 // Compiled by test/types.test.mjs with tsc --noEmit --strict: the declarations must type the
 // README's example and the whole API surface a user touches.
 import { MotexClient, MotexError, FrameFlags, NO_FRAME, type Frame, type Hello } from 'motex-client';
-import { MotexField, MotexMesh, attachStream } from 'motex-client/three';
+import { MotexField, MotexGpuField, MotexMesh, attachStream } from 'motex-client/three';
 import { Mesh, MeshStandardMaterial, Scene } from 'three';
 
 async function example(): Promise<void> {
@@ -46,6 +46,11 @@ async function example(): Promise<void> {
   const ends = await mux.run();
   console.log(ends?.[0]?.reason, mux.instances[1].lastIndex, mux.live.length, mux.stats.bytes);
   const many = client.muxStream({ texture: id, instances: 1024, seed: '9', encoding: 'weights', positions: false });
-  many.stop();
+  const gpu = new MotexGpuField(many, new MeshStandardMaterial(), { columns: 32, precision: 'exact' });
+  await gpu.ready;
+  const moved: boolean = gpu.update();
+  const t0 = gpu.terms(0)[0]?.weight;
+  console.log(moved, t0, gpu.shownIndex[0], gpu.offset(3)[1], gpu.count);
+  gpu.dispose();
 }
 void example;

@@ -1,6 +1,6 @@
 // motex-client/three: TypeScript declarations (src/three.js).
-import type { BufferGeometry, Material, Mesh } from 'three';
-import type { MotexStream, Topology } from './index.js';
+import type { BufferGeometry, Material, Mesh, WebGLRenderer } from 'three';
+import type { Basis, BasisPrecision, MotexMuxStream, MotexStream, Term, Topology } from './index.js';
 
 export interface AttachOptions {
   /** Recompute vertex normals per frame (default true). */
@@ -39,5 +39,47 @@ export class MotexField extends Mesh {
   offset(i: number): [number, number];
   /** Uploads the frames received since the last call; true when something changed. */
   update(): boolean;
+  dispose(): void;
+}
+
+export interface GpuFieldOptions {
+  /** Instances per row (default ceil(sqrt(K))). */
+  columns?: number | null;
+  /** Distance between instances (default 1.25 × the topology's largest extent). */
+  spacing?: number | null;
+  /** Basis precision (default 'stored'). */
+  precision?: BasisPrecision;
+}
+
+/** The GLSL the field's vertex stage and readPositions share (mtxSum over the basis textures). */
+export const GPU_FIELD_GLSL: string;
+
+/**
+ * The K instances of a multiplexed encoding=weights stream in one instanced draw call: the basis
+ * as float textures (once per version), each instance's terms as instanced attributes, positions
+ * and normals formed by the vertex shader. Call update() once per rendered frame.
+ */
+export class MotexGpuField extends Mesh {
+  constructor(mux: MotexMuxStream, material?: Material, options?: GpuFieldOptions);
+  readonly mux: MotexMuxStream;
+  /** K. */
+  readonly count: number;
+  columns: number;
+  spacing: number | null;
+  /** Texture version on the GPU (null until the first HELLO's basis is in). */
+  version: string | null;
+  vertices: number;
+  basis?: Basis;
+  /** Resolves when the current version's textures and geometry are built (null before a HELLO). */
+  ready: Promise<void> | null;
+  /** Per instance, the stream index of the frame it shows (-1: none yet). */
+  shownIndex: Float64Array;
+  offset(i: number): [number, number];
+  /** Instance i's shown terms. */
+  terms(i: number): Term[];
+  /** Uploads the terms received since the last call; true when something changed. */
+  update(): boolean;
+  /** What the vertex shader forms for these instances (no grid offset), read back from a float render target. */
+  readPositions(renderer: WebGLRenderer, instances: number[]): Float32Array[];
   dispose(): void;
 }
