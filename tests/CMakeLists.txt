@@ -91,6 +91,13 @@ if(NODE_EXE)
       ${MOTEX_CLIENT_JS} ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/client_cors.test.mjs)
     set_tests_properties(browser_client_cors PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
       ENVIRONMENT "MOTEXD=$<TARGET_FILE:motexd>;MOTEX_ARTIFACTS=${PROJECT_BINARY_DIR}/test-artifacts")
+    # MotexGpuField: 256 / 1,024 instances over one multiplexed weights stream in one instanced
+    # draw call, drawn positions read back from the GPU = pc2; writes the README screenshot.
+    add_test(NAME browser_gpu_field COMMAND bash -c
+      "for p in \"$0/node_modules/playwright-core\" \"\${CHROMIUM:-/usr/bin/chromium}\"; do test -e \"$p\" || { echo \"SKIPPED: missing $p\"; exit 77; }; done; exec \"$1\" --test \"$2\""
+      ${MOTEX_CLIENT_JS} ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/gpu_field.test.mjs)
+    set_tests_properties(browser_gpu_field PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
+      ENVIRONMENT "MOTEXD=$<TARGET_FILE:motexd>;MOTEX_ARTIFACTS=${PROJECT_BINARY_DIR}/test-artifacts")
     # frames?format=glb in three.js GLTFLoader + AnimationMixer in headless Chromium, each key
     # against format=pc2 (tests/browser/glb_three.test.mjs).
     add_test(NAME browser_glb_three COMMAND bash -c
