@@ -1,8 +1,9 @@
 // The page of gpu_field.test.mjs (and bench/bench_gpu_field.mjs): K instances of the flag over
 // one multiplexed weights stream, drawn by MotexGpuField in one instanced draw call; or, for the
-// benchmark's comparison, K single draco streams decoded on the CPU into a MotexField.
+// benchmark's comparison, today's CPU path: a multiplexed draco stream (one connection: K single
+// streams would get 6), each instance Draco-decoded on the CPU into a MotexField.
 import * as THREE from 'three';
-import { MotexClient } from 'motex-client';
+import { Emitter, MotexClient } from 'motex-client';
 import { MotexField, MotexGpuField } from 'motex-client/three';
 
 let state = null;
@@ -31,7 +32,17 @@ function frame(camera, field, K) {
   camera.lookAt(cx, 0, cz * 0.9);
 }
 
-/** Starts a field: mode 'gpu' (one mux, MotexGpuField) or 'cpu' (K draco streams, MotexField). */
+// One instance of a mux as the single stream MotexField expects (its hello and frames).
+function instanceStream(mux, i) {
+  const s = new Emitter();
+  s.client = mux.client;
+  s.stop = () => mux.stop();
+  mux.on('hello', (h) => s.emit('hello', h));
+  mux.on('frame', (f) => { if (f.instance === i) s.emit('frame', f); });
+  return s;
+}
+
+/** Starts a field: mode 'gpu' (weights mux, MotexGpuField) or 'cpu' (draco mux, MotexField). */
 window.startField = async ({ base, K, seed, mode = 'gpu', fps = 30, precision = 'stored', width = 960, height = 540 }) => {
   const client = new MotexClient({ baseUrl: base, draco: DracoDecoderModule() });
   const view = scene(width, height);
@@ -45,11 +56,11 @@ window.startField = async ({ base, K, seed, mode = 'gpu', fps = 30, precision = 
     await field.ready;
     stats = () => ({ bytes: mux.stats.bytes, frames: mux.stats.frames, connects: mux.stats.connects });
   } else {
-    const streams = Array.from({ length: K }, (_, i) => client.stream({ texture: 'flag', seed: seed + i, encoding: 'draco', fps }));
-    field = new MotexField(streams, material);
-    streams.forEach((s) => s.start());
-    stats = () => streams.reduce((a, s) => ({ bytes: a.bytes + s.stats.bytes, frames: a.frames + s.stats.frames,
-      connects: a.connects + s.stats.connects }), { bytes: 0, frames: 0, connects: 0 });
+    const mux = client.muxStream({ texture: 'flag', instances: K, seed, encoding: 'draco', fps, positions: true });
+    field = new MotexField(mux.instances.map((_, i) => instanceStream(mux, i)), material);
+    field.mux = mux;
+    mux.start();
+    stats = () => ({ bytes: mux.stats.bytes, frames: mux.stats.frames, connects: mux.stats.connects });
     await new Promise((r) => { const t = setInterval(() => { if (field.ranges) { clearInterval(t); r(); } }, 20); });
   }
   view.scene.add(field);

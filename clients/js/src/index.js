@@ -3,6 +3,7 @@
 export { MotexClient, errorOf } from './client.js';
 export { MotexStream } from './stream.js';
 export { MotexMuxStream } from './mux.js';
+export { Emitter } from './emitter.js';
 export { MotexError, StreamFormatError } from './errors.js';
 export { FrameReconstructor, weigh } from './positions.js';
 export { createDracoDecoder, resolveDracoDecoder } from './draco.js';
