@@ -24,6 +24,13 @@ const DEFAULTS = {
   positions: false,    // GPU playback reads `terms`; true decodes positions per instance on the CPU
 };
 
+// The GET form's seed of instance i, S + i mod 2^64 (STREAM.md), known before any HELLO so a
+// connection cut before its HELLO still resumes the same sequences.
+function getSeed(seed, i) {
+  if (seed === null || seed === undefined || !/^\d+$/.test(String(seed))) return null;
+  return ((BigInt(String(seed)) + BigInt(i)) % (1n << 64n)).toString();
+}
+
 export class MotexMuxStream extends Emitter {
   constructor(client, options = {}) {
     super();
@@ -44,7 +51,7 @@ export class MotexMuxStream extends Emitter {
     this.instances = specs.map((spec, i) => ({
       instance: i,
       spec,                                      // as given: {seed} | {cursor} | {session} | {} | null
-      seed: spec?.seed !== undefined ? String(spec.seed) : null,
+      seed: spec?.seed !== undefined ? String(spec.seed) : getSeed(o.seed, i),
       session: spec?.session ?? null,
       cursor: spec?.cursor ? { nextIndex: null, cursor: spec.cursor } : null,
       lastIndex: -1,

@@ -134,3 +134,17 @@ test('END shutdown of every instance resumes only those; ended instances are not
   assert.deepEqual(frames, ['0:0:1', '1:0:2', '2:0:3', '0:1:1', '2:1:3']);
   assert.equal(mux.instances[1].ended.reason, 'session_closed');
 });
+
+test('GET form cut before its HELLO: the reopened POST names seed + i (mod 2^64)', async () => {
+  const second = concat([
+    PREAMBLE, hello([]),
+    json(MessageType.END, { reason: 'texture_removed' }, 0),
+    json(MessageType.END, { reason: 'texture_removed' }, 1),
+  ]);
+  const requests = [];
+  const client = new MotexClient({ baseUrl: 'http://x', fetch: scriptedFetch([PREAMBLE, second], requests) });
+  const mux = client.muxStream({ texture: 't', instances: 2, seed: '18446744073709551615', backoffMs: 1 });
+  mux.on('error', () => {});
+  await mux.run();
+  assert.deepEqual(requests[1].body.instances, [{ seed: '18446744073709551615' }, { seed: '0' }]);
+});
