@@ -21,7 +21,7 @@ after(async () => {
   work?.remove();
 });
 
-const FPS = 240;   // fast live streams keep the test short; the sequence does not depend on fps
+const FPS = 120;   // motexd's maximum: short tests; the sequence does not depend on fps
 
 // The first n frames of one single live /stream.
 async function single(base, { seed, cursor }, n) {
@@ -138,7 +138,9 @@ test('K = 1,024 with weights: every instance plays, instance 1023 is seed S + 10
   got.forEach((list, i) => list.forEach((f, k) => assert.equal(f.index, k, `instance ${i} frame ${k}`)));
   assert.equal(mux.instances[1023].seed, '8023');
   assertSame(got[1023], await single(d.base, { seed: '8023' }, 5), 'instance 1023');
-  assert.ok(mux.stats.bytes / mux.stats.frames < 80, `${mux.stats.bytes / mux.stats.frames} bytes per frame`);
+  // A weights FRAME is at most 8 + 28 + 36 bytes, whatever the vertex count (STREAM.md).
+  const biggest = Math.max(...got.flat().map((f) => f.bytes));
+  assert.ok(biggest <= 72, `a FRAME of ${biggest} bytes`);
 });
 
 test('a bad K or a bad instance is the 400 JSON error, before any body', async () => {
