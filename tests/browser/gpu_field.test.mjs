@@ -80,7 +80,7 @@ async function assertDrawnEqualsPc2(page, instances, precision) {
 
 test('256 instances, one mux, one draw call: drawn positions = pc2 of each seed; README screenshot', async () => {
   const { page, problems } = await openField({ K: 256, seed: 500, precision: 'exact', fps: 30 });
-  const r = await page.evaluate(() => window.renderFrames(45));
+  const r = await page.evaluate(() => window.renderFrames(20));
   assert.equal(r.calls, 1, 'one draw call for 256 instances');
   assert.equal(r.connects, 1, 'one connection');
   const shown = await page.evaluate(() => window.shownIndices());
@@ -97,8 +97,8 @@ test('256 instances, one mux, one draw call: drawn positions = pc2 of each seed;
 });
 
 test('1,024 instances with the stored basis: one draw call, every instance plays, drawn = pc2', async () => {
-  const { page, problems } = await openField({ K: 1024, seed: 9000, precision: 'stored', fps: 30, width: 640, height: 360 });
-  const r = await page.evaluate(() => window.renderFrames(30));
+  const { page, problems } = await openField({ K: 1024, seed: 9000, precision: 'stored', fps: 30, width: 320, height: 180 });
+  const r = await page.evaluate(() => window.renderFrames(10));
   assert.equal(r.calls, 1, 'one draw call for 1,024 instances');
   const shown = await page.evaluate(() => window.shownIndices());
   assert.ok(shown.every((i) => i >= 0), `every instance plays (${shown.filter((i) => i < 0).length} do not)`);

@@ -23,6 +23,10 @@ export function startPageServer() {
   const types = { '.js': 'text/javascript', '.mjs': 'text/javascript' };
   const server = http.createServer((req, res) => {
     const path = decodeURIComponent(new URL(req.url, 'http://x').pathname);
+    if (path === '/favicon.ico') {
+      res.writeHead(204);
+      return res.end();
+    }
     if (path === '/') {
       res.writeHead(200, { 'content-type': 'text/html' });
       return res.end(PAGE);

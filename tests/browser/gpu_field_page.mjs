@@ -28,7 +28,7 @@ function frame(camera, field, K) {
   const cols = field.columns, rows = Math.ceil(K / cols), sp = field.spacing;
   const cx = ((cols - 1) * sp) / 2, cz = ((rows - 1) * sp) / 2;
   const extent = Math.max(cols, rows) * sp;
-  camera.position.set(cx, extent * 0.55, cz + extent * 1.05);
+  camera.position.set(cx, extent * 0.6, cz + extent * 1.15);
   camera.lookAt(cx, 0, cz * 0.9);
 }
 
