@@ -7,8 +7,10 @@
 //
 //   node bench/bench_gpu_field.mjs [path/to/motexd] [--frames 60] [--markdown]
 //
-// CPU ms: Chromium's TaskDuration (CDP Performance.getMetrics) of the page's main thread over
-// the measured frames, divided by them: stream reading, decoding, update() and render() all count.
+// Each frame is waited for (a 1-pixel readPixels) so fps is what the (software) GPU draws. CPU ms:
+// Chromium's TaskDuration (CDP Performance.getMetrics) of the page's main thread over the
+// measured frames minus the time it waited for the GPU, per frame: stream reading, Draco
+// decoding, update() and render() submission all count.
 import { makeWorkdir, startMotexd } from '../clients/js/test/harness.mjs';
 import { MotexClient } from '../clients/js/src/index.js';
 import { CHROMIUM_ARGS, chromium, startPageServer } from '../tests/browser/gpu_field_harness.mjs';
@@ -16,7 +18,7 @@ import { CHROMIUM_ARGS, chromium, startPageServer } from '../tests/browser/gpu_f
 const args = process.argv.slice(2);
 const opt = (name, dflt) => { const i = args.indexOf(name); return i >= 0 ? args[i + 1] : dflt; };
 if (args[0] && !args[0].startsWith('--')) process.env.MOTEXD = args[0];
-const FRAMES = Number(opt('--frames', 60));
+const FRAMES = Number(opt('--frames', 5));   // software GL: a 1,024 field takes seconds a frame
 const COUNTS = [16, 256, 1024];
 const FPS = 30;
 
@@ -32,7 +34,7 @@ async function measure(browser, base, origin, K, mode) {
   await page.goto(`${origin}/`);
   await page.waitForFunction(() => window.ready === true);
   await page.evaluate((o) => window.startField(o), { base, K, seed: 1000, mode, fps: FPS });
-  await page.evaluate(() => window.renderFrames(15));   // warm-up: programs compiled, streams flowing
+  const w = await page.evaluate(() => window.renderFrames(2));   // warm-up: programs compiled, streams flowing
   const cdp = await page.context().newCDPSession(page);
   await cdp.send('Performance.enable');
   const task0 = await metric(cdp, 'TaskDuration');
@@ -41,8 +43,13 @@ async function measure(browser, base, origin, K, mode) {
   await page.evaluate(() => window.stopField());
   await page.close();
   if (problems.length) throw new Error(`${mode} K=${K}: ${problems.join('; ')}`);
-  return { K, mode, fps: (r.frames * 1000) / r.wallMs, cpuMs: ((task1 - task0) * 1000) / r.frames,
-           jsMs: r.cpuMs / r.frames, calls: r.calls };
+  // Main-thread busy time minus the time it only waited for the GPU process to draw.
+  // Per second as well: a slow (software) frame makes "per rendered frame" carry more stream ticks.
+  const busyMs = (task1 - task0) * 1000 - r.gpuWaitMs;
+  const seconds = r.wallMs / 1000;
+  return { K, mode, fps: r.frames / seconds, cpuMs: busyMs / r.frames, cpuMsPerS: busyMs / seconds,
+           jsMs: r.cpuMs / r.frames, waitMs: r.gpuWaitMs / r.frames, calls: r.calls,
+           played: (r.streamFrames - w.streamFrames) / K / seconds, connects: r.connects };
 }
 
 // Wire bytes per instance per second of a mux of 16 instances, each encoding, ~3 s each.
@@ -73,15 +80,15 @@ try {
     for (const mode of ['gpu', 'cpu']) {
       const r = await measure(browser, d.base, origin, K, mode);
       rows.push(r);
-      console.error(`K=${K} ${mode}: ${r.fps.toFixed(1)} fps, ${r.cpuMs.toFixed(1)} ms CPU/frame (update+render ${r.jsMs.toFixed(1)}), ${r.calls} draw call(s)`);
+      console.error(`K=${K} ${mode}: ${r.fps.toFixed(1)} fps, ${r.cpuMs.toFixed(1)} ms CPU/frame (update+render ${r.jsMs.toFixed(1)}, GPU wait ${r.waitMs.toFixed(1)}), ${r.calls} draw call(s)`);
     }
   }
   const wire = await wireRates(d.base);
-  console.log(`| instances | path | rendered fps | CPU ms / frame (main thread) | of which update + render | draw calls |`);
-  console.log(`|---:|---|---:|---:|---:|---:|`);
+  console.log(`| instances | path | rendered fps | main-thread CPU ms / rendered frame | of which update + render | CPU ms / s | GPU wait ms / frame | stream frames / s / instance (of ${FPS}) | draw calls |`);
+  console.log(`|---:|---|---:|---:|---:|---:|---:|---:|---:|`);
   for (const r of rows) {
     const path = r.mode === 'gpu' ? 'GPU weights (MotexGpuField)' : 'CPU Draco decode (MotexField)';
-    console.log(`| ${r.K} | ${path} | ${r.fps.toFixed(1)} | ${r.cpuMs.toFixed(1)} | ${r.jsMs.toFixed(1)} | ${r.calls} |`);
+    console.log(`| ${r.K} | ${path} | ${r.fps.toFixed(2)} | ${r.cpuMs.toFixed(1)} | ${r.jsMs.toFixed(1)} | ${r.cpuMsPerS.toFixed(0)} | ${r.waitMs.toFixed(0)} | ${r.played.toFixed(1)} | ${r.calls} |`);
   }
   console.log('');
   console.log(`| encoding | bytes / s per instance (${FPS} fps) | bytes / frame on the wire |`);

@@ -54,13 +54,13 @@ window.startField = async ({ base, K, seed, mode = 'gpu', fps = 30, precision = 
     mux.start();
     await mux.once('hello');
     await field.ready;
-    stats = () => ({ bytes: mux.stats.bytes, frames: mux.stats.frames, connects: mux.stats.connects });
+    stats = () => ({ bytes: mux.stats.bytes, streamFrames: mux.stats.frames, connects: mux.stats.connects });
   } else {
     const mux = client.muxStream({ texture: 'flag', instances: K, seed, encoding: 'draco', fps, positions: true });
     field = new MotexField(mux.instances.map((_, i) => instanceStream(mux, i)), material);
     field.mux = mux;
     mux.start();
-    stats = () => ({ bytes: mux.stats.bytes, frames: mux.stats.frames, connects: mux.stats.connects });
+    stats = () => ({ bytes: mux.stats.bytes, streamFrames: mux.stats.frames, connects: mux.stats.connects });
     await new Promise((r) => { const t = setInterval(() => { if (field.ranges) { clearInterval(t); r(); } }, 20); });
   }
   view.scene.add(field);
@@ -69,20 +69,28 @@ window.startField = async ({ base, K, seed, mode = 'gpu', fps = 30, precision = 
   return true;
 };
 
-/** Renders `n` frames at the page's rAF pace; cpuMs: main-thread time in update + render. */
+/**
+ * Renders `n` frames at the page's rAF pace, each waited for (a 1-pixel readPixels: the GPU
+ * process has drawn it). cpuMs: main-thread time in update + render (submission); gpuWaitMs: the
+ * time spent waiting for the frame to be drawn (the bench subtracts it from the thread's busy time).
+ */
 window.renderFrames = (n) => new Promise((resolve) => {
   const { renderer, scene: s, camera, field } = state;
-  let done = 0;
+  const gl = renderer.getContext();
+  const pixel = new Uint8Array(4);
+  let done = 0, cpu = 0, wait = 0;
   const t0 = performance.now();
-  let cpu = 0;
   const step = () => {
     const a = performance.now();
     field.update();
     renderer.render(s, camera);
-    cpu += performance.now() - a;
+    const b = performance.now();
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+    cpu += b - a;
+    wait += performance.now() - b;
     state.rendered++;
     if (++done < n) requestAnimationFrame(step);
-    else resolve({ frames: n, wallMs: performance.now() - t0, cpuMs: cpu, calls: renderer.info.render.calls,
+    else resolve({ frames: n, wallMs: performance.now() - t0, cpuMs: cpu, gpuWaitMs: wait, calls: renderer.info.render.calls,
                    triangles: renderer.info.render.triangles, ...state.stats() });
   };
   requestAnimationFrame(step);
