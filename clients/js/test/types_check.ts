@@ -1,7 +1,7 @@
 // Compiled by test/types.test.mjs with tsc --noEmit --strict: the declarations must type the
 // README's example and the whole API surface a user touches.
 import { MotexClient, MotexError, FrameFlags, NO_FRAME, type Frame, type Hello } from 'motex-client';
-import { MotexField, MotexMesh, attachStream } from 'motex-client/three';
+import { MotexField, MotexGpuField, MotexMesh, attachStream } from 'motex-client/three';
 import { Mesh, MeshStandardMaterial, Scene } from 'three';
 
 async function example(): Promise<void> {
@@ -36,5 +36,21 @@ async function example(): Promise<void> {
   console.log(n.frames[0].index, n.hello.grid?.step, n.nextIndex);
   const basis = await client.basis(id);
   console.log(basis.frames.length);
+  const mux = client.muxStream({ texture: id, instances: [{ seed: 7 }, { cursor: 'c' }, { session: session.session }, {}], fps: 30 });
+  mux.on('hello', (h) => console.log(h.instances?.[0].seed, h.mux));
+  mux.on('frame', (f) => console.log(f.instance, f.terms?.[0].frame));
+  mux.on('cursor', (c) => console.log(c.instance, c.nextIndex, c.cursor));
+  mux.on('end', (e) => console.log(e.instance, e.reason));
+  mux.start();
+  await mux.transition(2, 5);
+  const ends = await mux.run();
+  console.log(ends?.[0]?.reason, mux.instances[1].lastIndex, mux.live.length, mux.stats.bytes);
+  const many = client.muxStream({ texture: id, instances: 1024, seed: '9', encoding: 'weights', positions: false });
+  const gpu = new MotexGpuField(many, new MeshStandardMaterial(), { columns: 32, precision: 'exact' });
+  await gpu.ready;
+  const moved: boolean = gpu.update();
+  const t0 = gpu.terms(0)[0]?.weight;
+  console.log(moved, t0, gpu.shownIndex[0], gpu.offset(3)[1], gpu.count);
+  gpu.dispose();
 }
 void example;
