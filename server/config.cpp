@@ -69,6 +69,8 @@ void add_options(CLI::App& app, Config& c) {
                 }
             },
             "ORIGINS");
+    tunable(app, "--library-watch", c.library_watch, "Rescan the library when its directory changes (inotify): on or off")->check(CLI::IsMember({"on", "off"}));
+    tunable(app, "--library-poll", c.library_poll, "Seconds between polling rescans of the library (size, mtime, inode): 0 = only when inotify is off or unavailable or the library is on a network filesystem (then 1 s); < 0 = never");
 
     positive(app, "--max-frames", c.max_frames, "Max n of a frames request");
     positive(app, "--max-fps", c.max_fps, "Max live stream fps");

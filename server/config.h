@@ -30,6 +30,9 @@ struct Config {
     std::string port_file;         // write the bound port here (for --port 0)
     std::string cursor_key_file;   // MAC key of cursors, shared by replicas; empty: a random key per process
     std::string cors_origins;      // page origins allowed to read /v1 (comma list, "*"); empty: no CORS (server/cors.h)
+    // Converging with other writers of the library (server/library_watch.h).
+    std::string library_watch = "on";   // inotify on the library directory: on | off
+    double library_poll = 0;   // polling rescan, seconds (0: only without inotify or on a network fs; < 0: never)
 
     // Limits.
     int64_t max_frames = 10000;   // n of frames?n=N

@@ -38,8 +38,20 @@ static std::shared_ptr<Entry> make_entry(const std::string& id, std::shared_ptr<
     return e;
 }
 
-Library::ReloadResult Library::reload() {
+const char* to_string(ReloadTrigger t) {
+    switch (t) {
+        case ReloadTrigger::Start: return "start";
+        case ReloadTrigger::Signal: return "signal";
+        case ReloadTrigger::Api: return "api";
+        case ReloadTrigger::Watch: return "watch";
+        case ReloadTrigger::Poll: return "poll";
+    }
+    return "?";
+}
+
+Library::ReloadResult Library::reload(ReloadTrigger trigger) {
     std::lock_guard wlock(write_mutex_);
+    reloads_[size_t(trigger)].fetch_add(1, std::memory_order_relaxed);
     ReloadResult r;
     std::map<std::string, fs::path> on_disk;
     std::error_code ec;
@@ -58,12 +70,11 @@ Library::ReloadResult Library::reload() {
     if (ec) log_("library: cannot list " + dir_.string() + ": " + ec.message());
 
     for (auto& [id, path] : on_disk) {
-        std::error_code ec2;
-        auto mtime = fs::last_write_time(path, ec2);
+        const auto stamp = stamp_of(path);
         {
             std::lock_guard lock(mutex_);
-            auto m = mtimes_.find(id);
-            if (map_.count(id) && m != mtimes_.end() && m->second == mtime && !ec2) {
+            auto m = stamps_.find(id);
+            if (map_.count(id) && m != stamps_.end() && stamp && same_file(m->second, *stamp)) {
                 ++r.unchanged;
                 continue;
             }
@@ -78,7 +89,7 @@ Library::ReloadResult Library::reload() {
                 install(id, make_entry(id, std::move(tex)));
                 ++r.loaded;
             }
-            mtimes_[id] = mtime;
+            if (stamp) stamps_[id] = *stamp;
         } catch (const std::exception& e) {
             ++r.failed;
             log_(std::string("library: skipping ") + path.string() + ": " + e.what());
@@ -89,7 +100,7 @@ Library::ReloadResult Library::reload() {
         for (auto it = map_.begin(); it != map_.end();) {
             if (!on_disk.count(it->first)) {
                 mark_removed(it->first, *it->second);
-                mtimes_.erase(it->first);
+                stamps_.erase(it->first);
                 it = map_.erase(it);
                 ++r.removed;
             } else {
@@ -153,12 +164,11 @@ std::shared_ptr<Entry> Library::put(const std::string& id, std::vector<uint8_t> 
         mapped = tex;
     }
     auto entry = make_entry(id, std::move(mapped));
-    std::error_code ec;
-    auto mtime = fs::last_write_time(path, ec);
+    const auto stamp = stamp_of(path);
     std::lock_guard lock(mutex_);
     if (replaced) *replaced = map_.count(id) > 0;
     install(id, entry);
-    if (!ec) mtimes_[id] = mtime;
+    if (stamp) stamps_[id] = *stamp;
     return entry;
 }
 
@@ -172,7 +182,7 @@ bool Library::remove(const std::string& id) {
         e = it->second;
         mark_removed(id, *e);
         map_.erase(it);
-        mtimes_.erase(id);
+        stamps_.erase(id);
     }
     std::error_code ec;
     fs::remove(path_of(id), ec);

@@ -5,6 +5,7 @@
 // marks its Entry `removed`: live streams on it end with END reason "texture_removed" at their
 // next frame; frames?n=N responses finish their copy.
 #pragma once
+#include <array>
 #include <atomic>
 #include <filesystem>
 #include <functional>
@@ -17,6 +18,7 @@
 #include "core/runtime/motion_texture.h"
 #include "core/offline/mtex_file.h"
 #include "server/basis_body.h"
+#include "server/file_stamp.h"
 
 namespace motex::server {
 
@@ -40,6 +42,12 @@ private:
 
 using Logger = std::function<void(const std::string&)>;
 
+// What asked for a rescan (motexd_library_reloads_total{trigger}): start-up, SIGHUP, POST
+// /v1/library/reload, the inotify watcher, the polling watcher (server/library_watch.h).
+enum class ReloadTrigger { Start, Signal, Api, Watch, Poll };
+inline constexpr size_t kReloadTriggers = 5;
+const char* to_string(ReloadTrigger t);
+
 class Library {
 public:
     Library(std::filesystem::path dir, Logger log);
@@ -49,7 +57,9 @@ public:
     };
     // Rescans DIR: new and changed files are (re)loaded, ids whose file is gone are removed,
     // unreadable files are logged and skipped (an id whose file turned bad keeps its old entry).
-    ReloadResult reload();
+    // A file is "changed" when its FileStamp (size, mtime, inode; the header while recent) is.
+    ReloadResult reload(ReloadTrigger trigger = ReloadTrigger::Api);
+    uint64_t reloads(ReloadTrigger t) const { return reloads_[size_t(t)].load(std::memory_order_relaxed); }
 
     std::shared_ptr<Entry> get(const std::string& id) const;
     std::vector<std::shared_ptr<Entry>> list() const;   // sorted by id
@@ -72,7 +82,8 @@ private:
     mutable std::mutex mutex_;   // guards map_
     std::mutex write_mutex_;     // serializes writers (put, remove, reload)
     std::map<std::string, std::shared_ptr<Entry>> map_;
-    std::map<std::string, std::filesystem::file_time_type> mtimes_;
+    std::map<std::string, FileStamp> stamps_;   // of the file each entry was loaded from
+    std::array<std::atomic<uint64_t>, kReloadTriggers> reloads_{};
     // Versions replaced by a newer one that may still be streamed: removing the id ends them too.
     std::map<std::string, std::vector<std::weak_ptr<Entry>>> replaced_;
     void install(const std::string& id, std::shared_ptr<Entry> e);   // mutex_ held

@@ -29,6 +29,7 @@
 #include "server/http_server.h"
 #include "server/jobs.h"
 #include "server/library.h"
+#include "server/library_watch.h"
 #include "server/metrics.h"
 #include "server/pacer.h"
 #include "server/sessions.h"
@@ -155,9 +156,12 @@ int main(int argc, char** argv) {
         }
 
         Library library(dir, log_line);
-        auto r = library.reload();
+        auto r = library.reload(ReloadTrigger::Start);
         log_line("library " + dir.string() + ": " + std::to_string(r.loaded) + " textures loaded, " +
                  std::to_string(r.failed) + " skipped");
+
+        // Other replicas (and operators) write the same directory: follow it (server/library_watch.h).
+        LibraryWatch watch(library, WatchOptions{cfg.library_watch == "on", cfg.library_poll}, log_line);
 
         auto cache = std::make_shared<motex::MorphCache>(cfg.morph_cache_bytes, cfg.max_morph_computations);
         Metrics metrics;
@@ -218,7 +222,7 @@ int main(int argc, char** argv) {
                 if (sigwait(&sigs, &sig) != 0) continue;
                 if (exiting) return;
                 if (sig == SIGHUP) {
-                    auto rr = library.reload();
+                    auto rr = library.reload(ReloadTrigger::Signal);
                     log_line("SIGHUP: library reload: " + std::to_string(rr.loaded) + " loaded, " +
                              std::to_string(rr.removed) + " removed, " + std::to_string(rr.failed) + " failed");
                     continue;

@@ -96,6 +96,10 @@ std::string render_prometheus(const Metrics& m, const MetricsSnapshot& s) {
             s.response_misses);
     gauge("motexd_response_cache_bytes", "Bytes held by the response cache.", s.response_bytes);
     gauge("motexd_textures", "Textures in the library.", s.textures);
+    o << "# HELP motexd_library_reloads_total Library rescans, by trigger (start, signal: SIGHUP, api: POST "
+         "/v1/library/reload, watch: inotify, poll: a polled change).\n# TYPE motexd_library_reloads_total counter\n";
+    for (auto& [trigger, n] : s.library_reloads)
+        o << "motexd_library_reloads_total{trigger=\"" << trigger << "\"} " << n << '\n';
     o << "# HELP motexd_jobs Build jobs by state.\n# TYPE motexd_jobs gauge\n";
     for (const char* st : {"queued", "running", "done", "failed"}) {
         auto it = s.jobs.find(st);

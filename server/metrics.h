@@ -67,7 +67,8 @@ struct MetricsSnapshot {
     uint64_t textures = 0;
     uint64_t morph_hits = 0, morph_misses = 0, morph_bytes = 0, morph_entries = 0;
     uint64_t response_hits = 0, response_misses = 0, response_bytes = 0;
-    std::map<std::string, uint64_t> jobs;   // state -> count
+    std::map<std::string, uint64_t> jobs;              // state -> count
+    std::map<std::string, uint64_t> library_reloads;   // trigger -> rescans (server/library.h)
 };
 
 std::string render_prometheus(const Metrics& m, const MetricsSnapshot& s);

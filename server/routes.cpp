@@ -173,6 +173,9 @@ void HttpApi::metrics(const Request&, Response& res) {
         s.response_bytes = d_.responses->bytes();
     }
     s.jobs = d_.jobs.counts();
+    for (auto t :
+         {ReloadTrigger::Start, ReloadTrigger::Signal, ReloadTrigger::Api, ReloadTrigger::Watch, ReloadTrigger::Poll})
+        s.library_reloads[to_string(t)] = d_.library.reloads(t);
     res.set_content(render_prometheus(d_.metrics, s), "text/plain; version=0.0.4");
 }
 

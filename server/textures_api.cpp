@@ -171,7 +171,7 @@ void HttpApi::delete_texture(const Request& req, Response& res) {
 
 void HttpApi::reload(const Request& req, Response& res) {
     require_auth(req);
-    auto r = d_.library.reload();
+    auto r = d_.library.reload(ReloadTrigger::Api);
     d_.log("library: reload: " + std::to_string(r.loaded) + " loaded, " + std::to_string(r.removed) + " removed, " +
            std::to_string(r.failed) + " failed");
     send_json(res, 200,

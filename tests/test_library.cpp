@@ -1,11 +1,15 @@
 // Library (server/library.h) on a real directory: put/replace/remove, reload picking up new,
-// changed, broken and deleted files, and replaced versions marked removed with their id.
+// changed, broken and deleted files, and replaced versions marked removed with their id; the
+// watcher (inotify and polling) following what another process writes.
 #include <catch2/catch.hpp>
+#include <chrono>
 #include <fstream>
+#include <thread>
 
 #include "core/format/error.h"
 #include "core/offline/mtex_file.h"
 #include "server/library.h"
+#include "server/library_watch.h"
 #include "test_support.h"
 
 namespace fs = std::filesystem;
@@ -82,4 +86,81 @@ TEST_CASE("reload loads new files, keeps unchanged ones, drops deleted ones, ski
     CHECK(b->removed);
     CHECK(lib.get("c") == nullptr);
     CHECK(lib.size() == 1);
+}
+
+TEST_CASE("reload sees a replace that keeps the file's mtime (a new inode)", "[library]") {
+    test::TempDir dir("library_stamp");
+    Library lib(dir.path, [](const std::string&) {});
+    write_file_atomic((dir / "a.mtex").string(), mtex_bytes("flag", 40));
+    REQUIRE(lib.reload().loaded == 1);
+    const auto v1 = lib.get("a")->texture->version();
+    const auto mtime = fs::last_write_time(dir / "a.mtex");
+    // As `cp -p` or rsync would: new content under the old timestamp.
+    write_file_atomic((dir / "a.mtex").string(), mtex_bytes("flag", 44));
+    fs::last_write_time(dir / "a.mtex", mtime);
+    auto r = lib.reload();
+    CHECK(r.loaded == 1);
+    CHECK(lib.get("a")->texture->version() != v1);
+    CHECK(lib.reloads(ReloadTrigger::Api) == 2);
+}
+
+namespace {
+// Polls `done` for up to 10 s (a timeout, not a timing check: the 2 s bound is checked over
+// real replicas in test_server_cluster); returns the seconds it took, or -1.
+template <class F>
+double within(F done) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto limit = std::chrono::duration<double>(10.0);
+    while (std::chrono::steady_clock::now() - t0 < limit) {
+        if (done()) return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return done() ? limit.count() : -1;
+}
+}   // namespace
+
+TEST_CASE("the watcher loads, replaces and removes what another process writes, and ignores temp files",
+          "[library][watch]") {
+    test::TempDir dir("library_watch");
+    Library lib(dir.path, [](const std::string&) {});
+    lib.reload(ReloadTrigger::Start);
+    const auto bytes40 = mtex_bytes("flag", 40), bytes44 = mtex_bytes("flag", 44);
+    const bool poll = GENERATE(false, true);
+    INFO((poll ? "polling every 0.1 s, no inotify" : "inotify"));
+    LibraryWatch watch(lib, WatchOptions{!poll, poll ? 0.1 : 0}, [](const std::string&) {});
+    CHECK(watch.inotify_active() == !poll);
+    const auto trigger = poll ? ReloadTrigger::Poll : ReloadTrigger::Watch;
+
+    write_file_atomic((dir / "a.mtex").string(), bytes40);
+    double t = within([&] { return lib.get("a") != nullptr; });
+    INFO("loaded after " << t << " s");
+    REQUIRE(t >= 0);
+    auto v1 = lib.get("a");
+
+    write_file_atomic((dir / "a.mtex").string(), bytes44);
+    t = within([&] { return lib.get("a") != v1; });
+    INFO("replaced after " << t << " s");
+    REQUIRE(t >= 0);
+    CHECK_FALSE(v1->removed);   // a replaced version plays on
+    auto v2 = lib.get("a");
+
+    // The temp files of atomic writes, dot files and .jobs/ start no reload.
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    const uint64_t before = lib.reloads(trigger);
+    write_file((dir / "b.mtex.tmp-1234"), bytes40);
+    write_file((dir / ".hidden.mtex"), bytes40);
+    fs::create_directories(dir / ".jobs");
+    write_file((dir / ".jobs" / "j-1.json"), {'{', '}'});
+    std::this_thread::sleep_for(std::chrono::milliseconds(400));
+    CHECK(lib.reloads(trigger) == before);
+    CHECK(lib.size() == 1);
+
+    fs::remove(dir / "a.mtex");
+    t = within([&] { return lib.get("a") == nullptr; });
+    INFO("removed after " << t << " s");
+    REQUIRE(t >= 0);
+    CHECK(v1->removed);   // every version's streams end with texture_removed
+    CHECK(v2->removed);
+    watch.stop();
+    watch.stop();   // idempotent; the destructor stops again
 }
