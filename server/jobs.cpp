@@ -1,6 +1,7 @@
 #include "server/jobs.h"
 
 #include <algorithm>
+#include <chrono>
 
 #include "server/sessions.h"
 
@@ -20,6 +21,7 @@ void Job::set_stage(std::string_view stage, double progress) {
     std::lock_guard lock(mutex_);
     stage_ = std::string(stage);
     progress_ = std::clamp(progress, progress_, 1.0);   // never goes backwards
+    changes_.fetch_add(1, std::memory_order_release);
 }
 
 void Job::set_state(JobState s, std::string error) {
@@ -33,6 +35,7 @@ void Job::set_state(JobState s, std::string error) {
         stage_ = "failed";
         error_ = std::move(error);
     }
+    changes_.fetch_add(1, std::memory_order_release);
 }
 
 JobState Job::state() const {
@@ -48,7 +51,12 @@ nlohmann::json Job::to_json() const {
     return j;
 }
 
-JobQueue::JobQueue(size_t threads, std::function<void(const std::string&)> log) : log_(std::move(log)) {
+JobQueue::JobQueue(size_t threads, std::function<void(const std::string&)> log, std::filesystem::path state_dir)
+    : log_(std::move(log)), store_(std::move(state_dir), log_) {
+    if (store_.enabled()) {
+        if (size_t n = store_.prune()) log_("jobs: pruned " + std::to_string(n) + " old job state files");
+        reporter_ = std::thread([this] { reporter(); });
+    }
     for (size_t i = 0; i < std::max<size_t>(1, threads); ++i) threads_.emplace_back([this] { worker(); });
 }
 
@@ -61,10 +69,73 @@ JobQueue::~JobQueue() {
     }
     cv_.notify_all();
     for (auto& t : threads_) t.join();
+    if (reporter_.joinable()) {
+        {
+            std::lock_guard lock(mutex_);
+            report_stop_ = true;
+        }
+        report_cv_.notify_all();
+        reporter_.join();   // after a last pass: the final states are on disk
+    }
+}
+
+void JobQueue::reporter() {
+    using Clock = std::chrono::steady_clock;
+    struct Written {
+        uint64_t changes = 0;
+        Clock::time_point at;
+    };
+    std::map<std::string, Written> written;
+    auto last_prune = Clock::now();
+    for (bool last = false; !last;) {
+        std::vector<std::shared_ptr<Job>> jobs;
+        {
+            std::unique_lock lock(mutex_);
+            // Progress at most 4 times a second; a state change (report_now_) at once.
+            report_cv_.wait_for(lock, std::chrono::milliseconds(250), [this] { return report_now_ || report_stop_; });
+            report_now_ = false;
+            last = report_stop_;
+            for (auto& [id, job] : jobs_) jobs.push_back(job);
+        }
+        const auto now = Clock::now();
+        bool finished = false;
+        for (auto& job : jobs) {
+            const uint64_t c = job->changes();
+            auto& w = written[job->id()];
+            const JobState st = job->state();
+            const bool active = st == JobState::Queued || st == JobState::Running;
+            if (w.changes == c && (!active || now - w.at < kHeartbeat)) continue;
+            finished = finished || !active;
+            store_.write(job->to_json());
+            w = {c, now};
+        }
+        // Forget what the queue forgot.
+        if (written.size() > jobs.size()) {
+            std::map<std::string, Written> keep;
+            for (auto& job : jobs) keep[job->id()] = written[job->id()];
+            written.swap(keep);
+        }
+        if (finished && now - last_prune > std::chrono::minutes(1)) {
+            store_.prune();
+            last_prune = now;
+        }
+    }
+}
+
+std::optional<nlohmann::json> JobQueue::lookup(const std::string& id) const {
+    if (auto job = get(id)) {
+        auto j = job->to_json();
+        j["replica"] = store_.replica();
+        return j;
+    }
+    return store_.read(id);
 }
 
 std::shared_ptr<Job> JobQueue::submit(const std::string& texture, Work work) {
     auto job = std::make_shared<Job>("j-" + random_hex(12), texture);
+    // Shared before the job URL is handed out (any replica answers it at once), and before the
+    // job is queued, so this write never lands after the reporter's newer ones.
+    store_.write(job->to_json());
     {
         std::lock_guard lock(mutex_);
         jobs_[job->id()] = job;
@@ -109,7 +180,15 @@ void JobQueue::worker() {
             queue_.pop_front();
         }
         auto& [job, work] = item;
+        auto report = [this] {
+            {
+                std::lock_guard lock(mutex_);
+                report_now_ = true;
+            }
+            report_cv_.notify_one();
+        };
         job->set_state(JobState::Running);
+        report();
         try {
             work(*job);
             job->set_state(JobState::Done);
@@ -120,6 +199,7 @@ void JobQueue::worker() {
         } catch (...) {
             job->set_state(JobState::Failed, "unknown error");
         }
+        report();
     }
 }
 

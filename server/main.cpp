@@ -167,7 +167,7 @@ int main(int argc, char** argv) {
         Metrics metrics;
         Shutdown shutdown;
         Sessions sessions(cfg.max_sessions, cfg.session_idle_timeout, cfg.retry_after, cfg.max_sessions_per_client);
-        JobQueue jobs(cfg.job_threads, log_line);
+        JobQueue jobs(cfg.job_threads, log_line, dir / ".jobs");   // states shared with the other replicas
 
         WriterGate writers(cfg.max_active_writers);
         ResponseCache responses(cfg.response_cache_bytes);

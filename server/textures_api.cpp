@@ -185,9 +185,15 @@ void HttpApi::reload(const Request& req, Response& res) {
 void HttpApi::get_job(const Request& req, Response& res) {
     std::string id = req.matches[1];
     check_id(id, "id");
-    auto job = d_.jobs.get(id);
+    std::optional<nlohmann::json> job;
+    try {
+        job = d_.jobs.lookup(id);   // this replica's, else the shared state of another's
+    } catch (const JobFileError& e) {
+        d_.log("jobs: the state file of " + id + " is unreadable: " + e.what());
+        throw ApiError(500, "job_state_unreadable", "the shared state of job '" + id + "' is unreadable");
+    }
     if (!job) throw not_found("job", id);
-    send_json(res, 200, dump(job->to_json()));
+    send_json(res, 200, dump(*job));
 }
 
 }   // namespace motex::server
