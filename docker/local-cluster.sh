@@ -17,10 +17,12 @@
 # through nginx (PUT /v1/textures/ID, with the bearer token in $MOTEX_CLUSTER_DIR/token) lands
 # on one replica, which writes ID.mtex into the shared directory atomically (temp file +
 # rename, so no replica ever maps a half-written file) and serves it at once. The other two
-# keep their in-memory index until they rescan: `local-cluster.sh reload` sends SIGHUP to
-# every replica (same as POST /v1/library/reload on each one, which needs the token). A rescan
-# loads new and changed files and drops removed ones; streams of a texture that changed keep
-# the old mapping until they end. Deletes work the same way (the file goes, then reload).
+# watch the directory (inotify; server/library_watch.h) and serve it within ~2 s; a replace or
+# delete the same (streams of a deleted texture end with END texture_removed on every replica).
+# A build job's state is DIR/.jobs/ID.json, so its URL answers on every replica. `reload`
+# (SIGHUP to every replica) is still there for a directory changed while watching was off.
+# motexd flags come from the environment: e.g. MOTEXD_LIBRARY_WATCH=off MOTEXD_LIBRARY_POLL=0.5
+# (polling, as on a network filesystem) apply to all three replicas.
 set -euo pipefail
 
 STATE=${MOTEX_CLUSTER_DIR:-/tmp/motex-local-cluster}

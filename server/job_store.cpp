@@ -19,9 +19,7 @@ namespace motex::server {
 
 namespace {
 
-double unix_now() {
-    return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
+double unix_now() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 
 std::string this_replica() {
     char host[256] = {};
@@ -87,7 +85,8 @@ std::string read_bounded(const fs::path& p, bool& missing) {
 
 bool valid_job_id(std::string_view id) {
     if (id.size() != 26 || id.substr(0, 2) != "j-") return false;
-    return std::all_of(id.begin() + 2, id.end(), [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
+    return std::all_of(id.begin() + 2, id.end(),
+                       [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
 }
 
 JobStore::JobStore(fs::path dir, std::function<void(const std::string&)> log)
@@ -127,7 +126,7 @@ std::optional<json> JobStore::read(const std::string& id) const {
     const std::string st = j["state"];
     if ((st == "queued" || st == "running") && age > double(kStale.count())) {
         j["error"] = "replica " + j["replica"].get<std::string>() + " stopped reporting this job " +
-                     std::to_string(int64_t(age)) + " s ago (it died or lost the library)";
+            std::to_string(int64_t(age)) + " s ago (it died or lost the library)";
         j["state"] = "failed";
         j["stage"] = "failed";
         j["stale"] = true;

@@ -38,8 +38,13 @@ bool eventually(F f) {
 }
 
 json valid_state(const std::string& id) {
-    return {{"id", id},           {"texture", "t"},     {"state", "running"},          {"stage", "build"},
-            {"progress", 0.5},    {"error", nullptr},   {"replica", "other-host/42"},
+    return {{"id", id},
+            {"texture", "t"},
+            {"state", "running"},
+            {"stage", "build"},
+            {"progress", 0.5},
+            {"error", nullptr},
+            {"replica", "other-host/42"},
             {"updated_at", double(std::time(nullptr))}};
 }
 

@@ -1,0 +1,318 @@
+// Replicas that converge without help (issue 15): docker/local-cluster.sh starts three real
+// motexd over one library directory with Debian's nginx in front. Through nginx: an upload, a
+// replace and a delete; each replica is then polled directly until it serves the change, within
+// the 2 s bound (10 s under sanitizers, where a replica's reload validates the file instrumented;
+// the measured times are printed). Live streams opened on every replica before the replace play
+// on (a replaced version keeps its streams, ARCHITECTURE.md); after the delete each ends with END
+// texture_removed. A build job's URL answers on every replica. Once with inotify, once polling
+// (--library-watch off --library-poll 0.5, as on a network filesystem).
+//
+// Skipped (exit 77) without /usr/sbin/nginx or curl (local-cluster.sh needs both).
+#include <catch2/catch.hpp>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <random>
+#include <thread>
+
+#include "core/io/load_animation.h"
+#include "tests/server_harness.h"
+
+namespace fs = std::filesystem;
+using namespace motex;
+using namespace motex::test;
+using json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr double kBound = 10;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+constexpr double kBound = 10;
+#else
+constexpr double kBound = 2;
+#endif
+#else
+constexpr double kBound = 2;
+#endif
+
+bool port_free(int port) {
+    int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    a.sin_port = htons(uint16_t(port));
+    const bool ok = ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+    ::close(fd);
+    return ok;
+}
+
+// Four consecutive free loopback ports: nginx on P, the replicas on P+1..P+3.
+int free_port_block() {
+    std::mt19937 rng(std::random_device{}());
+    for (int attempt = 0; attempt < 200; ++attempt) {
+        const int p = 20000 + int(rng() % 30000);
+        if (port_free(p) && port_free(p + 1) && port_free(p + 2) && port_free(p + 3)) return p;
+    }
+    FAIL("no four free consecutive ports");
+    return 0;
+}
+
+// docker/local-cluster.sh with its state in a temp dir; stopped by the destructor.
+class Cluster {
+public:
+    explicit Cluster(const std::string& name, const std::string& env = {}) : tmp_(name) {
+        lib_ = tmp_ / "library";
+        fs::create_directories(lib_);
+        // The first replica runs with --demo: the demo ids exist, so nothing is built.
+        write_bytes(lib_ / "flag.mtex", demo_mtex("flag", 60));
+        write_bytes(lib_ / "tree.mtex", demo_mtex("flag", 60, 3));
+        port_ = free_port_block();
+        script_ = (fs::path(MOTEX_SOURCE_DIR) / "docker" / "local-cluster.sh").string();
+        env_ = "MOTEX_CLUSTER_DIR=" + (tmp_ / "state").string() + " " + env;
+        auto r = run(env_ + " bash " + script_ + " start --port " + std::to_string(port_) + " --library " +
+                     lib_.string() + " --motexd " + binary("motexd").string());
+        started_ = true;
+        INFO(r.output << logs());
+        REQUIRE(r.status == 0);
+        token_ = read_text(tmp_ / "state" / "token");
+        REQUIRE_FALSE(token_.empty());
+    }
+    ~Cluster() {
+        if (started_) run(env_ + " bash " + script_ + " stop");
+    }
+    Cluster(const Cluster&) = delete;
+    Cluster& operator=(const Cluster&) = delete;
+
+    httplib::Client nginx() const { return client(port_); }
+    httplib::Client replica(int i) const { return client(port_ + 1 + i); }
+    httplib::Headers bearer() const { return {{"Authorization", "Bearer " + token_}}; }
+    const fs::path& library() const { return lib_; }
+    std::string logs() const {
+        std::string out;
+        for (int i = 1; i <= 3; ++i) {
+            std::string l = read_text(tmp_ / "state" / ("motexd" + std::to_string(i) + ".log"));
+            out += "--- motexd" + std::to_string(i) + " (last 3000 bytes)\n" + l.substr(l.size() > 3000 ? l.size() - 3000 : 0);
+        }
+        return out;
+    }
+    double metric(int i, const std::string& name) const {
+        auto c = replica(i);
+        auto r = c.Get("/metrics");
+        if (!r) return -1;
+        auto p = r->body.find("\n" + name + " ");
+        return p == std::string::npos ? -1 : std::stod(r->body.substr(p + name.size() + 2));
+    }
+
+private:
+    static httplib::Client client(int port) {
+        httplib::Client c("127.0.0.1", port);
+        c.set_connection_timeout(5);
+        c.set_read_timeout(30);
+        return c;
+    }
+    TempDir tmp_;
+    fs::path lib_;
+    int port_ = 0;
+    std::string script_, env_, token_;
+    bool started_ = false;
+};
+
+// Seconds until `done(replica)` holds on every replica (polled every 5 ms), the slowest one's;
+// -1 if one did not get there within kBound + 10 s.
+template <class F>
+std::vector<double> converge(const Cluster& cl, Clock::time_point t0, F done) {
+    std::vector<double> out(3, -1);
+    for (int i = 0; i < 3; ++i) {
+        auto c = cl.replica(i);
+        while (Clock::now() - t0 < std::chrono::duration<double>(kBound + 10)) {
+            if (done(c)) {
+                out[size_t(i)] = std::chrono::duration<double>(Clock::now() - t0).count();
+                break;
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        }
+    }
+    return out;
+}
+
+std::string version_on(httplib::Client& c, const std::string& id) {
+    auto r = c.Get(("/v1/textures/" + id).c_str());
+    if (!r || r->status != 200) return r ? std::to_string(r->status) : "no answer";
+    return json::parse(r->body)["version"];
+}
+
+std::string str(const std::vector<uint8_t>& b) { return std::string(b.begin(), b.end()); }
+
+void check_bound(const std::string& what, const std::vector<double>& t, const Cluster& cl) {
+    const double worst = *std::max_element(t.begin(), t.end());
+    WARN(what << ": replicas converged after " << t[0] << ", " << t[1] << ", " << t[2] << " s (bound " << kBound
+              << " s)");
+    INFO(cl.logs());
+    REQUIRE(*std::min_element(t.begin(), t.end()) >= 0);
+    CHECK(worst <= kBound);
+}
+
+// One live stream per replica, read on its own thread until it ends or stop is set.
+struct LiveStreams {
+    std::vector<StreamResult> results{3};
+    std::vector<std::unique_ptr<std::atomic<size_t>>> frames;
+    std::atomic<bool> stop{false};
+    std::vector<std::thread> threads;
+    LiveStreams(const Cluster& cl, const std::string& path) {
+        for (int i = 0; i < 3; ++i) frames.push_back(std::make_unique<std::atomic<size_t>>(0));
+        for (int i = 0; i < 3; ++i)
+            threads.emplace_back([this, &cl, path, i] {
+                auto c = cl.replica(i);
+                results[size_t(i)] = read_stream(c, path, [this, i](const StreamResult& r) {
+                    *frames[size_t(i)] = r.frames().size();
+                    return stop.load();
+                });
+            });
+    }
+    void wait_frames(size_t n) {
+        const auto t0 = Clock::now();
+        for (auto& f : frames)
+            while (*f < n && Clock::now() - t0 < std::chrono::seconds(60))
+                std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    void join() {
+        for (auto& t : threads) t.join();
+        threads.clear();
+    }
+    ~LiveStreams() {
+        stop = true;
+        for (auto& t : threads) t.join();
+    }
+};
+
+void upload_replace_delete(Cluster& cl, const std::string& trigger) {
+    const auto v1_bytes = demo_mtex("flag", 60, 1), v2_bytes = demo_mtex("flag", 60, 2);
+    auto lb = cl.nginx();
+
+    // Upload: 201 from one replica; every replica serves it.
+    auto t0 = Clock::now();
+    auto put = lb.Put("/v1/textures/conv", cl.bearer(), str(v1_bytes), "application/octet-stream");
+    REQUIRE(put);
+    INFO(put->body);
+    REQUIRE(put->status == 201);
+    const std::string v1 = json::parse(put->body)["version"];
+    check_bound("upload", converge(cl, t0, [&](httplib::Client& c) { return version_on(c, "conv") == v1; }), cl);
+
+    // A live stream on every replica, then a replace through nginx.
+    LiveStreams live(cl, "/v1/textures/conv/stream?seed=3&fps=30");
+    live.wait_frames(3);
+    std::vector<size_t> before_replace;
+    for (auto& f : live.frames) before_replace.push_back(*f);
+    t0 = Clock::now();
+    put = lb.Put("/v1/textures/conv", cl.bearer(), str(v2_bytes), "application/octet-stream");
+    REQUIRE(put);
+    REQUIRE(put->status == 200);
+    const std::string v2 = json::parse(put->body)["version"];
+    REQUIRE(v2 != v1);
+    check_bound("replace", converge(cl, t0, [&](httplib::Client& c) { return version_on(c, "conv") == v2; }), cl);
+    // The old version's streams play on everywhere (as on the replica that took the upload).
+    live.wait_frames(before_replace[0] + 10);
+    for (int i = 0; i < 3; ++i) {
+        INFO("replica " << i);
+        CHECK(*live.frames[size_t(i)] >= before_replace[size_t(i)] + 5);
+    }
+
+    // Delete: 404 everywhere, and every stream ends with texture_removed.
+    t0 = Clock::now();
+    auto del = lb.Delete("/v1/textures/conv", cl.bearer());
+    REQUIRE(del);
+    REQUIRE(del->status == 200);
+    check_bound("delete", converge(cl, t0, [&](httplib::Client& c) {
+                    auto r = c.Get("/v1/textures/conv");
+                    return r && r->status == 404;
+                }),
+                cl);
+    live.join();   // each ends by itself: END texture_removed
+    for (int i = 0; i < 3; ++i) {
+        INFO("replica " << i << ": " << live.results[size_t(i)].error);
+        const auto& r = live.results[size_t(i)];
+        CHECK(r.hello()["version"] == v1);
+        REQUIRE(r.end().is_object());
+        CHECK(r.end()["reason"] == "texture_removed");
+    }
+    // Every replica reloaded by itself (the uploading one's own write reloads as unchanged).
+    for (int i = 0; i < 3; ++i) {
+        INFO("replica " << i);
+        CHECK(cl.metric(i, "motexd_library_reloads_total{trigger=\"" + trigger + "\"}") >= 1);
+        CHECK(cl.metric(i, "motexd_library_reloads_total{trigger=\"signal\"}") == 0);
+        CHECK(cl.metric(i, "motexd_library_reloads_total{trigger=\"api\"}") == 0);
+    }
+}
+
+}   // namespace
+
+TEST_CASE("cluster: upload then replace then delete through nginx reach every replica (inotify)",
+          "[cluster][server]") {
+    if (!fs::exists("/usr/sbin/nginx")) skip_missing("/usr/sbin/nginx");
+    if (!fs::exists("/usr/bin/curl")) skip_missing("/usr/bin/curl");
+    Cluster cl("cluster-inotify");
+    upload_replace_delete(cl, "watch");
+}
+
+TEST_CASE("cluster: upload then replace then delete reach every replica by polling without inotify",
+          "[cluster][server]") {
+    if (!fs::exists("/usr/sbin/nginx")) skip_missing("/usr/sbin/nginx");
+    if (!fs::exists("/usr/bin/curl")) skip_missing("/usr/bin/curl");
+    Cluster cl("cluster-poll", "MOTEXD_LIBRARY_WATCH=off MOTEXD_LIBRARY_POLL=0.5");
+    upload_replace_delete(cl, "poll");
+    for (int i = 0; i < 3; ++i) CHECK(cl.metric(i, "motexd_library_reloads_total{trigger=\"watch\"}") == 0);
+}
+
+TEST_CASE("cluster: a build job's URL answers on every replica", "[cluster][server]") {
+    if (!fs::exists("/usr/sbin/nginx")) skip_missing("/usr/sbin/nginx");
+    if (!fs::exists("/usr/bin/curl")) skip_missing("/usr/bin/curl");
+    Cluster cl("cluster-jobs");
+    TempDir work("cluster-jobs-input");
+    save_animation(make_demo("flag", 30), (work / "objs").string());
+    REQUIRE(run("cd " + work.path.string() + " && tar -cf frames.tar objs").status == 0);
+    auto lb = cl.nginx();
+    auto up = lb.Put("/v1/textures/built", cl.bearer(), read_text(work / "frames.tar"), "application/x-tar");
+    REQUIRE(up);
+    INFO(up->body);
+    REQUIRE(up->status == 202);
+    const std::string url = up->get_header_value("Location");
+    REQUIRE(url.rfind("/v1/jobs/j-", 0) == 0);
+    // At once, on every replica (the state file is written before the 202).
+    for (int i = 0; i < 3; ++i) {
+        auto c = cl.replica(i);
+        auto j = json_of(c.Get(url.c_str()));
+        INFO("replica " << i << ": " << j.dump());
+        CHECK(j["texture"] == "built");
+        CHECK(j["replica"].is_string());
+    }
+    // Done: every replica says so, and serves the texture within the bound of that.
+    const auto t_end = Clock::now() + std::chrono::seconds(120);
+    json done;
+    while (Clock::now() < t_end) {
+        auto c = cl.replica(0);
+        done = json_of(c.Get(url.c_str()));
+        if (done["state"] == "done" || done["state"] == "failed") break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    INFO(done.dump());
+    REQUIRE(done["state"] == "done");
+    const auto t0 = Clock::now();
+    for (int i = 0; i < 3; ++i) {
+        auto c = cl.replica(i);
+        CHECK(json_of(c.Get(url.c_str()))["state"] == "done");
+    }
+    check_bound("built texture", converge(cl, t0, [](httplib::Client& c) {
+                    auto r = c.Get("/v1/textures/built");
+                    return r && r->status == 200;
+                }),
+                cl);
+    CHECK(fs::exists(cl.library() / ".jobs" / (url.substr(9) + ".json")));
+}
