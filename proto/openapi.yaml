@@ -164,6 +164,9 @@ components:
         stage: {type: string}
         progress: {type: number, minimum: 0, maximum: 1}
         error: {type: string, nullable: true}
+        replica: {type: string, description: "the replica running the job, host/pid"}
+        updated_at: {type: number, description: "answered from another replica's shared state (DIR/.jobs/ID.json): when it last wrote it, seconds since the epoch (heartbeat every 5 s while queued or running)"}
+        stale: {type: boolean, description: "true: the replica running the job stopped reporting it for over 30 s (it died or lost the library); state is then failed"}
     Session:
       type: object
       properties:
@@ -221,7 +224,7 @@ paths:
         motexd_frames_sent_total, motexd_sent_bytes_total, motexd_stream_frame_lateness_seconds (histogram),
         motexd_morph_cache_hits_total, motexd_morph_cache_misses_total, motexd_morph_cache_bytes,
         motexd_morph_cache_entries, motexd_response_cache_hits_total, motexd_response_cache_misses_total,
-        motexd_response_cache_bytes, motexd_textures, motexd_jobs{state}, motexd_requests_total{code},
+        motexd_response_cache_bytes, motexd_textures, motexd_jobs{state}, motexd_library_reloads_total{trigger}, motexd_requests_total{code},
         motexd_http_request_duration_seconds{method,route,status_class} (histogram; route is the pattern,
         e.g. /v1/textures/{id}/stream), process_cpu_seconds_total, process_resident_memory_bytes,
         process_virtual_memory_bytes, process_open_fds, process_max_fds, process_start_time_seconds
@@ -392,7 +395,7 @@ paths:
         "503": {$ref: "#/components/responses/Unavailable"}
   /v1/library/reload:
     post:
-      summary: Rescan the library directory (also on SIGHUP)
+      summary: "Rescan the library directory (also on SIGHUP). Not needed between replicas: each watches the directory (--library-watch, --library-poll) and converges within about 2 s"
       security: [{bearer: []}]
       responses:
         "200":
@@ -412,10 +415,11 @@ paths:
   /v1/jobs/{id}:
     parameters: [{name: id, in: path, required: true, schema: {type: string}}]
     get:
-      summary: A build job
+      summary: "A build job, on any replica: the one running it answers from memory, the others from the shared library's DIR/.jobs/ID.json (ids are j- + 96 bits from getrandom)"
       responses:
         "200": {description: job, content: {application/json: {schema: {$ref: "#/components/schemas/Job"}}}}
         "404": {$ref: "#/components/responses/NotFound"}
+        "500": {description: "job_state_unreadable: the job's shared state file is not one (corrupt, not a regular file, over 64 KiB)", content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}}
   /v1/sessions:
     post:
       summary: Create a session (a server-side player)
