@@ -164,3 +164,33 @@ TEST_CASE("the watcher loads, replaces and removes what another process writes, 
     watch.stop();
     watch.stop();   // idempotent; the destructor stops again
 }
+
+TEST_CASE("a file rewritten in place under the same size and mtime differs by its header while recent", "[library]") {
+    test::TempDir dir("library_head");
+    const fs::path p = dir / "a.mtex";
+    auto write_in_place = [&](char fill) {
+        std::fstream f(p, std::ios::binary | std::ios::in | std::ios::out);
+        std::string s(100, fill);
+        f.write(s.data(), std::streamsize(s.size()));
+    };
+    { std::ofstream(p, std::ios::binary) << std::string(100, 'a'); }
+    const auto mtime = fs::last_write_time(p);
+    auto s1 = stamp_of(p);
+    REQUIRE(s1);
+    CHECK(s1->has_head);
+    write_in_place('b');   // same inode, same size
+    fs::last_write_time(p, mtime);
+    auto s2 = stamp_of(p);
+    REQUIRE(s2);
+    CHECK(s1->inode == s2->inode);
+    CHECK(s1->mtime_ns == s2->mtime_ns);
+    CHECK_FALSE(same_file(*s1, *s2));
+    // An old file is trusted by its stat alone (no read per scan).
+    fs::last_write_time(p, fs::file_time_type::clock::now() - std::chrono::hours(1));
+    auto s3 = stamp_of(p);
+    REQUIRE(s3);
+    CHECK_FALSE(s3->has_head);
+    CHECK(same_file(*s3, *stamp_of(p)));
+    CHECK_FALSE(stamp_of(dir / "missing.mtex"));
+    CHECK_FALSE(stamp_of(dir.path));   // not a regular file
+}

@@ -99,7 +99,8 @@ public:
         std::string out;
         for (int i = 1; i <= 3; ++i) {
             std::string l = read_text(tmp_ / "state" / ("motexd" + std::to_string(i) + ".log"));
-            out += "--- motexd" + std::to_string(i) + " (last 3000 bytes)\n" + l.substr(l.size() > 3000 ? l.size() - 3000 : 0);
+            out += "--- motexd" + std::to_string(i) + " (last 3000 bytes)\n" +
+                l.substr(l.size() > 3000 ? l.size() - 3000 : 0);
         }
         return out;
     }
@@ -230,10 +231,12 @@ void upload_replace_delete(Cluster& cl, const std::string& trigger) {
     auto del = lb.Delete("/v1/textures/conv", cl.bearer());
     REQUIRE(del);
     REQUIRE(del->status == 200);
-    check_bound("delete", converge(cl, t0, [&](httplib::Client& c) {
-                    auto r = c.Get("/v1/textures/conv");
-                    return r && r->status == 404;
-                }),
+    check_bound("delete",
+                converge(cl, t0,
+                         [&](httplib::Client& c) {
+                             auto r = c.Get("/v1/textures/conv");
+                             return r && r->status == 404;
+                         }),
                 cl);
     live.join();   // each ends by itself: END texture_removed
     for (int i = 0; i < 3; ++i) {
@@ -254,8 +257,7 @@ void upload_replace_delete(Cluster& cl, const std::string& trigger) {
 
 }   // namespace
 
-TEST_CASE("cluster: upload then replace then delete through nginx reach every replica (inotify)",
-          "[cluster][server]") {
+TEST_CASE("cluster: upload then replace then delete through nginx reach every replica (inotify)", "[cluster][server]") {
     if (!fs::exists("/usr/sbin/nginx")) skip_missing("/usr/sbin/nginx");
     if (!fs::exists("/usr/bin/curl")) skip_missing("/usr/bin/curl");
     Cluster cl("cluster-inotify");
@@ -309,10 +311,12 @@ TEST_CASE("cluster: a build job's URL answers on every replica", "[cluster][serv
         auto c = cl.replica(i);
         CHECK(json_of(c.Get(url.c_str()))["state"] == "done");
     }
-    check_bound("built texture", converge(cl, t0, [](httplib::Client& c) {
-                    auto r = c.Get("/v1/textures/built");
-                    return r && r->status == 200;
-                }),
+    check_bound("built texture",
+                converge(cl, t0,
+                         [](httplib::Client& c) {
+                             auto r = c.Get("/v1/textures/built");
+                             return r && r->status == 200;
+                         }),
                 cl);
     CHECK(fs::exists(cl.library() / ".jobs" / (url.substr(9) + ".json")));
 }
