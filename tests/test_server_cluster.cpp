@@ -5,7 +5,9 @@
 // the measured times are printed). Live streams opened on every replica before the replace play
 // on (a replaced version keeps its streams, ARCHITECTURE.md); after the delete each ends with END
 // texture_removed. A build job's URL answers on every replica. Once with inotify, once polling
-// (--library-watch off --library-poll 0.5, as on a network filesystem).
+// (--library-watch off --library-poll 0.5, as on a network filesystem). And 100 live streams
+// through nginx survive kill -9 of one replica: each resumes on another with its cursor, frame-
+// exact against an uncut reference (tests/test_failover.cpp does it for one stream, own nginx).
 //
 // Skipped (exit 77) without /usr/sbin/nginx or curl (local-cluster.sh needs both).
 #include <catch2/catch.hpp>
@@ -17,6 +19,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <map>
+#include <optional>
 #include <random>
 #include <thread>
 
@@ -95,6 +99,9 @@ public:
     httplib::Client replica(int i) const { return client(port_ + 1 + i); }
     httplib::Headers bearer() const { return {{"Authorization", "Bearer " + token_}}; }
     const fs::path& library() const { return lib_; }
+    pid_t replica_pid(int i) const {
+        return pid_t(std::stol(read_text(tmp_ / "state" / ("motexd" + std::to_string(i + 1) + ".pid"))));
+    }
     std::string logs() const {
         std::string out;
         for (int i = 1; i <= 3; ++i) {
@@ -168,6 +175,10 @@ struct LiveStreams {
     std::atomic<bool> stop{false};
     std::vector<std::thread> threads;
     LiveStreams(const Cluster& cl, const std::string& path) {
+        {   // first on this thread: see the 100-stream case's comment on TSan and httplib's statics
+            auto c = cl.replica(0);
+            REQUIRE(read_stream(c, path, [](const StreamResult& r) { return !r.frames().empty(); }).status == 200);
+        }
         for (int i = 0; i < 3; ++i) frames.push_back(std::make_unique<std::atomic<size_t>>(0));
         for (int i = 0; i < 3; ++i)
             threads.emplace_back([this, &cl, path, i] {
@@ -319,4 +330,133 @@ TEST_CASE("cluster: a build job's URL answers on every replica", "[cluster][serv
                          }),
                 cl);
     CHECK(fs::exists(cl.library() / ".jobs" / (url.substr(9) + ".json")));
+}
+
+namespace {
+
+// One stream's frames across its connections (duplicates after a resume are dropped and counted).
+struct Resumed {
+    std::map<uint64_t, std::vector<uint8_t>> frames;
+    std::optional<uint64_t> last;
+    std::string cursor, error;
+    uint64_t duplicates = 0, gaps = 0;
+    int connections = 0;
+};
+
+void stream_through(const Cluster& cl, const std::string& path, size_t total, std::atomic<size_t>& seen, Resumed& got) {
+    const auto deadline = Clock::now() + std::chrono::seconds(120);
+    while (got.frames.size() < total && Clock::now() < deadline) {
+        auto c = cl.nginx();
+        c.set_read_timeout(10);
+        proto::StreamDecoder dec;
+        int status = 0;
+        ++got.connections;
+        c.Get(
+            got.cursor.empty() ? path : path + "&cursor=" + got.cursor,
+            [&](const httplib::Response& r) {
+                status = r.status;
+                return true;
+            },
+            [&](const char* data, size_t n) {
+                if (status != 200) return true;
+                dec.feed(data, n);
+                try {
+                    while (auto m = dec.next()) {
+                        if (m->is(proto::MsgType::Frame)) {
+                            const uint64_t idx = m->frame_header().index;
+                            if (got.last && idx <= *got.last) {
+                                ++got.duplicates;
+                                continue;
+                            }
+                            if (got.last && idx != *got.last + 1) ++got.gaps;
+                            got.last = idx;
+                            got.frames.emplace(idx, std::move(m->payload));
+                            seen = got.frames.size();
+                            if (got.frames.size() >= total) return false;
+                        } else if (m->is(proto::MsgType::Cursor)) {
+                            got.cursor.assign(m->cursor_text());
+                        } else if (m->is(proto::MsgType::End) || m->is(proto::MsgType::Error)) {
+                            got.error = "ended: " + std::string(m->text());
+                            return false;
+                        }
+                    }
+                } catch (const std::exception& e) {
+                    got.error = e.what();
+                    return false;
+                }
+                return true;
+            });
+        if (!got.error.empty()) return;
+        if (status != 200) std::this_thread::sleep_for(std::chrono::milliseconds(100));   // 502/503 or cut
+    }
+}
+
+}   // namespace
+
+TEST_CASE("cluster: 100 live streams through nginx survive kill -9 of a replica frame-exact", "[cluster][server]") {
+    if (!fs::exists("/usr/sbin/nginx")) skip_missing("/usr/sbin/nginx");
+    if (!fs::exists("/usr/bin/curl")) skip_missing("/usr/bin/curl");
+    Cluster cl("cluster-failover");
+    const size_t streams = size_t(scaled(100)), kTotal = 90, kKillAfter = 20;
+    std::vector<Resumed> got(streams);
+    std::vector<std::unique_ptr<std::atomic<size_t>>> seen;
+    for (size_t i = 0; i < streams; ++i) seen.push_back(std::make_unique<std::atomic<size_t>>(0));
+    auto path = [](size_t i) { return "/v1/textures/flag/stream?fps=30&seed=" + std::to_string(100 + i); };
+    // One stream on this thread first: Debian's httplib is not instrumented, so TSan does not see
+    // the guard of the function-local statics (regexes) a first response initializes, and reports
+    // the threads that race to read them.
+    {
+        std::atomic<size_t> n{0};
+        Resumed warm;
+        stream_through(cl, path(streams), 2, n, warm);
+        REQUIRE(warm.frames.size() == 2);
+    }
+    std::vector<std::thread> threads;
+    for (size_t i = 0; i < streams; ++i)
+        threads.emplace_back([&, i] { stream_through(cl, path(i), kTotal, *seen[i], got[i]); });
+
+    // Once every stream is under way, kill the replica serving the most of them.
+    const auto t0 = Clock::now();
+    for (auto& s : seen)
+        while (*s < kKillAfter && Clock::now() - t0 < std::chrono::seconds(60))
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    int victim = 0;
+    double most = -1;
+    for (int i = 0; i < 3; ++i) {
+        const double n = cl.metric(i, "motexd_streams_active");
+        if (n > most) most = n, victim = i;
+    }
+    WARN("killing motexd" << victim + 1 << " (" << most << " of " << streams << " streams)");
+    REQUIRE(most >= 1);
+    REQUIRE(::kill(cl.replica_pid(victim), SIGKILL) == 0);
+    for (auto& t : threads) t.join();
+
+    // Uncut references from a surviving replica.
+    auto ref_client = cl.replica((victim + 1) % 3);
+    size_t resumed = 0, mismatched = 0;
+    for (size_t i = 0; i < streams; ++i) {
+        INFO("stream " << i << ": " << got[i].error << ", " << got[i].frames.size() << " frames, " << got[i].connections
+                       << " connections");
+        REQUIRE(got[i].error.empty());
+        REQUIRE(got[i].frames.size() == kTotal);
+        CHECK(got[i].gaps == 0);
+        resumed += got[i].connections > 1;
+        auto r = ref_client.Get(
+            (std::string("/v1/textures/flag/frames?n=") + std::to_string(kTotal) + "&seed=" + std::to_string(100 + i))
+                .c_str());
+        REQUIRE(r);
+        REQUIRE(r->status == 200);
+        uint64_t expect = 0;
+        for (auto& m : proto::decode_all(r->body)) {
+            if (!m.is(proto::MsgType::Frame)) continue;
+            auto it = got[i].frames.find(expect);
+            if (it == got[i].frames.end() || m.frame_header().index != expect || it->second != m.payload) ++mismatched;
+            ++expect;
+        }
+        CHECK(expect == kTotal);
+    }
+    WARN(resumed << " of " << streams << " streams resumed on another replica");
+    CHECK(resumed >= 1);
+    CHECK(double(resumed) >= most);   // every stream of the killed replica came back
+    CHECK(mismatched == 0);
 }
