@@ -84,6 +84,10 @@ public:
         auto r = run(env_ + " bash " + script_ + " start --port " + std::to_string(port_) + " --library " +
                      lib_.string() + " --motexd " + binary("motexd").string());
         started_ = true;
+        // If this process dies without its destructors (an abort, a ctest timeout), a watchdog
+        // stops the cluster: its processes are the script's children, not ours.
+        run("(" + env_ + " nohup bash -c 'while kill -0 " + std::to_string(::getpid()) +
+            " 2>/dev/null; do sleep 1; done; bash " + script_ + " stop' >/dev/null 2>&1 &)");
         INFO(r.output << logs());
         REQUIRE(r.status == 0);
         token_ = read_text(tmp_ / "state" / "token");
