@@ -90,12 +90,7 @@ bool valid_job_id(std::string_view id) {
 }
 
 JobStore::JobStore(fs::path dir, std::function<void(const std::string&)> log)
-    : dir_(std::move(dir)), log_(std::move(log)), replica_(this_replica()) {
-    if (dir_.empty()) return;
-    std::error_code ec;
-    fs::create_directories(dir_, ec);
-    if (ec) log_("jobs: cannot create " + dir_.string() + ": " + ec.message() + "; job states stay local");
-}
+    : dir_(std::move(dir)), log_(std::move(log)), replica_(this_replica()) {}
 
 void JobStore::write(json state) const {
     if (!enabled() || !state.contains("id") || !state["id"].is_string()) return;
@@ -107,6 +102,8 @@ void JobStore::write(json state) const {
     state["updated_at"] = unix_now();
     const std::string text = state.dump();
     try {
+        // Created with the first job, so a motexd that builds nothing leaves the library as it is.
+        fs::create_directories(dir_);
         // write_file_atomic: temp file beside the target, fsync, rename.
         write_file_atomic((dir_ / (id + ".json")).string(), std::vector<uint8_t>(text.begin(), text.end()));
     } catch (const std::exception& e) {

@@ -39,7 +39,8 @@ bool valid_job_id(std::string_view id);
 
 class JobStore {
 public:
-    // `dir` is the library's .jobs folder (created). An empty path: a store that keeps nothing.
+    // `dir` is the library's .jobs folder (created by the first write). An empty path: a store
+    // that keeps nothing.
     JobStore(std::filesystem::path dir, std::function<void(const std::string&)> log);
 
     bool enabled() const { return !dir_.empty(); }

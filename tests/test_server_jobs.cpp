@@ -101,6 +101,7 @@ TEST_CASE("jobs: every state change reaches the shared file, which another store
 TEST_CASE("jobs: a job whose replica stopped reporting reads as failed and stale", "[jobs]") {
     test::TempDir dir("jobs_stale");
     JobStore store(dir / ".jobs", quiet);
+    fs::create_directories(dir / ".jobs");   // as another replica's first job would
     json s = valid_state(kId);
     s["updated_at"] = double(std::time(nullptr)) - double(kStale.count()) - 5;
     write_text(dir / ".jobs" / (kId + ".json"), s.dump());
@@ -118,6 +119,7 @@ TEST_CASE("jobs: a job whose replica stopped reporting reads as failed and stale
 TEST_CASE("jobs: hostile state files are JobFileError, never a crash or a hang", "[jobs]") {
     test::TempDir dir("jobs_hostile");
     JobStore store(dir / ".jobs", quiet);
+    fs::create_directories(dir / ".jobs");   // as another replica's first job would
     const fs::path p = dir / ".jobs" / (kId + ".json");
     auto bad = [&](const std::string& text) {
         fs::remove(p);
@@ -159,6 +161,7 @@ TEST_CASE("jobs: old state files and leftover temp files are pruned, the count i
     test::TempDir dir("jobs_prune");
     const fs::path d = dir / ".jobs";
     JobStore store(d, quiet);
+    fs::create_directories(d);
     const auto old = fs::file_time_type::clock::now() - kKeepFinished - std::chrono::hours(1);
     char name[32];
     for (size_t i = 0; i < kMaxFiles + 10; ++i) {
