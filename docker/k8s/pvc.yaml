@@ -1,8 +1,8 @@
 # One library shared by every replica: a ReadWriteMany volume (NFS, CephFS, EFS, Filestore,
 # Azure Files). The replica that receives an upload writes ID.mtex into it atomically (temp
-# file + rename) and job state into .jobs/; every replica polls the directory
-# (MOTEXD_LIBRARY_POLL in configmap.yaml: inotify does not see another node's writes on a
-# network filesystem) and serves the change within a poll interval.
+# file + rename) and job state into .jobs/. Every replica follows the directory: inotify does not
+# see another node's writes on a network filesystem, so motexd detects one (statfs) and rescans
+# it every second (--library-poll; README "Running a cluster"), and serves a change within that.
 #
 # The default storage classes of the big managed clusters are ReadWriteOnce (GKE standard-rwo,
 # EKS gp2/gp3, AKS managed-csi): with them this claim stays Pending and so do the pods. Either
