@@ -127,7 +127,10 @@ void PacedStream::queue_end(const char* reason, std::vector<uint8_t>& scratch, c
     begin_chunk(scratch);
     for (auto& lane : lanes_)
         if (!lane->ended) end_lane(*lane, reason, scratch);
-    const size_t start = finish_chunk(scratch);
+    send_last(scratch, finish_chunk(scratch), now, drain);
+}
+
+void PacedStream::send_last(std::vector<uint8_t>& scratch, size_t start, clock::time_point now, clock::duration drain) {
     static const char kLast[] = "0\r\n\r\n";
     scratch.insert(scratch.end(), kLast, kLast + 5);
     if (!send_or_queue(scratch.data() + start, scratch.size() - start)) return close_now();
@@ -173,15 +176,7 @@ void PacedStream::on_due(clock::time_point now, bool stopping, std::vector<uint8
         if (cursors) lane->writer.cursor(lane->plan->cursor());
     }
     const size_t start = finish_chunk(scratch);
-    if (open_lanes_ == 0) {   // every lane has ended: the last chunk, then close
-        static const char kLast[] = "0\r\n\r\n";
-        scratch.insert(scratch.end(), kLast, kLast + 5);
-        if (!send_or_queue(scratch.data() + start, scratch.size() - start)) return close_now();
-        ending_ = true;
-        close_by_ = now + drain;
-        if (!wants_write()) close_now();
-        return;
-    }
+    if (open_lanes_ == 0) return send_last(scratch, start, now, drain);   // every lane has ended
     if (!send_or_queue(scratch.data() + start, scratch.size() - start)) return close_now();
     // Measured once the kernel took the frame or it was queued behind a slow reader's bytes.
     const double late = std::chrono::duration<double>(clock::now() - deadline_ + rescheduled).count();

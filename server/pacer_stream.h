@@ -75,6 +75,9 @@ private:
     // Queues CURSOR + END `reason` and the last chunk; the socket closes once they are out, or at
     // now + drain.
     void queue_end(const char* reason, std::vector<uint8_t>& scratch, clock::time_point now, clock::duration drain);
+    // Sends scratch[start..] (a finished chunk) and the last chunk; the socket closes once they are
+    // out, or at now + drain.
+    void send_last(std::vector<uint8_t>& scratch, size_t start, clock::time_point now, clock::duration drain);
     void close_now() { done_ = true; }
 
     int fd_;
