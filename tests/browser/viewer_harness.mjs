@@ -172,8 +172,10 @@ export async function openPage(browser) {
   const errors = [];
   page.on('console', (m) => { if (m.type() === 'error') errors.push(`console: ${m.text()} (${m.location()?.url || ''})`); });
   page.on('pageerror', (e) => errors.push(`pageerror: ${e.message}`));
+  // ERR_ABORTED on the viewer's own requests is the page cancelling them (a switch of encoding
+  // or mode rebuilds the instances and aborts what they had in flight, session creation too).
   page.on('requestfailed', (r) => {
-    if (!/transition|frames|stream/.test(r.url()) || r.failure()?.errorText !== 'net::ERR_ABORTED') {
+    if (!/transition|frames|stream|\/v1\/sessions$/.test(r.url()) || r.failure()?.errorText !== 'net::ERR_ABORTED') {
       errors.push(`request failed: ${r.url()} ${r.failure()?.errorText}`);
     }
   });
