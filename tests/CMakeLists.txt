@@ -130,9 +130,9 @@ add_test(NAME compose_config COMMAND bash -c
   "command -v docker-compose >/dev/null || { echo 'SKIPPED: missing /usr/bin/docker-compose'; exit 77; }; cd \"$0\" && docker-compose -f docker/compose.yaml config -q && echo 'compose v1: docker/compose.yaml ok'"
   ${PROJECT_SOURCE_DIR})
 set_tests_properties(compose_config PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
-# docker/Dockerfile's runtime stage installs exactly the libraries the binaries link. Release
-# builds only: the image builds Release, and a sanitizer build links other libraries (its Debug
-# configuration takes Debian's libtinygltf and libstb shared objects).
+# docker/Dockerfile's runtime stage installs exactly the libraries the binaries link. Not in
+# the sanitizer builds: the image is gcc's Release build, whose linker (Debian's --as-needed)
+# drops libtinygltf and libstb, compiled in; clang's link keeps them as needed entries.
 if(NOT MOTEX_SANITIZE AND TARGET motexd)
   add_test(NAME dockerfile_runtime_libs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dockerfile_runtime_libs.sh
     ${PROJECT_SOURCE_DIR} $<TARGET_FILE:motexd> $<TARGET_FILE:motex>)
