@@ -242,7 +242,11 @@ TEST_CASE("api: bad, oversized and cut uploads leave nothing behind") {
 
 TEST_CASE("api: delete ends live streams with texture_removed, reload rescans the directory") {
     Fixture fx;
-    Motexd d(fx.lib, fx.auth_args());
+    // The reload call and SIGHUP are the only triggers here: with the watcher on, it may load the
+    // new files first and the call would find nothing to load (test_library tests the watcher).
+    auto args = fx.auth_args();
+    for (const char* a : {"--library-watch", "off", "--library-poll", "-1"}) args.push_back(a);
+    Motexd d(fx.lib, args);
     auto c = d.client();
     std::atomic<bool> started{false};
     StreamResult live;
