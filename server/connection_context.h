@@ -20,7 +20,9 @@
 namespace motex::server {
 
 class WriterGate;
+class SocketStream;
 struct StreamPlan;
+struct DetachedBody;
 
 struct ConnectionContext {
     RequestContext request;                                // this request's head facts
@@ -36,6 +38,12 @@ struct ConnectionContext {
     // loop passes the socket, this context and the plan to a pacer instead of closing it.
     bool can_detach = false;
     std::shared_ptr<const StreamPlan> detached;
+    // The same for a frames body (server/pacer_body.h): set by its provider after the response
+    // head; a pacer writes the body and hands a keep-alive connection back.
+    std::shared_ptr<DetachedBody> detached_body;
+    // The connection's stream (null outside the connection loop): a body is only detached when
+    // no next request is buffered behind this one, since the pacer would not see it.
+    const SocketStream* stream = nullptr;
     // Set by the request logger for a detached stream: the log line and duration metric of the
     // request, written by the pacer when the stream ends (with its bytes and its whole life).
     std::function<void(ConnectionContext&)> log_end;

@@ -4,6 +4,9 @@
 
 #include "core/runtime/cursor.h"
 #include "server/api_common.h"
+#include "server/body_source.h"
+#include "server/connection_context.h"
+#include "server/socket_stream.h"
 #include "server/ranged_body.h"
 #include "server/request_head.h"
 
@@ -42,6 +45,22 @@ bool write_cached(httplib::DataSink& sink, const CachedResponse& r, size_t offse
     metrics.sent_bytes += length;
     if (offset == 0 && length == r.body.size()) metrics.frames_sent += r.frames;
     thread_stream_bytes() += length;
+    return true;
+}
+
+// Whole bodies go to a pacer once the head is out (server/pacer_body.h) when the connection has
+// pacers and no request waits behind this one; ranges stay on the worker. True: detached, the
+// provider returns false so httplib stops and the connection loop hands the socket over.
+bool detach_body(uint64_t offset, uint64_t part, uint64_t length,
+                 const std::function<std::unique_ptr<BodySource>()>& make, std::shared_ptr<void> holds) {
+    ConnectionContext& conn = ConnectionContext::current();
+    if (!conn.can_detach || !conn.stream || conn.stream->has_buffered_input() || offset != 0 || part != length)
+        return false;
+    auto body = std::make_shared<DetachedBody>();
+    body->source = make();
+    body->length = length;
+    body->holds = std::move(holds);
+    conn.detached_body = std::move(body);
     return true;
 }
 
@@ -87,6 +106,9 @@ void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const Motio
             set_ranged_body(
                 res, hit->body.size(), proto::kContentType,
                 [this, hit, slot](uint64_t offset, uint64_t length, httplib::DataSink& sink) {
+                    if (detach_body(
+                            offset, length, hit->body.size(), [&] { return cached_body(hit, d_.metrics); }, slot))
+                        return false;
                     WriterGate::Hold writing(d_.writers);
                     return write_cached(sink, *hit, size_t(offset), size_t(length), d_.metrics);
                 },
@@ -113,6 +135,9 @@ void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const Motio
         set_ranged_body(
             res, length, proto::kContentType,
             [this, new_plan, slot, length](uint64_t offset, uint64_t part, httplib::DataSink& sink) {
+                if (detach_body(
+                        offset, part, length, [&] { return played_body(new_plan(), d_.metrics); }, slot))
+                    return false;
                 WriterGate::Hold writing(d_.writers);   // waits its turn to write
                 auto plan = new_plan();
                 if (offset == 0 && part == length) return run_logged(sink, *plan);
@@ -126,26 +151,36 @@ void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const Motio
     entry->end_cursor = encode_cursor(end);
     entry->next_index = end.index;
     entry->frames = uint64_t(n);
-    res.set_content_provider(length, proto::kContentType,
-                             [this, new_plan, slot, cache, key, entry, length, capture](size_t offset, size_t part,
-                                                                                        httplib::DataSink& sink) {
-                                 WriterGate::Hold writing(d_.writers);
-                                 auto plan = new_plan();
-                                 if (offset != 0 || part != length)   // a range: not the whole body
-                                     return write_window(sink, offset, part,
-                                                         [&](httplib::DataSink& w) { return run_logged(w, *plan); });
-                                 entry->body.reserve(length);
-                                 httplib::DataSink tee;
-                                 tee.write = [&](const char* d, size_t l) {
-                                     entry->body.insert(entry->body.end(), d, d + l);
-                                     // Cached before the last bytes go out: a client that asks
-                                     // again as soon as it has them must find the entry.
-                                     if (entry->body.size() == length) cache->put(key, entry);
-                                     return sink.write(d, l);
-                                 };
-                                 tee.is_writable = sink.is_writable;
-                                 return run_logged(tee, *plan);
-                             });
+    res.set_content_provider(
+        length, proto::kContentType,
+        [this, new_plan, slot, cache, key, entry, length, capture](size_t offset, size_t part,
+                                                                   httplib::DataSink& sink) {
+            const auto capturing = [&] {
+                entry->body.reserve(length);
+                return played_body(new_plan(), d_.metrics, [=](std::span<const uint8_t> piece) {
+                    entry->body.insert(entry->body.end(), piece.begin(), piece.end());
+                    if (entry->body.size() == length) cache->put(key, entry);
+                });
+            };
+            if (detach_body(offset, part, length, capturing,
+                            std::make_shared<std::pair<std::shared_ptr<void>, std::shared_ptr<void>>>(slot, capture)))
+                return false;
+            WriterGate::Hold writing(d_.writers);
+            auto plan = new_plan();
+            if (offset != 0 || part != length)   // a range: not the whole body
+                return write_window(sink, offset, part, [&](httplib::DataSink& w) { return run_logged(w, *plan); });
+            entry->body.reserve(length);
+            httplib::DataSink tee;
+            tee.write = [&](const char* d, size_t l) {
+                entry->body.insert(entry->body.end(), d, d + l);
+                // Cached before the last bytes go out: a client that asks
+                // again as soon as it has them must find the entry.
+                if (entry->body.size() == length) cache->put(key, entry);
+                return sink.write(d, l);
+            };
+            tee.is_writable = sink.is_writable;
+            return run_logged(tee, *plan);
+        });
 }
 
 void FramesResponder::live(httplib::Response& res, std::shared_ptr<Player> player, std::shared_ptr<Entry> entry,

@@ -96,6 +96,23 @@ void HttpServer::resume(int sock, size_t served) {
         ::close(sock);
 }
 
+void HttpServer::set_pacers(PacerPool* pacers) {
+    pacers_ = pacers;
+    if (pacers_) pacers_->set_hand_back([this](int sock, size_t served) { hand_back(sock, served); });
+}
+
+void HttpServer::hand_back(int sock, size_t served) {
+    if (svr_sock_ == INVALID_SOCKET) {   // stopping
+        ::close(sock);
+        return;
+    }
+    if (parker_) {
+        parker_->park(sock, served, steady::now() + std::chrono::milliseconds(idle_timeout_ms_));
+        return;
+    }
+    resume(sock, served);
+}
+
 void HttpServer::set_idle_timeout(double seconds) {
     idle_timeout_ms_ = int(std::max<long>(1, std::lround(seconds * 1000)));
     set_keep_alive_timeout(std::max<time_t>(1, time_t(std::ceil(seconds))));   // sent in Keep-Alive
@@ -123,6 +140,7 @@ bool HttpServer::serve(socket_t sock, size_t served) {
     ConnectionScope serving(conn);
     SocketStream strm(sock, seconds(read_timeout_sec_) + microseconds(read_timeout_usec_),
                       seconds(write_timeout_sec_) + microseconds(write_timeout_usec_), &conn);
+    conn.stream = &strm;
     const auto pressure = std::chrono::milliseconds(int64_t(limits_.pressure_timeout * 1000));
     auto pressured = [&](steady::time_point since) {
         return limits_.max_waiting > 0 && waiting_ > limits_.max_waiting && steady::now() - since > pressure;
@@ -185,7 +203,18 @@ bool HttpServer::serve(socket_t sock, size_t served) {
             // A live stream whose HELLO is out: its pacer owns the socket from here (anything the
             // client pipelined behind the request is dropped: a live stream is its last).
             auto plan = std::move(conn.detached);
+            conn.stream = nullptr;
             pacers_->adopt(sock, std::move(plan), std::move(conn));
+            return true;
+        }
+        if (conn.detached_body) {
+            // A frames body whose head is out: its pacer writes it and, on a keep-alive
+            // connection, gives the socket back (set_pacers) for the next request.
+            auto body = std::move(conn.detached_body);
+            body->keep_alive = !connection_closed && left > 1 && svr_sock_ != INVALID_SOCKET;
+            body->served = served + 1;
+            conn.stream = nullptr;
+            pacers_->adopt_body(sock, std::move(*body), std::move(conn));
             return true;
         }
         if (ctx.body_over_limit) linger = true;

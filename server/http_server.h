@@ -71,8 +71,9 @@ public:
     void set_connection_limits(const ConnectionLimits& limits) { limits_ = limits; }
     void set_log(std::function<void(const std::string&)> log) { log_ = std::move(log); }
     size_t waiting_connections() const { return waiting_; }
-    // Live streams go to these pacers once their HELLO is out (null: they stay on their worker).
-    void set_pacers(PacerPool* pacers) { pacers_ = pacers; }
+    // Live streams go to these pacers once their HELLO is out, and frames bodies once their head
+    // is (null: both stay on their worker). Sets the pool's hand-back to this server.
+    void set_pacers(PacerPool* pacers);
 
 private:
     friend class WorkerQueue;
@@ -80,6 +81,8 @@ private:
     // One connection's keep-alive loop, from its `served`-th request (it was parked before).
     bool serve(socket_t sock, size_t served);
     void resume(int sock, size_t served);
+    // A keep-alive connection a pacer finished a body on: parked until its next request.
+    void hand_back(int sock, size_t served);
     void reject(SocketStream& strm, int status, const std::string& code, const std::string& message);
 
     int idle_timeout_ms_ = 5000;

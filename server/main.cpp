@@ -174,11 +174,13 @@ int main(int argc, char** argv) {
         HttpApi api({cfg, library, sessions, jobs, metrics, cache, shutdown, token, find_web_root(cfg.web_root),
                      log_line, &writers, &responses});
 
-        // Live streams leave their worker for a pacer once their HELLO is out (server/pacer.h).
+        // Live streams leave their worker for a pacer once their HELLO is out, frames bodies once
+        // their head is (server/pacer.h); the pacers' bodies share the writer gate with workers'.
         std::unique_ptr<PacerPool> pacers;
         if (cfg.pacers > 0)
-            pacers = std::make_unique<PacerPool>(PacerOptions{cfg.pacers, cfg.stream_send_budget, cfg.write_timeout},
-                                                 metrics, shutdown, log_line);
+            pacers = std::make_unique<PacerPool>(
+                PacerOptions{cfg.pacers, cfg.stream_send_budget, cfg.write_timeout, &writers}, metrics, shutdown,
+                log_line);
 
         HttpServer svr;
         svr.set_pacers(pacers.get());

@@ -40,6 +40,10 @@ std::string Metrics::render_pacers() const {
     o << "# HELP motexd_pacer_streams Live streams a pacer thread drives.\n# TYPE motexd_pacer_streams gauge\n";
     for (size_t i = 0; i < pacers_.size(); ++i)
         o << "motexd_pacer_streams{pacer=\"" << i << "\"} " << pacers_[i].streams.load() << '\n';
+    o << "# HELP motexd_pacer_bodies Frames response bodies a pacer thread writes (or holds, waiting for a "
+         "writer slot).\n# TYPE motexd_pacer_bodies gauge\n";
+    for (size_t i = 0; i < pacers_.size(); ++i)
+        o << "motexd_pacer_bodies{pacer=\"" << i << "\"} " << pacers_[i].bodies.load() << '\n';
     return o.str();
 }
 

@@ -33,6 +33,7 @@ struct Metrics {
     struct Pacer {
         Histogram frame_lateness{kLatenessBuckets};
         std::atomic<int64_t> streams{0};
+        std::atomic<int64_t> bodies{0};   // frames bodies it writes (server/pacer_body.h)
     };
     // Adds `n` pacers' series (pacer="0".."n-1"). Only before serving, like add_route.
     void add_pacers(size_t n);

@@ -12,21 +12,59 @@
 #include <unordered_map>
 
 #include "server/metrics.h"
+#include "server/pacer_body.h"
 #include "server/pacer_stream.h"
+#include "server/writer_gate.h"
 
 namespace motex::server {
 
 using clock_type = std::chrono::steady_clock;
 
+namespace {
+
+// Slots the writer gate hands to a pacer's bodies, from whichever thread releases one. Shared
+// with the gate's callbacks, which may outlive the pacer: a slot granted after it closed goes
+// straight back.
+struct GrantBox {
+    std::mutex mutex;
+    std::vector<uint64_t> ids;   // bodies granted a slot since the loop last looked
+    bool closed = false;
+    int wake = -1;
+    WriterGate* gate = nullptr;
+
+    void grant(uint64_t id) {
+        {
+            std::lock_guard lock(mutex);
+            if (!closed) {
+                ids.push_back(id);
+                uint64_t one = 1;
+                [[maybe_unused]] ssize_t n = ::write(wake, &one, sizeof one);
+                return;
+            }
+        }
+        gate->release();
+    }
+};
+
+}   // namespace
+
 // One pacer thread: an epoll loop over its streams' sockets and a heap of their deadlines.
 class Pacer {
 public:
     Pacer(size_t index, const PacerOptions& o, Metrics& metrics, Shutdown& shutdown,
-          std::function<void(const std::string&)> log)
-        : index_(index), options_(o), metrics_(metrics), shutdown_(shutdown), log_(std::move(log)) {
+          std::function<void(const std::string&)> log, const std::function<void(int, size_t)>& hand_back)
+        : index_(index),
+          options_(o),
+          metrics_(metrics),
+          shutdown_(shutdown),
+          log_(std::move(log)),
+          hand_back_(hand_back),
+          grants_(std::make_shared<GrantBox>()) {
         ep_ = ::epoll_create1(EPOLL_CLOEXEC);
         wake_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
         if (ep_ < 0 || wake_ < 0) throw std::runtime_error(std::string("pacer: epoll/eventfd: ") + strerror(errno));
+        grants_->wake = wake_;
+        grants_->gate = o.writers;
         epoll_event ev{};
         ev.events = EPOLLIN;
         ev.data.u64 = kWakeId;
@@ -35,6 +73,10 @@ public:
     }
     ~Pacer() {
         stop();
+        {
+            std::lock_guard lock(grants_->mutex);
+            grants_->closed = true;
+        }
         ::close(ep_);
         ::close(wake_);
     }
@@ -46,7 +88,19 @@ public:
                 ::close(fd);
                 return;
             }
-            inbox_.push_back({fd, std::move(plan), std::move(conn)});
+            inbox_.push_back({fd, std::move(plan), {}, std::move(conn)});
+        }
+        wake();
+    }
+
+    void adopt_body(int fd, DetachedBody body, ConnectionContext conn) {
+        {
+            std::lock_guard lock(mutex_);
+            if (stopped_) {
+                ::close(fd);
+                return;
+            }
+            inbox_.push_back({fd, nullptr, std::move(body), std::move(conn)});
         }
         wake();
     }
@@ -65,12 +119,22 @@ private:
     static constexpr uint64_t kWakeId = 0;
     struct Arrival {
         int fd;
-        std::shared_ptr<const StreamPlan> plan;
+        std::shared_ptr<const StreamPlan> plan;   // a live stream, or
+        DetachedBody body;                        // a frames body
         ConnectionContext conn;
     };
+    // A live stream or a frames body.
     struct Tracked {
         std::unique_ptr<PacedStream> stream;
-        bool watching_out = false;   // EPOLLOUT registered
+        std::unique_ptr<PacedBody> body;
+        bool watching_out = false;                                          // EPOLLOUT registered
+        clock_type::time_point scheduled = clock_type::time_point::max();   // a body's entry in the heap
+
+        int fd() const { return stream ? stream->fd() : body->fd(); }
+        bool done() const { return stream ? stream->done() : body->done(); }
+        bool wants_write() const { return stream ? stream->wants_write() : body->wants_write(); }
+        clock_type::time_point due() const { return stream ? stream->due() : body->due(); }
+        void abort() { stream ? stream->abort() : body->abort(); }
     };
     struct Due {
         clock_type::time_point when;
@@ -106,6 +170,10 @@ private:
             const int fd = a.fd;
             ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
             const uint64_t id = next_id_++;
+            if (!a.plan) {
+                take_body(id, a, now);
+                continue;
+            }
             auto s = std::make_unique<PacedStream>(fd, std::move(a.plan), std::move(a.conn), metrics_,
                                                    metrics_.pacer(index_).frame_lateness, options_.send_budget, now);
             epoll_event ev{};
@@ -113,27 +181,85 @@ private:
             ev.data.u64 = id;
             if (::epoll_ctl(ep_, EPOLL_CTL_ADD, fd, &ev) != 0) continue;   // s closes the socket
             heap_.push({now, id});
-            streams_.emplace(id, Tracked{std::move(s)});
+            streams_.emplace(id, Tracked{std::move(s), nullptr});
             ++metrics_.pacer(index_).streams;
         }
     }
 
-    // After any step: forget a finished stream, or follow whether it waits for EPOLLOUT.
+    // A frames body: watched for hang-ups only (EPOLLIN is left alone: bytes a keep-alive client
+    // sends next belong to its next request, read once the connection is handed back).
+    void take_body(uint64_t id, Arrival& a, clock_type::time_point now) {
+        const auto write_timeout =
+            std::chrono::duration_cast<clock_type::duration>(std::chrono::duration<double>(options_.drain_seconds));
+        auto granted = [box = grants_, id] { box->grant(id); };
+        auto b = std::make_unique<PacedBody>(a.fd, std::move(a.body), std::move(a.conn), metrics_, options_.writers,
+                                             std::move(granted), write_timeout, now);
+        if (stopping_seen_) b->stop_by(now + write_timeout);
+        epoll_event ev{};
+        ev.events = EPOLLRDHUP;
+        ev.data.u64 = id;
+        if (::epoll_ctl(ep_, EPOLL_CTL_ADD, a.fd, &ev) != 0) return;   // b closes the socket
+        auto [it, inserted] = streams_.emplace(id, Tracked{nullptr, std::move(b)});
+        ++metrics_.pacer(index_).bodies;
+        settle(id, it->second);
+    }
+
+    void take_grants(clock_type::time_point now) {
+        std::vector<uint64_t> ids;
+        {
+            std::lock_guard lock(grants_->mutex);
+            ids.swap(grants_->ids);
+        }
+        for (uint64_t id : ids) {
+            Tracked* t = find(id);
+            if (!t || !t->body) {   // gone while it queued: the slot goes on
+                options_.writers->release();
+                continue;
+            }
+            guarded_body(*t->body, [&] { t->body->on_granted(now); });
+            settle(id, *t);
+        }
+    }
+
+    template <class F>
+    void guarded_body(PacedBody& b, F f) {
+        try {
+            f();
+        } catch (const std::exception& e) {
+            log_("frames body error: " + std::string(e.what()));
+            b.abort();
+        }
+    }
+
+    // After any step: forget a finished stream or body (a keep-alive body's connection goes
+    // back to the HTTP server), follow whether it waits for EPOLLOUT, keep a body's deadline in
+    // the heap.
     void settle(uint64_t id, Tracked& t) {
-        const PacedStream& s = *t.stream;
-        if (s.done()) {
-            ::epoll_ctl(ep_, EPOLL_CTL_DEL, s.fd(), nullptr);
+        if (t.done()) {
+            ::epoll_ctl(ep_, EPOLL_CTL_DEL, t.fd(), nullptr);
+            int back = -1;
+            size_t served = 0;
+            if (t.body && t.body->given_back() && hand_back_) {
+                served = t.body->served();
+                back = t.body->take_fd();
+            }
+            --(t.stream ? metrics_.pacer(index_).streams : metrics_.pacer(index_).bodies);
             streams_.erase(id);   // closes the socket, logs the request, releases slot and claim
-            --metrics_.pacer(index_).streams;
+            if (back >= 0) hand_back_(back, served);
             return;
         }
         bool& out = t.watching_out;
-        if (out != s.wants_write()) {
-            out = s.wants_write();
+        if (out != t.wants_write()) {
+            out = t.wants_write();
             epoll_event ev{};
-            ev.events = EPOLLIN | EPOLLRDHUP | (out ? EPOLLOUT : 0u);
+            ev.events = (t.stream ? EPOLLIN : 0u) | EPOLLRDHUP | (out ? EPOLLOUT : 0u);
             ev.data.u64 = id;
-            ::epoll_ctl(ep_, EPOLL_CTL_MOD, s.fd(), &ev);
+            ::epoll_ctl(ep_, EPOLL_CTL_MOD, t.fd(), &ev);
+        }
+        if (t.body) {
+            const auto due = t.body->due();
+            if (due != t.scheduled && due != clock_type::time_point::max()) heap_.push({due, id});
+            t.scheduled = due;
         }
     }
 
@@ -182,28 +308,37 @@ private:
                 }
                 Tracked* t = find(id);
                 if (!t) continue;
-                PacedStream* s = t->stream.get();
                 if (what & (EPOLLERR | EPOLLHUP)) {
-                    s->abort();   // reset or both directions shut: nothing more can be written
-                } else {
+                    t->abort();   // reset or both directions shut: nothing more can be written
+                } else if (PacedStream* s = t->stream.get()) {
                     if (what & (EPOLLIN | EPOLLRDHUP)) s->on_readable();
                     if ((what & EPOLLOUT) && !s->done()) s->on_writable();
+                } else {
+                    PacedBody* b = t->body.get();
+                    if (what & EPOLLRDHUP) b->on_peer_closed();
+                    if (what & EPOLLOUT) guarded_body(*b, [&] { b->on_writable(now); });
                 }
                 settle(id, *t);
             }
             take_arrivals(now);
+            if (options_.writers) take_grants(now);
             const bool stopping = shutdown_.stopping();
             if (stopping && !ended_for_shutdown) {
                 // END "shutdown" with its cursor on every stream at once; each then closes when
-                // drained or after the drain time.
+                // drained or after the drain time. A body under way gets the drain time to finish
+                // (its length is in its head), and its connection is closed after it.
                 ended_for_shutdown = true;
+                stopping_seen_ = true;
                 std::vector<uint64_t> ids;
                 for (auto& [id, t] : streams_) ids.push_back(id);
                 for (uint64_t id : ids) {
                     Tracked* t = find(id);
-                    PacedStream* s = t->stream.get();
-                    guarded(*s, [&] { s->end(proto::kEndShutdown, now, drain); });
-                    heap_.push({s->due(), id});
+                    if (PacedStream* s = t->stream.get()) {
+                        guarded(*s, [&] { s->end(proto::kEndShutdown, now, drain); });
+                        heap_.push({s->due(), id});
+                    } else {
+                        t->body->stop_by(now + drain);
+                    }
                     settle(id, *t);
                 }
             }
@@ -217,7 +352,18 @@ private:
                 const Due d = heap_.top();
                 heap_.pop();
                 Tracked* t = find(d.id);
-                if (!t || t->stream->due() != d.when) continue;   // gone, or a stale entry
+                if (!t || t->due() != d.when) continue;   // gone, or a stale entry
+                if (PacedBody* b = t->body.get()) {
+                    t->scheduled = clock_type::time_point::max();   // this entry is used up
+                    guarded_body(*b, [&] { b->on_due(now); });
+                    // settle() re-schedules it, after the turn if it is due again at once
+                    if (!b->done() && b->due() <= now) {
+                        again_.push_back({b->due(), d.id});
+                        t->scheduled = b->due();
+                    }
+                    settle(d.id, *t);
+                    continue;
+                }
                 PacedStream* s = t->stream.get();
                 guarded(*s, [&] { s->on_due(now, stopping, scratch, drain); });
                 if (!s->done()) again_.push_back({s->due(), d.id});
@@ -233,8 +379,8 @@ private:
         }
         // Stopped: whatever is left is closed (sockets, log lines, slots, claims).
         for (auto& [id, t] : streams_) {
-            ::epoll_ctl(ep_, EPOLL_CTL_DEL, t.stream->fd(), nullptr);
-            --metrics_.pacer(index_).streams;
+            ::epoll_ctl(ep_, EPOLL_CTL_DEL, t.fd(), nullptr);
+            --(t.stream ? metrics_.pacer(index_).streams : metrics_.pacer(index_).bodies);
         }
         streams_.clear();
         std::vector<Arrival> late;
@@ -250,6 +396,9 @@ private:
     Metrics& metrics_;
     Shutdown& shutdown_;
     std::function<void(const std::string&)> log_;
+    const std::function<void(int, size_t)>& hand_back_;   // the pool's, set before serving
+    std::shared_ptr<GrantBox> grants_;
+    bool stopping_seen_ = false;
     int ep_ = -1, wake_ = -1;
 
     std::mutex mutex_;   // inbox_ and stopped_
@@ -270,7 +419,7 @@ PacerPool::PacerPool(const PacerOptions& options, Metrics& metrics, Shutdown& sh
                      std::function<void(const std::string&)> log) {
     metrics.add_pacers(options.threads);
     for (size_t i = 0; i < options.threads; ++i)
-        pacers_.push_back(std::make_unique<Pacer>(i, options, metrics, shutdown, log));
+        pacers_.push_back(std::make_unique<Pacer>(i, options, metrics, shutdown, log, hand_back_));
 }
 
 PacerPool::~PacerPool() { stop(); }
@@ -280,6 +429,13 @@ void PacerPool::adopt(int fd, std::shared_ptr<const StreamPlan> plan, Connection
     const size_t i = next_.fetch_add(1, std::memory_order_relaxed) % pacers_.size();
     pacers_[i]->adopt(fd, std::move(plan), std::move(conn));
 }
+
+void PacerPool::adopt_body(int fd, DetachedBody body, ConnectionContext conn) {
+    const size_t i = next_.fetch_add(1, std::memory_order_relaxed) % pacers_.size();
+    pacers_[i]->adopt_body(fd, std::move(body), std::move(conn));
+}
+
+void PacerPool::set_hand_back(std::function<void(int, size_t)> hand_back) { hand_back_ = std::move(hand_back); }
 
 void PacerPool::stop() {
     for (auto& p : pacers_) p->stop();

@@ -9,6 +9,10 @@
 // and then the stream ends, a client that hangs up is noticed by EPOLLRDHUP at once. Shutdown
 // (Shutdown::stopping) ends every stream with END "shutdown" and its cursor; stop() joins the
 // threads after closing whatever is left.
+//
+// The same loops write frames?n=N bodies (server/pacer_body.h): adopt_body() takes a connection
+// whose response head is out, and a finished keep-alive connection goes back to the HTTP server
+// through the hand-back callback.
 #pragma once
 #include <atomic>
 #include <chrono>
@@ -20,6 +24,7 @@
 #include <thread>
 #include <vector>
 
+#include "server/body_source.h"
 #include "server/connection_context.h"
 #include "server/streaming.h"
 
@@ -27,11 +32,13 @@ namespace motex::server {
 
 struct Metrics;
 class Pacer;
+class WriterGate;
 
 struct PacerOptions {
     size_t threads = 1;
     size_t send_budget = size_t(1) << 20;   // bytes a reader has not taken (kernel + motexd) before its stream ends
     double drain_seconds = 10;              // an ending stream's END gets this long to go out (--write-timeout)
+    WriterGate* writers = nullptr;          // bounds frames bodies being written (null: no bound)
 };
 
 class PacerPool {
@@ -45,11 +52,18 @@ public:
     // Takes `fd` (a connected socket whose response head and HELLO were written; closed on
     // every path) with its stream and its connection's context. Thread-safe.
     void adopt(int fd, std::shared_ptr<const StreamPlan> plan, ConnectionContext conn);
+    // Takes `fd` (a connected socket whose response head was written) to write `body` on it.
+    // Thread-safe.
+    void adopt_body(int fd, DetachedBody body, ConnectionContext conn);
+    // Where a keep-alive connection goes once its body is out: (socket, requests served). Set
+    // before serving. Without it such connections are closed.
+    void set_hand_back(std::function<void(int, size_t)> hand_back);
     // Closes every stream still open (their slots and claims released) and joins the threads.
     void stop();
     size_t size() const { return pacers_.size(); }
 
 private:
+    std::function<void(int, size_t)> hand_back_;   // before pacers_: they keep a reference
     std::vector<std::unique_ptr<Pacer>> pacers_;
     std::atomic<size_t> next_{0};
 };

@@ -228,7 +228,7 @@ void HttpApi::install(httplib::Server& svr) {
     };
     svr.set_logger([log_request](const Request& req, const Response& res) {
         ConnectionContext& c = ConnectionContext::current();
-        if (c.detached) {   // a live stream a pacer goes on writing: logged when it ends
+        if (c.detached || c.detached_body) {   // a pacer goes on writing the body: logged when it ends
             c.log_end = [log_request, method = req.method, path = req.path, status = res.status](ConnectionContext& e) {
                 log_request(e, method, path, status, 0);
             };

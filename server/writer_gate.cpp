@@ -16,6 +16,14 @@ WriterGate*& held_gate() { return ConnectionContext::current().held_gate; }
 WriterGate::WriterGate(size_t slots, std::chrono::milliseconds grace)
     : unlimited_(slots == 0), grace_ms_(int(grace.count())), free_(slots) {}
 
+WriterGate::~WriterGate() {
+    for (Waiter* w = head_; w;) {   // only async ones can be left: a thread's waiter blocks its thread
+        Waiter* next = w->next;
+        if (w->async) delete w;
+        w = next;
+    }
+}
+
 WriterGate::Hold::Hold(WriterGate* gate)
     : held_(held_gate()), gate_(gate && !gate->unlimited_ && held_ != gate ? gate : nullptr) {
     if (!gate_) return;
@@ -42,8 +50,22 @@ void WriterGate::acquire() {
     w.cv.wait(lock, [&] { return w.granted; });   // release() unlinked us and handed us its slot
 }
 
-void WriterGate::release() {
+bool WriterGate::acquire_async(std::function<void()> granted) {
     std::lock_guard lock(mutex_);
+    if (free_ > 0 && !head_) {
+        --free_;
+        return true;
+    }
+    auto* w = new Waiter;
+    w->async = std::move(granted);
+    (tail_ ? tail_->next : head_) = w;
+    tail_ = w;
+    ++waiting_;
+    return false;
+}
+
+void WriterGate::release() {
+    std::unique_lock lock(mutex_);
     if (!head_) {
         ++free_;
         return;
@@ -52,6 +74,13 @@ void WriterGate::release() {
     head_ = w->next;
     if (!head_) tail_ = nullptr;
     --waiting_;
+    if (w->async) {   // an event loop's: told outside the lock (its callback takes the loop's lock)
+        lock.unlock();
+        std::function<void()> granted = std::move(w->async);
+        delete w;
+        granted();
+        return;
+    }
     w->granted = true;
     w->cv.notify_one();   // under the lock: w lives on its thread's stack until it wakes
 }

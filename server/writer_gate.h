@@ -12,10 +12,15 @@
 // A writer whose socket stays full for longer than a grace period (a slow or stalled reader)
 // gives its slot to the next waiter and queues again once its socket drains, so slow clients
 // cannot hold the gate shut. Live streams are paced and never take a slot.
+//
+// Bodies written by the pacers' event loops (server/pacer_body.h) cannot sleep: they queue with
+// acquire_async() in the same arrival order, and the releasing thread hands them the slot by
+// calling their callback.
 #pragma once
 #include <chrono>
 #include <condition_variable>
 #include <cstddef>
+#include <functional>
 #include <mutex>
 
 namespace motex::server {
@@ -24,6 +29,9 @@ class WriterGate {
 public:
     // slots = 0: no limit.
     explicit WriterGate(size_t slots, std::chrono::milliseconds grace = std::chrono::milliseconds(250));
+    ~WriterGate();   // frees event loops' waiters never granted
+    WriterGate(const WriterGate&) = delete;
+    WriterGate& operator=(const WriterGate&) = delete;
 
     // Holds a slot for the current connection's body writes, from construction to destruction.
     // Null gate: holds nothing.
@@ -51,15 +59,23 @@ public:
     static void take_back(WriterGate* gate, WriterGate*& held);
 
     size_t waiting() const;
+    bool unlimited() const { return unlimited_; }
+    int grace_ms() const { return grace_ms_; }
+
+    // For event loops: true if a slot is the caller's now; else `granted` runs later, on the
+    // thread of the release() that hands the slot over. Either way the caller owes a release()
+    // for it, also when it no longer wants it. Not for an unlimited gate.
+    bool acquire_async(std::function<void()> granted);
+    void release();
 
 private:
     struct Waiter {
         std::condition_variable cv;
         bool granted = false;
         Waiter* next = nullptr;
+        std::function<void()> async;   // set: an event loop's waiter (heap-allocated, no thread waits)
     };
     void acquire();
-    void release();
 
     const bool unlimited_;
     const int grace_ms_;

@@ -1,0 +1,93 @@
+#include "server/body_source.h"
+
+#include <algorithm>
+
+#include "proto/stream.h"
+#include "server/metrics.h"
+
+namespace motex::server {
+
+namespace {
+
+class PlayedBody final : public BodySource {
+public:
+    PlayedBody(std::shared_ptr<const StreamPlan> plan, Metrics& metrics,
+               std::function<void(std::span<const uint8_t>)> tee)
+        : plan_(std::move(plan)),
+          writer_(metrics),
+          tee_(std::move(tee)),
+          cursor_every_(std::max<uint32_t>(1, plan_->cursor_every)) {
+        writer_.set_buffer(buf_);
+        writer_.set_encoding(plan_->encoding, plan_->frame_count);
+    }
+
+    std::span<const uint8_t> next(size_t max) override {
+        buf_.clear();
+        if (!started_) {
+            writer_.preamble_and_hello(plan_->hello_json);
+            started_ = true;
+        }
+        // As play_stream does for a finite plan: a frames plan has no stop reason, and a body
+        // under way is finished whole (its length is in the head already), shutdown or not.
+        while (!ended_ && buf_.size() < max) {
+            if (sent_ >= plan_->count) {
+                writer_.end(proto::kEndComplete, plan_->cursor(), !cursor_just_sent_);
+                ended_ = true;
+                break;
+            }
+            writer_.frame(plan_->next());
+            ++sent_;
+            cursor_just_sent_ = sent_ % cursor_every_ == 0;
+            if (cursor_just_sent_) writer_.cursor(plan_->cursor());
+        }
+        const std::span<const uint8_t> piece(buf_.data(), buf_.size());
+        if (tee_ && !piece.empty()) tee_(piece);
+        return piece;
+    }
+
+private:
+    std::shared_ptr<const StreamPlan> plan_;
+    StreamWriter writer_;
+    std::function<void(std::span<const uint8_t>)> tee_;
+    std::vector<uint8_t> buf_;
+    uint32_t cursor_every_;
+    uint64_t sent_ = 0;
+    bool started_ = false;
+    bool ended_ = false;
+    bool cursor_just_sent_ = false;
+};
+
+class CachedBody final : public BodySource {
+public:
+    CachedBody(std::shared_ptr<const CachedResponse> r, Metrics& metrics) : r_(std::move(r)), metrics_(metrics) {}
+
+    std::span<const uint8_t> next(size_t max) override {
+        const size_t n = std::min(max, r_->body.size() - off_);
+        const std::span<const uint8_t> piece(r_->body.data() + off_, n);
+        off_ += n;
+        if (off_ == r_->body.size() && !counted_) {
+            metrics_.frames_sent += r_->frames;
+            counted_ = true;
+        }
+        return piece;
+    }
+
+private:
+    std::shared_ptr<const CachedResponse> r_;
+    Metrics& metrics_;
+    size_t off_ = 0;
+    bool counted_ = false;
+};
+
+}   // namespace
+
+std::unique_ptr<BodySource> played_body(std::shared_ptr<const StreamPlan> plan, Metrics& metrics,
+                                        std::function<void(std::span<const uint8_t>)> tee) {
+    return std::make_unique<PlayedBody>(std::move(plan), metrics, std::move(tee));
+}
+
+std::unique_ptr<BodySource> cached_body(std::shared_ptr<const CachedResponse> response, Metrics& metrics) {
+    return std::make_unique<CachedBody>(std::move(response), metrics);
+}
+
+}   // namespace motex::server

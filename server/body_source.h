@@ -1,0 +1,48 @@
+// The body of a frames?n=N response as a sequence of pieces, for a writer that sends it as its
+// socket drains (a pacer, server/pacer_body.h) instead of a worker thread writing it whole.
+//
+// A played body replays exactly what run_stream writes for the same finite plan (preamble,
+// HELLO, FRAMEs with a CURSOR every cursor_every frames, CURSOR + END "complete"), so its length
+// is the Content-Length measure_stream gave; a cached body is a window over bytes already made.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "server/response_cache.h"
+#include "server/streaming.h"
+
+namespace motex::server {
+
+struct Metrics;
+
+class BodySource {
+public:
+    virtual ~BodySource() = default;
+    // The next bytes of the body: about `max` of them (whole messages, so one large frame may
+    // exceed it), empty at the end. Valid until the next call.
+    virtual std::span<const uint8_t> next(size_t max) = 0;
+};
+
+// A finite, unpaced plan with its own player. `tee`, if set, sees every piece before it is
+// returned (the response cache's capture).
+std::unique_ptr<BodySource> played_body(std::shared_ptr<const StreamPlan> plan, Metrics& metrics,
+                                        std::function<void(std::span<const uint8_t>)> tee = {});
+// The whole of a cached body; counts its frames in `metrics` once the last piece is taken.
+std::unique_ptr<BodySource> cached_body(std::shared_ptr<const CachedResponse> response, Metrics& metrics);
+
+// A frames body handed from its worker to a pacer after the response head
+// (ConnectionContext::detached_body): the pacer writes it, then gives a keep-alive connection
+// back to the HTTP server.
+struct DetachedBody {
+    std::unique_ptr<BodySource> source;
+    uint64_t length = 0;            // Content-Length: the bytes `source` yields
+    bool keep_alive = false;        // set by the connection loop: serve the next request after it
+    size_t served = 0;              // requests this connection has had, this one included
+    std::shared_ptr<void> holds;    // what lives as long as the body (its stream slot, a capture)
+};
+
+}   // namespace motex::server

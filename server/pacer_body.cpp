@@ -1,0 +1,152 @@
+#include "server/pacer_body.h"
+
+#include <algorithm>
+#include <fcntl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "server/metrics.h"
+#include "server/send_nonblocking.h"
+#include "server/writer_gate.h"
+
+namespace motex::server {
+
+PacedBody::PacedBody(int fd, DetachedBody job, ConnectionContext conn, Metrics& metrics, WriterGate* gate,
+                     std::function<void()> granted, clock::duration write_timeout, clock::time_point now)
+    : fd_(fd),
+      job_(std::move(job)),
+      conn_(std::move(conn)),
+      metrics_(metrics),
+      gate_(gate && !gate->unlimited() ? gate : nullptr),
+      granted_(std::move(granted)),
+      write_timeout_(write_timeout),
+      grace_(std::chrono::milliseconds(gate_ ? gate_->grace_ms() : 0)),
+      served_(job_.served),
+      keep_alive_(job_.keep_alive),
+      progress_at_(now) {
+    start(now);
+}
+
+PacedBody::~PacedBody() {
+    release_slot();
+    if (fd_ >= 0) {
+        ::shutdown(fd_, SHUT_RDWR);
+        ::close(fd_);
+    }
+    // The request's log line and duration metric, now that its body ended (routes.cpp).
+    if (conn_.log_end) {
+        ConnectionScope scope(conn_);
+        conn_.log_end(conn_);
+    }
+}
+
+void PacedBody::release_slot() {
+    if (holding_ && gate_) gate_->release();
+    holding_ = false;
+}
+
+PacedBody::clock::time_point PacedBody::due() const {
+    if (done()) return clock::time_point::max();
+    clock::time_point t = stop_by_;
+    if (turn_) t = std::min(t, turn_at_);
+    if (blocked_) {
+        t = std::min(t, progress_at_ + write_timeout_);
+        if (holding_ && gate_) t = std::min(t, blocked_since_ + grace_);
+    }
+    return t;
+}
+
+void PacedBody::start(clock::time_point now) {
+    if (holding_ || waiting_) return;
+    if (!gate_ || gate_->acquire_async(granted_)) {
+        holding_ = true;
+        pump(now);
+    } else {
+        waiting_ = true;
+    }
+}
+
+void PacedBody::on_granted(clock::time_point now) {
+    waiting_ = false;
+    holding_ = true;
+    if (done()) return release_slot();
+    blocked_ = false;   // try the socket again: it may have drained while the body queued
+    pump(now);
+}
+
+void PacedBody::on_writable(clock::time_point now) {
+    if (done()) return;
+    blocked_ = false;
+    progress_at_ = now;
+    if (holding_) return pump(now);
+    start(now);   // gave its slot up while the socket was full: queue again
+}
+
+void PacedBody::on_due(clock::time_point now) {
+    if (done()) return;
+    if (now >= stop_by_) return abort();
+    if (blocked_ && now - progress_at_ >= write_timeout_) return abort();   // the reader stalled
+    if (blocked_ && holding_ && gate_ && now - blocked_since_ >= grace_) {
+        release_slot();   // a slow reader: the next body goes while this socket drains
+        return;
+    }
+    if (turn_ && now >= turn_at_ && holding_) {
+        turn_ = false;
+        pump(now);
+    }
+}
+
+void PacedBody::stop_by(clock::time_point t) {
+    keep_alive_ = false;
+    stop_by_ = std::min(stop_by_, t);
+}
+
+void PacedBody::pump(clock::time_point now) {
+    turn_ = false;
+    for (int pieces = 0;;) {
+        if (off_ == piece_.size()) {
+            if (pieces == kPiecesPerTurn) {   // let the other sockets have the loop
+                turn_ = true;
+                turn_at_ = now;
+                return;
+            }
+            piece_ = source_done_ ? std::span<const uint8_t>() : job_.source->next(kPiece);
+            off_ = 0;
+            ++pieces;
+            if (piece_.empty()) {
+                source_done_ = true;
+                return finish();
+            }
+        }
+        const SendResult r = send_nonblocking(fd_, piece_.data() + off_, piece_.size() - off_);
+        off_ += r.sent;
+        sent_ += r.sent;
+        metrics_.sent_bytes += r.sent;
+        conn_.stream_bytes += r.sent;
+        if (r.sent > 0) progress_at_ = now;
+        if (r.status == SendStatus::Failed) return abort();
+        if (r.status == SendStatus::WouldBlock) {
+            blocked_ = true;
+            blocked_since_ = now;
+            return;
+        }
+    }
+}
+
+void PacedBody::finish() {
+    release_slot();
+    // A body shorter or longer than its Content-Length would desynchronize the next response.
+    if (keep_alive_ && sent_ == job_.length)
+        given_back_ = true;
+    else
+        done_ = true;
+}
+
+int PacedBody::take_fd() {
+    const int fd = fd_;
+    fd_ = -1;
+    if (fd >= 0) ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);   // as the worker left it
+    return fd;
+}
+
+}   // namespace motex::server
