@@ -18,8 +18,11 @@ namespace motex::test {
 
 class RawConn {
 public:
-    explicit RawConn(int port) {
+    // `rcvbuf` > 0: the socket's receive buffer, set before connecting (set after, a window that
+    // never reaches one MSS stalls the sender on zero-window probes for seconds).
+    explicit RawConn(int port, int rcvbuf = 0) {
         fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+        if (rcvbuf > 0) ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
         sockaddr_in a{};
         a.sin_family = AF_INET;
         a.sin_port = htons(uint16_t(port));
