@@ -39,10 +39,10 @@ std::unique_ptr<BodySource> cached_body(std::shared_ptr<const CachedResponse> re
 // back to the HTTP server.
 struct DetachedBody {
     std::unique_ptr<BodySource> source;
-    uint64_t length = 0;            // Content-Length: the bytes `source` yields
-    bool keep_alive = false;        // set by the connection loop: serve the next request after it
-    size_t served = 0;              // requests this connection has had, this one included
-    std::shared_ptr<void> holds;    // what lives as long as the body (its stream slot, a capture)
+    uint64_t length = 0;           // Content-Length: the bytes `source` yields
+    bool keep_alive = false;       // set by the connection loop: serve the next request after it
+    size_t served = 0;             // requests this connection has had, this one included
+    std::shared_ptr<void> holds;   // what lives as long as the body (its stream slot, a capture)
 };
 
 }   // namespace motex::server

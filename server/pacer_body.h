@@ -80,10 +80,10 @@ private:
     uint64_t sent_ = 0;
     size_t served_;
     bool keep_alive_;
-    bool holding_ = false;    // a gate slot (or no gate)
-    bool waiting_ = false;    // a slot asked for, not granted yet
-    bool blocked_ = false;    // the socket took nothing more: wait for EPOLLOUT
-    bool turn_ = false;       // more to write: go again next turn
+    bool holding_ = false;   // a gate slot (or no gate)
+    bool waiting_ = false;   // a slot asked for, not granted yet
+    bool blocked_ = false;   // the socket took nothing more: wait for EPOLLOUT
+    bool turn_ = false;      // more to write: go again next turn
     bool source_done_ = false;
     bool done_ = false;
     bool given_back_ = false;
