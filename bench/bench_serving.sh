@@ -2,7 +2,7 @@
 # bench_serving.sh: motexd's frames endpoint against nginx serving the same bytes as a static file.
 #
 #   bench/bench_serving.sh [--build DIR] [--n 300] [--seed 7] [--duration 10] [--conns "1 64 1000"]
-#                          [--texture pdance|flag] [--threads 2] [--distinct-seeds]
+#                          [--texture pdance|flag] [--threads 2] [--distinct-seeds] [--server-threads N]
 #
 # 1. starts motexd (DIR/server/motexd, default build dir: build-client, else build) on a loopback
 #    port over a temp library: pdance (the .mtex bench_load cached in DIR/bench, built from
@@ -29,12 +29,13 @@ DURATION=10
 CONNS="1 64 1000"
 TEXTURE=""
 THREADS=2
+SERVER_THREADS=0
 DISTINCT=0
 NGINX=${NGINX:-/usr/sbin/nginx}
 
 . "$HERE/lib.sh"
 bench_options "build=BUILD n=N seed=SEED duration=DURATION conns=CONNS texture=TEXTURE threads=THREADS
-               distinct-seeds!DISTINCT" "$@"
+               server-threads=SERVER_THREADS distinct-seeds!DISTINCT" "$@"
 
 if [[ -z $BUILD ]]; then
     for d in build-client build build-server; do
@@ -97,10 +98,14 @@ fi
 
 # ---- motexd ----
 MAXC=0; for c in $CONNS; do ((c > MAXC)) && MAXC=$c; done
-# wrk keeps every connection open and motexd holds one thread per connection (and a stream slot
-# per frames response): size the pool above the highest concurrency.
-start_motexd "$MOTEXD" "$TMP" --library "$TMP/library" "${DEMO[@]}" \
-    --threads $((MAXC + 200)) --max-streams $((MAXC + 100)) --max-frames $((N > 10000 ? N : 10000))
+# wrk keeps every connection open; with pacers an idle connection waits in the parker and a body is
+# written by a pacer, so motexd's own default pool serves (--server-threads N sets one; with
+# `--pacers 0` in MOTEXD_ARGS size it above the highest concurrency). A stream slot per response.
+THREAD_ARGS=()
+((SERVER_THREADS > 0)) && THREAD_ARGS=(--threads "$SERVER_THREADS")
+# shellcheck disable=SC2086
+start_motexd "$MOTEXD" "$TMP" --library "$TMP/library" "${DEMO[@]}" "${THREAD_ARGS[@]}" \
+    --max-streams $((MAXC + 100)) --max-frames $((N > 10000 ? N : 10000)) ${MOTEXD_ARGS:-}
 PATH_Q="/v1/textures/$TEXTURE/frames?n=$N&seed=$SEED"
 curl -fsS -o "$TMP/www/frames.bin" "$MOTEXD_URL$PATH_Q"
 curl -fsS -o "$TMP/frames2.bin" "$MOTEXD_URL$PATH_Q"

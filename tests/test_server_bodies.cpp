@@ -78,8 +78,8 @@ TEST_CASE("bodies: readers that stop reading hold no worker; each then gets its 
     std::vector<std::unique_ptr<RawConn>> readers;
     for (int i = 0; i < kReaders; ++i) {
         readers.push_back(std::make_unique<RawConn>(d.port(), 4096));
-        REQUIRE(readers.back()->send(get("/v1/textures/flag/frames?n=" + std::to_string(kFrames) +
-                                         "&seed=" + std::to_string(i + 1))));
+        REQUIRE(readers.back()->send(
+            get("/v1/textures/flag/frames?n=" + std::to_string(kFrames) + "&seed=" + std::to_string(i + 1))));
     }
     // Every body is on a pacer (none on one of the 4 workers), and the workers answer at once.
     double on_pacers = 0;

@@ -4,6 +4,8 @@
 // lateness is bench_load's (bench/load).
 #include <catch2/catch.hpp>
 
+#include <cstdlib>
+
 #include <atomic>
 #include <fcntl.h>
 #include <fstream>
@@ -204,7 +206,7 @@ TEST_CASE("pacers: with --threads 4, 150 live streams run at once and /healthz s
     }
 }
 
-TEST_CASE("pacers: thousands of live streams at once, every stream's indices contiguous") {
+TEST_CASE("pacers: thousands of live streams at once, every stream's indices contiguous and paced") {
     // One epoll client over N raw connections (weights frames: a few dozen bytes each).
     const int n = scaled(5000);
     rlimit rl{};
@@ -218,11 +220,12 @@ TEST_CASE("pacers: thousands of live streams at once, every stream's indices con
         skip("RLIMIT_NOFILE " + std::to_string(rl.rlim_cur) + " < " + std::to_string(n + 256));
     Fixture fx;
     Motexd d(fx.lib);
-    constexpr size_t kFrames = 5;   // per stream, at 5 fps: about a second once all are up
+    constexpr size_t kFrames = 15;   // per stream, at 5 fps: about 3 s once all are up
     struct Conn {
         int fd = -1;
         std::string raw;
         bool closed = false;
+        bool up = false;   // has its second frame: past the start-up burst
     };
     std::vector<Conn> conns(static_cast<size_t>(n));
     const int ep = ::epoll_create1(0);
@@ -254,6 +257,26 @@ TEST_CASE("pacers: thousands of live streams at once, every stream's indices con
         while (auto m = dec.next()) frames += m->is(proto::MsgType::Frame) ? 1 : 0;
         return frames;
     };
+    // Pacing is judged on the frames written once every stream is up (all N connected, each
+    // with 2 frames): the start-up burst of N requests on the workers is not pacing.
+    struct Lateness {
+        double within_33ms, within_250ms, all;
+    };
+    auto lateness = [&] {   // from one /metrics answer
+        auto c = d.client();
+        auto r = c.Get("/metrics");
+        REQUIRE(r);
+        auto value = [&](const std::string& name) {
+            const size_t p = r->body.find("\n" + name + " ");
+            REQUIRE(p != std::string::npos);
+            return std::stod(r->body.substr(p + name.size() + 2));
+        };
+        return Lateness{value("motexd_stream_frame_lateness_seconds_bucket{le=\"0.033\"}"),
+                        value("motexd_stream_frame_lateness_seconds_bucket{le=\"0.25\"}"),
+                        value("motexd_stream_frame_lateness_seconds_count")};
+    };
+    Lateness at_up{-1, -1, -1};
+    size_t up = 0;
     std::vector<epoll_event> events(1024);
     const auto give_up = clock_type::now() + std::chrono::seconds(120);
     while (open > 0 && clock_type::now() < give_up) {
@@ -265,7 +288,12 @@ TEST_CASE("pacers: thousands of live streams at once, every stream's indices con
             while ((r = ::recv(k.fd, buf, sizeof buf, 0)) > 0) k.raw.append(buf, size_t(r));
             // Decoding from the start each time is quadratic but the bodies are ~1 KB.
             const bool eof = r == 0 || (r < 0 && errno != EAGAIN && errno != EWOULDBLOCK);
-            if (eof || frames_in(k.raw) >= kFrames) {
+            const size_t frames = frames_in(k.raw);
+            if (!k.up && frames >= 2) {
+                k.up = true;
+                if (++up == size_t(n)) at_up = lateness();
+            }
+            if (eof || frames >= kFrames) {
                 ::epoll_ctl(ep, EPOLL_CTL_DEL, k.fd, nullptr);
                 ::close(k.fd);
                 k.closed = true;
@@ -293,6 +321,23 @@ TEST_CASE("pacers: thousands of live streams at once, every stream's indices con
     }
     INFO(first_problem);
     CHECK(good == size_t(n));
+    // Pacing: how late the frames written after every stream was up left, against their due
+    // time, from motexd's lateness histogram. The target (p99 < 33 ms, one frame at 30 fps) is
+    // measured by bench_load on a quiet machine (BENCHMARKS.md); here, beside other tests, 90 %
+    // within 33 ms and 99 % within 250 ms (a pacer that bursts or oversleeps fails both). A
+    // sanitizer build (MOTEX_TEST_SCALE < 1, several times slower) only reports them.
+    REQUIRE(at_up.all >= 0);
+    const Lateness end = lateness();
+    const double w33 = end.within_33ms - at_up.within_33ms, w250 = end.within_250ms - at_up.within_250ms,
+                 all = end.all - at_up.all;
+    REQUIRE(all > 0);
+    INFO("frames once all streams were up: " << all << ", within 33 ms " << w33 << ", within 250 ms " << w250);
+    if (std::getenv("MOTEX_TEST_SCALE") == nullptr) {
+        CHECK(w33 >= 0.9 * all);
+        CHECK(w250 >= 0.99 * all);
+    } else {
+        WARN("frames once all streams were up: " << all << ", within 33 ms " << w33 << ", within 250 ms " << w250);
+    }
     CHECK(wait_for([&] { return d.metric("motexd_streams_active") == 0; }, std::chrono::seconds(20)));
 }
 
