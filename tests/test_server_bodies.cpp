@@ -168,3 +168,22 @@ TEST_CASE("bodies: with --pacers 0 bodies stay on their workers") {
     const RawResponse b = read_response(conn, rest);
     CHECK(b.body == a.body);
 }
+
+TEST_CASE("bodies: on SIGTERM a body under way is finished, then its connection closes and motexd exits") {
+    ServerLibrary lib("server-bodies-sigterm");
+    Motexd d(lib.lib, {"--write-timeout", "30"});
+    RawConn slow(d.port(), 4096);
+    REQUIRE(slow.send(get("/v1/textures/flag/frames?n=3000&seed=4")));
+    // Read a little, so the body is under way on its pacer and far from done.
+    std::string rest(4096, '\0');
+    REQUIRE(slow.readable(10000));
+    const ssize_t got = ::recv(slow.fd(), rest.data(), rest.size(), 0);
+    REQUIRE(got > 0);
+    rest.resize(size_t(got));
+    d.signal(SIGTERM);
+    const RawResponse r = read_response(slow, rest);
+    check_complete(r, 3000);
+    CHECK(r.header("Connection") != "close");   // the head went out before the signal...
+    CHECK(slow.read_all(10000).empty());        // ...and the connection closes after the body
+    CHECK(d.stop() == 0);
+}
