@@ -8,6 +8,9 @@
 import * as THREE from 'three';
 
 const TEXTURE_WIDTH = 2048;   // texels per row of the basis textures (frame f, vertex v at f·V + v)
+// Without a renderer to ask (options.renderer, or one that drew the field already): the largest
+// texture size every WebGL 2 implementation supports (MAX_TEXTURE_SIZE ≥ 2048).
+const WEBGL2_MIN_TEXTURE_SIZE = 2048;
 
 // Shared by the drawing material and the read-back pass, so what the test reads is what is drawn.
 export const GPU_FIELD_GLSL = /* glsl */ `
@@ -67,16 +70,19 @@ export class MotexGpuField extends THREE.Mesh {
   /**
    * mux: a MotexMuxStream with encoding=weights (not started). options: columns (default
    * ceil(sqrt(K))), spacing (default 1.25 × the topology's largest extent), precision of the
-   * basis ('stored' default, or 'exact').
+   * basis ('stored' default, or 'exact'), renderer (the WebGLRenderer that will draw it: its
+   * capabilities.maxTextureSize bounds the basis textures; without it, the renderer that drew
+   * the field last, else WebGL 2's guaranteed 2048).
    */
   constructor(mux, material = new THREE.MeshStandardMaterial({ color: 0x8899aa, side: THREE.DoubleSide }),
-              { columns = null, spacing = null, precision = 'stored' } = {}) {
+              { columns = null, spacing = null, precision = 'stored', renderer = null } = {}) {
     super(new THREE.InstancedBufferGeometry(), material);
     this.mux = mux;
     this.count = mux.instances.length;
     this.columns = columns || Math.ceil(Math.sqrt(this.count));
     this.spacing = spacing;
     this.precision = precision;
+    this.renderer = renderer;
     this.version = null;
     this.vertices = 0;
     this.frustumCulled = false;   // the shader moves every vertex: the geometry's bounds say nothing
@@ -89,13 +95,50 @@ export class MotexGpuField extends THREE.Mesh {
     this.weights = new Float32Array(this.count * 4);
     for (let i = 0; i < this.count; i++) this.weights[4 * i] = 1;   // source frame 0 until a first frame
     this.shownIndex = new Float64Array(this.count).fill(-1);
+    // Per instance: an RGB factor on the material's colour (white = the material's own).
+    this.colors = new Float32Array(this.count * 3).fill(1);
     this.ready = null;   // Promise: the first version's textures and geometry are in
     this._dirty = false;
+    this._colorsDirty = false;
     this._patch(material);
+    this._offs = [];
+    this.setStream(mux);
+  }
+
+  /**
+   * Plays another multiplexed stream of the same texture and K (e.g. reopened with other
+   * instance specs): what is on screen stays until its frames arrive; a HELLO of the version on
+   * the GPU uploads nothing. The old stream is not stopped here.
+   */
+  setStream(mux) {
+    if (mux.instances.length !== this.count) {
+      throw new RangeError(`MotexGpuField.setStream: ${mux.instances.length} instances, the field has ${this.count}`);
+    }
+    this._offs.forEach((off) => off());
+    this.mux = mux;
     this._offs = [
       mux.on('hello', (hello) => { this.ready = this._onHello(hello); this.ready.catch((e) => mux.emit('error', e)); }),
       mux.on('frame', (frame) => this._onFrame(frame)),
     ];
+  }
+
+  /** Instance i's colour factor (a THREE.Color, a hex number or a CSS string). */
+  setColor(i, color) {
+    const c = color instanceof THREE.Color ? color : new THREE.Color(color);
+    this.colors[3 * i] = c.r;
+    this.colors[3 * i + 1] = c.g;
+    this.colors[3 * i + 2] = c.b;
+    this._colorsDirty = true;
+  }
+
+  /** The largest texture side the drawing renderer takes. */
+  maxTextureSize() {
+    const r = this.renderer || this._drawnBy;
+    return r?.capabilities?.maxTextureSize || WEBGL2_MIN_TEXTURE_SIZE;
+  }
+
+  onBeforeRender(renderer) {
+    this._drawnBy = renderer;
   }
 
   // The material's vertex stage forms position and normal from the basis (onBeforeCompile keeps
@@ -106,9 +149,12 @@ export class MotexGpuField extends THREE.Mesh {
       before?.call(material, shader, renderer);
       Object.assign(shader.uniforms, this.uniforms);
       shader.vertexShader = shader.vertexShader
-        .replace('#include <common>', `#include <common>\n${GPU_FIELD_GLSL}`)
+        .replace('#include <common>', `#include <common>\n${GPU_FIELD_GLSL}\nattribute vec3 mtxColor;\nvarying vec3 vMtxColor;`)
         .replace('#include <beginnormal_vertex>', 'vec3 objectNormal = normalize(mtxSum(mtxNormals, gl_VertexID) + vec3(0.0, 1e-20, 0.0));')
-        .replace('#include <begin_vertex>', 'vec3 transformed = mtxSum(mtxBasis, gl_VertexID) + mtxOffset;');
+        .replace('#include <begin_vertex>', 'vec3 transformed = mtxSum(mtxBasis, gl_VertexID) + mtxOffset;\nvMtxColor = mtxColor;');
+      shader.fragmentShader = shader.fragmentShader
+        .replace('#include <common>', '#include <common>\nvarying vec3 vMtxColor;')
+        .replace('#include <color_fragment>', '#include <color_fragment>\ndiffuseColor.rgb *= vMtxColor;');
     };
     material.customProgramCacheKey = () => 'motex-gpu-field';
     material.needsUpdate = true;
@@ -123,9 +169,11 @@ export class MotexGpuField extends THREE.Mesh {
       client.basis(hello.basis, { precision: this.precision }),
     ]);
     const V = topology.vertexCount;
-    const maxSize = 16384;
-    if (Math.ceil((basis.frames.length * V) / TEXTURE_WIDTH) > maxSize) {
-      throw new Error(`MotexGpuField: ${basis.frames.length} frames × ${V} vertices do not fit one texture`);
+    const maxSize = this.maxTextureSize();
+    const rows = Math.ceil((basis.frames.length * V) / TEXTURE_WIDTH);
+    if (rows > maxSize || TEXTURE_WIDTH > maxSize) {
+      throw new RangeError(`MotexGpuField: the basis of "${hello.texture}" (${basis.frames.length} frames × ${V} vertices) `
+        + `needs a ${TEXTURE_WIDTH}×${rows} float texture; this renderer's maxTextureSize is ${maxSize}`);
     }
     this.uniforms.mtxBasis.value?.dispose();
     this.uniforms.mtxNormals.value?.dispose();
@@ -155,6 +203,7 @@ export class MotexGpuField extends THREE.Mesh {
     g.setAttribute('mtxFrames', frames);
     g.setAttribute('mtxWeights', weights);
     g.setAttribute('mtxOffset', new THREE.InstancedBufferAttribute(offsets, 3));
+    g.setAttribute('mtxColor', new THREE.InstancedBufferAttribute(this.colors, 3));
     g.instanceCount = this.count;
     const old = this.geometry;
     this.geometry = g;
@@ -188,6 +237,11 @@ export class MotexGpuField extends THREE.Mesh {
 
   /** Uploads the terms that arrived since the last call (call once per rendered frame). */
   update() {
+    if (this._colorsDirty && this.version) {
+      this._colorsDirty = false;
+      this.geometry.getAttribute('mtxColor').needsUpdate = true;
+      this._dirty = true;
+    }
     if (!this._dirty || !this.version) return false;
     this._dirty = false;
     this.geometry.getAttribute('mtxFrames').needsUpdate = true;

@@ -78,3 +78,44 @@ test('MotexField: K streams in one geometry, one draw call, each instance in its
   assert.equal(maxIndex, g.getAttribute('position').count - 1);
   field.dispose();
 });
+
+test('MotexGpuField: the basis must fit the renderer\'s maxTextureSize (a clear error), and fits a larger one', async () => {
+  const { MotexGpuField } = await import('motex-client/three');
+  const client = new MotexClient({ baseUrl: daemon.base });
+  const open = (maxTextureSize) => {
+    const mux = client.muxStream({ texture: 'flag', instances: 2, seed: 1, encoding: 'weights', fps: 60 });
+    const field = new MotexGpuField(mux, undefined, { renderer: { capabilities: { maxTextureSize } } });
+    mux.on('error', () => {});
+    mux.start();
+    return { mux, field };
+  };
+  const tiny = open(1);   // one texel per side: no basis fits
+  await new Promise((r) => tiny.mux.once('hello').then(r));
+  await assert.rejects(tiny.field.ready, (e) => e instanceof RangeError
+    && /basis of "flag" \(\d+ frames × \d+ vertices\) needs a 2048×\d+ float texture; this renderer's maxTextureSize is 1/.test(e.message));
+  assert.equal(tiny.field.version, null, 'nothing uploaded');
+  tiny.field.dispose();
+
+  const big = open(16384);
+  await big.mux.once('hello');
+  await big.field.ready;
+  assert.ok(big.field.version, 'uploaded');
+  assert.equal(big.field.maxTextureSize(), 16384);
+
+  // setColor: per-instance colour factors in an instanced attribute; setStream: another mux of
+  // the same K keeps the textures (same version: nothing re-uploaded).
+  big.field.setColor(1, 0xff0000);
+  assert.ok(big.field.update());
+  assert.deepEqual(Array.from(big.field.geometry.getAttribute('mtxColor').array), [1, 1, 1, 1, 0, 0]);
+  const basisTexture = big.field.uniforms.mtxBasis.value;
+  big.mux.stop();
+  const next = client.muxStream({ texture: 'flag', instances: 2, seed: 5, encoding: 'weights', fps: 60 });
+  big.field.setStream(next);
+  next.start();
+  await next.once('frame');
+  await big.field.ready;
+  assert.equal(big.field.mux, next);
+  assert.equal(big.field.uniforms.mtxBasis.value, basisTexture, 'same version: same texture');
+  assert.throws(() => big.field.setStream(client.muxStream({ texture: 'flag', instances: 3 })), RangeError);
+  big.field.dispose();
+});

@@ -51,6 +51,11 @@ async function example(): Promise<void> {
   const moved: boolean = gpu.update();
   const t0 = gpu.terms(0)[0]?.weight;
   console.log(moved, t0, gpu.shownIndex[0], gpu.offset(3)[1], gpu.count);
+  const limited = new MotexGpuField(many, undefined, { renderer: { capabilities: { maxTextureSize: 8192 } } });
+  limited.setColor(1, 0xffcc00);
+  limited.setStream(client.muxStream({ texture: id, instances: [{ seed: '1' }, { session: 's' }], encoding: 'weights' }));
+  const side: number = limited.maxTextureSize();
+  console.log(side, limited.colors[3]);
   gpu.dispose();
 }
 void example;

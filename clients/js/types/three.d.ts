@@ -1,5 +1,5 @@
 // motex-client/three: TypeScript declarations (src/three.js).
-import type { BufferGeometry, Material, Mesh, WebGLRenderer } from 'three';
+import type { BufferGeometry, Color, Material, Mesh, WebGLRenderer } from 'three';
 import type { Basis, BasisPrecision, MotexMuxStream, MotexStream, Term, Topology } from './index.js';
 
 export interface AttachOptions {
@@ -49,6 +49,12 @@ export interface GpuFieldOptions {
   spacing?: number | null;
   /** Basis precision (default 'stored'). */
   precision?: BasisPrecision;
+  /**
+   * The renderer that will draw the field: its capabilities.maxTextureSize bounds the basis
+   * textures (a basis that does not fit rejects `ready` with a RangeError). Without it: the
+   * renderer that drew the field last, else 2048 (WebGL 2's guaranteed minimum).
+   */
+  renderer?: { capabilities: { maxTextureSize: number } } | WebGLRenderer | null;
 }
 
 /** The GLSL the field's vertex stage and readPositions share (mtxSum over the basis textures). */
@@ -62,6 +68,7 @@ export const GPU_FIELD_GLSL: string;
 export class MotexGpuField extends Mesh {
   constructor(mux: MotexMuxStream, material?: Material, options?: GpuFieldOptions);
   readonly mux: MotexMuxStream;
+  renderer: { capabilities: { maxTextureSize: number } } | WebGLRenderer | null;
   /** K. */
   readonly count: number;
   columns: number;
@@ -75,6 +82,14 @@ export class MotexGpuField extends Mesh {
   /** Per instance, the stream index of the frame it shows (-1: none yet). */
   shownIndex: Float64Array;
   offset(i: number): [number, number];
+  /** Per instance, an RGB factor on the material's colour (1, 1, 1 = unchanged). */
+  colors: Float32Array;
+  /** Sets instance i's colour factor (uploaded by the next update()). */
+  setColor(i: number, color: Color | number | string): void;
+  /** Plays another multiplexed stream with the same K (the old one is not stopped); same version: nothing re-uploaded. */
+  setStream(mux: MotexMuxStream): void;
+  /** The largest texture side the drawing renderer takes (2048 when unknown). */
+  maxTextureSize(): number;
   /** Instance i's shown terms. */
   terms(i: number): Term[];
   /** Uploads the terms received since the last call; true when something changed. */
