@@ -76,6 +76,11 @@ if(NODE_EXE)
     add_test(NAME browser_viewer_weights COMMAND ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/viewer_weights.test.mjs $<TARGET_FILE:motexd>)
     set_tests_properties(browser_viewer_weights PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
       ENVIRONMENT "MOTEX_ARTIFACTS=${PROJECT_BINARY_DIR}/test-artifacts")
+    # The viewer's field on the GPU: 256 instances over one multiplexed stream, one draw call,
+    # heatmap clicks steering the selected (session) instance.
+    add_test(NAME browser_viewer_gpu_field COMMAND ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/viewer_gpu_field.test.mjs $<TARGET_FILE:motexd>)
+    set_tests_properties(browser_viewer_gpu_field PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
+      ENVIRONMENT "MOTEX_ARTIFACTS=${PROJECT_BINARY_DIR}/test-artifacts")
     # The motex-client package (clients/js) under node against real motexd processes; skipped
     # (77) when its npm packages are not installed (scripts/install-deps.sh: npm ci there).
     set(MOTEX_CLIENT_JS ${PROJECT_SOURCE_DIR}/clients/js)

@@ -8,7 +8,8 @@
 // FRAME's terms as the mesh's morph influences. Checks that the influences are the terms received,
 // that the positions three.js draws (base + Σ influence × target, from the mesh's own state) equal
 // frames?format=pc2 of the same seed within the texture's Draco quantization, in single mode, in a
-// field of 16 and with ?playback=cpu, and that the encoding control switches to draco.
+// field of 16 (the GPU field: one multiplexed stream, positions read back from the GPU) and with
+// ?playback=cpu, and that the encoding control switches to draco.
 
 import { join } from 'node:path';
 import { artifacts, fail, finish, openPage, pass, setup, sleep } from './viewer_harness.mjs';
@@ -141,26 +142,28 @@ async function main() {
     }
   }
 
-  // 5. A field of 16: one basis download, one shared morph geometry, each instance its own terms.
+  // 5. A field of 16 on a weights texture plays on the GPU path (viewer_gpu_field.test.mjs has
+  // the details): one multiplexed stream, and what the vertex shader forms (read back from the
+  // GPU) equals pc2 of each instance's seed at the index it shows.
+  const basisBefore = basisRequests.length;
   await page.selectOption('#mode', 'field');
   try {
-    await page.waitForFunction((k) => window.motexViewer.count === k
-      && window.motexViewer.instances.every((i) => i.framesApplied >= 40 && i.morph), FIELD, { timeout: 60_000, polling: 250 });
-    const all = await shown(page, FIELD);
-    const geometries = new Set(all.map((i) => i.morph.geometry));
-    const fetches = await page.evaluate(() => window.motexViewer.basisFetches);
-    const ok = all.every((i) => i.playback === 'gpu' && sameTerms(i.morph.active, i.terms))
-      && geometries.size === 1 && fetches === 1 && basisRequests.length === 1;
-    (ok ? pass : fail)(`field of ${FIELD}: GPU weights, one basis, one geometry`,
-      `${all.filter((i) => i.playback === 'gpu').length} on the GPU, ${geometries.size} geometries, basis fetched ${fetches}× `
-      + `(${basisRequests.length} requests: ${basisRequests.join(" ")})`);
-    const r = await against(base, 'flag', all.slice(0, 4));
+    await page.waitForFunction((k) => {
+      const v = window.motexViewer;
+      const idx = v.fieldPath === 'gpu' && v.gpuField?.version ? v.gpuShownIndices() : null;
+      return idx && idx.length === k && idx.every((i) => i >= 40);
+    }, FIELD, { timeout: 30_000, polling: 250 });
+    const f = await page.evaluate(() => window.motexViewer.gpuField);
+    const fetched = basisRequests.length - basisBefore;
+    (f.opens === 1 && f.count === FIELD && fetched <= 1 ? pass : fail)(`field of ${FIELD}: the GPU field, one stream`,
+      `${f.count} instances, ${f.opens} multiplexed stream(s), basis fetched ${fetched}× more (the package's client: once per version)`);
+    const all = await page.evaluate(() => window.motexViewer.gpuReadBack([0, 1, 2, 15]));
+    const r = await against(base, 'flag', all);
     (r.checked === 4 && r.ratio <= 1 ? pass : fail)('field: drawn positions = pc2 of each seed (within quantization)',
-      `${r.checked} instances, worst ${r.worst.toExponential(2)} = ${r.ratio.toFixed(2)} of the limit`);
+      `${r.checked} instances read back from the GPU, worst ${r.worst.toExponential(2)} = ${r.ratio.toFixed(2)} of the limit`);
   } catch (e) {
-    const all = await shown(page, FIELD).catch(() => null);
-    fail(`field of ${FIELD}: GPU weights, one basis, one geometry`,
-      `${e.message.split('\n')[0]}; ${JSON.stringify(all?.map((i) => [i.decoded, i.playback, i.err]))}`);
+    const f = await page.evaluate(() => window.motexViewer.gpuField).catch(() => null);
+    fail(`field of ${FIELD}: the GPU field, one stream`, `${e.message.split('\n')[0]}; ${JSON.stringify(f)}`);
   }
   await page.screenshot({ path: join(artifacts, 'viewer-weights-field.png') }).catch(() => {});
 

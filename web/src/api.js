@@ -3,7 +3,24 @@
 
 import { MotexClient, MotexError } from 'motex-client';
 
-export const client = new MotexClient({ baseUrl: '' });
+// The client's own Draco decoder (topology meshes for the GPU field, motex-client/three): three's
+// draco_decoder.js, loaded on first use only (a lazy thenable: the per-instance path never needs it).
+const DRACO_SCRIPT = new URL('./vendor/three/examples/jsm/libs/draco/draco_decoder.js', import.meta.url).href;
+let dracoModule = null;
+const lazyDraco = {
+  then(resolve, reject) {
+    dracoModule ||= new Promise((ok, fail) => {
+      const script = document.createElement('script');
+      script.src = DRACO_SCRIPT;
+      script.onload = () => ok(globalThis.DracoDecoderModule());
+      script.onerror = () => { dracoModule = null; fail(new Error(`could not load ${DRACO_SCRIPT}`)); };
+      document.head.append(script);
+    });
+    return dracoModule.then(resolve, reject);
+  },
+};
+
+export const client = new MotexClient({ baseUrl: '', draco: lazyDraco });
 
 /** The package's error type; the viewer's name for it. */
 export const ApiError = MotexError;

@@ -3,7 +3,8 @@
 // The entry point: it only wires the parts together and starts them. settings.js (URL
 // parameters), decoder.js (Draco worker pool, topologies), scene.js (three.js scene, layout,
 // render), banner.js (error banner), viewer.js (instances, selection, library), controls.js
-// (DOM and listeners), overlay.js, test_hook.js (window.motexViewer); instance.js is one player.
+// (DOM and listeners), overlay.js, test_hook.js (window.motexViewer); instance.js is one player,
+// gpu_field.js the field on the GPU (one multiplexed stream, one draw call).
 
 import { readSettings } from './settings.js';
 import { createDecoder } from './decoder.js';
@@ -23,7 +24,8 @@ function startRenderLoop(viewer, view, heatmap, overlay) {
     requestAnimationFrame(tick);
     view.controls.update();
     for (const inst of state.instances) inst.tick(now);
-    const sel = viewer.selectedInstance();
+    if (viewer.gpu?.field?.update()) view.needsRender = true;   // the terms that arrived: one upload
+    const sel = viewer.gpu ? viewer.gpu.sel : viewer.selectedInstance();
     if (sel) {
       const h = sel.frameHeader;
       const inTransition = h && h.transitionFrom !== NO_FRAME && h.steps > 0 && h.step < h.steps;
@@ -49,7 +51,7 @@ async function main() {
   viewer = new Viewer({ state, ui, view, banner, decoder, heatmap });
   bindControls(ui, viewer, view);
   const overlay = new Overlay(ui, viewer);
-  const hook = createTestHook({ viewer, overlay, banner, decoder, heatmap });
+  const hook = createTestHook({ viewer, view, overlay, banner, decoder, heatmap });
   window.motexViewer = hook;
 
   try {

@@ -21,7 +21,8 @@ export class Overlay {
     const { ui, viewer } = this;
     const { state } = viewer;
     const now = performance.now();
-    const total = state.instances.reduce((s, i) => s + i.stats.bytes, 0);
+    const gpu = viewer.gpu;
+    const total = gpu ? gpu.stats.bytes : state.instances.reduce((s, i) => s + i.stats.bytes, 0);
     if (now - this.lastBytesAt >= 1000) {
       this.bytesPerSecond = ((total - this.lastBytes) * 1000) / (now - this.lastBytesAt);
       this.lastBytes = total;
@@ -32,6 +33,7 @@ export class Overlay {
     } else if (total < this.lastBytes) {
       this.lastBytes = total;   // instances were rebuilt
     }
+    if (gpu) return this.updateGpu(gpu);
     const sel = viewer.selectedInstance();
     if (!sel) return;
     const n = state.instances.length;
@@ -54,5 +56,23 @@ export class Overlay {
     const totalTransitions = state.instances.reduce((s, i) => s + i.stats.transitions, 0);
     ui.transitions.textContent = n > 1 ? `${sel.stats.transitions} (all ${totalTransitions})` : String(sel.stats.transitions);
     ui.instance.textContent = `${sel.index} · seed ${sel.seed}${state.paused ? ' · paused' : ''}`;
+  }
+
+  /** The GPU field: the selected instance's figures, the stream's totals (one stream for all). */
+  updateGpu(gpu) {
+    const { ui } = this;
+    const sel = gpu.sel;
+    const { bytes, frames } = gpu.stats;
+    ui.fps.textContent = `${gpu.measuredFps} / ${gpu.fps} (${gpu.count} instances, 1 stream, 1 draw call)`;
+    ui.bytes.textContent = `${formatBytes(this.bytesPerSecond)}/s`;
+    ui.encodingShown.textContent = 'weights · GPU field';
+    ui.encodingShown.title = 'one multiplexed stream; the vertex shader forms every instance from the basis texture';
+    ui.frameBytes.textContent = frames ? formatBytes(bytes / frames) : '–';
+    const h = sel.frameHeader;
+    let frameText = sel.sourceFrame == null ? '–' : String(sel.sourceFrame);
+    if (h && h.steps > 0 && h.step < h.steps) frameText = `${h.transitionFrom} → ${h.transitionLanding} (${h.step}/${h.steps})`;
+    ui.frame.textContent = frameText;
+    ui.transitions.textContent = String(sel.transitions);
+    ui.instance.textContent = `${sel.index} · seed ${sel.seed}${gpu.paused ? ' · paused' : ''}`;
   }
 }

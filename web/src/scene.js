@@ -60,10 +60,20 @@ export class View {
     });
   }
 
+  /** Instance i's colour (the per-instance path's material, the GPU field's colour factor). */
+  colorOf(i) {
+    return i === 0 ? new THREE.Color(0xd94a3a) : palette(i);
+  }
+
+  /** The GPU field's material: white, each instance's colour is a factor on it (MotexGpuField.setColor). */
+  gpuMaterial() {
+    return new THREE.MeshStandardMaterial({ color: 0xffffff, side: THREE.DoubleSide, roughness: 0.65, metalness: 0.05 });
+  }
+
   materialFor(i) {
     if (!this.materials[i]) {
       this.materials[i] = new THREE.MeshStandardMaterial({
-        color: i === 0 ? new THREE.Color(0xd94a3a) : palette(i),
+        color: this.colorOf(i),
         side: THREE.DoubleSide,
         roughness: 0.65,
         metalness: 0.05,
@@ -84,7 +94,6 @@ export class View {
 
   /** Places the instances on a grid on the ground plane and frames the camera (once per layout). */
   layout(topology, instances) {
-    const { camera, controls, scene } = this;
     const box = topology.boundingBox;
     const size = box.getSize(new THREE.Vector3());
     const centre = box.getCenter(new THREE.Vector3());
@@ -100,12 +109,35 @@ export class View {
       const r = Math.floor(i / cols);
       inst.mesh.position.set((c - (cols - 1) / 2) * dx - centre.x, -box.min.y, ((rows - 1) / 2 - r) * dz - centre.z);
     });
-    const key = `${topology.textureId}@${topology.version}/${n}`;
+    this.gpuLayout = null;
+    this._frame(`${topology.textureId}@${topology.version}/${n}`, size, (cols - 1) * dx + size.x, (rows - 1) * dz + size.z, n);
+  }
+
+  /**
+   * Places a MotexGpuField (its instances at offset(i) on a grid of field.spacing) centred on the
+   * ground plane and frames the camera, like layout() does for meshes.
+   */
+  layoutGpu(field) {
+    const g = field.geometry;
+    g.computeBoundingBox();   // the topology's positions: one instance at the origin
+    const box = g.boundingBox;
+    const size = box.getSize(new THREE.Vector3());
+    const centre = box.getCenter(new THREE.Vector3());
+    const n = field.count;
+    const cols = field.columns;
+    const rows = Math.ceil(n / cols);
+    const sp = field.spacing;
+    field.position.set(-((cols - 1) / 2) * sp - centre.x, -box.min.y, -((rows - 1) / 2) * sp - centre.z);
+    this.gpuLayout = { field, centre, size, cols, rows, sp };
+    this._frame(`gpu:${field.version}/${n}`, size, (cols - 1) * sp + size.x, (rows - 1) * sp + size.z, n);
+  }
+
+  /** Frames the camera on a width × depth field of n instances of `size` (once per key). */
+  _frame(key, size, width, depth, n) {
+    const { camera, controls, scene } = this;
     if (this.laidOut === key) return;
     this.laidOut = key;
-
-    const width = (cols - 1) * dx + size.x;
-    const depth = (rows - 1) * dz + size.z;
+    const extent = Math.max(size.x, size.y, size.z, 1e-6);
     const target = new THREE.Vector3(0, size.y * 0.45, 0);
     const radius = 0.5 * Math.sqrt(width * width + depth * depth + size.y * size.y);
     const fov = THREE.MathUtils.degToRad(camera.fov);
@@ -128,10 +160,22 @@ export class View {
     this.needsRender = true;
   }
 
-  /** The instance whose mesh is under a click at client coordinates (x, y), or null. */
+  /**
+   * The instance whose mesh is under a click at client coordinates (x, y), or null; on the GPU
+   * field ({index} of) the grid cell nearest where the ray meets the instances' mid-height plane.
+   */
   pick(x, y) {
     const ndc = new THREE.Vector2((x / window.innerWidth) * 2 - 1, -(y / window.innerHeight) * 2 + 1);
     this.raycaster.setFromCamera(ndc, this.camera);
+    const gl = this.gpuLayout;
+    if (gl && gl.field.parent) {
+      const hit = this.raycaster.ray.intersectPlane(new THREE.Plane(new THREE.Vector3(0, 1, 0), -gl.size.y / 2), new THREE.Vector3());
+      if (!hit) return null;
+      const col = Math.round((hit.x - gl.field.position.x - gl.centre.x) / gl.sp);
+      const row = Math.round((hit.z - gl.field.position.z - gl.centre.z) / gl.sp);
+      const i = row * gl.cols + col;
+      return col >= 0 && col < gl.cols && row >= 0 && i < gl.field.count ? { index: i } : null;
+    }
     const hit = this.raycaster.intersectObjects(this.field.children, false)[0];
     return hit?.object.userData.instance || null;
   }
@@ -147,6 +191,7 @@ export class View {
     this.lastRenderAt = now;
     for (const inst of instances) inst.prepareRender();
     this.renderer.render(this.scene, this.camera);
+    this.lastCalls = this.renderer.info.render.calls;   // draw calls of that frame (test hook)
     return true;
   }
 }

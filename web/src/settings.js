@@ -1,7 +1,10 @@
 // Viewer settings from the URL parameters (texture, mode, count, seed, speed, encoding,
 // playback, selected, workers) and the viewer's mutable state.
 
-export const MAX_INSTANCES = 64;
+// Field sizes: up to 1,024 on the GPU path (weights: one multiplexed stream, one draw call,
+// gpu_field.js), up to 64 on the per-instance path (a player each, CPU decode, instance.js).
+export const MAX_INSTANCES = 1024;
+export const MAX_CPU_INSTANCES = 64;
 /** Stream encodings, preferred first (viewer.js encodingFor). */
 export const ENCODINGS = ['weights', 'delta', 'draco'];
 

@@ -3,7 +3,7 @@
 import { BURST_SLOTS } from './viewer.js';
 
 /** The hook over a Viewer, its Overlay, Banner and decoder. */
-export function createTestHook({ viewer, overlay, banner, decoder, heatmap }) {
+export function createTestHook({ viewer, view, overlay, banner, decoder, heatmap }) {
   const { state } = viewer;
   return {
     ready: false,
@@ -13,7 +13,43 @@ export function createTestHook({ viewer, overlay, banner, decoder, heatmap }) {
     get frames() { return state.detail?.frames ?? null; },
     get version() { return state.detail?.version ?? null; },
     get transitions() { return state.detail?.transitions ?? []; },
-    get count() { return state.instances.length; },
+    get count() { return viewer.gpu ? viewer.gpu.count : state.instances.length; },
+    /** 'gpu' (one multiplexed stream, one MotexGpuField) or 'instances' (a player each). */
+    get fieldPath() { return viewer.gpu ? 'gpu' : 'instances'; },
+    get gpuField() { return viewer.gpu?.snapshot() ?? null; },
+    /** Every GPU field instance's shown stream index (-1: none yet). */
+    gpuShownIndices: () => (viewer.gpu?.field ? Array.from(viewer.gpu.field.shownIndex) : null),
+    /**
+     * What the GPU field's vertex shader forms for `list` (instance numbers), read back from the
+     * GPU with the stream index and terms shown: [{instance, seed, index, terms, samples}] with
+     * `samples` xyz of 8 vertices at floor((k + 0.5)·V / 8) (instance_mesh.js's sample points).
+     */
+    gpuReadBack: (list) => {
+      const f = viewer.gpu?.field;
+      if (!f?.version) return null;
+      const positions = f.readPositions(view.renderer, list);
+      const V = f.vertices;
+      return list.map((i, r) => ({
+        instance: i, seed: viewer.gpu.seedOf(i), index: f.shownIndex[i], terms: f.terms(i),
+        samples: Array.from({ length: 24 }, (_, c) => positions[r][3 * Math.floor(((Math.floor(c / 3) + 0.5) * V) / 8) + (c % 3)]),
+      }));
+    },
+    /** Draw calls of the last rendered frame (the whole scene: the ground grid, the field). */
+    get renderCalls() { return view.lastCalls ?? null; },
+    /** Draw calls of the GPU field alone (rendered on its own, now). */
+    gpuFieldDrawCalls: () => {
+      const f = viewer.gpu?.field;
+      if (!f?.version) return null;
+      f.update();
+      // The scene with everything but the lights and the field hidden: the program drawn is the field's.
+      const hidden = view.scene.children.filter((o) => o !== view.field && !o.isLight && o.visible);
+      hidden.forEach((o) => { o.visible = false; });
+      view.renderer.render(view.scene, view.camera);
+      hidden.forEach((o) => { o.visible = true; });
+      const calls = view.renderer.info.render.calls;
+      view.needsRender = true;
+      return calls;
+    },
     get seedBase() { return state.seedBase; },
     get paused() { return state.paused; },
     get speed() { return state.speed; },
@@ -46,6 +82,6 @@ export function createTestHook({ viewer, overlay, banner, decoder, heatmap }) {
     setEncoding: (encoding) => viewer.setEncoding(encoding),
     select: (i) => viewer.select(i),
     selectTexture: (id) => viewer.selectTexture(id),
-    requestTransition: (i, to) => state.instances[i].requestTransition(to),
+    requestTransition: (i, to) => (viewer.gpu && i === state.selected ? viewer.gpu : state.instances[i]).requestTransition(to),
   };
 }

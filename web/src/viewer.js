@@ -1,10 +1,13 @@
 // The viewer's controller: the instances (rebuilt when texture, mode, count or seed change),
-// selection, the texture library and details, and the URL that keeps the settings.
+// selection, the texture library and details, and the URL that keeps the settings. A field of a
+// texture that streams weights plays on the GPU (gpu_field.js: one multiplexed stream, one draw
+// call, up to 1,024 instances); other fields are Instances (instance.js, up to 64).
 
 import { api } from './api.js';
 import { Instance, StreamSlots } from './instance.js';
-import { MAX_INSTANCES, ENCODINGS } from './settings.js';
+import { MAX_INSTANCES, MAX_CPU_INSTANCES, ENCODINGS } from './settings.js';
 import { BasisStore } from './basis.js';
+import { GpuFieldPlayer } from './gpu_field.js';
 
 // Browsers allow 6 HTTP/1.1 connections per host. Up to LIVE_LIMIT instances hold their own live
 // stream; in a bigger field only the selected one does and the rest share BURST_SLOTS
@@ -35,11 +38,7 @@ export class Viewer {
         }
       },
       onTransition: (inst) => {
-        if (inst === this.selectedInstance()) {
-          ui.flash.classList.remove('on');
-          void ui.flash.offsetWidth;   // restart the CSS animation
-          ui.flash.classList.add('on');
-        }
+        if (inst === this.selectedInstance()) this._flash();
       },
       onProblem: (inst, message, retryMs) => {
         if (inst.generation !== state.generation) return;
@@ -47,6 +46,34 @@ export class Viewer {
       },
       onHealthy: (inst) => banner.clear(`instance:${inst.index}`),
     };
+    this.gpu = null;   // the field on the GPU (gpu_field.js), when it plays instead of instances
+    this.gpuCtx = {
+      renderer: view.renderer,
+      material: view.gpuMaterial(),
+      colorOf: (i) => view.colorOf(i),
+      onReady: (player) => {
+        if (player !== this.gpu) return;
+        if (!player.field.parent) view.field.add(player.field);
+        view.layoutGpu(player.field);
+        if (state.detail && player.version !== state.detail.version) this.loadDetail();   // rebuilt texture
+      },
+      onVersion: () => {},
+      onTransition: () => this._flash(),
+      onProblem: (message, retryMs) => banner.set('field', message, { retryMs, ttlMs: retryMs ? 0 : 5000 }),
+      onHealthy: () => banner.clear('field'),
+    };
+  }
+
+  _flash() {
+    const { ui } = this;
+    ui.flash.classList.remove('on');
+    void ui.flash.offsetWidth;   // restart the CSS animation
+    ui.flash.classList.add('on');
+  }
+
+  /** True when the field plays on the GPU: field mode on a texture that streams weights. */
+  gpuFieldFor(encoding) {
+    return this.state.mode === 'field' && encoding === 'weights' && this.state.playback !== 'cpu';
   }
 
   selectedInstance() {
@@ -63,16 +90,34 @@ export class Viewer {
   rebuildInstances() {
     const { state, ui, view } = this;
     for (const inst of state.instances) inst.dispose();
+    this.gpu?.dispose();
+    this.gpu = null;
     this.banner.clearInstances();
+    this.banner.clear('field');
     state.generation++;
     view.laidOut = null;
-    const n = state.mode === 'field' ? state.count : 1;
+    const encoding = this.encodingFor(state.textures.find((t) => t.id === state.textureId));
+    const gpu = this.gpuFieldFor(encoding);
+    // The per-instance path holds a player each: at most MAX_CPU_INSTANCES of them.
+    const n = state.mode !== 'field' ? 1 : gpu ? state.count : Math.min(state.count, MAX_CPU_INSTANCES);
+    if (state.mode === 'field' && n < state.count) {
+      this.banner.set('field', `${state.count} instances need encoding=weights (the GPU field); `
+        + `this field plays ${n}, one player each`, { ttlMs: 8000 });
+    }
     state.selected = Math.min(state.selected, n - 1);
     ui.selected.value = String(state.selected);
     ui.selected.max = String(n - 1);
-    const base = BigInt(state.seedBase);
-    const encoding = this.encodingFor(state.textures.find((t) => t.id === state.textureId));
     state.instances = [];
+    if (gpu) {
+      this.gpu = new GpuFieldPlayer(this.gpuCtx, {
+        textureId: state.textureId, count: n, seedBase: state.seedBase, fps: this.streamFps(),
+        selected: state.selected, paused: state.paused,
+      });
+      this.gpu.start();
+      view.needsRender = true;
+      return;
+    }
+    const base = BigInt(state.seedBase);
     for (let i = 0; i < n; i++) {
       const inst = new Instance(this.instanceCtx, {
         index: i, textureId: state.textureId, seed: (base + BigInt(i)).toString(), fps: this.streamFps(),
@@ -100,7 +145,7 @@ export class Viewer {
 
   /** A click on the heatmap: the selected instance transitions to `frame`. */
   pickFrame(frame) {
-    const inst = this.selectedInstance();
+    const inst = this.gpu || this.selectedInstance();
     if (!inst) return;
     inst.requestTransition(frame).then(
       () => this.banner.clear('transition'),
@@ -217,6 +262,7 @@ export class Viewer {
     state.paused = !!paused;
     this.ui.play.textContent = state.paused ? 'play' : 'pause';
     for (const inst of state.instances) inst.setPaused(state.paused);
+    this.gpu?.setPaused(state.paused);
   }
 
   setSpeed(speed) {
@@ -225,14 +271,20 @@ export class Viewer {
     this.ui.speed.value = String(state.speed);
     const fps = this.streamFps();
     for (const inst of state.instances) inst.setFps(fps);   // reconnect with the cursor
+    this.gpu?.setFps(fps);                                   // reopen the mux with the cursors
     this.syncUrl();
   }
 
   select(i) {
     const { state } = this;
-    state.selected = Math.min(state.instances.length - 1, Math.max(0, Math.round(Number(i) || 0)));
+    const n = this.gpu ? this.gpu.count : state.instances.length;
+    state.selected = Math.min(n - 1, Math.max(0, Math.round(Number(i) || 0)));
     this.ui.selected.value = String(state.selected);
-    const n = state.instances.length;
+    if (this.gpu) {
+      this.gpu.select(state.selected);   // it becomes the session instance: the heatmap steers it
+      this.view.needsRender = true;
+      return;
+    }
     // The selected instance streams live, so a click on the heatmap shows up at once.
     state.instances.forEach((inst, k) => inst.setLive(n <= LIVE_LIMIT || k === state.selected));
     this.view.updateSelectionLook(state.instances, state.selected);
