@@ -8,8 +8,11 @@
 // per-instance stream), drawn by ONE draw call (renderer.info of the field alone), every instance
 // advancing; a real click on the heatmap makes the selected instance (a session instance of the
 // mux) land on the clicked frame; a new selection reopens the mux once with every instance's
-// cursor (no instance restarts) and the click steers the new one; pause freezes the field.
+// cursor (no instance restarts) and the click steers the new one; pause freezes the field; a
+// texture replaced in the library (a new version, another mesh) is followed (new basis, new
+// heatmap), a texture removed shows the banner.
 
+import { copyFileSync, renameSync, rmSync } from 'node:fs';
 import { join } from 'node:path';
 import { artifacts, fail, finish, openPage, pass, setup, sleep } from './viewer_harness.mjs';
 
@@ -38,7 +41,7 @@ async function clickAndLand(page, to) {
 async function main() {
   const up = await setup('browser viewer gpu field', 'motexd-gpu-field.log');
   if (!up) return;
-  const { base, browser } = up;
+  const { base, browser, library } = up;
   const { page, errors } = await openPage(browser);
   const requests = { mux: [], single: [], sessions: 0 };
   page.on('request', (r) => {
@@ -156,8 +159,49 @@ async function main() {
       `frozen ${frozen}, resumed ${resumed}, ${requests.mux.length} mux requests`);
   }
 
+  // 8. The flag replaced by another mesh (tree.mtex written over flag.mtex in the library): the
+  // field follows the new version (its basis uploaded, every instance playing it), still one
+  // stream at a time, and the heatmap shows the new texture.
+  {
+    const name = 'a replaced texture: the field plays the new version';
+    const opensBefore = (await field(page)).opens;
+    const tmp = join(library, '.flag.mtex.tmp');
+    copyFileSync(join(library, 'tree.mtex'), tmp);
+    renameSync(tmp, join(library, 'flag.mtex'));   // atomic, as an upload does
+    try {
+      const h = await page.waitForFunction((old) => {
+        const v = window.motexViewer;
+        const f = v.gpuField;
+        const idx = f?.version && f.version !== old ? v.gpuShownIndices() : null;
+        return idx && idx.every((i) => i >= 0) && v.version === f.version ? { version: f.version, heatmap: v.version, frames: v.frames } : null;
+      }, (await field(page)).version, { timeout: 15_000, polling: 200 });
+      const got = await h.jsonValue();
+      const now = (await (await fetch(`${base}/v1/textures/flag`)).json());
+      const f = await field(page);
+      (got.version === now.version && got.frames === now.frames && f.opens === opensBefore + 1 && requests.single.length === 0 ? pass : fail)(name,
+        `version ${got.version} (served ${now.version}), heatmap of ${got.frames} frames, ${f.opens - opensBefore} reopen(s)`);
+    } catch (e) {
+      fail(name, `${e.message.split('\n')[0]}; ${JSON.stringify(await field(page).catch(() => null))}`);
+    }
+  }
+
   if (errors.length === 0) pass('no console errors');
   else fail('no console errors', `${errors.length}: ${errors.slice(0, 5).join(' | ')}`);
+
+  // 9. The texture removed: the banner says so (after the console check: the retries' 404s are
+  // logged by the browser).
+  {
+    rmSync(join(library, 'flag.mtex'));
+    try {
+      const h = await page.waitForFunction(() => {
+        const b = window.motexViewer.banner;
+        return b.visible && /removed/.test(b.text) ? b.text : null;
+      }, null, { timeout: 10_000, polling: 200 });
+      pass('a removed texture: the banner says so', await h.jsonValue());
+    } catch (e) {
+      fail('a removed texture: the banner says so', `${e.message.split('\n')[0]}; ${JSON.stringify(await page.evaluate(() => window.motexViewer.banner))}`);
+    }
+  }
   return finish(0);
 }
 

@@ -103,7 +103,7 @@ async function startDaemon(motexd, logName) {
           const r = await fetch(`${base}/v1/textures`);
           if (r.ok) {
             const ids = ((await r.json()).textures || []).map((t) => t.id);
-            if (ids.includes('flag')) return { base, ids };
+            if (ids.includes('flag')) return { base, ids, library };
           }
         } catch {
           // not listening yet
@@ -117,7 +117,7 @@ async function startDaemon(motexd, logName) {
 
 /**
  * Everything before the first check: motexd (log in artifacts/`logName`) and Chromium. Returns
- * {base, browser}, or null after finish() (setup failed) — exits 77 when Chromium is missing.
+ * {base, browser, library (the daemon's library directory)}, or null after finish() (setup failed) — exits 77 when Chromium is missing.
  */
 export async function setup(name, logName) {
   title = name;
@@ -148,9 +148,9 @@ export async function setup(name, logName) {
   const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
   if (!existsSync(chromiumPath)) return skipMissing(chromiumPath);   // apt-get install -y chromium
 
-  let base;
+  let base, library;
   try {
-    ({ base } = await startDaemon(motexd, logName));
+    ({ base, library } = await startDaemon(motexd, logName));
     pass('motexd starts', `${base}, demo textures ready`);
   } catch (e) {
     fail('motexd starts', e.message);
@@ -163,7 +163,7 @@ export async function setup(name, logName) {
            '--disable-component-update', '--disable-sync', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
            '--disable-renderer-backgrounding', '--disable-background-timer-throttling'],
   });
-  return { base, browser };
+  return { base, browser, library };
 }
 
 /** A page that collects console errors, page errors and unexpected failed requests. */

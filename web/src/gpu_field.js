@@ -20,6 +20,9 @@ import { api, client } from './api.js';
 const BACKOFF_MIN_MS = 250;
 const BACKOFF_MAX_MS = 5000;
 const SELECTED_COLOR = new THREE.Color(0xffd23c);
+// A live stream keeps playing the version it started on when the texture is replaced (re-upload,
+// a new file in the library): look for a new version this often, and reopen on it.
+const VERSION_POLL_MS = 3000;
 
 export class GpuFieldPlayer {
   /**
@@ -54,11 +57,13 @@ export class GpuFieldPlayer {
 
   start() {
     this.running = true;
+    this.poll = setInterval(() => this._pollVersion(), VERSION_POLL_MS);
     if (!this.paused) this._open();
   }
 
   dispose() {
     this.running = false;
+    clearInterval(this.poll);
     this.gen++;
     this._closeMux();
     this.field?.removeFromParent();
@@ -223,6 +228,27 @@ export class GpuFieldPlayer {
     }
   }
 
+  async _pollVersion() {
+    if (this.paused || !this.version || this._polling) return;
+    this._polling = true;
+    try {
+      const t = await api.texture(this.textureId);
+      if (this.running && !this.paused && this.version && t.version && t.version !== this.version) {
+        // Replaced: every instance starts its seed over on the new version (cursors are per version).
+        this.gen++;
+        this._closeMux();
+        this._forgetCursors();
+        this._resetSelected();
+        if (this.field) this.field.spacing = null;   // the new mesh's extent sets the grid
+        this._open();
+      }
+    } catch {
+      // gone or unreachable: the stream itself says so
+    } finally {
+      this._polling = false;
+    }
+  }
+
   _forgetCursors() {
     this.cursors.fill(null);
     this.lastIndex.fill(-1);
@@ -234,7 +260,9 @@ export class GpuFieldPlayer {
     if (e.parameter === 'cursor' || /cursor/.test(e.parameter || '') || e.code === 'bad_cursor' || e.code === 'invalid_cursor') {
       this._forgetCursors();
     }
-    this.ctx.onProblem(e.message || String(e), this.backoff);
+    const message = e.status === 404 && /texture/.test(e.message || '')
+      ? `texture "${this.textureId}" was removed from the library` : e.message || String(e);
+    this.ctx.onProblem(message, this.backoff);
     this._retry(gen);
   }
 
