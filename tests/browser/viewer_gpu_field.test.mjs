@@ -159,6 +159,23 @@ async function main() {
       `frozen ${frozen}, resumed ${resumed}, ${requests.mux.length} mux requests`);
   }
 
+  // 7b. Restart with another seed (a new field, its own material and basis textures): plays again.
+  try {
+    const muxBefore = requests.mux.length;
+    await page.evaluate(() => window.motexViewer.setSeed('5'));
+    await page.waitForFunction((k) => {
+      const v = window.motexViewer;
+      const idx = v.gpuField?.version && v.gpuField.opens === 1 ? v.gpuShownIndices() : null;
+      return idx && idx.length === k && idx.every((i) => i >= 0);
+    }, K, { timeout: 15_000, polling: 100 });
+    const calls = await page.evaluate(() => window.motexViewer.gpuFieldDrawCalls());
+    const f = await field(page);
+    (calls === 1 && requests.mux.length === muxBefore + 1 && f.instance.seed === String(5 + f.selected) ? pass : fail)('restart with a new seed: a new field plays',
+      `${requests.mux.length - muxBefore} new mux request(s), ${calls} draw call(s), selected instance ${f.selected} has seed ${f.instance.seed} (5 + ${f.selected})`);
+  } catch (e) {
+    fail('restart with a new seed: a new field plays', `${e.message.split('\n')[0]}; ${JSON.stringify(await field(page).catch(() => null))}`);
+  }
+
   // 8. The flag replaced by another mesh (tree.mtex written over flag.mtex in the library): the
   // field follows the new version (its basis uploaded, every instance playing it), still one
   // stream at a time, and the heatmap shows the new texture.

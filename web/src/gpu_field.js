@@ -26,7 +26,7 @@ const VERSION_POLL_MS = 3000;
 
 export class GpuFieldPlayer {
   /**
-   * ctx: {renderer, material, colorOf(i) -> THREE.Color, onReady(player), onVersion(version),
+   * ctx: {renderer, makeMaterial() -> THREE.Material, colorOf(i) -> THREE.Color, onReady(player), onVersion(version),
    *       onProblem(message, retryMs), onHealthy(), onTransition()}
    */
   constructor(ctx, { textureId, count, seedBase, fps, selected, paused }) {
@@ -68,6 +68,7 @@ export class GpuFieldPlayer {
     this._closeMux();
     this.field?.removeFromParent();
     this.field?.dispose();
+    this.field?.material.dispose();
     this.field = null;
   }
 
@@ -185,7 +186,7 @@ export class GpuFieldPlayer {
   }
 
   _makeField(mux) {
-    const field = new MotexGpuField(mux, this.ctx.material, { renderer: this.ctx.renderer });
+    const field = new MotexGpuField(mux, this.ctx.makeMaterial(), { renderer: this.ctx.renderer });
     for (let i = 0; i < this.count; i++) field.setColor(i, i === this.selected ? SELECTED_COLOR : this.ctx.colorOf(i));
     this.field = field;
   }

@@ -49,7 +49,7 @@ export class Viewer {
     this.gpu = null;   // the field on the GPU (gpu_field.js), when it plays instead of instances
     this.gpuCtx = {
       renderer: view.renderer,
-      material: view.gpuMaterial(),
+      makeMaterial: () => view.gpuMaterial(),   // one per field (MotexGpuField patches it)
       colorOf: (i) => view.colorOf(i),
       onReady: (player) => {
         if (player !== this.gpu) return;

@@ -143,8 +143,21 @@ export class MotexGpuField extends THREE.Mesh {
 
   // The material's vertex stage forms position and normal from the basis (onBeforeCompile keeps
   // three's lighting, fog and shadows as they are).
+  // One field per material: the patched program reads THIS field's uniforms (dispose() undoes it).
   _patch(material) {
+    if (material.userData.motexGpuField && material.userData.motexGpuField !== this) {
+      throw new TypeError('MotexGpuField: this material already draws another MotexGpuField; '
+        + 'give each field its own material (material.clone()), or dispose() the other field first');
+    }
+    material.userData.motexGpuField = this;
     const before = material.onBeforeCompile;
+    const cacheKey = material.customProgramCacheKey;
+    this._unpatch = () => {
+      material.onBeforeCompile = before;
+      material.customProgramCacheKey = cacheKey;
+      delete material.userData.motexGpuField;
+      material.needsUpdate = true;
+    };
     material.onBeforeCompile = (shader, renderer) => {
       before?.call(material, shader, renderer);
       Object.assign(shader.uniforms, this.uniforms);
@@ -309,10 +322,12 @@ export class MotexGpuField extends THREE.Mesh {
     });
   }
 
-  /** Stops the stream and frees the textures and geometry. */
+  /** Stops the stream, frees the textures and geometry, and gives the material back unpatched. */
   dispose() {
     this._offs.forEach((off) => off());
     this.mux.stop();
+    this._unpatch?.();
+    this._unpatch = null;
     this.uniforms.mtxBasis.value?.dispose();
     this.uniforms.mtxNormals.value?.dispose();
     this.geometry.dispose();

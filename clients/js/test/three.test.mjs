@@ -117,5 +117,13 @@ test('MotexGpuField: the basis must fit the renderer\'s maxTextureSize (a clear 
   assert.equal(big.field.mux, next);
   assert.equal(big.field.uniforms.mtxBasis.value, basisTexture, 'same version: same texture');
   assert.throws(() => big.field.setStream(client.muxStream({ texture: 'flag', instances: 3 })), RangeError);
+  // One field per material (two patches on one program would declare the GLSL twice); after
+  // dispose() the material is free again.
+  const material = big.field.material;
+  assert.throws(() => new MotexGpuField(client.muxStream({ texture: 'flag', instances: 2 }), material), TypeError);
   big.field.dispose();
+  const again = new MotexGpuField(client.muxStream({ texture: 'flag', instances: 2 }), material);
+  assert.equal(material.userData.motexGpuField, again);
+  again.dispose();
+  assert.equal(material.userData.motexGpuField, undefined);
 });
