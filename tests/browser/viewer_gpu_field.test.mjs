@@ -8,9 +8,10 @@
 // per-instance stream), drawn by ONE draw call (renderer.info of the field alone), every instance
 // advancing; a real click on the heatmap makes the selected instance (a session instance of the
 // mux) land on the clicked frame; a new selection reopens the mux once with every instance's
-// cursor (no instance restarts) and the click steers the new one; pause freezes the field; a
+// cursor (no instance restarts) and the click steers the new one; a click in the 3D view selects
+// an instance; pause freezes the field; a restart with a new seed plays a new field; a
 // texture replaced in the library (a new version, another mesh) is followed (new basis, new
-// heatmap), a texture removed shows the banner.
+// heatmap), a texture removed shows the banner. Without weights, the per-instance field (≤ 64).
 
 import { copyFileSync, renameSync, rmSync } from 'node:fs';
 import { join } from 'node:path';
@@ -52,6 +53,24 @@ async function main() {
   });
   const flag = (await (await fetch(`${base}/v1/textures/flag`)).json());
   const frames = flag.frames;
+
+  // 0. Without weights (encoding=delta asked for) the field is the per-instance path, capped at 64,
+  // and the banner says why.
+  // (A page of its own: its 64 players' requests are not the GPU field's.)
+  const cpu = await openPage(browser);
+  await cpu.page.goto(`${base}/?texture=flag&mode=field&count=100&encoding=delta`);
+  try {
+    const h = await cpu.page.waitForFunction(() => {
+      const v = window.motexViewer;
+      return v?.ready && v.fieldPath === 'instances' && v.banner.visible ? { count: v.count, banner: v.banner.text } : null;
+    }, null, { timeout: 15_000, polling: 100 });
+    const got = await h.jsonValue();
+    (got.count === 64 && /100 instances need encoding=weights/.test(got.banner) ? pass : fail)(
+      'no weights: the per-instance field, capped at 64', `${got.count} instances, banner "${got.banner}"`);
+  } catch (e) {
+    fail('no weights: the per-instance field, capped at 64', e.message.split('\n')[0]);
+  }
+  await cpu.page.close();
 
   // 1. Field mode with K instances on a weights texture: the GPU path, every instance playing.
   await page.goto(`${base}/?texture=flag&mode=field&count=${K}`);
@@ -139,6 +158,21 @@ async function main() {
       `instance ${landed.index} asked ${to}, landed after ${(landed.t.at - landed.t0).toFixed(0)} ms, drawn terms ${JSON.stringify(landed.t.terms)}`);
   } catch (e) {
     fail('a new selection reopens the one stream from the cursors', `${e.message.split('\n')[0]}; ${JSON.stringify(await field(page).catch(() => null))}`);
+  }
+
+  // 6b. A click on an instance in the 3D view selects it (the ray meets the field's grid).
+  {
+    const target = 3 * 16 + 9;   // row 3, column 9 of the 16 × 16 grid
+    const p = await page.evaluate((i) => window.motexViewer.gpuInstancePoint(i), target);
+    await page.mouse.click(p.x, p.y);
+    let sel = null;
+    try {
+      await page.waitForFunction((i) => window.motexViewer.selected === i && window.motexViewer.gpuField.instance.session, target, { timeout: 8000 });
+      sel = target;
+    } catch {
+      sel = await page.evaluate(() => window.motexViewer.selected);
+    }
+    (sel === target ? pass : fail)('a click on an instance selects it', `clicked instance ${target} at (${p.x.toFixed(0)}, ${p.y.toFixed(0)}), selected ${sel}`);
   }
 
   // 7. Pause freezes the field (its stream closed); play resumes it.

@@ -34,6 +34,18 @@ export function createTestHook({ viewer, view, overlay, banner, decoder, heatmap
         samples: Array.from({ length: 24 }, (_, c) => positions[r][3 * Math.floor(((Math.floor(c / 3) + 0.5) * V) / 8) + (c % 3)]),
       }));
     },
+    /** Client coordinates of GPU field instance i's centre (mid-height): where a click selects it. */
+    gpuInstancePoint: (i) => {
+      const gl = view.gpuLayout;
+      if (!gl) return null;
+      const [ox, oz] = gl.field.offset(i);
+      const p = gl.field.position.clone();
+      p.x += ox + gl.centre.x;
+      p.y = gl.size.y / 2;
+      p.z += oz + gl.centre.z;
+      p.project(view.camera);
+      return { x: ((p.x + 1) / 2) * window.innerWidth, y: ((1 - p.y) / 2) * window.innerHeight };
+    },
     /** Draw calls of the last rendered frame (the whole scene: the ground grid, the field). */
     get renderCalls() { return view.lastCalls ?? null; },
     /** Draw calls of the GPU field alone (rendered on its own, now). */
