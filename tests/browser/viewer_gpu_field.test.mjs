@@ -54,24 +54,6 @@ async function main() {
   const flag = (await (await fetch(`${base}/v1/textures/flag`)).json());
   const frames = flag.frames;
 
-  // 0. Without weights (encoding=delta asked for) the field is the per-instance path, capped at 64,
-  // and the banner says why.
-  // (A page of its own: its 64 players' requests are not the GPU field's.)
-  const cpu = await openPage(browser);
-  await cpu.page.goto(`${base}/?texture=flag&mode=field&count=100&encoding=delta`);
-  try {
-    const h = await cpu.page.waitForFunction(() => {
-      const v = window.motexViewer;
-      return v?.ready && v.fieldPath === 'instances' && v.banner.visible ? { count: v.count, banner: v.banner.text } : null;
-    }, null, { timeout: 15_000, polling: 100 });
-    const got = await h.jsonValue();
-    (got.count === 64 && /100 instances need encoding=weights/.test(got.banner) ? pass : fail)(
-      'no weights: the per-instance field, capped at 64', `${got.count} instances, banner "${got.banner}"`);
-  } catch (e) {
-    fail('no weights: the per-instance field, capped at 64', e.message.split('\n')[0]);
-  }
-  await cpu.page.close();
-
   // 1. Field mode with K instances on a weights texture: the GPU path, every instance playing.
   await page.goto(`${base}/?texture=flag&mode=field&count=${K}`);
   try {
@@ -252,6 +234,25 @@ async function main() {
     } catch (e) {
       fail('a removed texture: the banner says so', `${e.message.split('\n')[0]}; ${JSON.stringify(await page.evaluate(() => window.motexViewer.banner))}`);
     }
+  }
+  // 10. Without weights (encoding=delta asked for, the tree texture) the field is the
+  // per-instance path, capped at 64, and the banner says why.
+  try {
+    await page.evaluate(async () => {
+      const v = window.motexViewer;
+      v.setEncoding('delta');
+      v.setCount(100);
+      await v.selectTexture('tree');
+    });
+    const h = await page.waitForFunction(() => {
+      const v = window.motexViewer;
+      return v.texture === 'tree' && v.fieldPath === 'instances' && v.banner.visible ? { count: v.count, banner: v.banner.text } : null;
+    }, null, { timeout: 10_000, polling: 100 });
+    const got = await h.jsonValue();
+    (got.count === 64 && /100 instances need encoding=weights/.test(got.banner) ? pass : fail)(
+      'no weights: the per-instance field, capped at 64', `${got.count} instances, banner "${got.banner}"`);
+  } catch (e) {
+    fail('no weights: the per-instance field, capped at 64', e.message.split('\n')[0]);
   }
   return finish(0);
 }
