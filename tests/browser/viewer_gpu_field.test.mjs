@@ -11,7 +11,8 @@
 // cursor (no instance restarts) and the click steers the new one; a click in the 3D view selects
 // an instance; pause freezes the field; a restart with a new seed plays a new field; a
 // texture replaced in the library (a new version, another mesh) is followed (new basis, new
-// heatmap), a texture removed shows the banner. Without weights, the per-instance field (≤ 64).
+// heatmap), a texture removed shows the banner. Without weights, the per-instance field (≤ 64);
+// with a basis the GPU's textures cannot hold, the same, with the reason in the banner.
 
 import { copyFileSync, renameSync, rmSync } from 'node:fs';
 import { join } from 'node:path';
@@ -253,6 +254,26 @@ async function main() {
       'no weights: the per-instance field, capped at 64', `${got.count} instances, banner "${got.banner}"`);
   } catch (e) {
     fail('no weights: the per-instance field, capped at 64', e.message.split('\n')[0]);
+  }
+  // 11. A basis the GPU's textures cannot hold (?gpuTextureLimit=1 pretends so): the field falls
+  // back to the per-instance path and the banner says why.
+  try {
+    await page.evaluate(() => {
+      const v = window.motexViewer;
+      v.setGpuTextureLimit(1);
+      v.setEncoding('auto');   // the tree offers weights: the GPU field first
+    });
+    const h = await page.waitForFunction(() => {
+      const v = window.motexViewer;
+      return v.fieldPath === 'instances' && /maxTextureSize is 1/.test(v.banner.text) ? { count: v.count, banner: v.banner.text } : null;
+    }, null, { timeout: 10_000, polling: 100 });
+    const got = await h.jsonValue();
+    const wentGpu = await page.evaluate(() => window.motexViewer.bannerHistory.some((b) => b.source === 'gpu-field'));
+    (got.count === 64 && wentGpu ? pass : fail)('a basis too big for the GPU: the per-instance field instead',
+      `${got.count} instances, banner "${got.banner}"`);
+  } catch (e) {
+    fail('a basis too big for the GPU: the per-instance field instead',
+      `${e.message.split('\n')[0]}; ${JSON.stringify(await page.evaluate(() => window.motexViewer.banner))}`);
   }
   return finish(0);
 }

@@ -27,7 +27,7 @@ const VERSION_POLL_MS = 3000;
 export class GpuFieldPlayer {
   /**
    * ctx: {renderer, makeMaterial() -> THREE.Material, colorOf(i) -> THREE.Color, onReady(player), onVersion(version),
-   *       onProblem(message, retryMs), onHealthy(), onTransition()}
+   *       onProblem(message, retryMs), onHealthy(), onTransition(), onUnfit(player, RangeError)}
    */
   constructor(ctx, { textureId, count, seedBase, fps, selected, paused }) {
     Object.assign(this, { ctx, textureId, count, fps, selected, paused });
@@ -186,7 +186,11 @@ export class GpuFieldPlayer {
   }
 
   _makeField(mux) {
-    const field = new MotexGpuField(mux, this.ctx.makeMaterial(), { renderer: this.ctx.renderer });
+    const { renderer, textureLimit } = this.ctx;
+    // ?gpuTextureLimit=N pretends the GPU takes textures up to N texels a side (tests the fallback).
+    const limited = textureLimit
+      ? { capabilities: { maxTextureSize: Math.min(textureLimit, renderer.capabilities.maxTextureSize) } } : renderer;
+    const field = new MotexGpuField(mux, this.ctx.makeMaterial(), { renderer: limited });
     for (let i = 0; i < this.count; i++) field.setColor(i, i === this.selected ? SELECTED_COLOR : this.ctx.colorOf(i));
     this.field = field;
   }
@@ -205,7 +209,17 @@ export class GpuFieldPlayer {
       this.ctx.onHealthy();
       this.ctx.onReady(this);
       if (versionChanged) this.ctx.onVersion(hello.version);
-    }, (e) => this.ctx.onProblem(e.message, 0));
+    }, (e) => {
+      if (gen !== this.gen) return;
+      if (e instanceof RangeError) {
+        // The basis does not fit the GPU's textures: nothing to retry, the viewer falls back.
+        this.gen++;
+        this._closeMux();
+        this.ctx.onUnfit(this, e);
+      } else {
+        this.ctx.onProblem(e.message, 0);
+      }
+    });
   }
 
   _onSelectedFrame(f) {

@@ -1,5 +1,5 @@
 // Viewer settings from the URL parameters (texture, mode, count, seed, speed, encoding,
-// playback, selected, workers) and the viewer's mutable state.
+// playback, gpuTextureLimit, selected, workers) and the viewer's mutable state.
 
 // Field sizes: up to 1,024 on the GPU path (weights: one multiplexed stream, one draw call,
 // gpu_field.js), up to 64 on the per-instance path (a player each, CPU decode, instance.js).
@@ -27,6 +27,8 @@ export function readSettings(search) {
     encoding: ENCODINGS.includes(params.get('encoding')) ? params.get('encoding') : 'auto',
     // weights: 'auto' plays on the GPU (morph targets) when the basis fits; 'cpu' always sums on the CPU.
     playback: params.get('playback') === 'cpu' ? 'cpu' : 'auto',
+    // The GPU field: pretend the GPU's maxTextureSize is this (0: the GPU's own; the fallback test).
+    gpuTextureLimit: intParam('gpuTextureLimit', 0, 0, 1 << 16),
     paused: false,
     selected: intParam('selected', 0, 0, MAX_INSTANCES - 1),
     instances: [],

@@ -87,6 +87,8 @@ export function createTestHook({ viewer, view, overlay, banner, decoder, heatmap
     /** Client coordinates of the heatmap cell whose column is `frame` (what a click there asks for). */
     heatmapPoint: (frame) => heatmap.clientPoint(frame),
     setMode: (mode) => viewer.setMode(mode),
+    /** What ?gpuTextureLimit=N does, for the next GPU field. */
+    setGpuTextureLimit: (n) => { state.gpuTextureLimit = n; },
     setCount: (count) => viewer.setCount(count),
     setSeed: (seed) => viewer.setSeed(seed),
     setPaused: (paused) => viewer.setPaused(paused),

@@ -47,9 +47,17 @@ export class Viewer {
       onHealthy: (inst) => banner.clear(`instance:${inst.index}`),
     };
     this.gpu = null;   // the field on the GPU (gpu_field.js), when it plays instead of instances
+    this.gpuUnfit = null;   // a texture whose basis the GPU field could not hold
     this.gpuCtx = {
       renderer: view.renderer,
       makeMaterial: () => view.gpuMaterial(),   // one per field (MotexGpuField patches it)
+      get textureLimit() { return state.gpuTextureLimit; },
+      onUnfit: (player, e) => {
+        if (player !== this.gpu) return;
+        this.gpuUnfit = state.textureId;   // this texture plays on the per-instance path from now on
+        this.rebuildInstances();
+        banner.set('gpu-field', `${e.message}: the field plays ${state.instances.length} instances one player each`, { ttlMs: 20000 });
+      },
       colorOf: (i) => view.colorOf(i),
       onReady: (player) => {
         if (player !== this.gpu) return;
@@ -73,7 +81,8 @@ export class Viewer {
 
   /** True when the field plays on the GPU: field mode on a texture that streams weights. */
   gpuFieldFor(encoding) {
-    return this.state.mode === 'field' && encoding === 'weights' && this.state.playback !== 'cpu';
+    const { state } = this;
+    return state.mode === 'field' && encoding === 'weights' && state.playback !== 'cpu' && this.gpuUnfit !== state.textureId;
   }
 
   selectedInstance() {
@@ -100,7 +109,7 @@ export class Viewer {
     const gpu = this.gpuFieldFor(encoding);
     // The per-instance path holds a player each: at most MAX_CPU_INSTANCES of them.
     const n = state.mode !== 'field' ? 1 : gpu ? state.count : Math.min(state.count, MAX_CPU_INSTANCES);
-    if (state.mode === 'field' && n < state.count) {
+    if (state.mode === 'field' && n < state.count && this.gpuUnfit !== state.textureId) {
       this.banner.set('field', `${state.count} instances need encoding=weights (the GPU field); `
         + `this field plays ${n}, one player each`, { ttlMs: 8000 });
     }
@@ -169,6 +178,7 @@ export class Viewer {
 
   async selectTexture(id) {
     const { state } = this;
+    if (id !== state.textureId) this.gpuUnfit = null;
     state.textureId = id;
     this.ui.texture.value = id;
     state.detail = null;
