@@ -50,7 +50,7 @@ window.startField = async ({ base, K, seed, mode = 'gpu', fps = 30, precision = 
   let field, stats;
   if (mode === 'gpu') {
     const mux = client.muxStream({ texture: 'flag', instances: K, seed, encoding: 'weights', fps });
-    field = new MotexGpuField(mux, material, { precision });
+    field = new MotexGpuField(mux, material, { precision, renderer: view.renderer });
     mux.start();
     await mux.once('hello');
     await field.ready;
