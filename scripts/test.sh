@@ -5,7 +5,9 @@
 #   2. ASan + UBSan + LeakSanitizer, clang-14 (build-asan/, CMakePresets.json "debug-asan"): the
 #      whole suite again but the longest quality measurements (MOTEX_ASAN_SKIP: 2,000-frame
 #      walks analyzed, and the glTF-Validator on 2,000-frame GLBs; ~430 s of ASan test time, the
-#      same code paths as the shorter cases that do run; all run in the Release phase), then the fuzz targets' regression inputs and MOTEX_FUZZ_SECONDS (30) of
+#      same code paths as the shorter cases that do run; and the headless-Chromium and Blender
+#      tests, ~330 s, whose motexd paths the C++ server tests and client_js cover under ASan;
+#      all run in the Release phase), then the fuzz targets' regression inputs and MOTEX_FUZZ_SECONDS (30) of
 #      fuzzing per target (ctest label "fuzz").
 #   3. TSan, clang-14 (build-tsan/, preset "tsan"): the concurrency tests (motexd, sessions,
 #      streams, writer gate, morph cache: MOTEX_TSAN_TESTS).
@@ -25,7 +27,7 @@ root=$PWD
 export CCACHE_BASEDIR=$root CCACHE_NOHASHDIR=1
 phases=${MOTEX_CI_PHASES:-format release asan fuzz tsan}
 # ctest names (-E): the long pure-measurement cases, left to the Release phase (header above).
-asan_skip=${MOTEX_ASAN_SKIP:-'^test_frame_terms:frame terms: (demo (collapse|performer)|pdance)$|^test_quality:quality( gap)?: (demo drape, 45 frames|first 20 frames of pdance)|glTF-Validator with 0 errors'}
+asan_skip=${MOTEX_ASAN_SKIP:-'^test_frame_terms:frame terms: (demo (collapse|performer)|pdance)$|^test_quality:quality( gap)?: (demo drape, 45 frames|first 20 frames of pdance)|glTF-Validator with 0 errors|^browser_|^blender_'}
 tsan_tests=${MOTEX_TSAN_TESTS:-'^test_(server_[a-z]+|writer_gate|player|client|sessions|morph_cache|response_cache|library):'}
 jobs=$(nproc)
 rc=0
