@@ -76,6 +76,7 @@ void add_options(CLI::App& app, Config& c) {
     positive(app, "--max-fps", c.max_fps, "Max live stream fps");
     positive(app, "--min-fps", c.min_fps, "Min live stream fps");
     tunable(app, "--max-sessions", c.max_sessions, "Max live sessions");
+    tunable(app, "--max-connections", c.max_connections, "Max open client connections, idle, requesting or streaming (0: the open-file limit - 256); a new one above it gets 503 and is closed");
     tunable(app, "--max-streams", c.max_streams, "Max concurrent stream responses, live and frames (503 above it; with --pacers 0 also capped at threads - 64); each holds a file descriptor");
     tunable(app, "--max-upload-bytes", c.max_upload_bytes, "Max upload body size");
     positive(app, "--max-upload-frames", c.max_upload_frames, "Max frames an upload may build");

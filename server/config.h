@@ -39,6 +39,7 @@ struct Config {
     double max_fps = 120;
     double min_fps = 1;
     size_t max_sessions = 10000;
+    size_t max_connections = 0;   // open client connections (0: the open-file limit - 256)
     size_t max_streams = 20000;   // concurrent stream responses (live + frames); --pacers 0: capped at threads - 64
     size_t max_upload_bytes = size_t(512) << 20;
     // What one upload may build (checked before the loader allocates; core/io/load_limits.h).

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "server/connection_context.h"
+#include "server/connection_count.h"
 #include "server/idle_parker.h"
 #include "server/pacer.h"
 #include "server/params.h"
@@ -93,7 +94,7 @@ void HttpServer::resume(int sock, size_t served) {
     if (WorkerQueue* q = workers_.load())
         q->enqueue([this, sock, served] { serve(sock, served); });
     else
-        ::close(sock);
+        close_connection(sock);
 }
 
 void HttpServer::set_pacers(PacerPool* pacers) {
@@ -103,7 +104,7 @@ void HttpServer::set_pacers(PacerPool* pacers) {
 
 void HttpServer::hand_back(int sock, size_t served) {
     if (svr_sock_ == INVALID_SOCKET) {   // stopping
-        ::close(sock);
+        close_connection(sock);
         return;
     }
     if (parker_) {
@@ -129,7 +130,27 @@ void HttpServer::reject(SocketStream& strm, int status, const std::string& code,
         log_("req=" + current_request_id() + " rejected before routing: " + std::to_string(status) + " " + message);
 }
 
-bool HttpServer::process_and_close_socket(socket_t sock) { return serve(sock, 0); }
+bool HttpServer::process_and_close_socket(socket_t sock) {
+    // A fresh connection (resumed ones come back through serve()): over --max-connections it gets
+    // a 503 at once and is closed, before it costs a read or a parser.
+    const int64_t open = open_connections().fetch_add(1, std::memory_order_relaxed) + 1;
+    if (max_connections_ > 0 && open > int64_t(max_connections_)) {
+        current_request_id() = new_request_id();
+        const std::string body = error_body(
+            "too_many_connections",
+            "motexd holds " + std::to_string(max_connections_) + " connections (--max-connections); retry later");
+        const std::string out =
+            "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json\r\nContent-Length: " +
+            std::to_string(body.size()) +
+            "\r\nRetry-After: 1\r\nConnection: close\r\nX-Request-Id: " + current_request_id() + "\r\n\r\n" + body;
+        [[maybe_unused]] ssize_t n = ::send(sock, out.data(), out.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+        refused_connections().fetch_add(1, std::memory_order_relaxed);
+        ::shutdown(sock, SHUT_RDWR);
+        close_connection(sock);
+        return false;
+    }
+    return serve(sock, 0);
+}
 
 bool HttpServer::serve(socket_t sock, size_t served) {
     using std::chrono::microseconds;
@@ -222,7 +243,7 @@ bool HttpServer::serve(socket_t sock, size_t served) {
     }
     if (linger) linger_close(sock);
     ::shutdown(sock, SHUT_RDWR);
-    ::close(sock);
+    close_connection(sock);
     return ok;
 }
 

@@ -74,6 +74,9 @@ public:
     // Live streams go to these pacers once their HELLO is out, and frames bodies once their head
     // is (null: both stay on their worker). Sets the pool's hand-back to this server.
     void set_pacers(PacerPool* pacers);
+    // New connections beyond `n` open ones (on workers, parked, on pacers) get a 503 and are
+    // closed (0: no limit). The count is server/connection_count.h's.
+    void set_max_connections(size_t n) { max_connections_ = n; }
 
 private:
     friend class WorkerQueue;
@@ -90,6 +93,7 @@ private:
     std::function<void(const std::string&)> log_;
     std::atomic<size_t> waiting_{0};
     PacerPool* pacers_ = nullptr;
+    size_t max_connections_ = 0;
     std::unique_ptr<IdleParker> parker_;
     std::atomic<WorkerQueue*> workers_{nullptr};   // the pool listen() made, while it runs
 };

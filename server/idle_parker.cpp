@@ -1,4 +1,5 @@
 #include "server/idle_parker.h"
+#include "server/connection_count.h"
 
 #include <stdexcept>
 #include <sys/epoll.h>
@@ -28,7 +29,7 @@ bool IdleParker::park(int sock, size_t served, clock::time_point deadline) {
     std::unique_lock lock(mu_);
     if (stopped_) {
         lock.unlock();
-        ::close(sock);
+        close_connection(sock);
         return false;
     }
     // The thread sleeps until the earliest deadline it knew of: wake it only when this one is
@@ -40,7 +41,7 @@ bool IdleParker::park(int sock, size_t served, clock::time_point deadline) {
     ev.data.fd = sock;
     if (::epoll_ctl(epoll_, EPOLL_CTL_ADD, sock, &ev) != 0) {
         lock.unlock();
-        ::close(sock);
+        close_connection(sock);
         return false;
     }
     parked_[sock] = Parked{served, deadline, generation};
@@ -81,7 +82,7 @@ void IdleParker::close_expired(clock::time_point now) {
         }
         count();
     }
-    for (int s : expired) ::close(s);
+    for (int s : expired) close_connection(s);
 }
 
 void IdleParker::run() {
@@ -117,7 +118,7 @@ void IdleParker::run() {
             if ((e & EPOLLIN) && !(e & EPOLLERR))
                 resume_(s, served);
             else
-                ::close(s);
+                close_connection(s);
         }
         close_expired(clock::now());
     }
@@ -133,7 +134,7 @@ void IdleParker::stop() {
     [[maybe_unused]] ssize_t w = ::write(wake_, &one, sizeof one);
     if (thread_.joinable()) thread_.join();
     std::lock_guard lock(mu_);
-    for (auto& [s, p] : parked_) ::close(s);
+    for (auto& [s, p] : parked_) close_connection(s);
     parked_.clear();
     deadlines_ = {};
     count();

@@ -184,6 +184,16 @@ int main(int argc, char** argv) {
 
         HttpServer svr;
         svr.set_pacers(pacers.get());
+        // Connections and streams are separate limits: a stream is one connection, but idle
+        // keep-alive and requesting connections are not streams. Every connection is a file.
+        size_t max_connections = cfg.max_connections;
+        if (max_connections == 0) {
+            rlimit rl{};
+            max_connections = ::getrlimit(RLIMIT_NOFILE, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY && rl.rlim_cur > 512
+                ? size_t(rl.rlim_cur) - 256
+                : 0;
+        }
+        svr.set_max_connections(max_connections);
         const size_t pool = worker_threads(cfg);
         svr.set_workers(pool, cfg.pacers > 0,
                         &metrics.idle_connections);   // with pacers, idle connections wait in a parker
@@ -249,8 +259,10 @@ int main(int argc, char** argv) {
         api.set_ready(true);
         std::fprintf(stderr, "motexd listening on %s:%d\n", cfg.host.c_str(), port);
         std::fflush(stderr);
-        log_line("limits: " + std::to_string(api.stream_limit()) + " streams, " + std::to_string(cfg.max_sessions) +
-                 " sessions, " + std::to_string(pool) + " threads, " + std::to_string(cfg.pacers) + " pacers");
+        log_line("limits: " + (max_connections ? std::to_string(max_connections) : std::string("unlimited")) +
+                 " connections, " + std::to_string(api.stream_limit()) + " streams, " +
+                 std::to_string(cfg.max_sessions) + " sessions, " + std::to_string(pool) + " threads, " +
+                 std::to_string(cfg.pacers) + " pacers");
 
         bool ok = svr.listen_after_bind();
         if (pacers) pacers->stop();   // streams still open after the grace are closed here

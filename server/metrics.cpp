@@ -2,6 +2,7 @@
 
 #include <sstream>
 
+#include "server/connection_count.h"
 #include "server/process_metrics.h"
 
 namespace motex::server {
@@ -88,6 +89,12 @@ std::string render_prometheus(const Metrics& m, const MetricsSnapshot& s) {
             "Live streams ended (END limit) because their reader fell behind by more than --stream-send-budget.",
             m.streams_over_budget.load());
     o << m.render_pacers();
+    gauge("motexd_open_connections",
+          "Client connections open: on a worker, waiting in the idle parker, or streaming from a pacer "
+          "(--max-connections).",
+          open_connections().load());
+    counter("motexd_connections_refused_total", "New connections refused with 503 by --max-connections.",
+            refused_connections().load());
     gauge("motexd_idle_connections",
           "Keep-alive or new connections waiting for a request in the idle parker, holding no worker thread.",
           m.idle_connections.load());

@@ -1,4 +1,5 @@
 #include "server/pacer.h"
+#include "server/connection_count.h"
 
 #include <algorithm>
 #include <cerrno>
@@ -85,7 +86,7 @@ public:
         {
             std::lock_guard lock(mutex_);
             if (stopped_) {   // too late: close it here (its slot and claim go with the plan)
-                ::close(fd);
+                close_connection(fd);
                 return;
             }
             inbox_.push_back({fd, std::move(plan), {}, std::move(conn)});
@@ -97,7 +98,7 @@ public:
         {
             std::lock_guard lock(mutex_);
             if (stopped_) {
-                ::close(fd);
+                close_connection(fd);
                 return;
             }
             inbox_.push_back({fd, nullptr, std::move(body), std::move(conn)});
@@ -388,7 +389,7 @@ private:
             std::lock_guard lock(mutex_);
             late.swap(inbox_);
         }
-        for (Arrival& a : late) ::close(a.fd);
+        for (Arrival& a : late) close_connection(a.fd);
     }
 
     const size_t index_;

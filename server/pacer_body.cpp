@@ -1,4 +1,5 @@
 #include "server/pacer_body.h"
+#include "server/connection_count.h"
 
 #include <algorithm>
 #include <fcntl.h>
@@ -31,7 +32,7 @@ PacedBody::~PacedBody() {
     release_slot();
     if (fd_ >= 0) {
         ::shutdown(fd_, SHUT_RDWR);
-        ::close(fd_);
+        close_connection(fd_);
     }
     // The request's log line and duration metric, now that its body ended (routes.cpp).
     if (conn_.log_end) {

@@ -1,4 +1,5 @@
 #include "server/pacer_stream.h"
+#include "server/connection_count.h"
 
 #include <algorithm>
 #include <cerrno>
@@ -72,7 +73,7 @@ PacedStream::PacedStream(int fd, std::shared_ptr<const StreamPlan> plan, Connect
 
 PacedStream::~PacedStream() {
     ::shutdown(fd_, SHUT_RDWR);
-    ::close(fd_);
+    close_connection(fd_);
     // The request's log line and duration metric, now that its body ended (routes.cpp).
     if (conn_.log_end) {
         ConnectionScope scope(conn_);

@@ -39,6 +39,16 @@ double metric(Motexd& d, const std::string& name) {
     return std::stod(r->body.substr(p + name.size() + 2));
 }
 
+template <class F>
+bool wait_for(F done, std::chrono::seconds limit) {
+    const auto until = std::chrono::steady_clock::now() + limit;
+    while (!done()) {
+        if (std::chrono::steady_clock::now() > until) return false;
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return true;
+}
+
 }   // namespace
 
 TEST_CASE("idle: 300 idle connections beside 4 workers stay open, and each still gets answers") {
@@ -128,4 +138,33 @@ TEST_CASE("idle: clients that stop reading long bodies do not hold a small pool 
     auto r = c.Get("/healthz");
     REQUIRE(r);
     CHECK(r->status == 200);
+}
+
+TEST_CASE("idle: --max-connections refuses the connection past the limit with a 503, and counts closes") {
+    ServerLibrary lib("server-idle-maxconn");
+    Motexd d(lib.lib, {"--max-connections", "10"});
+    // Nine idle connections and this test's own /metrics request make ten.
+    std::vector<std::unique_ptr<RawConn>> idle;
+    for (int i = 0; i < 9; ++i) {
+        idle.push_back(std::make_unique<RawConn>(d.port()));
+        REQUIRE(idle.back()->ok());
+    }
+    REQUIRE(wait_for([&] { return metric(d, "motexd_open_connections") == 10; }, std::chrono::seconds(10)));
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));   // the /metrics connection is closed
+    idle.push_back(std::make_unique<RawConn>(d.port()));           // the tenth idle one: at the limit
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    RawConn over(d.port());
+    REQUIRE(over.ok());
+    const RawResponse r = parse_raw(over.read_all(5000));
+    CHECK(r.status == 503);
+    CHECK(r.header("Retry-After") == "1");
+    CHECK(nlohmann::json::parse(r.body)["error"]["code"] == "too_many_connections");
+    // A closed connection frees its place: the next one is served.
+    idle.pop_back();
+    idle.pop_back();
+    REQUIRE(wait_for([&] { return metric(d, "motexd_open_connections") <= 9; }, std::chrono::seconds(10)));
+    CHECK(metric(d, "motexd_connections_refused_total") >= 1);
+    RawConn next(d.port());
+    REQUIRE(next.send(kHealth));
+    CHECK(one_answer(next).status == 200);
 }
