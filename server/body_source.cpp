@@ -3,7 +3,11 @@
 #include <algorithm>
 
 #include "proto/stream.h"
+#include "server/connection_context.h"
 #include "server/metrics.h"
+#include "server/send_nonblocking.h"
+#include "server/socket_stream.h"
+#include "server/writer_gate.h"
 
 namespace motex::server {
 
@@ -88,6 +92,48 @@ std::unique_ptr<BodySource> played_body(std::shared_ptr<const StreamPlan> plan, 
 
 std::unique_ptr<BodySource> cached_body(std::shared_ptr<const CachedResponse> response, Metrics& metrics) {
     return std::make_unique<CachedBody>(std::move(response), metrics);
+}
+
+bool start_whole_body(uint64_t length, const std::function<std::unique_ptr<BodySource>()>& make,
+                      std::shared_ptr<void> holds, WriterGate* gate, Metrics& metrics) {
+    ConnectionContext& conn = ConnectionContext::current();
+    if (!conn.can_detach || !conn.stream || conn.stream->has_buffered_input()) return false;
+    auto body = std::make_shared<DetachedBody>();
+    body->source = make();
+    body->length = length;
+    body->holds = std::move(holds);
+    if (gate && gate->unlimited()) gate = nullptr;
+    body->holding = !gate || gate->try_acquire();
+    if (body->holding) {
+        // What the socket takes now goes from here: a body that fits the socket buffers (most,
+        // on a fast reader) never leaves this worker. The pacer's piece size, the same loop.
+        constexpr size_t kPiece = size_t(128) << 10;
+        const int fd = conn.stream->socket();
+        for (;;) {
+            if (body->off == body->piece.size()) {
+                body->piece = body->source->next(kPiece);
+                body->off = 0;
+                if (body->piece.empty()) break;
+            }
+            const SendResult r = send_nonblocking(fd, body->piece.data() + body->off, body->piece.size() - body->off);
+            body->off += r.sent;
+            body->sent += r.sent;
+            metrics.sent_bytes += r.sent;
+            conn.stream_bytes += r.sent;
+            if (r.status == SendStatus::Failed) {   // the client is gone: httplib closes
+                if (gate) gate->release();
+                return true;
+            }
+            if (r.status == SendStatus::WouldBlock) break;
+        }
+        if (body->piece.empty()) {   // all of it: the keep-alive loop goes on here
+            if (gate) gate->release();
+            conn.body_written = body->sent == length;
+            return true;
+        }
+    }
+    conn.detached_body = std::move(body);
+    return true;
 }
 
 }   // namespace motex::server

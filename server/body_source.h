@@ -18,6 +18,7 @@
 namespace motex::server {
 
 struct Metrics;
+class WriterGate;
 
 class BodySource {
 public:
@@ -35,14 +36,28 @@ std::unique_ptr<BodySource> played_body(std::shared_ptr<const StreamPlan> plan, 
 std::unique_ptr<BodySource> cached_body(std::shared_ptr<const CachedResponse> response, Metrics& metrics);
 
 // A frames body handed from its worker to a pacer after the response head
-// (ConnectionContext::detached_body): the pacer writes it, then gives a keep-alive connection
-// back to the HTTP server.
+// (ConnectionContext::detached_body): the pacer writes the rest, then gives a keep-alive
+// connection back to the HTTP server. The worker may have sent the start of it already (what
+// the socket took at once, under a writer slot it passes on: `holding`).
 struct DetachedBody {
     std::unique_ptr<BodySource> source;
-    uint64_t length = 0;           // Content-Length: the bytes `source` yields
-    bool keep_alive = false;       // set by the connection loop: serve the next request after it
-    size_t served = 0;             // requests this connection has had, this one included
-    std::shared_ptr<void> holds;   // what lives as long as the body (its stream slot, a capture)
+    uint64_t length = 0;              // Content-Length: the bytes `source` yields
+    bool keep_alive = false;          // set by the connection loop: serve the next request after it
+    size_t served = 0;                // requests this connection has had, this one included
+    std::shared_ptr<void> holds;      // what lives as long as the body (its stream slot, a capture)
+    std::span<const uint8_t> piece;   // the source's current piece; piece[off..] not sent yet
+    size_t off = 0;
+    uint64_t sent = 0;      // body bytes the worker sent
+    bool holding = false;   // a writer slot comes with it (or there is no gate)
 };
+
+// A whole frames body, on the worker that wrote its head, on a connection with pacers and no
+// request buffered behind this one (the pacer would not see it): takes a writer slot if one is
+// free at once and sends what the socket takes now, without blocking. Finished: the connection
+// goes on from this worker (ConnectionContext::body_written). Otherwise the body, with whatever
+// slot it holds, goes to a pacer (ConnectionContext::detached_body). True: handled either way,
+// so the content provider returns false and httplib stops; false: write it as before.
+bool start_whole_body(uint64_t length, const std::function<std::unique_ptr<BodySource>()>& make,
+                      std::shared_ptr<void> holds, WriterGate* gate, Metrics& metrics);
 
 }   // namespace motex::server

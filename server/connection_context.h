@@ -44,6 +44,9 @@ struct ConnectionContext {
     // The connection's stream (null outside the connection loop): a body is only detached when
     // no next request is buffered behind this one, since the pacer would not see it.
     const SocketStream* stream = nullptr;
+    // A whole frames body its worker wrote at once (start_whole_body): httplib was stopped after
+    // the head, but the response is complete and the connection goes on.
+    bool body_written = false;
     // Set by the request logger for a detached stream: the log line and duration metric of the
     // request, written by the pacer when the stream ends (with its bytes and its whole life).
     std::function<void(ConnectionContext&)> log_end;

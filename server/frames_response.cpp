@@ -5,8 +5,6 @@
 #include "core/runtime/cursor.h"
 #include "server/api_common.h"
 #include "server/body_source.h"
-#include "server/connection_context.h"
-#include "server/socket_stream.h"
 #include "server/ranged_body.h"
 #include "server/request_head.h"
 
@@ -45,22 +43,6 @@ bool write_cached(httplib::DataSink& sink, const CachedResponse& r, size_t offse
     metrics.sent_bytes += length;
     if (offset == 0 && length == r.body.size()) metrics.frames_sent += r.frames;
     thread_stream_bytes() += length;
-    return true;
-}
-
-// Whole bodies go to a pacer once the head is out (server/pacer_body.h) when the connection has
-// pacers and no request waits behind this one; ranges stay on the worker. True: detached, the
-// provider returns false so httplib stops and the connection loop hands the socket over.
-bool detach_body(uint64_t offset, uint64_t part, uint64_t length,
-                 const std::function<std::unique_ptr<BodySource>()>& make, std::shared_ptr<void> holds) {
-    ConnectionContext& conn = ConnectionContext::current();
-    if (!conn.can_detach || !conn.stream || conn.stream->has_buffered_input() || offset != 0 || part != length)
-        return false;
-    auto body = std::make_shared<DetachedBody>();
-    body->source = make();
-    body->length = length;
-    body->holds = std::move(holds);
-    conn.detached_body = std::move(body);
     return true;
 }
 
@@ -106,8 +88,9 @@ void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const Motio
             set_ranged_body(
                 res, hit->body.size(), proto::kContentType,
                 [this, hit, slot](uint64_t offset, uint64_t length, httplib::DataSink& sink) {
-                    if (detach_body(
-                            offset, length, hit->body.size(), [&] { return cached_body(hit, d_.metrics); }, slot))
+                    if (offset == 0 && length == hit->body.size() &&
+                        start_whole_body(
+                            length, [&] { return cached_body(hit, d_.metrics); }, slot, d_.writers, d_.metrics))
                         return false;
                     WriterGate::Hold writing(d_.writers);
                     return write_cached(sink, *hit, size_t(offset), size_t(length), d_.metrics);
@@ -135,8 +118,9 @@ void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const Motio
         set_ranged_body(
             res, length, proto::kContentType,
             [this, new_plan, slot, length](uint64_t offset, uint64_t part, httplib::DataSink& sink) {
-                if (detach_body(
-                        offset, part, length, [&] { return played_body(new_plan(), d_.metrics); }, slot))
+                if (offset == 0 && part == length &&
+                    start_whole_body(
+                        length, [&] { return played_body(new_plan(), d_.metrics); }, slot, d_.writers, d_.metrics))
                     return false;
                 WriterGate::Hold writing(d_.writers);   // waits its turn to write
                 auto plan = new_plan();
@@ -162,8 +146,11 @@ void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const Motio
                     if (entry->body.size() == length) cache->put(key, entry);
                 });
             };
-            if (detach_body(offset, part, length, capturing,
-                            std::make_shared<std::pair<std::shared_ptr<void>, std::shared_ptr<void>>>(slot, capture)))
+            if (offset == 0 && part == length &&
+                start_whole_body(
+                    length, capturing,
+                    std::make_shared<std::pair<std::shared_ptr<void>, std::shared_ptr<void>>>(slot, capture),
+                    d_.writers, d_.metrics))
                 return false;
             WriterGate::Hold writing(d_.writers);
             auto plan = new_plan();

@@ -238,6 +238,10 @@ bool HttpServer::serve(socket_t sock, size_t served) {
             pacers_->adopt_body(sock, std::move(*body), std::move(conn));
             return true;
         }
+        if (conn.body_written) {
+            conn.body_written = false;
+            ok = true;
+        }
         if (ctx.body_over_limit) linger = true;
         if (!ok || connection_closed || ctx.body_over_limit) break;
     }

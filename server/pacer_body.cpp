@@ -22,9 +22,18 @@ PacedBody::PacedBody(int fd, DetachedBody job, ConnectionContext conn, Metrics& 
       granted_(std::move(granted)),
       write_timeout_(write_timeout),
       grace_(std::chrono::milliseconds(gate_ ? gate_->grace_ms() : 0)),
+      piece_(job_.piece),
+      off_(job_.off),
+      sent_(job_.sent),
       served_(job_.served),
       keep_alive_(job_.keep_alive),
       progress_at_(now) {
+    if (job_.holding) {   // the worker sent what the socket took at once: wait for it to drain
+        holding_ = true;
+        blocked_ = true;
+        blocked_since_ = now;
+        return;
+    }
     start(now);
 }
 

@@ -64,6 +64,13 @@ bool WriterGate::acquire_async(std::function<void()> granted) {
     return false;
 }
 
+bool WriterGate::try_acquire() {
+    std::lock_guard lock(mutex_);
+    if (free_ == 0 || head_) return false;
+    --free_;
+    return true;
+}
+
 void WriterGate::release() {
     std::unique_lock lock(mutex_);
     if (!head_) {

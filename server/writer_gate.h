@@ -66,6 +66,9 @@ public:
     // thread of the release() that hands the slot over. Either way the caller owes a release()
     // for it, also when it no longer wants it. Not for an unlimited gate.
     bool acquire_async(std::function<void()> granted);
+    // A slot now if one is free and nobody waits (arrival order kept); owes a release(). Not for
+    // an unlimited gate.
+    bool try_acquire();
     void release();
 
 private:

@@ -70,7 +70,7 @@ double pacer_bodies(const Motexd& d) {
 
 }   // namespace
 
-TEST_CASE("bodies: readers that stop reading hold no worker; each then gets its whole body") {
+TEST_CASE("bodies: readers that stop reading hold no worker, and each then gets its whole body") {
     ServerLibrary lib("server-bodies-stall");
     Motexd d(lib.lib, {"--threads", "4", "--pacers", "2", "--write-timeout", "60"});
     constexpr int kReaders = 16;
