@@ -15,6 +15,12 @@ ConnectionContext& ConnectionContext::current() {
 ConnectionScope::ConnectionScope(ConnectionContext& c) : previous_(current_context) { current_context = &c; }
 ConnectionScope::~ConnectionScope() { current_context = previous_; }
 
+void ConnectionContext::log_detached_end() {
+    if (!log_end) return;
+    ConnectionScope scope(*this);
+    log_end(*this);
+}
+
 // The accessors the rest of motexd uses (request_head.h, request_id.h, streaming.h).
 RequestContext& request_context() { return ConnectionContext::current().request; }
 

@@ -54,6 +54,9 @@ struct ConnectionContext {
     // The context of the connection this thread serves; outside a ConnectionScope (unit tests,
     // threads of ours) a per-thread one.
     static ConnectionContext& current();
+    // A detached response's end (a pacer's stream or body): its request log line and duration
+    // metric, written with this context current.
+    void log_detached_end();
 };
 
 class ConnectionScope {

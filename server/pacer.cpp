@@ -6,6 +6,7 @@
 #include <cstring>
 #include <fcntl.h>
 #include <queue>
+#include <type_traits>
 #include <stdexcept>
 #include <sys/epoll.h>
 #include <sys/eventfd.h>
@@ -148,15 +149,15 @@ private:
         [[maybe_unused]] ssize_t n = ::write(wake_, &one, sizeof one);
     }
 
-    // Runs `f` on a stream, logging what it throws (a player's error ends only its stream).
-    template <class F>
-    void guarded(PacedStream& s, F f) {
+    // Runs `f` on a stream or body, logging what it throws (a player's error ends only its own
+    // response): as on a worker (frames_response.cpp), after the head an error can only be
+    // logged and end the response.
+    template <class T, class F>
+    void guarded(T& s, F f) {
         try {
             f();
         } catch (const std::exception& e) {
-            // As on a worker (frames_response.cpp): after the head, an error can only be logged
-            // and end the response.
-            log_("stream error: " + std::string(e.what()));
+            log_(std::string(std::is_same_v<T, PacedBody> ? "frames body" : "stream") + " error: " + e.what());
             s.abort();
         }
     }
@@ -217,18 +218,8 @@ private:
                 options_.writers->release();
                 continue;
             }
-            guarded_body(*t->body, [&] { t->body->on_granted(now); });
+            guarded(*t->body, [&] { t->body->on_granted(now); });
             settle(id, *t);
-        }
-    }
-
-    template <class F>
-    void guarded_body(PacedBody& b, F f) {
-        try {
-            f();
-        } catch (const std::exception& e) {
-            log_("frames body error: " + std::string(e.what()));
-            b.abort();
         }
     }
 
@@ -317,7 +308,7 @@ private:
                 } else {
                     PacedBody* b = t->body.get();
                     if (what & EPOLLRDHUP) b->on_peer_closed();
-                    if (what & EPOLLOUT) guarded_body(*b, [&] { b->on_writable(now); });
+                    if (what & EPOLLOUT) guarded(*b, [&] { b->on_writable(now); });
                 }
                 settle(id, *t);
             }
@@ -356,7 +347,7 @@ private:
                 if (!t || t->due() != d.when) continue;   // gone, or a stale entry
                 if (PacedBody* b = t->body.get()) {
                     t->scheduled = clock_type::time_point::max();   // this entry is used up
-                    guarded_body(*b, [&] { b->on_due(now); });
+                    guarded(*b, [&] { b->on_due(now); });
                     // settle() re-schedules it, after the turn if it is due again at once
                     if (!b->done() && b->due() <= now) {
                         again_.push_back({b->due(), d.id});

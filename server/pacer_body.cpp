@@ -43,11 +43,7 @@ PacedBody::~PacedBody() {
         ::shutdown(fd_, SHUT_RDWR);
         close_connection(fd_);
     }
-    // The request's log line and duration metric, now that its body ended (routes.cpp).
-    if (conn_.log_end) {
-        ConnectionScope scope(conn_);
-        conn_.log_end(conn_);
-    }
+    conn_.log_detached_end();   // now that its body ended (routes.cpp)
 }
 
 void PacedBody::release_slot() {

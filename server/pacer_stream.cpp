@@ -74,11 +74,7 @@ PacedStream::PacedStream(int fd, std::shared_ptr<const StreamPlan> plan, Connect
 PacedStream::~PacedStream() {
     ::shutdown(fd_, SHUT_RDWR);
     close_connection(fd_);
-    // The request's log line and duration metric, now that its body ended (routes.cpp).
-    if (conn_.log_end) {
-        ConnectionScope scope(conn_);
-        conn_.log_end(conn_);
-    }
+    conn_.log_detached_end();   // now that its stream ended (routes.cpp)
     // plan_ (and what it holds: the stream slot, a session claim) goes last.
 }
 
