@@ -157,7 +157,8 @@ export class GpuFieldPlayer {
     }
     const instances = this.cursors.map((cursor, i) =>
       (i === sel ? { session } : cursor ? { cursor } : { seed: this.seedOf(i) }));
-    const mux = client.muxStream({ texture: this.textureId, instances, encoding: 'weights', fps: this.fps });
+    // versionPollMs 0: the viewer follows a replaced texture itself (its own poll, a new field).
+    const mux = client.muxStream({ texture: this.textureId, instances, encoding: 'weights', fps: this.fps, versionPollMs: 0 });
     // Frames an instance already showed (its cursor is up to a second behind) are dropped.
     mux.instances.forEach((s, i) => { s.lastIndex = this.lastIndex[i]; });
     this.mux = mux;

@@ -3,6 +3,8 @@
 // carries its instance in the header's u16 at offset 6. Each instance keeps its own last cursor
 // and last index, so after a cut, an END shutdown or limit the stream reopens (POST) with every
 // live instance's cursor and drops the frames an instance already has: none lost or repeated.
+// A replaced texture (found by polling its version, as MotexStream does) restarts every instance
+// on the new version from its seed; a session instance gets a new session ('session' event).
 
 import { Emitter } from './emitter.js';
 import { MotexError, StreamFormatError } from './errors.js';
@@ -22,6 +24,8 @@ const DEFAULTS = {
   stallMs: 10000,
   basisPrecision: 'stored',
   positions: false,    // GPU playback reads `terms`; true decodes positions per instance on the CPU
+  versionPollMs: 5000, // how often to look for a replaced texture while connected (0: never)
+  followVersion: true, // on a replaced texture, restart every instance on the new version
 };
 
 // The GET form's seed of instance i, S + i mod 2^64 (STREAM.md), known before any HELLO so a
@@ -115,6 +119,11 @@ export class MotexMuxStream extends Emitter {
           delay = 0;   // END shutdown / limit: resume at once
         } catch (e) {
           if (!this.running) break;
+          if (this._restart) {   // a replaced texture: every instance starts again on it, at once
+            this._restart = false;
+            this._resetForVersion();
+            continue;
+          }
           const fatal = e instanceof StreamFormatError || (e instanceof MotexError && e.status >= 400 && e.status < 500);
           this.stats.errors++;
           this.emit('error', e);
@@ -141,8 +150,58 @@ export class MotexMuxStream extends Emitter {
     return this.instances.map((s) => s.ended);
   }
 
+  // Cursors and sessions are per version: after a replace every instance restarts from its seed.
+  _resetForVersion() {
+    for (const s of this.live) {
+      s.cursor = null;
+      s.lastIndex = -1;
+      s.frames.reset();
+      if (s.session) {
+        this.client.deleteSession(s.session).catch(() => {});
+        s.session = null;
+        s.newSession = true;
+      }
+    }
+  }
+
+  // While connected: a replaced texture is announced ('version') and, with followVersion,
+  // followed by ending this connection (_loop restarts on the new version).
+  _pollVersion() {
+    const o = this.options;
+    if (!o.versionPollMs) return null;
+    const timer = setInterval(async () => {
+      if (!this.version || this._polling) return;
+      this._polling = true;
+      try {
+        const t = await this.client.texture(this.textureId);
+        if (this.running && this.version && t.version !== this.version && t.version !== this._announced) {
+          this._announced = t.version;
+          this.emit('version', { texture: this.textureId, previous: this.version, version: t.version,
+                                 following: o.followVersion });
+          if (o.followVersion) {
+            this._restart = true;
+            this._controller?.abort();
+          }
+        }
+      } catch {
+        // gone or unreachable: the stream itself will say so
+      } finally {
+        this._polling = false;
+      }
+    }, o.versionPollMs);
+    timer.unref?.();
+    return timer;
+  }
+
   // What to ask for this instance now: its cursor once it has one (resume), else as first given.
   async _specOf(s) {
+    if (s.newSession) {   // a session instance after a replace: a new session on the new version
+      const fresh = await this.client.createSession({ texture: this.textureId, seed: s.seed ?? undefined });
+      s.session = fresh.session;
+      s.newSession = false;
+      this.emit('session', { instance: s.instance, ...fresh });
+      return { session: s.session };
+    }
     if (s.session) {
       // A session is resumed in a new session made from the cursor (as MotexStream does): the
       // old one may still be attached to the cut connection (409), and may be ahead of us.
@@ -186,6 +245,7 @@ export class MotexMuxStream extends Emitter {
       ? setInterval(() => { if (Date.now() - lastByteAt > this.options.stallMs) this._controller.abort(); }, 1000)
       : null;
     stall?.unref?.();
+    const poll = this._pollVersion();
     const open = new Set(this._map);
     try {
       await readStream(response, {
@@ -218,12 +278,15 @@ export class MotexMuxStream extends Emitter {
       throw new MotexError(0, 'stream_cut', `stream cut (${e.message})`);
     } finally {
       if (stall) clearInterval(stall);
+      if (poll) clearInterval(poll);
     }
     return open.size === 0;
   }
 
   async _onHello(msg) {
-    if (this.version && msg.version !== this.version) {
+    if (this.version && msg.version !== this.version && msg.version === this._announced) {
+      this.version = msg.version;   // the restart _pollVersion asked for: instances reset already
+    } else if (this.version && msg.version !== this.version) {
       // Cursors are per version: a new version restarts every instance from its seed.
       for (const s of this.instances) {
         s.cursor = null;

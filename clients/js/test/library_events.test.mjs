@@ -98,3 +98,44 @@ test('a cursor of the replaced version (a cut after the re-upload) restarts on t
     await relay.close();
   }
 });
+
+test('a multiplexed stream follows a replaced texture: every instance restarts on the new version', async () => {
+  const client = new MotexClient({ baseUrl: daemon.base });
+  const first = await upload('mswap', 'flag.mtex');
+  const session = await client.createSession({ texture: 'mswap', seed: 3 });
+  const mux = client.muxStream({
+    texture: 'mswap', instances: [{ seed: '1' }, { seed: '2' }, { session: session.session }],
+    encoding: 'weights', fps: 60, versionPollMs: 100,
+  });
+  const versions = [], sessions = [], errors = [];
+  mux.on('version', (v) => versions.push(v));
+  mux.on('session', (s) => sessions.push(s));
+  mux.on('error', (e) => errors.push(e));
+  const firstNew = new Map();   // instance -> its first frame of the new version
+  let replaced = null;
+  const allNew = new Promise((resolve) => {
+    mux.on('frame', (f) => {
+      if (replaced && f.version === replaced.version && !firstNew.has(f.instance)) {
+        firstNew.set(f.instance, f);
+        if (firstNew.size === 3) resolve();
+      }
+    });
+  });
+  mux.start();
+  await frameAfter(mux, (f) => f.instance === 2 && f.index >= 5);
+  replaced = await upload('mswap', 'tree.mtex');
+  assert.notEqual(replaced.version, first.version);
+  const timeout = new Promise((_, reject) => setTimeout(() => reject(new Error('no frame of the new version in 20 s')), 20000).unref());
+  await Promise.race([allNew, timeout]);
+  mux.stop();
+  assert.equal(versions.length, 1);
+  assert.equal(versions[0].previous, first.version);
+  assert.equal(versions[0].version, replaced.version);
+  assert.equal(versions[0].following, true);
+  for (const [i, f] of firstNew) assert.equal(f.index, 0, `instance ${i} restarts its sequence`);
+  assert.equal(sessions.length, 1);   // the session instance plays the new version in a new session
+  assert.equal(sessions[0].instance, 2);
+  assert.notEqual(sessions[0].session, session.session);
+  assert.equal(mux.instances[2].session, sessions[0].session);
+  assert.deepEqual(errors, []);
+});

@@ -263,6 +263,10 @@ export interface MuxStreamOptions {
   basisPrecision?: BasisPrecision;
   /** Decode positions per instance on the CPU (default false: frames carry terms / data, for GPU playback). */
   positions?: boolean;
+  /** While connected, how often to look for a replaced texture (default 5000 ms; 0: never; a reconnect sees it too). */
+  versionPollMs?: number;
+  /** On a replaced texture, restart every instance on the new version from its seed (default true); session instances get new sessions ('session' event). */
+  followVersion?: boolean;
 }
 
 /** A multiplexed HELLO: a single stream's, plus each instance's seed and start. */
@@ -295,7 +299,7 @@ export interface MuxStreamEvents {
   /** A session instance was resumed in a new session made from its cursor. */
   session: SessionInfo & { instance: number };
   /** The texture was replaced: every instance restarts from its seed. */
-  version: { texture: string; previous: string | null; version: string };
+  version: { texture: string; previous: string | null; version: string; following?: boolean };
   error: MotexError | StreamFormatError | Error;
   close: { instances: { lastIndex: number; cursor: Cursor | null }[] };
 }
