@@ -10,6 +10,7 @@ import { Emitter } from './emitter.js';
 import { MotexError, StreamFormatError } from './errors.js';
 import { FrameReconstructor } from './positions.js';
 import { FrameFlags, parseWeights, readStream } from './protocol.js';
+import { pollTextureVersion } from './version_poll.js';
 
 const enc = encodeURIComponent;
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
@@ -168,29 +169,16 @@ export class MotexMuxStream extends Emitter {
   // followed by ending this connection (_loop restarts on the new version).
   _pollVersion() {
     const o = this.options;
-    if (!o.versionPollMs) return null;
-    const timer = setInterval(async () => {
-      if (!this.version || this._polling) return;
-      this._polling = true;
-      try {
-        const t = await this.client.texture(this.textureId);
-        if (this.running && this.version && t.version !== this.version && t.version !== this._announced) {
-          this._announced = t.version;
-          this.emit('version', { texture: this.textureId, previous: this.version, version: t.version,
-                                 following: o.followVersion });
-          if (o.followVersion) {
-            this._restart = true;
-            this._controller?.abort();
-          }
-        }
-      } catch {
-        // gone or unreachable: the stream itself will say so
-      } finally {
-        this._polling = false;
+    const state = () => ({ textureId: this.textureId, version: this.version, running: this.running,
+                           announced: this._announced });
+    return pollTextureVersion(this.client, o.versionPollMs, state, (version) => {
+      this._announced = version;
+      this.emit('version', { texture: this.textureId, previous: this.version, version, following: o.followVersion });
+      if (o.followVersion) {
+        this._restart = true;
+        this._controller?.abort();
       }
-    }, o.versionPollMs);
-    timer.unref?.();
-    return timer;
+    });
   }
 
   // What to ask for this instance now: its cursor once it has one (resume), else as first given.

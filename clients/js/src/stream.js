@@ -7,6 +7,7 @@ import { Emitter } from './emitter.js';
 import { MotexError, StreamFormatError } from './errors.js';
 import { FrameReconstructor } from './positions.js';
 import { FrameFlags, parseWeights, readStream } from './protocol.js';
+import { pollTextureVersion } from './version_poll.js';
 
 const enc = encodeURIComponent;
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
@@ -227,24 +228,13 @@ export class MotexStream extends Emitter {
 
   _startVersionPoll() {
     const o = this.options;
-    if (!o.live || !o.versionPollMs) return null;
-    const timer = setInterval(async () => {
-      if (!this.version || !this.textureId || this._polling) return;
-      this._polling = true;
-      try {
-        const t = await this.client.texture(this.textureId);
-        if (this.running && this.version && t.version !== this.version && t.version !== this._announced) {
-          this._newVersion(t.version, o.followVersion);
-          if (o.followVersion) this._abort('version');
-        }
-      } catch {
-        // gone or unreachable: the stream itself will say so
-      } finally {
-        this._polling = false;
-      }
-    }, o.versionPollMs);
-    timer.unref?.();
-    return timer;
+    if (!o.live) return null;
+    const state = () => ({ textureId: this.textureId, version: this.version, running: this.running,
+                           announced: this._announced });
+    return pollTextureVersion(this.client, o.versionPollMs, state, (version) => {
+      this._newVersion(version, o.followVersion);
+      if (o.followVersion) this._abort('version');
+    });
   }
 
   // A session stream resumes in a new session made from the cursor (sessions take no cursor
