@@ -94,6 +94,25 @@ std::unique_ptr<BodySource> cached_body(std::shared_ptr<const CachedResponse> re
     return std::make_unique<CachedBody>(std::move(response), metrics);
 }
 
+BodySend DetachedBody::send_some(int fd, Metrics& metrics, uint64_t& stream_bytes, int max_pieces) {
+    for (int pieces = 0;;) {
+        if (off == piece.size()) {
+            if (max_pieces > 0 && pieces == max_pieces) return BodySend::Yield;
+            piece = source->next(kBodyPiece);
+            off = 0;
+            ++pieces;
+            if (piece.empty()) return BodySend::Done;
+        }
+        const SendResult r = send_nonblocking(fd, piece.data() + off, piece.size() - off);
+        off += r.sent;
+        sent += r.sent;
+        metrics.sent_bytes += r.sent;
+        stream_bytes += r.sent;
+        if (r.status == SendStatus::Failed) return BodySend::Failed;
+        if (r.status == SendStatus::WouldBlock) return BodySend::WouldBlock;
+    }
+}
+
 bool start_whole_body(uint64_t length, const std::function<std::unique_ptr<BodySource>()>& make,
                       std::shared_ptr<void> holds, WriterGate* gate, Metrics& metrics) {
     ConnectionContext& conn = ConnectionContext::current();
@@ -106,29 +125,12 @@ bool start_whole_body(uint64_t length, const std::function<std::unique_ptr<BodyS
     body->holding = !gate || gate->try_acquire();
     if (body->holding) {
         // What the socket takes now goes from here: a body that fits the socket buffers (most,
-        // on a fast reader) never leaves this worker. The pacer's piece size, the same loop.
-        constexpr size_t kPiece = size_t(128) << 10;
-        const int fd = conn.stream->socket();
-        for (;;) {
-            if (body->off == body->piece.size()) {
-                body->piece = body->source->next(kPiece);
-                body->off = 0;
-                if (body->piece.empty()) break;
-            }
-            const SendResult r = send_nonblocking(fd, body->piece.data() + body->off, body->piece.size() - body->off);
-            body->off += r.sent;
-            body->sent += r.sent;
-            metrics.sent_bytes += r.sent;
-            conn.stream_bytes += r.sent;
-            if (r.status == SendStatus::Failed) {   // the client is gone: httplib closes
-                if (gate) gate->release();
-                return true;
-            }
-            if (r.status == SendStatus::WouldBlock) break;
-        }
-        if (body->piece.empty()) {   // all of it: the keep-alive loop goes on here
+        // on a fast reader) never leaves this worker.
+        const BodySend r = body->send_some(conn.stream->socket(), metrics, conn.stream_bytes);
+        if (r != BodySend::WouldBlock) {
             if (gate) gate->release();
-            conn.body_written = body->sent == length;
+            // Done: the keep-alive loop goes on here. Failed: the client is gone, httplib closes.
+            conn.body_written = r == BodySend::Done && body->sent == length;
             return true;
         }
     }

@@ -39,6 +39,16 @@ std::unique_ptr<BodySource> cached_body(std::shared_ptr<const CachedResponse> re
 // (ConnectionContext::detached_body): the pacer writes the rest, then gives a keep-alive
 // connection back to the HTTP server. The worker may have sent the start of it already (what
 // the socket took at once, under a writer slot it passes on: `holding`).
+// Bytes of a body fetched from its source at a time, on a worker or a pacer.
+inline constexpr size_t kBodyPiece = size_t(128) << 10;
+
+enum class BodySend {
+    Done,         // every byte went to the kernel
+    WouldBlock,   // the socket is full
+    Failed,       // the client is gone
+    Yield,        // `max_pieces` pieces went: more next turn
+};
+
 struct DetachedBody {
     std::unique_ptr<BodySource> source;
     uint64_t length = 0;              // Content-Length: the bytes `source` yields
@@ -49,6 +59,10 @@ struct DetachedBody {
     size_t off = 0;
     uint64_t sent = 0;      // body bytes the worker sent
     bool holding = false;   // a writer slot comes with it (or there is no gate)
+
+    // Sends from where the body stopped, fetching at most `max_pieces` new pieces (0: no limit),
+    // without blocking; counts what goes in `sent`, metrics.sent_bytes and `stream_bytes`.
+    BodySend send_some(int fd, Metrics& metrics, uint64_t& stream_bytes, int max_pieces = 0);
 };
 
 // A whole frames body, on the worker that wrote its head, on a connection with pacers and no

@@ -139,30 +139,32 @@ void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const Motio
         length, proto::kContentType,
         [this, new_plan, slot, cache, key, entry, length, capture](size_t offset, size_t part,
                                                                    httplib::DataSink& sink) {
-            const auto capturing = [&] {
-                entry->body.reserve(length);
-                return played_body(new_plan(), d_.metrics, [=](std::span<const uint8_t> piece) {
-                    entry->body.insert(entry->body.end(), piece.begin(), piece.end());
-                    if (entry->body.size() == length) cache->put(key, entry);
-                });
+            if (offset != 0 || part != length) {   // a range: not the whole body
+                WriterGate::Hold writing(d_.writers);
+                auto plan = new_plan();
+                return write_window(sink, offset, part, [&](httplib::DataSink& w) { return run_logged(w, *plan); });
+            }
+            entry->body.reserve(length);
+            // Cached before the last bytes go out: a client that asks again as soon as it has
+            // them must find the entry.
+            const auto keep = [entry, cache, key, length](const uint8_t* d, size_t l) {
+                entry->body.insert(entry->body.end(), d, d + l);
+                if (entry->body.size() == length) cache->put(key, entry);
             };
-            if (offset == 0 && part == length &&
-                start_whole_body(
+            const auto capturing = [&] {
+                return played_body(new_plan(), d_.metrics,
+                                   [keep](std::span<const uint8_t> piece) { keep(piece.data(), piece.size()); });
+            };
+            if (start_whole_body(
                     length, capturing,
                     std::make_shared<std::pair<std::shared_ptr<void>, std::shared_ptr<void>>>(slot, capture),
                     d_.writers, d_.metrics))
                 return false;
             WriterGate::Hold writing(d_.writers);
             auto plan = new_plan();
-            if (offset != 0 || part != length)   // a range: not the whole body
-                return write_window(sink, offset, part, [&](httplib::DataSink& w) { return run_logged(w, *plan); });
-            entry->body.reserve(length);
             httplib::DataSink tee;
             tee.write = [&](const char* d, size_t l) {
-                entry->body.insert(entry->body.end(), d, d + l);
-                // Cached before the last bytes go out: a client that asks
-                // again as soon as it has them must find the entry.
-                if (entry->body.size() == length) cache->put(key, entry);
+                keep(reinterpret_cast<const uint8_t*>(d), l);
                 return sink.write(d, l);
             };
             tee.is_writable = sink.is_writable;

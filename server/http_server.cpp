@@ -27,8 +27,19 @@ const char* reason(int status) {
         case 413: return "Payload Too Large";
         case 415: return "Unsupported Media Type";
         case 431: return "Request Header Fields Too Large";
+        case 503: return "Service Unavailable";
         default: return "Error";
     }
+}
+
+// A JSON error answered before routing, with a fresh request id (current_request_id()), on a
+// connection that closes after it. `extra`: more header lines, each ending in CRLF.
+std::string early_error(int status, const std::string& code, const std::string& message, const char* extra = "") {
+    current_request_id() = new_request_id();
+    const std::string body = error_body(code, message);
+    return "HTTP/1.1 " + std::to_string(status) + " " + reason(status) +
+        "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) + "\r\n" + extra +
+        "Connection: close\r\nX-Request-Id: " + current_request_id() + "\r\n\r\n" + body;
 }
 
 struct Counted {
@@ -120,11 +131,7 @@ void HttpServer::set_idle_timeout(double seconds) {
 }
 
 void HttpServer::reject(SocketStream& strm, int status, const std::string& code, const std::string& message) {
-    current_request_id() = new_request_id();
-    const std::string body = error_body(code, message);
-    std::string out = "HTTP/1.1 " + std::to_string(status) + " " + reason(status) +
-        "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
-        "\r\nConnection: close\r\nX-Request-Id: " + current_request_id() + "\r\n\r\n" + body;
+    const std::string out = early_error(status, code, message);
     strm.write(out.data(), out.size());
     if (log_)
         log_("req=" + current_request_id() + " rejected before routing: " + std::to_string(status) + " " + message);
@@ -135,14 +142,10 @@ bool HttpServer::process_and_close_socket(socket_t sock) {
     // a 503 at once and is closed, before it costs a read or a parser.
     const int64_t open = open_connections().fetch_add(1, std::memory_order_relaxed) + 1;
     if (max_connections_ > 0 && open > int64_t(max_connections_)) {
-        current_request_id() = new_request_id();
-        const std::string body = error_body(
-            "too_many_connections",
-            "motexd holds " + std::to_string(max_connections_) + " connections (--max-connections); retry later");
-        const std::string out =
-            "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json\r\nContent-Length: " +
-            std::to_string(body.size()) +
-            "\r\nRetry-After: 1\r\nConnection: close\r\nX-Request-Id: " + current_request_id() + "\r\n\r\n" + body;
+        const std::string out = early_error(
+            503, "too_many_connections",
+            "motexd holds " + std::to_string(max_connections_) + " connections (--max-connections); retry later",
+            "Retry-After: 1\r\n");
         [[maybe_unused]] ssize_t n = ::send(sock, out.data(), out.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
         refused_connections().fetch_add(1, std::memory_order_relaxed);
         ::shutdown(sock, SHUT_RDWR);

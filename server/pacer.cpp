@@ -84,27 +84,10 @@ public:
     }
 
     void adopt(int fd, std::shared_ptr<const StreamPlan> plan, ConnectionContext conn) {
-        {
-            std::lock_guard lock(mutex_);
-            if (stopped_) {   // too late: close it here (its slot and claim go with the plan)
-                close_connection(fd);
-                return;
-            }
-            inbox_.push_back({fd, std::move(plan), {}, std::move(conn)});
-        }
-        wake();
+        arrive({fd, std::move(plan), {}, std::move(conn)});
     }
-
     void adopt_body(int fd, DetachedBody body, ConnectionContext conn) {
-        {
-            std::lock_guard lock(mutex_);
-            if (stopped_) {
-                close_connection(fd);
-                return;
-            }
-            inbox_.push_back({fd, nullptr, std::move(body), std::move(conn)});
-        }
-        wake();
+        arrive({fd, nullptr, std::move(body), std::move(conn)});
     }
 
     void stop() {
@@ -143,6 +126,18 @@ private:
         uint64_t id;
         bool operator>(const Due& o) const { return when > o.when; }
     };
+
+    void arrive(Arrival a) {
+        {
+            std::lock_guard lock(mutex_);
+            if (stopped_) {   // too late: close it here (its slot and claim go with the plan or body)
+                close_connection(a.fd);
+                return;
+            }
+            inbox_.push_back(std::move(a));
+        }
+        wake();
+    }
 
     void wake() {
         uint64_t one = 1;
@@ -191,12 +186,10 @@ private:
     // A frames body: watched for hang-ups only (EPOLLIN is left alone: bytes a keep-alive client
     // sends next belong to its next request, read once the connection is handed back).
     void take_body(uint64_t id, Arrival& a, clock_type::time_point now) {
-        const auto write_timeout =
-            std::chrono::duration_cast<clock_type::duration>(std::chrono::duration<double>(options_.drain_seconds));
         auto granted = [box = grants_, id] { box->grant(id); };
         auto b = std::make_unique<PacedBody>(a.fd, std::move(a.body), std::move(a.conn), metrics_, options_.writers,
-                                             std::move(granted), write_timeout, now);
-        if (stopping_seen_) b->stop_by(now + write_timeout);
+                                             std::move(granted), drain_, now);
+        if (ended_for_shutdown_) b->stop_by(now + drain_);
         epoll_event ev{};
         ev.events = EPOLLRDHUP;
         ev.data.u64 = id;
@@ -273,10 +266,8 @@ private:
     }
 
     void run() {
-        const auto drain =
-            std::chrono::duration_cast<clock_type::duration>(std::chrono::duration<double>(options_.drain_seconds));
+        const auto drain = drain_;
         std::vector<epoll_event> events(512);
-        bool ended_for_shutdown = false;
         for (;;) {
             {
                 std::lock_guard lock(mutex_);
@@ -315,12 +306,11 @@ private:
             take_arrivals(now);
             if (options_.writers) take_grants(now);
             const bool stopping = shutdown_.stopping();
-            if (stopping && !ended_for_shutdown) {
+            if (stopping && !ended_for_shutdown_) {
                 // END "shutdown" with its cursor on every stream at once; each then closes when
                 // drained or after the drain time. A body under way gets the drain time to finish
                 // (its length is in its head), and its connection is closed after it.
-                ended_for_shutdown = true;
-                stopping_seen_ = true;
+                ended_for_shutdown_ = true;
                 std::vector<uint64_t> ids;
                 for (auto& [id, t] : streams_) ids.push_back(id);
                 for (uint64_t id : ids) {
@@ -390,7 +380,10 @@ private:
     std::function<void(const std::string&)> log_;
     const std::function<void(int, size_t)>& hand_back_;   // the pool's, set before serving
     std::shared_ptr<GrantBox> grants_;
-    bool stopping_seen_ = false;
+    // A stream's END and a body's last bytes get this long once ending (--write-timeout).
+    const clock_type::duration drain_ =
+        std::chrono::duration_cast<clock_type::duration>(std::chrono::duration<double>(options_.drain_seconds));
+    bool ended_for_shutdown_ = false;   // END "shutdown" queued on every stream (bodies stop by drain_)
     int ep_ = -1, wake_ = -1;
 
     std::mutex mutex_;   // inbox_ and stopped_
@@ -416,15 +409,15 @@ PacerPool::PacerPool(const PacerOptions& options, Metrics& metrics, Shutdown& sh
 
 PacerPool::~PacerPool() { stop(); }
 
+// Round robin: streams are alike, and a pacer's load follows its count.
+Pacer& PacerPool::next_pacer() { return *pacers_[next_.fetch_add(1, std::memory_order_relaxed) % pacers_.size()]; }
+
 void PacerPool::adopt(int fd, std::shared_ptr<const StreamPlan> plan, ConnectionContext conn) {
-    // Round robin: streams are alike, and a pacer's load follows its count.
-    const size_t i = next_.fetch_add(1, std::memory_order_relaxed) % pacers_.size();
-    pacers_[i]->adopt(fd, std::move(plan), std::move(conn));
+    next_pacer().adopt(fd, std::move(plan), std::move(conn));
 }
 
 void PacerPool::adopt_body(int fd, DetachedBody body, ConnectionContext conn) {
-    const size_t i = next_.fetch_add(1, std::memory_order_relaxed) % pacers_.size();
-    pacers_[i]->adopt_body(fd, std::move(body), std::move(conn));
+    next_pacer().adopt_body(fd, std::move(body), std::move(conn));
 }
 
 void PacerPool::set_hand_back(std::function<void(int, size_t)> hand_back) { hand_back_ = std::move(hand_back); }

@@ -63,6 +63,7 @@ public:
     size_t size() const { return pacers_.size(); }
 
 private:
+    Pacer& next_pacer();
     std::function<void(int, size_t)> hand_back_;   // before pacers_: they keep a reference
     std::vector<std::unique_ptr<Pacer>> pacers_;
     std::atomic<size_t> next_{0};

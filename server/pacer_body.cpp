@@ -7,7 +7,6 @@
 #include <unistd.h>
 
 #include "server/metrics.h"
-#include "server/send_nonblocking.h"
 #include "server/writer_gate.h"
 
 namespace motex::server {
@@ -22,11 +21,6 @@ PacedBody::PacedBody(int fd, DetachedBody job, ConnectionContext conn, Metrics& 
       granted_(std::move(granted)),
       write_timeout_(write_timeout),
       grace_(std::chrono::milliseconds(gate_ ? gate_->grace_ms() : 0)),
-      piece_(job_.piece),
-      off_(job_.off),
-      sent_(job_.sent),
-      served_(job_.served),
-      keep_alive_(job_.keep_alive),
       progress_at_(now) {
     if (job_.holding) {   // the worker sent what the socket took at once: wait for it to drain
         holding_ = true;
@@ -103,46 +97,33 @@ void PacedBody::on_due(clock::time_point now) {
 }
 
 void PacedBody::stop_by(clock::time_point t) {
-    keep_alive_ = false;
+    job_.keep_alive = false;
     stop_by_ = std::min(stop_by_, t);
 }
 
 void PacedBody::pump(clock::time_point now) {
     turn_ = false;
-    for (int pieces = 0;;) {
-        if (off_ == piece_.size()) {
-            if (pieces == kPiecesPerTurn) {   // let the other sockets have the loop
-                turn_ = true;
-                turn_at_ = now;
-                return;
-            }
-            piece_ = source_done_ ? std::span<const uint8_t>() : job_.source->next(kPiece);
-            off_ = 0;
-            ++pieces;
-            if (piece_.empty()) {
-                source_done_ = true;
-                return finish();
-            }
-        }
-        const SendResult r = send_nonblocking(fd_, piece_.data() + off_, piece_.size() - off_);
-        off_ += r.sent;
-        sent_ += r.sent;
-        metrics_.sent_bytes += r.sent;
-        conn_.stream_bytes += r.sent;
-        if (r.sent > 0) progress_at_ = now;
-        if (r.status == SendStatus::Failed) return abort();
-        if (r.status == SendStatus::WouldBlock) {
+    const uint64_t before = job_.sent;
+    const BodySend r = job_.send_some(fd_, metrics_, conn_.stream_bytes, kPiecesPerTurn);
+    if (job_.sent > before) progress_at_ = now;
+    switch (r) {
+        case BodySend::Done: return finish();
+        case BodySend::Failed: return abort();
+        case BodySend::WouldBlock:
             blocked_ = true;
             blocked_since_ = now;
             return;
-        }
+        case BodySend::Yield:   // let the other sockets have the loop
+            turn_ = true;
+            turn_at_ = now;
+            return;
     }
 }
 
 void PacedBody::finish() {
     release_slot();
     // A body shorter or longer than its Content-Length would desynchronize the next response.
-    if (keep_alive_ && sent_ == job_.length)
+    if (job_.keep_alive && job_.sent == job_.length)
         given_back_ = true;
     else
         done_ = true;

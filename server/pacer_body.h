@@ -3,7 +3,7 @@
 //
 // The worker answers the request up to the response head (length, cursor headers) and hands
 // the connection over with a DetachedBody (server/body_source.h). The pacer then sends the body
-// in pieces of about kPiece bytes, without blocking: a piece the kernel does not take waits in
+// in pieces of about kBodyPiece bytes, without blocking: a piece the kernel does not take waits in
 // the source's buffer for EPOLLOUT, and at most kPiecesPerTurn pieces go per loop turn, so one
 // fast reader cannot hold the loop. When the last byte is out, a keep-alive connection goes
 // back to the HTTP server for its next request; otherwise it is closed.
@@ -17,7 +17,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
-#include <span>
 
 #include "server/body_source.h"
 #include "server/connection_context.h"
@@ -30,8 +29,7 @@ class WriterGate;
 class PacedBody {
 public:
     using clock = std::chrono::steady_clock;
-    static constexpr size_t kPiece = size_t(128) << 10;
-    static constexpr int kPiecesPerTurn = 4;
+    static constexpr int kPiecesPerTurn = 4;   // of kBodyPiece bytes
 
     // Takes `fd` (closed by the destructor unless taken back by take_fd()). `gate` may be null
     // (no limit); `granted` is what the gate calls when it hands this body a slot later.
@@ -47,14 +45,14 @@ public:
     bool wants_write() const { return blocked_ && (holding_ || !waiting_); }   // wait for EPOLLOUT
     // Next time on_due() has something to do (a turn to write, the grace, the write timeout).
     clock::time_point due() const;
-    size_t served() const { return served_; }
+    size_t served() const { return job_.served; }
 
     // The gate handed over the slot asked for.
     void on_granted(clock::time_point now);
     void on_writable(clock::time_point now);
     void on_due(clock::time_point now);
     // The client shut its side: finish the body (it may still read), but no keep-alive after.
-    void on_peer_closed() { keep_alive_ = false; }
+    void on_peer_closed() { job_.keep_alive = false; }
     void abort() { done_ = true; }
     // Shutdown: no keep-alive, and closed at `t` if not finished.
     void stop_by(clock::time_point t);
@@ -75,16 +73,10 @@ private:
     std::function<void()> granted_;
     clock::duration write_timeout_;
     clock::duration grace_;
-    std::span<const uint8_t> piece_;   // the source's current piece; piece_[off_..] not sent yet
-    size_t off_ = 0;
-    uint64_t sent_ = 0;
-    size_t served_;
-    bool keep_alive_;
     bool holding_ = false;   // a gate slot (or no gate)
     bool waiting_ = false;   // a slot asked for, not granted yet
     bool blocked_ = false;   // the socket took nothing more: wait for EPOLLOUT
     bool turn_ = false;      // more to write: go again next turn
-    bool source_done_ = false;
     bool done_ = false;
     bool given_back_ = false;
     clock::time_point turn_at_{};
