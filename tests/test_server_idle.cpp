@@ -143,16 +143,25 @@ TEST_CASE("idle: clients that stop reading long bodies do not hold a small pool 
 TEST_CASE("idle: --max-connections refuses the connection past the limit with a 503, and counts closes") {
     ServerLibrary lib("server-idle-maxconn");
     Motexd d(lib.lib, {"--max-connections", "10"});
-    // Nine idle connections and this test's own /metrics request make ten.
+    // One keep-alive connection reads /metrics (a new one per scrape would race the count), and
+    // nine idle ones make ten: the limit.
+    httplib::Client mc("127.0.0.1", d.port());
+    mc.set_keep_alive(true);
+    mc.set_read_timeout(20);
+    auto scraped = [&](const std::string& name) {
+        auto r = mc.Get("/metrics");
+        REQUIRE(r);
+        REQUIRE(r->status == 200);
+        const auto p = r->body.find("\n" + name + " ");
+        return p == std::string::npos ? -1.0 : std::stod(r->body.substr(p + name.size() + 2));
+    };
+    REQUIRE(scraped("motexd_open_connections") == 1);
     std::vector<std::unique_ptr<RawConn>> idle;
     for (int i = 0; i < 9; ++i) {
         idle.push_back(std::make_unique<RawConn>(d.port()));
         REQUIRE(idle.back()->ok());
     }
-    REQUIRE(wait_for([&] { return metric(d, "motexd_open_connections") == 10; }, std::chrono::seconds(10)));
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));   // the /metrics connection is closed
-    idle.push_back(std::make_unique<RawConn>(d.port()));           // the tenth idle one: at the limit
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    REQUIRE(wait_for([&] { return scraped("motexd_open_connections") == 10; }, std::chrono::seconds(10)));
     RawConn over(d.port());
     REQUIRE(over.ok());
     const RawResponse r = parse_raw(over.read_all(5000));
@@ -162,8 +171,8 @@ TEST_CASE("idle: --max-connections refuses the connection past the limit with a 
     // A closed connection frees its place: the next one is served.
     idle.pop_back();
     idle.pop_back();
-    REQUIRE(wait_for([&] { return metric(d, "motexd_open_connections") <= 9; }, std::chrono::seconds(10)));
-    CHECK(metric(d, "motexd_connections_refused_total") >= 1);
+    REQUIRE(wait_for([&] { return scraped("motexd_open_connections") <= 9; }, std::chrono::seconds(10)));
+    CHECK(scraped("motexd_connections_refused_total") >= 1);
     RawConn next(d.port());
     REQUIRE(next.send(kHealth));
     CHECK(one_answer(next).status == 200);

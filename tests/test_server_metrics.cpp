@@ -81,12 +81,15 @@ TEST_CASE("metrics: request durations by route pattern and status class, buckets
     // No route takes it (a GET could be the viewer's static files, "/{file}", when web/dist is built).
     REQUIRE(c.Post("/no/such/endpoint", "x", "text/plain")->status == 404);
     // A request is observed by the logger after its answer is written, so the last one can still
-    // be on its way into the histogram when the scrape's connection is served: wait for it.
+    // be on its way into the histogram when the scrape's connection is served; a frames body a
+    // pacer finished is observed there, when it ends: wait for both.
     std::string text;
     std::map<std::string, double> after;
     for (int i = 0; i < 200; ++i) {
         after = scrape(d, &text);
-        if (value(after, name + R"(_count{method="any",route="unmatched",status_class="4xx"})") >= 1) break;
+        if (value(after, name + R"(_count{method="any",route="unmatched",status_class="4xx"})") >= 1 &&
+            value(after, name + "_count{" + frames + "}") >= 1)
+            break;
         std::this_thread::sleep_for(std::chrono::milliseconds(25));
     }
     CHECK(value(after, name + "_count{" + ok + "}") - value(before, name + "_count{" + ok + "}") == 3);
