@@ -15,7 +15,7 @@ listed=$(awk '/^FROM .* AS runtime/ {r = 1; next} /^FROM / {r = 0} r' "$dockerfi
 linked=$(for b in "$@"; do ldd "$b"; done | awk '/=>/ {print $3}' | sort -u |
     while read -r so; do
         f=$(readlink -f "$so")   # dpkg knows a file under /usr/lib or /lib (merged /usr), not both
-        { dpkg -S "$f" 2>/dev/null || dpkg -S "${f#/usr}" 2>/dev/null || echo "unowned:$f"; } | head -1 | cut -d: -f1
+        { dpkg -S "$f" 2>/dev/null || dpkg -S "${f#/usr}" 2>/dev/null || echo "unowned:$f"; } | sed -n 1p | cut -d: -f1
     done | sort -u)
 closure=$( (echo "$listed"; for p in $listed; do apt-cache depends --recurse --no-recommends --no-suggests \
     --no-conflicts --no-breaks --no-replaces --no-enhances "$p" 2>/dev/null | grep -E '^[a-z]' || true; done) |

@@ -46,14 +46,18 @@ check() {   # check NAME PROGRAM: runs it and compares its PC2 with motex synth'
 cmake -S "$src/examples/play_to_pc2" -B "$t/ex" -DCMAKE_PREFIX_PATH="$p" -DCMAKE_CXX_COMPILER="$cxx" \
     -DCMAKE_BUILD_TYPE=Release >"$t/ex.log" 2>&1 || { cat "$t/ex.log"; fail "configure the example"; }
 cmake --build "$t/ex" >>"$t/ex.log" 2>&1 || { cat "$t/ex.log"; fail "build the example"; }
-ldd "$t/ex/play_to_pc2" | grep -q "$soname" || fail "the example does not load $soname"
+# ldd's output is read whole first: under pipefail, `ldd | grep -q` fails when grep exits
+# before ldd has written everything (SIGPIPE), which made this check flaky.
+deps=$(ldd "$t/ex/play_to_pc2")
+grep -q "$soname" <<<"$deps" || fail "the example does not load $soname: $deps"
 check find_package "$t/ex/play_to_pc2"
 
 # 2. CMake, the static archive.
 cmake -S "$src/examples/play_to_pc2" -B "$t/exs" -DCMAKE_PREFIX_PATH="$p" -DCMAKE_CXX_COMPILER="$cxx" \
     -DCMAKE_BUILD_TYPE=Release -DPLAY_TO_PC2_STATIC=ON >"$t/exs.log" 2>&1 || { cat "$t/exs.log"; fail "configure static"; }
 cmake --build "$t/exs" >>"$t/exs.log" 2>&1 || { cat "$t/exs.log"; fail "build the example (static)"; }
-! ldd "$t/exs/play_to_pc2" | grep -q libmotex || fail "the static example loads libmotex.so"
+deps=$(ldd "$t/exs/play_to_pc2")
+! grep -q libmotex <<<"$deps" || fail "the static example loads libmotex.so: $deps"
 check find_package_static "$t/exs/play_to_pc2"
 
 # 3. pkg-config, one command line (README "Use the library").
