@@ -89,6 +89,12 @@ async function main() {
       `field alone ${calls} call(s), whole frame ${scene} (ground grid + field)`);
   }
 
+  // The topology mesh was decoded by the WebAssembly Draco decoder (the asm.js one is the fallback).
+  {
+    const build = await page.evaluate(() => window.motexViewer.dracoBuild);
+    (build === 'wasm' ? pass : fail)('the topology was decoded by the WebAssembly Draco decoder', `decoder build: ${build}`);
+  }
+
   // 4. Frames advance for every instance; the selected one is highlighted.
   {
     const a = await shownIndices(page);

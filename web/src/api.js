@@ -4,18 +4,49 @@
 import { MotexClient, MotexError } from 'motex-client';
 
 // The client's own Draco decoder (topology meshes for the GPU field, motex-client/three): three's
-// draco_decoder.js, loaded on first use only (a lazy thenable: the per-instance path never needs it).
-const DRACO_SCRIPT = new URL('./vendor/three/examples/jsm/libs/draco/draco_decoder.js', import.meta.url).href;
+// WebAssembly build (draco_wasm_wrapper.js + draco_decoder.wasm), loaded on first use only (a lazy
+// thenable: the per-instance path never needs it). The asm.js draco_decoder.js (about 1.7 s to
+// load and compile here) is the fallback where WebAssembly is missing or the .wasm fails.
+const DRACO_DIR = new URL('./vendor/three/examples/jsm/libs/draco/', import.meta.url).href;
 let dracoModule = null;
+
+function loadScript(src) {
+  return new Promise((ok, fail) => {
+    const script = document.createElement('script');
+    script.src = src;
+    script.onload = ok;
+    script.onerror = () => fail(new Error(`could not load ${src}`));
+    document.head.append(script);
+  });
+}
+
+async function loadDraco() {
+  if (globalThis.WebAssembly) {
+    try {
+      const wasm = await fetch(`${DRACO_DIR}draco_decoder.wasm`);
+      if (!wasm.ok) throw new Error(`draco_decoder.wasm: HTTP ${wasm.status}`);
+      const wasmBinary = await wasm.arrayBuffer();
+      await loadScript(`${DRACO_DIR}draco_wasm_wrapper.js`);
+      const module = await globalThis.DracoDecoderModule({ wasmBinary });
+      dracoBuild = 'wasm';
+      return module;
+    } catch (e) {
+      console.warn(`motex viewer: the WebAssembly Draco decoder failed (${e.message}); using the asm.js one`);
+      delete globalThis.DracoDecoderModule;
+    }
+  }
+  await loadScript(`${DRACO_DIR}draco_decoder.js`);
+  const module = await globalThis.DracoDecoderModule();
+  dracoBuild = 'asm.js';
+  return module;
+}
+
+/** Which Draco decoder build the viewer loaded: 'wasm', 'asm.js', or null before the first use. */
+export let dracoBuild = null;
+
 const lazyDraco = {
   then(resolve, reject) {
-    dracoModule ||= new Promise((ok, fail) => {
-      const script = document.createElement('script');
-      script.src = DRACO_SCRIPT;
-      script.onload = () => ok(globalThis.DracoDecoderModule());
-      script.onerror = () => { dracoModule = null; fail(new Error(`could not load ${DRACO_SCRIPT}`)); };
-      document.head.append(script);
-    });
+    dracoModule ||= loadDraco().catch((e) => { dracoModule = null; throw e; });
     return dracoModule.then(resolve, reject);
   },
 };

@@ -1,6 +1,7 @@
 // window.motexViewer: the test / debugging hook (tests/browser/viewer.test.mjs reads it).
 
 import { BURST_SLOTS } from './viewer.js';
+import { dracoBuild } from './api.js';
 
 /** The hook over a Viewer, its Overlay, Banner and decoder. */
 export function createTestHook({ viewer, view, overlay, banner, decoder, heatmap }) {
@@ -17,6 +18,8 @@ export function createTestHook({ viewer, view, overlay, banner, decoder, heatmap
     /** 'gpu' (one multiplexed stream, one MotexGpuField) or 'instances' (a player each). */
     get fieldPath() { return viewer.gpu ? 'gpu' : 'instances'; },
     get gpuField() { return viewer.gpu?.snapshot() ?? null; },
+    /** The Draco decoder build the GPU field's topology meshes use: 'wasm', 'asm.js' or null (not loaded). */
+    get dracoBuild() { return dracoBuild; },
     /** Every GPU field instance's shown stream index (-1: none yet). */
     gpuShownIndices: () => (viewer.gpu?.field ? Array.from(viewer.gpu.field.shownIndex) : null),
     /**
