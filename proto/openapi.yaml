@@ -137,7 +137,7 @@ components:
         from: {type: integer}
         landing: {type: integer}
         steps: {type: integer}
-        kind: {type: string, enum: [cut, spline, blend, braked]}
+        kind: {type: string, enum: [cut, spline, blend, braked, retrace]}
         cost: {type: number}
     TextureDetail:
       allOf:

@@ -179,18 +179,19 @@ TEST_CASE("frame terms: demo collapse") { check_texture(test::demo_texture("coll
 TEST_CASE("frame terms: demo performer") { check_texture(test::demo_texture("performer"), "performer"); }
 TEST_CASE("frame terms: demo drape") { check_texture(test::demo_texture("drape"), "drape"); }
 
-TEST_CASE("frame terms: the demos' graphs have cuts, splines and blends, and all are covered") {
+TEST_CASE("frame terms: the demos' graphs have cuts, splines, blends and retraces, and all are covered") {
     bool kinds[size_t(kLastTransitionKind) + 1] = {};
     size_t demos = 0;
     for (const char* const* name = demo_names(); *name; ++name, ++demos) {
         Checker c(test::demo_texture(*name));
         every_graph_transition(c);
-        for (int i = 0; i < 3; ++i) kinds[i] |= c.kinds[i];
+        for (size_t i = 0; i <= size_t(kLastTransitionKind); ++i) kinds[i] |= c.kinds[i];
     }
     CHECK(demos == 5);   // a new demo needs its own test case above
     CHECK(kinds[size_t(TransitionKind::Cut)]);
     CHECK(kinds[size_t(TransitionKind::Spline)]);
     CHECK(kinds[size_t(TransitionKind::Blend)]);
+    CHECK(kinds[size_t(TransitionKind::Retrace)]);   // the long ways back of collapse, drape, performer
 }
 
 // Drape's opening falls fast and its end is still: from frame 0 no length up to the on-demand cap

@@ -378,6 +378,19 @@ TEST_CASE("structural corruption (hash recomputed) is reported") {
         poke<uint32_t>(b, trns.offset + 4, 0);
         needle = "transition 0 (0 -> 0, 2 steps, blend): the blend's landing is fewer than steps - 1";
     }
+    SECTION("retrace landing after from") {
+        poke<uint8_t>(b, trns.offset + 10, uint8_t(TransitionKind::Retrace));
+        needle = "transition 0 (0 -> 4, 2 steps, retrace): a retrace needs a landing before its from frame";
+    }
+    SECTION("retrace without turns") {   // 3 -> 0 in 3 steps: no steps left to turn in
+        poke<uint8_t>(b, trns.offset + 20 + 10, uint8_t(TransitionKind::Retrace));
+        needle = "transition 1 (3 -> 0, 3 steps, retrace): a retrace's steps - (from - landing) must be even";
+    }
+    SECTION("retrace with an odd turn count") {   // 5 -> 0 in 6 steps: 1 step for two turns
+        poke<uint16_t>(b, trns.offset + 60 + 8, 6);
+        poke<uint8_t>(b, trns.offset + 60 + 10, uint8_t(TransitionKind::Retrace));
+        needle = "transition 3 (5 -> 0, 6 steps, retrace): a retrace's steps - (from - landing) must be even";
+    }
     SECTION("65535 steps") {
         poke<uint16_t>(b, trns.offset + 8, 65535);
         needle = "steps the texture's playback.max_steps allows";
@@ -440,6 +453,18 @@ TEST_CASE("structural corruption (hash recomputed) is reported") {
     }
     rehash(b);
     expect_rejected(b, needle);
+}
+
+TEST_CASE("a well-formed retrace record reads and plays its terms") {
+    auto b = serialize_mtex(sample_contents());
+    const Entry trns = find_section(b, L::kTrns);
+    poke<uint16_t>(b, trns.offset + 60 + 8, 9);   // 5 -> 0: 5 frames back, turns of 2 steps
+    poke<uint8_t>(b, trns.offset + 60 + 10, uint8_t(TransitionKind::Retrace));
+    rehash(b);
+    const auto tex = MotionTexture::from_bytes(b, "x.mtex");
+    const Transition& t = tex->transitions()[3];
+    REQUIRE(t.kind == TransitionKind::Retrace);
+    CHECK(t.turn_steps() == 2u);
 }
 
 TEST_CASE("error messages name the file and the offset") {

@@ -1,5 +1,5 @@
 // terms_of (core/runtime/frame_terms.h, issue 12) on a synthetic clip: source frames and cuts,
-// a spline's four frames at the clip's ends, equal frames merged, braked and blend steps, long
+// a spline's four frames at the clip's ends, equal frames merged, braked, retrace and blend steps, long
 // splines, and apply()'s one rounding. Played frames on real clips: tests/test_frame_terms.cpp.
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -169,6 +169,62 @@ TEST_CASE("terms_of: a braked transition slows evenly to rest, then splines from
     // Leaving frame 0 uses v0 = p[1] - p[0] as splines do; too short a transition is refused.
     check_well_formed(terms_of(c.frames, {0, 30, 9, TransitionKind::Braked}, 2), c.frames);
     CHECK_FALSE(feasible(s, Transition{50, 30, 2, TransitionKind::Braked}));
+}
+
+TEST_CASE("terms_of: a retrace plays the source path backwards between two turns to rest") {
+    Circles c;
+    const FrameView s = c.view();
+    const size_t m = s.floats_per_frame();
+    const double diag = diagonal(c.pos.data(), c.pos.size());
+    const Transition t{50, 30, 26, TransitionKind::Retrace};   // 20 frames back, turns of 3 steps
+    REQUIRE(t.turn_steps() == 3u);
+    REQUIRE(feasible(s, t));
+    std::vector<float> mid = synthesize(s, t);
+    auto at = [&](uint16_t k) { return k == 0 ? s.frame(50) : k == 26 ? s.frame(30) : mid.data() + (k - 1) * m; };
+    for (uint16_t k = 1; k < 26; ++k) {
+        const FrameTerms terms = terms_of(c.frames, t, k);
+        check_well_formed(terms, c.frames);
+        CHECK(terms.count <= 2);   // two neighbouring frames at most
+        CHECK(rebuild_error(s, terms, at(k)) <= 1e-6 * diag);
+        if (k >= 3 && k <= 23) {   // between the turns: the source frames themselves, backwards
+            REQUIRE(terms.count == 1);
+            CHECK(terms.term[0].frame == 50u - (k - 3u));
+        }
+    }
+    // Continuity at both ends: tau = from + 1 - 1/3 after `from`, landing - 1 + 1/3 before `landing`.
+    CHECK(frames_of(terms_of(c.frames, t, 1)) == std::vector<uint32_t>{50, 51});
+    CHECK(terms_of(c.frames, t, 1).term[1].weight == Approx(2.0 / 3));
+    CHECK(frames_of(terms_of(c.frames, t, 25)) == std::vector<uint32_t>{29, 30});
+    CHECK(terms_of(c.frames, t, 25).term[1].weight == Approx(1.0 / 3));
+    // An odd turn rests on one repeated frame at its middle (tau(1) == tau(2)): no step turns round.
+    for (size_t i = 0; i < m; ++i) CHECK(at(1)[i] == Approx(at(2)[i]).margin(1e-6));
+    for (size_t i = 0; i < m; ++i) CHECK(at(24)[i] == Approx(at(25)[i]).margin(1e-6));
+}
+
+TEST_CASE("terms_of: a retrace extrapolates past the clip's ends along its end steps") {
+    Circles c;
+    const FrameView s = c.view();
+    const size_t m = s.floats_per_frame();
+    const Transition t{59, 0, 69, TransitionKind::Retrace};   // last frame back to 0, turns of 5
+    REQUIRE(feasible(s, t));
+    std::vector<float> mid = synthesize(s, t);
+    // tau(1) = 59 + 1 - 1/5: past the last frame, along its last step.
+    const FrameTerms first = terms_of(c.frames, t, 1);
+    check_well_formed(first, c.frames);
+    REQUIRE(frames_of(first) == std::vector<uint32_t>{58, 59});
+    for (size_t i = 0; i < m; ++i)
+        CHECK(mid[i] == Approx(s.frame(59)[i] + 0.8 * (s.frame(59)[i] - s.frame(58)[i])).margin(1e-5));
+    // tau(T - 1) = 0 - 1 + 1/5: before frame 0, along its first step.
+    const FrameTerms last = terms_of(c.frames, t, 68);
+    check_well_formed(last, c.frames);
+    REQUIRE(frames_of(last) == std::vector<uint32_t>{0, 1});
+    for (size_t i = 0; i < m; ++i)
+        CHECK(mid[67 * m + i] == Approx(s.frame(0)[i] - 0.8 * (s.frame(1)[i] - s.frame(0)[i])).margin(1e-5));
+    // Records a retrace cannot play: forwards, no steps left to turn in, an odd remainder.
+    CHECK_FALSE(feasible(s, Transition{30, 50, 24, TransitionKind::Retrace}));
+    CHECK_FALSE(feasible(s, Transition{50, 30, 20, TransitionKind::Retrace}));
+    CHECK_FALSE(feasible(s, Transition{50, 30, 23, TransitionKind::Retrace}));
+    CHECK(Transition{50, 30, 23, TransitionKind::Retrace}.turn_steps() == 0u);
 }
 
 TEST_CASE("terms_of: blend steps are the two playing windows, smoothstep weighted") {

@@ -8,6 +8,7 @@ const char* to_string(TransitionKind k) {
         case TransitionKind::Spline: return "spline";
         case TransitionKind::Blend: return "blend";
         case TransitionKind::Braked: return "braked";
+        case TransitionKind::Retrace: return "retrace";
     }
     return "unknown";
 }

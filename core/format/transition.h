@@ -17,8 +17,18 @@ enum class TransitionKind : uint8_t {
     // moving away from the landing (a cloth still settling): a spline would turn them round at
     // speed, a reversal of every moving vertex at once.
     Braked = 3,
+    // Plays the source path itself, at fractional source time tau (frames floor(tau) and
+    // floor(tau) + 1 interpolated; linear extrapolation past either end of the clip): tau keeps
+    // from's forward tempo, slows evenly to rest and turns over turn_steps() steps (back at
+    // `from` at tempo -1), plays the source backwards frame by frame to `landing`, and turns
+    // again over turn_steps() steps, arriving at `landing` at tempo +1. For long ways back of
+    // one-shots: its frames accelerate and move like the source's, where a long spline between
+    // distant poses barely accelerates. Needs landing < from and steps - (from - landing) even
+    // and >= 2; an odd turn_steps() turns at a half step, so the motion rests on one repeated
+    // frame instead of reversing every moving vertex at once.
+    Retrace = 4,
 };
-inline constexpr TransitionKind kLastTransitionKind = TransitionKind::Braked;   // readers reject kinds past it
+inline constexpr TransitionKind kLastTransitionKind = TransitionKind::Retrace;   // readers reject kinds past it
 
 const char* to_string(TransitionKind k);
 
@@ -33,6 +43,12 @@ struct Transition {
     uint32_t synthesized() const { return steps - 1u; }
     // Steps a Braked transition takes to come to rest: a third of them (at least 1).
     uint32_t braking_steps() const { return steps >= 3 ? steps / 3u : 1u; }
+    // Steps each turn of a Retrace transition takes: (steps - (from - landing)) / 2 (0 when the
+    // record is not a well-formed retrace).
+    uint32_t turn_steps() const {
+        if (landing >= from || steps <= from - landing || (steps - (from - landing)) % 2 != 0) return 0;
+        return (steps - (from - landing)) / 2u;
+    }
     // Same frames played (cost and weight aside).
     bool same_path(const Transition& o) const {
         return from == o.from && landing == o.landing && steps == o.steps && kind == o.kind;

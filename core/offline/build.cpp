@@ -119,7 +119,7 @@ MtexContents build_texture(const MeshSequence& seq, const BuildParams& params, c
     playback.limits = limits;
     playback.leave_probability = graph.leave_probability;
 
-    uint32_t playable = 0, synthesized = 0, cuts = 0, splines = 0, blends = 0, braked = 0;
+    uint32_t playable = 0, synthesized = 0, cuts = 0, splines = 0, blends = 0, braked = 0, retraces = 0;
     for (uint8_t p : m.playable) playable += p;
     for (const Transition& x : m.transitions) {
         synthesized += x.steps - 1;
@@ -127,6 +127,7 @@ MtexContents build_texture(const MeshSequence& seq, const BuildParams& params, c
         splines += x.kind == TransitionKind::Spline;
         blends += x.kind == TransitionKind::Blend;
         braked += x.kind == TransitionKind::Braked;
+        retraces += x.kind == TransitionKind::Retrace;
     }
     size_t encoded_bytes = 0, key_bytes = 0, step_bytes = 0;
     for (const auto& e : m.encoded_frames) encoded_bytes += e.size();
@@ -158,6 +159,7 @@ MtexContents build_texture(const MeshSequence& seq, const BuildParams& params, c
           {"splines", splines},
           {"blends", blends},
           {"braked", braked},
+          {"retraces", retraces},
           {"synthesized_frames", synthesized},
           {"candidates_planned", graph.candidates_planned},
           {"candidates_rejected", graph.rejected},

@@ -7,11 +7,15 @@
 #include <optional>
 
 #include "core/offline/walk_tuning.h"
+#include "core/runtime/playback_params.h"
 #include "core/offline/way_back.h"
 
 namespace motex {
 
 namespace {
+
+// The judge's KS target (README "Quality"): a way back whose loop plays within it needs no retrace.
+constexpr double kWayBackKsTarget = 0.2;
 
 struct Candidate {
     float cost;
@@ -162,6 +166,15 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
                 tries.push_back(plan_to(src, last, e, params.mode, far));
                 tries.back().transition.cost = cost(last, e);
             }
+            // Retracing the source backwards to the same landings (and to frame 0): frames that
+            // accelerate and move like the source's, where a long spline barely accelerates.
+            // The ranking below keeps one only where its loop plays more like the source.
+            MorphLimits whole = far;   // a retrace is as long as the stretch it replays: up to the record bound
+            whole.max_steps = max_record_steps(limits.max_steps, n);
+            for (uint32_t e = 0; e < half && e + 2 < n; e += stride) {
+                tries.push_back(plan_retrace(src, last, e, whole));
+                tries.back().transition.cost = cost(last, e);
+            }
             for (size_t i = 0; i < row.size() && i < 4; ++i) {
                 if (row[i].match > 0) {
                     tries.push_back(plan_to(src, last, row[i].match, params.mode, far));
@@ -186,6 +199,12 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
                 const double kx = std::round(x.first * 50), ky = std::round(y.first * 50);   // 0.02 apart
                 return kx != ky ? kx < ky : share(tries[x.second]) < share(tries[y.second]);
             });
+            // A retrace synthesizes a whole pass played backwards: only where no other way
+            // back closes a loop within the judge's KS target does it compete for the exits.
+            double best_other = 2.0;
+            for (const auto& [ks, i] : order)
+                if (tries[i].transition.kind != TransitionKind::Retrace) best_other = std::min(best_other, ks);
+            const bool retraces_compete = best_other > kWayBackKsTarget;
             std::vector<MorphPlan> sorted;
             for (const auto& [ks, i] : order) sorted.push_back(tries[i]);
             tries.swap(sorted);
@@ -193,6 +212,7 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
             std::vector<Transition> exits;
             for (const MorphPlan& p : tries) {
                 if (!p.within_limits || exits.size() >= max_choices) continue;
+                if (p.transition.kind == TransitionKind::Retrace && !retraces_compete) continue;
                 bool distinct = true;
                 for (const Transition& t : exits)
                     distinct &= std::fabs(float(t.landing) - float(p.transition.landing)) >= spacing / 2;
@@ -200,8 +220,8 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
                 exits.push_back(p.transition);
                 exits.back().weight = 1.0f / ((1.0f + p.transition.cost) * float(p.transition.steps));
             }
-            // The most source-like way back to the start itself: kept in case no other way
-            // into frame 0 fits (4b), or the opening would never play.
+            // The most source-like way back to the start itself (a retrace too): kept in case
+            // no other way into frame 0 fits (4b), or the opening would never play.
             for (const MorphPlan& p : tries)
                 if (p.within_limits && p.transition.landing <= 1) {
                     back_to_start = p.transition;
@@ -248,7 +268,10 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
             return best_of(tries);
         };
         auto [p, fit] = way_in(limits, 12);
-        if (!fit) {
+        // A retrace to the start plays the opening at the source's tempo: better than a slow
+        // way in.
+        const bool retrace_back = back_to_start && back_to_start->kind == TransitionKind::Retrace;
+        if (!fit && !retrace_back) {
             // None at the source's tempo (an opening unlike the rest, e.g. a wave still building
             // up): a slower way in beats losing the opening; the walk takes it rarely.
             MorphLimits crawl = limits;

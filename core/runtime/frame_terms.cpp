@@ -1,5 +1,6 @@
 #include "core/runtime/frame_terms.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -87,6 +88,16 @@ void add_end(Raw& r, const Transition& t, uint32_t frame_count, double a, double
     }
 }
 
+// The source path at source time base + offset: frames i and i + 1 interpolated, i the segment
+// it falls in (the first or last segment extended past the clip's ends).
+void add_path(Raw& r, uint32_t frame_count, uint32_t base, double offset) {
+    const double whole = std::floor(offset);
+    const int64_t i = std::clamp<int64_t>(int64_t(base) + int64_t(whole), 0, int64_t(frame_count) - 2);
+    const double w = double(int64_t(base) - i) + offset;   // tau - i, exact for the whole part
+    r.add(uint32_t(i), 1 - w);
+    r.add(uint32_t(i + 1), w);
+}
+
 }   // namespace
 
 FrameTerms terms_of(uint32_t frame_count, const Transition& t, uint16_t step) {
@@ -124,6 +135,22 @@ FrameTerms terms_of(uint32_t frame_count, const Transition& t, uint16_t step) {
             const double h00 = 2 * v3 - 3 * v2 + 1, h01 = -2 * v3 + 3 * v2, h11 = (v3 - v2) * T2;
             add_start(r, t, h00, h00 * brake / 2.0);
             add_end(r, t, frame_count, h01, h11);
+            break;
+        }
+        case TransitionKind::Retrace: {
+            // tau' slows evenly from +1 to -1 over the first turn (back at `from`), stays -1 for
+            // from - landing steps, rises evenly from -1 to +1 over the second (at `landing`).
+            const uint32_t turn = t.turn_steps(), back = t.from - t.landing;
+            const double D = turn;
+            if (step <= turn) {
+                const double k = step;
+                add_path(r, frame_count, t.from, k - k * k / D);
+            } else if (step < turn + back) {
+                r.add(t.from - (step - turn), 1.0);
+            } else {
+                const double j = t.steps - step;
+                add_path(r, frame_count, t.landing, j * j / D - j);
+            }
             break;
         }
         case TransitionKind::Cut: throw std::out_of_range("a cut has no synthesized step");

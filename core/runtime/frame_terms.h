@@ -23,7 +23,11 @@ namespace motex {
 //     tangents v0 = p[from] - p[from-1] (from == 0: p[1] - p[0]) and v1 = p[landing+1] -
 //     p[landing] (landing == last: p[landing] - p[landing-1]) expanded into frame weights;
 //   braked k of T, B = T / 3: k <= B: p[from] + (k - k^2 / 2B) v0; then the spline from rest at
-//     p[from] + B/2 v0 (zero tangent) to p[landing], v1 over the T - B steps left.
+//     p[from] + B/2 v0 (zero tangent) to p[landing], v1 over the T - B steps left;
+//   retrace k of T, D = turn_steps(), M = from - landing: the source path at time tau (frames
+//     floor(tau), floor(tau) + 1 interpolated, the end segments extended past the clip),
+//     tau = from + k - k^2 / D for k <= D, from - (k - D) up to k = D + M (source frames, backwards),
+//     then landing - j + j^2 / D with j = T - k.
 // Equal frames merged, zero weights dropped, sorted by frame. O(1). The transition must be one
 // that feasible() accepts on such a clip (frame_count >= 2); throws std::out_of_range when
 // `step` > t.steps.

@@ -36,6 +36,7 @@ bool feasible(const FrameView& src, const Transition& t) {
         case TransitionKind::Cut: return t.steps == 1;
         case TransitionKind::Spline: return t.steps >= 2;
         case TransitionKind::Braked: return t.steps >= 3 && n >= 2;
+        case TransitionKind::Retrace: return t.turn_steps() >= 1 && n >= 2;
         case TransitionKind::Blend:
             // frames from+1 .. from+steps-1 and landing-steps+1 .. landing-1 must exist
             return t.steps >= 2 && t.from + t.steps - 1 < n && t.landing + 1 >= t.steps;
@@ -216,6 +217,25 @@ MorphPlan plan_matched(const FrameView& src, uint32_t from, uint32_t match, Tran
         int64_t landing = int64_t(match) + steps;
         return landing + 1 < int64_t(src.frame_count) ? landing : -1;
     });
+}
+
+MorphPlan plan_retrace(const FrameView& src, uint32_t from, uint32_t landing, const MorphLimits& limits) {
+    MorphPlan best;
+    best.transition.from = from;
+    if (landing >= from || from >= src.frame_count) return best;
+    float best_excess = std::numeric_limits<float>::max();
+    // The shortest turn that fits: a longer one only adds slow frames at the turn.
+    for (uint32_t turn = 1; turn <= 32 && 2 * turn + (from - landing) <= limits.max_steps; ++turn) {
+        Transition t;
+        t.from = from;
+        t.landing = landing;
+        t.steps = uint16_t(2 * turn + (from - landing));
+        t.kind = TransitionKind::Retrace;
+        MorphPlan p = measure(src, t, limits);
+        if (p.within_limits) return p;
+        if (const float e = excess(p, limits); e < best_excess) best = p, best_excess = e;
+    }
+    return best;
 }
 
 }   // namespace motex

@@ -62,4 +62,8 @@ MorphPlan plan_to(const FrameView& src, uint32_t from, uint32_t landing, Transit
 MorphPlan plan_matched(const FrameView& src, uint32_t from, uint32_t match, TransitionMode mode,
                        const MorphLimits& limits);
 
+// Leaves `from` by retracing the source backwards to `landing` < from (TransitionKind::Retrace),
+// with the shortest turns that keep its frames within `limits` (else the least over them).
+MorphPlan plan_retrace(const FrameView& src, uint32_t from, uint32_t landing, const MorphLimits& limits);
+
 }   // namespace motex

@@ -11,7 +11,9 @@ float max_second_difference(const float* a, const float* b, const float* c, uint
     for (uint32_t v = 0; v < vertex_count; ++v) {
         float s = 0;
         for (int k = 0; k < 3; ++k) {
-            float d = c[3 * v + k] - 2.0f * b[3 * v + k] + a[3 * v + k];
+            // (c - b) - (b - a), as step_figures: the same bits for a source step replayed,
+            // forwards or backwards (a retrace), as the limit taken from the source.
+            float d = (c[3 * v + k] - b[3 * v + k]) - (b[3 * v + k] - a[3 * v + k]);
             s += d * d;
         }
         best = std::max(best, s);

@@ -99,6 +99,11 @@ std::string transition_problem(const Transition& t, uint32_t frame_count, uint16
             if (t.steps < 3) return "a braked transition needs at least 3 steps";
             if (frame_count < 2) return "a braked transition needs a texture of at least 2 frames";
             break;
+        case TransitionKind::Retrace:
+            if (t.landing >= t.from) return "a retrace needs a landing before its from frame";
+            if (t.turn_steps() == 0) return "a retrace's steps - (from - landing) must be even and at least 2";
+            if (frame_count < 2) return "a retrace needs a texture of at least 2 frames";
+            break;
         default: return "unknown kind";
     }
     FrameView src{nullptr, frame_count, 1};
