@@ -15,49 +15,30 @@ using namespace motex;
 namespace {
 
 // Targets: accel <= 1.2x source, reversals <= source + 0.01, coverage >= 0.95, speed ratio
-// 0.8-1.25, both KS distances <= 0.2, no fixed period. Known gaps (README "Quality") are left
-// out here and checked, with the same targets, by the [!mayfail] cases below, which report
-// them without failing the suite.
-struct Gaps {
-    bool ks_accel = false;          // one-shots whose way back is a long morph
-    bool coverage_period = false;   // loops with very few transition locations
-    bool tempo = false;             // one-shots still settling at their end: a slow way back
-};
-
+// 0.8-1.25, both KS distances <= 0.2, no fixed period, no attractor: every clip below meets all
+// of them (README "Quality"; the last gaps, KS accel on one-shots whose way back was a long
+// spline, closed with retraces).
 const uint64_t kSeeds[] = {1ull, 12345678901234ull, 2ull, 3ull};
 
 // The seeds a run checks: all four, or the first ones under MOTEX_TEST_SCALE (the sanitizer
 // runs: the same 2,000-frame walks and thresholds per seed, fewer seeds).
 std::vector<uint64_t> seeds() { return {kSeeds, kSeeds + test::scaled(4)}; }
 
-void check_quality(std::shared_ptr<const MotionTexture> tex, const std::string& name, Gaps gaps = {}) {
+void check_quality(std::shared_ptr<const MotionTexture> tex, const std::string& name) {
     for (uint64_t seed : seeds()) {
         QualityReport r = analyze_playback(tex, seed, 2000);
         INFO(name << " seed " << seed << ": " << to_json(r).dump());
         CHECK(r.finite);
         CHECK(r.accel_ratio <= 1.2);
         CHECK(r.output_flips <= r.source_flips + 0.01);
-        if (!gaps.coverage_period) CHECK(r.coverage >= 0.95);
-        if (!gaps.tempo) CHECK(r.speed_ratio >= 0.8);
+        CHECK(r.coverage >= 0.95);
+        CHECK(r.speed_ratio >= 0.8);
         CHECK(r.speed_ratio <= 1.25);
-        if (!gaps.ks_accel) CHECK(r.ks_accel <= 0.2);
-        if (!gaps.tempo) CHECK(r.ks_speed <= 0.2 + (gaps.ks_accel ? 0.02 : 0.0));
-        if (!gaps.coverage_period) CHECK(r.period == 0);
-        CHECK(r.worst_stretch <= 2.0);   // no attractor
-        CHECK(r.transitions > 0);
-    }
-}
-
-// The figures a known gap leaves out, with the real targets.
-void check_gap(std::shared_ptr<const MotionTexture> tex, const std::string& name) {
-    for (uint64_t seed : seeds()) {
-        QualityReport r = analyze_playback(tex, seed, 2000);
-        INFO(name << " seed " << seed << ": " << to_json(r).dump());
         CHECK(r.ks_accel <= 0.2);
         CHECK(r.ks_speed <= 0.2);
-        CHECK(r.speed_ratio >= 0.8);
-        CHECK(r.coverage >= 0.95);
         CHECK(r.period == 0);
+        CHECK(r.worst_stretch <= 2.0);   // no attractor
+        CHECK(r.transitions > 0);
     }
 }
 
@@ -76,29 +57,24 @@ TEST_CASE("quality: demo tree, 300 frames") { check_quality(test::demo_texture("
 
 // Hard one-shots whose end is far from their start (the stuck-ending, slow-motion and
 // slow-reversal failures of issue 9).
-TEST_CASE("quality: demo collapse") { check_quality(test::demo_texture("collapse"), "collapse", {true, false}); }
-TEST_CASE("quality: demo performer") { check_quality(test::demo_texture("performer"), "performer", {true, false}); }
-TEST_CASE("quality: demo drape") { check_quality(test::demo_texture("drape"), "drape", {true, false}); }
-TEST_CASE("quality gap: demo collapse", "[!mayfail]") { check_gap(test::demo_texture("collapse"), "collapse"); }
-TEST_CASE("quality gap: demo performer", "[!mayfail]") { check_gap(test::demo_texture("performer"), "performer"); }
-TEST_CASE("quality gap: demo drape", "[!mayfail]") { check_gap(test::demo_texture("drape"), "drape"); }
+// Their ways back are retraces of the source (KS accel 0.21-0.33 with long splines before).
+TEST_CASE("quality: demo collapse") { check_quality(test::demo_texture("collapse"), "collapse"); }
+TEST_CASE("quality: demo performer") { check_quality(test::demo_texture("performer"), "performer"); }
+TEST_CASE("quality: demo drape") { check_quality(test::demo_texture("drape"), "drape"); }
 // Hard cases the defaults were not tuned on: the same demos, other lengths.
 // A cloth that falls in 45 frames is still settling at its end (its way back has to come to rest
 // first, a braked transition; and its way into frame 0 used to leave from a frame reached only by
 // a landing: coverage 0.60).
 TEST_CASE("quality: demo drape, 45 frames (still settling at the end)") {
     // Its tempo is met since its ways back are ranked by the loop they close (speed 0.57 before).
-    check_quality(test::demo_texture("drape", 45), "drape-45", {true, false});
-}
-TEST_CASE("quality gap: demo drape, 45 frames", "[!mayfail]") {
-    check_gap(test::demo_texture("drape", 45), "drape-45");
+    check_quality(test::demo_texture("drape", 45), "drape-45");
 }
 // A 40-frame flag whose opening (the wave building up) no way back reaches at the source's
-// tempo: frames 0-9 were not playable (coverage 0.78); a slower way in now reaches them.
+// tempo: frames 0-9 were not playable (coverage 0.78); a retrace to frame 0 now reaches them
+// (a slow way in did before, at KS accel 0.21-0.24).
 TEST_CASE("quality: demo flag, 40 frames (an opening unlike the rest)") {
-    check_quality(test::demo_texture("flag", 40), "flag-40", {true, false});
+    check_quality(test::demo_texture("flag", 40), "flag-40");
 }
-TEST_CASE("quality gap: demo flag, 40 frames", "[!mayfail]") { check_gap(test::demo_texture("flag", 40), "flag-40"); }
 
 TEST_CASE("quality: horse-gallop") {
     if (auto tex = shared("horse-gallop")) check_quality(tex, "horse-gallop");
@@ -127,11 +103,7 @@ static std::shared_ptr<const MotionTexture> first_20_of_pdance() {
 }
 
 TEST_CASE("quality: first 20 frames of pdance") {
-    if (auto tex = first_20_of_pdance()) check_quality(tex, "pdance-20", {true, false});
-}
-
-TEST_CASE("quality gap: first 20 frames of pdance", "[!mayfail]") {
-    if (auto tex = first_20_of_pdance()) check_gap(tex, "pdance-20");
+    if (auto tex = first_20_of_pdance()) check_quality(tex, "pdance-20");
 }
 
 // Few transition locations pass the morph checks here: the walk check must admit more (no

@@ -8,7 +8,8 @@
 //     frames stay within the source's acceleration and reversal range. Candidates that cannot be
 //     made smooth are dropped.
 //  4. No dead ends: the last frame always gets a way out (a direct wrap to frame 0 for loops, else
-//     the ways back whose loop plays most like the source, core/offline/way_back.h), frame 0 gets
+//     the ways back whose loop plays most like the source, core/offline/way_back.h; retraces of
+//     the source where no other way back's loop is within the judge's KS target), frame 0 gets
 //     a way in, and playback is restricted to the largest strongly connected set of frames (frame -> frame + 1 and frame -> landing edges).
 //  5. Weights: choices are weighted so the random walk covers the clip evenly (balance_weights).
 //  6. The walk itself is simulated (core/offline/walk_check.h): the leave probability is the largest that

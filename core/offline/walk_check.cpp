@@ -53,6 +53,7 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
         uint64_t state = mix(0x57414C4Bull + uint64_t(run));   // "WALK"
         auto uniform = [&] { return double((state = mix(state)) >> 11) * 0x1.0p-53; };
         std::vector<uint64_t> visits(n, 0);
+        std::vector<uint8_t> shown(n, 0);   // source frames a retrace played between its turns
         uint32_t f = frames_playable[size_t(uniform() * double(frames_playable.size()))];
         bool arrived_normally = false;
         uint64_t out = 0, synthesized = 0;
@@ -92,6 +93,10 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
                     speed.back() = v[0];
                     for (uint64_t k = 0; k < s; ++k) accel.push_back(a[k]), speed.push_back(v[k + 1]);
                 }
+                if (pick->kind == TransitionKind::Retrace) {   // the judge's coverage sees them
+                    const uint32_t turn = pick->turn_steps(), back = pick->from - pick->landing;
+                    for (uint64_t k = turn + 1; k < turn + back && k <= s; ++k) shown[pick->from - (k - turn)] = 1;
+                }
                 synthesized += s;
                 out += s;
                 f = pick->landing;
@@ -115,7 +120,7 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
         }
         for (uint32_t g = 0; g < n; ++g) all_visits[g] += visits[g];
         uint64_t seen = 0, total = 0;
-        for (uint32_t g : frames_playable) seen += visits[g] > 0, total += visits[g];
+        for (uint32_t g : frames_playable) seen += visits[g] > 0 || shown[g], total += visits[g];
         w.coverage = std::min(w.coverage, double(seen) / double(frames_playable.size()));
         synth_sum += double(synthesized) / double(std::max<uint64_t>(out, 1));
         w.surprise = std::min(w.surprise, 1000.0 * surprise / double(std::max<uint64_t>(out, 1)));

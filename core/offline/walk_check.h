@@ -12,7 +12,7 @@
 namespace motex {
 
 struct WalkFigures {
-    double coverage = 1;            // least share, over runs, of playable frames visited
+    double coverage = 1;            // least share, over runs, of playable frames shown (visited, or replayed by a retrace)
     double worst_stretch = 0;       // most over runs and stretches of n/4 frames: visits share / fair share
     uint32_t worst_start = 0;       // first frame of that stretch
     double synthesized_share = 0;   // mean over runs
