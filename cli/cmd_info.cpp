@@ -80,10 +80,10 @@ void add_info(CLI::App& app) {
         }
         std::printf("  playable frames: %u of %u\n", d["playable_frames"].get<uint32_t>(), t->frame_count());
         std::printf(
-            "  transitions: %zu at %d locations (%d cuts, %d splines, %d blends, %d braked, %d retraces, %d synthesized frames)\n",
+            "  transitions: %zu at %d locations (%d cuts, %d splines, %d blends, %d braked, %d retraces, %d "
+            "synthesized frames)\n",
             t->transitions().size(), st.value("locations", 0), st.value("cuts", 0), st.value("splines", 0),
-            st.value("blends", 0), st.value("braked", 0), st.value("retraces", 0),
-            st.value("synthesized_frames", 0));
+            st.value("blends", 0), st.value("braked", 0), st.value("retraces", 0), st.value("synthesized_frames", 0));
         for (const Transition& x : t->transitions())
             std::printf("    %5u -> %-5u %-7s %3u steps  cost %.3g\n", x.from, x.landing, to_string(x.kind), x.steps,
                         x.cost);

@@ -12,9 +12,9 @@
 namespace motex {
 
 struct WalkFigures {
-    double coverage = 1;            // least share, over runs, of playable frames shown (visited, or replayed by a retrace)
-    double worst_stretch = 0;       // most over runs and stretches of n/4 frames: visits share / fair share
-    uint32_t worst_start = 0;       // first frame of that stretch
+    double coverage = 1;        // least share, over runs, of playable frames shown (visited, or replayed by a retrace)
+    double worst_stretch = 0;   // most over runs and stretches of n/4 frames: visits share / fair share
+    uint32_t worst_start = 0;   // first frame of that stretch
     double synthesized_share = 0;   // mean over runs
     uint32_t rarest = 0;            // the playable frame visited least (summed over runs)
     double rarest_visits = 0;       // its mean visits per run: a frame seen ~3 times a run is missed by some

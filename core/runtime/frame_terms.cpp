@@ -140,7 +140,9 @@ FrameTerms terms_of(uint32_t frame_count, const Transition& t, uint16_t step) {
         case TransitionKind::Retrace: {
             // tau' slows evenly from +1 to -1 over the first turn (back at `from`), stays -1 for
             // from - landing steps, rises evenly from -1 to +1 over the second (at `landing`).
-            const uint32_t turn = t.turn_steps(), back = t.from - t.landing;
+            const uint32_t turn = t.turn_steps();
+            if (turn == 0) throw std::out_of_range("a retrace needs landing < from and an even remainder of steps");
+            const uint32_t back = t.from - t.landing;
             const double D = turn;
             if (step <= turn) {
                 const double k = step;
