@@ -172,8 +172,10 @@ TransitionGraph select_transitions(const FrameView& src, const CostMatrix& cost,
             MorphLimits whole = far;   // a retrace is as long as the stretch it replays: up to the record bound
             whole.max_steps = max_record_steps(limits.max_steps, n);
             for (uint32_t e = 0; e < half && e + 2 < n; e += stride) {
-                tries.push_back(plan_retrace(src, last, e, whole));
-                tries.back().transition.cost = cost(last, e);
+                MorphPlan p = plan_retrace(src, last, e, whole);
+                if (p.transition.kind != TransitionKind::Retrace) continue;   // too long to measure
+                p.transition.cost = cost(last, e);
+                tries.push_back(p);
             }
             for (size_t i = 0; i < row.size() && i < 4; ++i) {
                 if (row[i].match > 0) {

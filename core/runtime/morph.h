@@ -63,7 +63,8 @@ MorphPlan plan_matched(const FrameView& src, uint32_t from, uint32_t match, Tran
                        const MorphLimits& limits);
 
 // Leaves `from` by retracing the source backwards to `landing` < from (TransitionKind::Retrace),
-// with the shortest turns that keep its frames within `limits` (else the least over them).
+// with the shortest turns that keep its frames within `limits` (else the least over them; a
+// plan without a retrace when none fits limits.max_steps).
 MorphPlan plan_retrace(const FrameView& src, uint32_t from, uint32_t landing, const MorphLimits& limits);
 
 }   // namespace motex
