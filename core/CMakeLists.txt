@@ -32,8 +32,11 @@ target_link_libraries(motex_runtime PUBLIC motex_format Threads::Threads PRIVATE
 # Frame weights are part of the determinism contract: no build fuses their arithmetic differently.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/runtime/frame_terms.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 # Nor the step measures: a source step replayed (a retrace) must measure the same bits as the
-# source's own limit, whichever function measured it.
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/runtime/motion_stats.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# source's own limit, whichever function measured it. -fno-math-errno lets their per-vertex
+# sqrt vectorize (it changes no result: the roots are of sums of squares); they are most of a
+# build's transition planning.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/runtime/motion_stats.cpp PROPERTIES COMPILE_OPTIONS
+  "-ffp-contract=off;-fno-math-errno")
 
 motex_layer(motex_offline offline)
 target_link_libraries(motex_offline PUBLIC motex_runtime)
