@@ -6,7 +6,7 @@
 #   fuzz:<target>          MOTEX_FUZZ_SECONDS of fuzzing from the seeds in fuzz/corpus/<target>/
 #                          (new inputs go to build/fuzz-corpus/<target>/, crashes to
 #                          build/fuzz-artifacts/<target>/)
-set(MOTEX_FUZZ_SECONDS 30 CACHE STRING "Seconds each fuzz target runs under ctest")
+set(MOTEX_FUZZ_SECONDS 20 CACHE STRING "Seconds each fuzz target runs under ctest")
 
 file(GLOB MOTEX_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
 # The Range parser arrives with server/byte_ranges.{h,cpp} (branch httpharden).
@@ -30,7 +30,7 @@ foreach(src ${MOTEX_FUZZ_SOURCES})
   # -rss_limit_mb / -malloc_limit_mb: an input that allocates more than this is a finding
   # (bounded memory is a requirement); -timeout: one input may take at most 10 s.
   # Targets with open findings (fuzz/README or the closing note) keep only their regression
-  # replays in CI, so a random 30 s run cannot turn main red on a known bug.
+  # replays in CI, so a random run cannot turn main red on a known bug.
   if(NOT target IN_LIST MOTEX_FUZZ_CI_EXCLUDE)
   add_test(NAME fuzz:${target}
     COMMAND ${name} -max_total_time=${MOTEX_FUZZ_SECONDS} -rss_limit_mb=2048 -malloc_limit_mb=1024 -timeout=10

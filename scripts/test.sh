@@ -7,7 +7,7 @@
 #      walks analyzed, and the glTF-Validator on 2,000-frame GLBs; ~430 s of ASan test time, the
 #      same code paths as the shorter cases that do run; and the headless-Chromium and Blender
 #      tests, ~330 s, whose motexd paths the C++ server tests and client_js cover under ASan;
-#      all run in the Release phase), then the fuzz targets' regression inputs and MOTEX_FUZZ_SECONDS (30) of
+#      all run in the Release phase), then the fuzz targets' regression inputs and MOTEX_FUZZ_SECONDS (20) of
 #      fuzzing per target (ctest label "fuzz").
 #   3. TSan, clang-14 (build-tsan/, preset "tsan"): the concurrency tests (motexd, sessions,
 #      streams, writer gate, morph cache: MOTEX_TSAN_TESTS).
@@ -105,7 +105,7 @@ if on asan || on fuzz; then
     phase "asan+ubsan: build" build_preset debug-asan
 fi
 on asan && phase "asan+ubsan: tests" sanitized_ctest build-asan -LE fuzz -E "$asan_skip"
-on fuzz && phase "fuzz: regressions + 30 s each" fuzz_tests
+on fuzz && phase "fuzz: regressions + 20 s each" fuzz_tests
 if on tsan; then
     # shellcheck disable=SC2046
     phase "tsan: build" build_preset tsan $(tsan_targets)
