@@ -49,6 +49,13 @@ struct Transition {
         if (landing >= from || steps <= from - landing || (steps - (from - landing)) % 2 != 0) return 0;
         return (steps - (from - landing)) / 2u;
     }
+    // The source frame a Retrace's synthesized `step` shows as it is (weight 1), between its
+    // turns: from - (step - turn_steps()); -1 at the turns (and for any other kind).
+    int64_t retraced_frame(uint32_t step) const {
+        const uint32_t turn = kind == TransitionKind::Retrace ? turn_steps() : 0;
+        if (turn == 0 || step <= turn || step >= turn + (from - landing)) return -1;
+        return int64_t(from) - int64_t(step - turn);
+    }
     // Same frames played (cost and weight aside).
     bool same_path(const Transition& o) const {
         return from == o.from && landing == o.landing && steps == o.steps && kind == o.kind;

@@ -93,10 +93,9 @@ WalkFigures simulate_walk(uint32_t n, const std::vector<Transition>& ts, const s
                     speed.back() = v[0];
                     for (uint64_t k = 0; k < s; ++k) accel.push_back(a[k]), speed.push_back(v[k + 1]);
                 }
-                if (pick->kind == TransitionKind::Retrace) {   // the judge's coverage sees them
-                    const uint32_t turn = pick->turn_steps(), back = pick->from - pick->landing;
-                    for (uint64_t k = turn + 1; k < turn + back && k <= s; ++k) shown[pick->from - (k - turn)] = 1;
-                }
+                if (pick->kind == TransitionKind::Retrace)   // the judge's coverage sees them
+                    for (uint64_t k = 1; k <= s; ++k)
+                        if (const int64_t f = pick->retraced_frame(uint32_t(k)); f >= 0) shown[size_t(f)] = 1;
                 synthesized += s;
                 out += s;
                 f = pick->landing;

@@ -148,7 +148,7 @@ FrameTerms terms_of(uint32_t frame_count, const Transition& t, uint16_t step) {
                 const double k = step;
                 add_path(r, frame_count, t.from, k - k * k / D);
             } else if (step < turn + back) {
-                r.add(t.from - (step - turn), 1.0);
+                r.add(uint32_t(t.retraced_frame(step)), 1.0);
             } else {
                 const double j = t.steps - step;
                 add_path(r, frame_count, t.landing, j * j / D - j);
