@@ -13,7 +13,7 @@ packages=(
   libdraco-dev libcpp-httplib-dev nlohmann-json3-dev libglm-dev catch2
   libtinyobjloader-dev libtinygltf-dev libcli11-dev libstb-dev libxxhash-dev zlib1g-dev libssl-dev ccache
   chromium nginx-light wrk python3
-  clang-14 libclang-rt-14-dev llvm-14 clang-format-14
+  clang-14 libclang-rt-14-dev llvm-14 lld-14 clang-format-14
   docker-compose   # compose v1 (1.29): ctest compose_config checks docker/compose.yaml with it
   blender python3-numpy
 )

@@ -14,15 +14,21 @@ set(MOTEX_TEST_ENV "MOTEX_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 # Shared helpers: Catch2's main, temp dirs, shared data, the motexd harness.
 add_library(motex_test_main STATIC test_main.cpp test_support.cpp)
 target_link_libraries(motex_test_main PUBLIC Catch2::Catch2 motex_core motex_proto PkgConfig::HTTPLIB)
-target_compile_definitions(motex_test_main PUBLIC
-  MOTEX_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
-  MOTEX_BINARY_DIR="${PROJECT_BINARY_DIR}"
-  # Not __FILE__: ccache's base_dir (shared caches) makes it relative to the build directory.
-  MOTEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The checkout's paths live in one generated source (test::source_dir() and friends), not in
+# every test's -D flags: a compile command without absolute paths is the same in any clone, so
+# ccache (base_dir) serves a fresh CI checkout what another clone compiled.
+# Not __FILE__: ccache's base_dir makes it relative to the build directory.
+configure_file(test_paths.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp @ONLY)
+target_sources(motex_test_main PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp)
+set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 # Catch2's header is most of each test's compile time: compile it once.
 # (test_main.cpp defines CATCH_CONFIG_MAIN before including it, so it cannot use the PCH.)
 target_precompile_headers(motex_test_main PUBLIC <catch2/catch.hpp>)
 set_source_files_properties(test_main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  # No timestamp in the PCH, so ccache can take the compiles that use it (top CMakeLists.txt).
+  target_compile_options(motex_test_main PRIVATE -Xclang -fno-pch-timestamp)
+endif()
 
 # One Catch2 binary per component: tests/test_<component>.cpp.
 file(GLOB MOTEX_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)

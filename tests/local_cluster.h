@@ -48,7 +48,7 @@ public:
         write_bytes(lib_ / "flag.mtex", demo_mtex("flag", 60));
         write_bytes(lib_ / "tree.mtex", demo_mtex("flag", 60, 3));
         port_ = free_port_block();
-        script_ = (fs::path(MOTEX_SOURCE_DIR) / "docker" / "local-cluster.sh").string();
+        script_ = (::motex::test::source_dir() / "docker" / "local-cluster.sh").string();
         env_ = "MOTEX_CLUSTER_DIR=" + (tmp_ / "state").string() + " " + env;
         auto r = run(env_ + " bash " + script_ + " start --port " + std::to_string(port_) + " --library " +
                      lib_.string() + " --motexd " + binary("motexd").string());

@@ -54,8 +54,8 @@ TEST_CASE("motex demo -> build -> info -> synth -> analyze -> plot") {
         test::run(m + " synth " + (tmp / "flag.mtex").string() + " --frames 50 --seed 9 -o " + (tmp / "c.glb").string())
             .status == 0);
     CHECK(read_gltf_morph((tmp / "c.glb").string(), 30).frame_count >= 50);
-    if (fs::exists(fs::path(MOTEX_SOURCE_DIR) / "tests" / "node" / "node_modules" / "gltf-validator")) {
-        const fs::path script = fs::path(MOTEX_SOURCE_DIR) / "tests" / "gltf_validate.mjs";
+    if (fs::exists(::motex::test::source_dir() / "tests" / "node" / "node_modules" / "gltf-validator")) {
+        const fs::path script = ::motex::test::source_dir() / "tests" / "gltf_validate.mjs";
         auto v = test::run("node '" + script.string() + "' '" + (tmp / "c.glb").string() + "'");
         INFO(v.output);
         CHECK(v.status == 0);   // 0 errors from the Khronos glTF-Validator

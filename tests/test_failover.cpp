@@ -59,7 +59,7 @@ void replace_all(std::string& s, const std::string& from, const std::string& to)
 
 // docker/nginx.conf with the replicas, the listen address and the paths made local.
 std::string nginx_conf(const fs::path& prefix, int listen_port, const std::vector<int>& replicas) {
-    fs::path src = fs::path(MOTEX_SOURCE_DIR) / "docker" / "nginx.conf";
+    fs::path src = ::motex::test::source_dir() / "docker" / "nginx.conf";
     std::string conf = read_text(src);
     REQUIRE_FALSE(conf.empty());
     for (size_t i = 0; i < replicas.size(); ++i)

@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const fs::path kSource = MOTEX_SOURCE_DIR;
+const fs::path kSource = ::motex::test::source_dir();
 
 std::string motex_cmd() { return "'" + test::binary("motex").string() + "'"; }
 

@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const fs::path kSource = MOTEX_SOURCE_DIR;
+const fs::path kSource = ::motex::test::source_dir();
 
 // The demo flag's texture as a .mtex file in `dir` (the bytes of the in-memory build).
 fs::path flag_mtex(const test::TempDir& dir) {

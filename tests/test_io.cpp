@@ -485,11 +485,11 @@ TEST_CASE("GLB written by write_glb plays back the frames", "[io][gltf]") {
 
 TEST_CASE("GLB passes the Khronos glTF-Validator", "[io][gltf]") {
     // scripts/install-deps.sh installs the validator into tests/node.
-    const fs::path validator = fs::path(MOTEX_SOURCE_DIR) / "tests" / "node" / "node_modules" / "gltf-validator";
+    const fs::path validator = ::motex::test::source_dir() / "tests" / "node" / "node_modules" / "gltf-validator";
     if (!fs::exists(validator)) motex::test::skip_missing(validator);
     TempDir tmp("glb-validate");
     write_glb(small_sequence(30), (tmp / "small.glb").string());
-    const fs::path script = fs::path(MOTEX_SOURCE_DIR) / "tests" / "gltf_validate.mjs";
+    const fs::path script = ::motex::test::source_dir() / "tests" / "gltf_validate.mjs";
     const auto result = motex::test::run("node '" + script.string() + "' '" + (tmp / "small.glb").string() + "'");
     INFO(result.output);
     CHECK(result.status == 0);

@@ -380,10 +380,10 @@ TEST_CASE("export-base: the GLB has the local mesh, UVs, material and the node m
     // World space: no matrix on the node.
     CHECK_FALSE(test::split_glb(read_bytes(glb_world)).json["nodes"][0].contains("matrix"));
 
-    const fs::path validator = fs::path(MOTEX_SOURCE_DIR) / "tests" / "node" / "node_modules" / "gltf-validator";
+    const fs::path validator = ::motex::test::source_dir() / "tests" / "node" / "node_modules" / "gltf-validator";
     if (!fs::exists(validator)) test::skip_missing(validator);
     for (const fs::path& f : {glb, glb_world}) {
-        const auto r = test::run("node '" + (fs::path(MOTEX_SOURCE_DIR) / "tests" / "gltf_validate.mjs").string() +
+        const auto r = test::run("node '" + (::motex::test::source_dir() / "tests" / "gltf_validate.mjs").string() +
                                  "' '" + f.string() + "'");
         INFO(r.output);
         CHECK(r.status == 0);

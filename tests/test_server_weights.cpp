@@ -162,7 +162,7 @@ TEST_CASE("weights: the shared clips weigh to their pc2 frames within 1e-6 of th
         write_bytes(lib / (std::string(name) + ".mtex"), shared_mtex_bytes(*src));
         ids.push_back(name);
     }
-    if (ids.empty()) skip_missing(fs::path(MOTEX_SHARED_DATA) / "pdance");
+    if (ids.empty()) skip_missing(::motex::test::shared_data_root() / "pdance");
     Motexd d(lib);
     auto c = d.client();
     for (const std::string& id : ids) {

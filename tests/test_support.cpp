@@ -24,11 +24,12 @@ void skip(const std::string& reason) {
 
 void skip_missing(const fs::path& path) { skip("missing " + path.string()); }
 
-static fs::path shared_path(const std::string& sub) {
+fs::path shared_data_root() {
     const char* env = std::getenv("MOTEX_SHARED_DATA");
-    fs::path root = env ? fs::path(env) : fs::path(MOTEX_SHARED_DATA);
-    return root / sub;
+    return env ? fs::path(env) : configured_shared_data();
 }
+
+static fs::path shared_path(const std::string& sub) { return shared_data_root() / sub; }
 
 std::optional<fs::path> shared_data(const std::string& sub) {
     fs::path p = shared_path(sub);
@@ -47,8 +48,7 @@ fs::path require_shared_data(const std::string& sub) {
 
 TempDir::TempDir(const std::string& tag) {
     static std::atomic<int> counter{0};
-    path = fs::path(MOTEX_BINARY_DIR) / "test-tmp" /
-        (tag + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+    path = binary_dir() / "test-tmp" / (tag + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
     fs::remove_all(path);
     fs::create_directories(path);
 }
@@ -60,10 +60,10 @@ TempDir::~TempDir() {
 
 fs::path binary(const std::string& name) {
     for (const char* sub : {"cli", "server", "."}) {
-        fs::path p = fs::path(MOTEX_BINARY_DIR) / sub / name;
+        fs::path p = binary_dir() / sub / name;
         if (fs::exists(p)) return p;
     }
-    return fs::path(MOTEX_BINARY_DIR) / name;
+    return binary_dir() / name;
 }
 
 RunResult run(const std::string& command) {
@@ -122,7 +122,7 @@ const BuilderStamp& builder_stamp() {
         BuilderStamp b;
         std::error_code ec;
         std::vector<fs::path> files;
-        for (const auto& e : fs::recursive_directory_iterator(fs::path(MOTEX_SOURCE_DIR) / "core", ec))
+        for (const auto& e : fs::recursive_directory_iterator(source_dir() / "core", ec))
             if (e.is_regular_file(ec)) files.push_back(e.path());
         if (ec || files.empty()) return b;
         std::sort(files.begin(), files.end());
@@ -132,13 +132,13 @@ const BuilderStamp& builder_stamp() {
         };
         fs::file_time_type newest_source{};
         for (const auto& f : files) {
-            mix(fs::relative(f, MOTEX_SOURCE_DIR, ec).string());
+            mix(fs::relative(f, source_dir(), ec).string());
             mix(std::string(1, '\0') + read_text(f) + std::string(1, '\0'));
             newest_source = std::max(newest_source, fs::last_write_time(f, ec));
         }
         fs::file_time_type newest_lib{};
         for (const char* lib : {"offline", "tools", "io", "format", "runtime"}) {
-            const fs::path p = fs::path(MOTEX_BINARY_DIR) / "core" / ("libmotex_" + std::string(lib) + ".a");
+            const fs::path p = binary_dir() / "core" / ("libmotex_" + std::string(lib) + ".a");
             const auto time = fs::last_write_time(p, ec);
             if (ec) return b;
             newest_lib = std::max(newest_lib, time);
@@ -154,7 +154,7 @@ const BuilderStamp& builder_stamp() {
 
 fs::path cache_dir() {
     const char* dir = std::getenv("MOTEX_TEST_CACHE_DIR");
-    return dir && *dir ? fs::path(dir) : fs::path(MOTEX_BINARY_DIR) / "test-cache";
+    return dir && *dir ? fs::path(dir) : binary_dir() / "test-cache";
 }
 
 // An entry is its full key, a NUL, then the .mtex bytes: a hash collision reads as a miss.

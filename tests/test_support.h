@@ -17,6 +17,14 @@ inline constexpr int kSkipExitCode = 77;
 // skip("missing <path>"): scripts/test.sh fails the run if <path> exists after all.
 [[noreturn]] void skip_missing(const std::filesystem::path& path);
 
+// The checkout and the build tree, as CMake configured them (the generated test_paths.cpp, so
+// that no other test source is compiled with an absolute path: ccache hits in any clone).
+const std::filesystem::path& source_dir();
+const std::filesystem::path& binary_dir();
+const std::filesystem::path& configured_shared_data();
+// ../shared/data beside the checkout (the MOTEX_SHARED_DATA environment variable overrides).
+std::filesystem::path shared_data_root();
+
 // ../shared/data/<sub> if it exists (MOTEX_SHARED_DATA overrides), else nullopt + WARN.
 std::optional<std::filesystem::path> shared_data(const std::string& sub);
 // ../shared/data/<sub>, or skip_missing() when it is absent.
