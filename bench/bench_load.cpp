@@ -83,8 +83,9 @@ int main(int argc, char** argv) {
         die("motexd at " + srv.host + ":" + std::to_string(srv.port) + " is not ready");
 
     const std::string info = texture_info(srv, texture, o.encoding);
-    std::printf("bench_load: %s; motexd %s:%d; %u CPUs; %d client threads (epoll)\n\n", info.c_str(), srv.host.c_str(),
-                srv.port, std::thread::hardware_concurrency(), o.client_threads);
+    std::printf("bench_load: %s; motexd %s:%d; %u CPUs; %d client threads (epoll)%s\n\n", info.c_str(),
+                srv.host.c_str(), srv.port, std::thread::hardware_concurrency(), o.client_threads,
+                o.batch > 1 ? ("; batch=" + std::to_string(o.batch) + " (frames per write)").c_str() : "");
 
     print_header();
     if (!o.sweep) {

@@ -34,6 +34,7 @@ struct Hello {
     uint32_t vertices = 0;
     double texture_fps = 30;              // the texture's own rate
     double fps = 30;                      // this stream's rate (pacing of live streams)
+    uint32_t batch = 1;                   // live streams: frames per write (the later ones early)
     uint64_t seed = 0;                    // a decimal string on the wire (64 bits do not fit a JS number)
     uint64_t start_index = 0;             // stream index of the first FRAME
     std::optional<std::string> session;   // session streams only
@@ -52,6 +53,7 @@ struct Hello {
                             {"frames", frames},    {"vertices", vertices},         {"texture_fps", texture_fps},
                             {"fps", fps},          {"seed", std::to_string(seed)}, {"start_index", start_index},
                             {"encoding", encoding}};
+        if (batch > 1) j["batch"] = batch;
         if (session) j["session"] = *session;
         if (count) j["count"] = *count;
         if (grid) j["grid"] = grid->to_json();
@@ -77,6 +79,7 @@ struct Hello {
             h.vertices = j.value("vertices", 0u);
             h.texture_fps = j.value("texture_fps", 30.0);
             h.fps = j.value("fps", 30.0);
+            h.batch = j.value("batch", 1u);
             if (j.contains("seed")) {
                 const auto& s = j["seed"];
                 if (s.is_string())

@@ -78,6 +78,16 @@ components:
       in: query
       description: Live stream rate, min fps .. max fps (defaults 1 .. 120). Default the texture's fps.
       schema: {type: number, minimum: 1, maximum: 120}
+    Batch:
+      name: batch
+      in: query
+      description: >-
+        Live streams: frames per write, 1 .. 8 (default 1). A batch of K frames is sent when its
+        first frame is due, so the others arrive up to (K - 1) / fps early: play frames at their
+        index's time, not on arrival. K times fewer sends per stream (the server's cost per frame
+        is mostly the kernel's per send); a transition posted meanwhile starts after the frames
+        already sent. HELLO `batch` says K when it is above 1.
+      schema: {type: integer, minimum: 1, maximum: 8}
     Encoding:
       name: encoding
       in: query
@@ -117,7 +127,7 @@ components:
             code:
               type: string
               description: bad_parameter, bad_request, bad_texture, bad_archive, bad_input, not_found, gone, unauthorized, forbidden, conflict, too_large, unsupported_media_type, range_not_satisfiable, origin_not_allowed, header_too_large, too_many_headers, too_many_sessions, unavailable, internal
-            parameter: {type: string, description: "The parameter at fault (n, seed, fps, cursor, id, texture, to, body, format, session)"}
+            parameter: {type: string, description: "The parameter at fault (n, seed, fps, batch, cursor, id, texture, to, body, format, session)"}
             message: {type: string}
             request_id: {type: string, description: "The X-Request-Id of the request"}
     TextureSummary:
@@ -386,6 +396,7 @@ paths:
       parameters:
         - {$ref: "#/components/parameters/Seed"}
         - {$ref: "#/components/parameters/Fps"}
+        - {$ref: "#/components/parameters/Batch"}
         - {$ref: "#/components/parameters/Cursor"}
         - {$ref: "#/components/parameters/Encoding"}
       responses:
@@ -405,6 +416,7 @@ paths:
         - {name: instances, in: query, required: true, schema: {type: integer, minimum: 1, maximum: 1024}, description: "K, up to --max-mux-instances"}
         - {$ref: "#/components/parameters/Seed"}
         - {$ref: "#/components/parameters/Fps"}
+        - {$ref: "#/components/parameters/Batch"}
         - {$ref: "#/components/parameters/Encoding"}
       responses:
         "200": {$ref: "#/components/responses/Stream"}
@@ -436,6 +448,7 @@ paths:
                     additionalProperties: false
                 encoding: {type: string, enum: [draco, delta, weights]}
                 fps: {type: number}
+                batch: {type: integer, minimum: 1, maximum: 8}
       responses:
         "200": {$ref: "#/components/responses/Stream"}
         "400": {$ref: "#/components/responses/BadRequest"}
@@ -517,7 +530,7 @@ paths:
     parameters: [{$ref: "#/components/parameters/SessionId"}]
     get:
       summary: Live stream of the session (advances it); one at a time
-      parameters: [{$ref: "#/components/parameters/Fps"}, {$ref: "#/components/parameters/Encoding"}]
+      parameters: [{$ref: "#/components/parameters/Fps"}, {$ref: "#/components/parameters/Batch"}, {$ref: "#/components/parameters/Encoding"}]
       responses:
         "200": {$ref: "#/components/responses/Stream"}
         "400": {$ref: "#/components/responses/BadRequest"}

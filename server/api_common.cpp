@@ -100,6 +100,8 @@ proto::BasisRef basis_ref(const Entry& e) {
     return {"/v1/textures/" + e.id + "/basis?version=" + tex.version(), tex.version(), tex.frame_count()};
 }
 
+uint32_t batch_param(const httplib::Request& req) { return uint32_t(query_int_range(req, "batch", 1, 1, kMaxBatch)); }
+
 proto::Hello stream_hello(const Entry& e, const Cursor& start, uint64_t seed, double fps,
                           proto::FrameEncoding encoding) {
     const MotionTexture& tex = *e.texture;

@@ -42,6 +42,10 @@ nlohmann::json parse_body(const httplib::Request& req);
 // An unsigned 64-bit field given as a number or a decimal string; `fallback` when absent.
 uint64_t json_u64(const nlohmann::json& j, const std::string& name, uint64_t fallback);
 
+// Live streams' `batch` (frames per write, 1..kMaxBatch; StreamPlan::batch): 400 outside.
+inline constexpr int64_t kMaxBatch = 8;
+uint32_t batch_param(const httplib::Request& req);
+
 // The HELLO of a stream of `e` from `start` (proto/hello.h); the caller adds session/count.
 proto::Hello stream_hello(const Entry& e, const Cursor& start, uint64_t seed, double fps,
                           proto::FrameEncoding encoding);

@@ -177,6 +177,7 @@ void FramesResponder::live(httplib::Response& res, std::shared_ptr<Player> playe
     const Cursor start = player->cursor();
     set_stream_headers(res, StreamHeaders::live_stream(encode_cursor(start), start.index, hello.version, start.seed));
     auto plan = player_plan(player, hello.dump(), 0, hello.fps, hello.fps, *proto::parse_encoding(hello.encoding));
+    plan->batch = hello.batch;
     plan->stop_reason = [entry]() -> const char* { return entry->removed ? proto::kEndTextureRemoved : nullptr; };
     plan->holds = slot;   // a pacer may own the plan after this response is gone
     res.set_chunked_content_provider(
@@ -191,6 +192,7 @@ void FramesResponder::live_mux(httplib::Response& res, std::shared_ptr<StreamPla
     mux->hello_json = std::move(hello_json);
     mux->fps = hello.fps;
     mux->cursor_every = frames_per_second(hello.fps);
+    mux->batch = hello.batch;
     mux->encoding = *proto::parse_encoding(hello.encoding);
     mux->frame_count = entry->texture->frame_count();
     mux->stop_reason = [entry]() -> const char* { return entry->removed ? proto::kEndTextureRemoved : nullptr; };
@@ -215,6 +217,7 @@ void FramesResponder::live(httplib::Response& res, std::shared_ptr<SessionClaim>
     plan->hello_json = hello.dump();
     plan->fps = hello.fps;
     plan->cursor_every = frames_per_second(hello.fps);
+    plan->batch = hello.batch;
     plan->encoding = *proto::parse_encoding(hello.encoding);
     plan->frame_count = s->entry->texture->frame_count();
     // What the stream holds goes with its plan (to a pacer, which may outlive this response).

@@ -90,7 +90,7 @@ void HttpApi::texture_mux(const Request& req, Response& res) {
     // Stream options: from the body (POST) or the query (GET); the same names and ranges.
     httplib::Request options;
     if (post) {
-        for (const char* name : {"encoding", "fps"})
+        for (const char* name : {"encoding", "fps", "batch"})
             if (body.contains(name)) {
                 const json& v = body[name];
                 options.params.emplace(name, v.is_string() ? v.get<std::string>() : v.dump());
@@ -101,6 +101,7 @@ void HttpApi::texture_mux(const Request& req, Response& res) {
         query_number_range(opt, "fps", std::clamp<double>(tex->fps(), d_.config.min_fps, d_.config.max_fps),
                            d_.config.min_fps, d_.config.max_fps);
     const proto::FrameEncoding encoding = encoding_param(opt, *e);
+    const uint32_t batch = batch_param(opt);
     const std::vector<InstanceSpec> specs = post ? body_instances(body, max) : query_instances(req, max);
 
     // Every instance is checked (and sessions claimed) before the slot is taken and a byte goes out.
@@ -152,6 +153,7 @@ void HttpApi::texture_mux(const Request& req, Response& res) {
     }
     auto slot = acquire_stream_slot();   // one slot for the whole stream
     proto::Hello hello = stream_hello(*e, first, first.seed, fps, encoding);
+    hello.batch = batch;
     json hello_json = hello.to_json();
     hello_json["mux"] = true;
     hello_json["instances"] = std::move(instances);

@@ -54,7 +54,8 @@ PacedStream::PacedStream(int fd, std::shared_ptr<const StreamPlan> plan, Connect
       pacer_lateness_(pacer_lateness),
       send_budget_(send_budget),
       deadline_(now),
-      cursor_every_(std::max<uint32_t>(1, plan_->cursor_every)) {
+      cursor_every_(std::max<uint32_t>(1, plan_->cursor_every)),
+      batch_(std::max<uint32_t>(1, plan_->batch)) {
     const auto add_lane = [&](std::shared_ptr<const StreamPlan> p) {
         auto& lane = lanes_.emplace_back(std::make_unique<Lane>(std::move(p), metrics));
         lane->writer.set_encoding(lane->plan->encoding, lane->plan->frame_count);
@@ -68,7 +69,7 @@ PacedStream::PacedStream(int fd, std::shared_ptr<const StreamPlan> plan, Connect
     period_ = std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(1.0 / plan_->fps));
     // As on a worker (streaming.cpp): a stream that fell behind catches up by up to a second of
     // frames back to back; further behind, it restarts its schedule.
-    max_lag_ = std::max<clock::duration>(period_ * 2, std::chrono::seconds(1));
+    max_lag_ = std::max<clock::duration>(period_ * 2 * batch_, std::chrono::seconds(1));
 }
 
 PacedStream::~PacedStream() {
@@ -155,33 +156,42 @@ void PacedStream::on_due(clock::time_point now, bool stopping, std::vector<uint8
         deadline_ = now;
     }
     begin_chunk(scratch);
-    ++sent_;
-    const bool cursors = sent_ % cursor_every_ == 0;
-    for (auto& lane : lanes_) {
-        if (lane->ended) continue;
-        // A lane of a multiplexed stream may end alone (its session closed) while the others
-        // play on; a single stream's own reason was asked above.
-        const char* own = nullptr;
-        if (lane->plan != plan_ && lane->plan->stop_reason) own = lane->plan->stop_reason();
-        if (own) {
-            end_lane(*lane, own, scratch);
-            continue;
+    // A batch (StreamPlan::batch) is its frames in one chunk, sent when the first is due.
+    for (uint32_t b = 0; b < batch_ && open_lanes_ > 0; ++b) {
+        ++sent_;
+        const bool cursors = sent_ % cursor_every_ == 0;
+        for (auto& lane : lanes_) {
+            if (lane->ended) continue;
+            // A lane of a multiplexed stream may end alone (its session closed) while the others
+            // play on; a single stream's own reason was asked above.
+            const char* own = nullptr;
+            if (lane->plan != plan_ && lane->plan->stop_reason) own = lane->plan->stop_reason();
+            if (own) {
+                end_lane(*lane, own, scratch);
+                continue;
+            }
+            lane->writer.set_buffer(scratch);
+            lane->writer.frame(lane->plan->next());
+            lane->cursor_just_sent = cursors;
+            if (cursors) lane->writer.cursor(lane->plan->cursor());
         }
-        lane->writer.set_buffer(scratch);
-        lane->writer.frame(lane->plan->next());
-        lane->cursor_just_sent = cursors;
-        if (cursors) lane->writer.cursor(lane->plan->cursor());
     }
     const size_t start = finish_chunk(scratch);
     if (open_lanes_ == 0) return send_last(scratch, start, now, drain);   // every lane has ended
     if (!send_or_queue(scratch.data() + start, scratch.size() - start)) return close_now();
-    // Measured once the kernel took the frame or it was queued behind a slow reader's bytes.
+    // Measured once the kernel took the frames or they were queued behind a slow reader's bytes;
+    // a batch's later frames went early (0 unless the first was more than their lead late).
     const double late = std::chrono::duration<double>(clock::now() - deadline_ + rescheduled).count();
-    metrics_.frame_lateness.observe(late);
-    pacer_lateness_.observe(late);
-    deadline_ += period_;
+    const double period = std::chrono::duration<double>(period_).count();
+    for (uint32_t b = 0; b < batch_; ++b) {
+        const double l = std::max(0.0, late - b * period);
+        metrics_.frame_lateness.observe(l);
+        pacer_lateness_.observe(l);
+    }
+    deadline_ += period_ * batch_;
     // A syscall, so not at every frame of a reader that keeps up.
-    if (wants_write() || sent_ % cursor_every_ == 1) {
+    if (wants_write() || sent_ - sampled_at_ >= cursor_every_) {
+        sampled_at_ = sent_;
         int queued = 0;
         kernel_queued_ = ::ioctl(fd_, SIOCOUTQ, &queued) == 0 && queued > 0 ? size_t(queued) : 0;
     }

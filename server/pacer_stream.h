@@ -96,10 +96,11 @@ private:
     clock::time_point deadline_;
     clock::time_point close_by_{};   // ending: close at this time even if the END is not out
     uint64_t sent_ = 0;
-    size_t kernel_queued_ = 0;
-    size_t largest_tick_ =
-        0;   // bytes of the largest tick so far (multiplexed streams: the budget's floor)   // the socket's send queue (SIOCOUTQ), sampled about once a second
+    size_t kernel_queued_ = 0;   // the socket's send queue (SIOCOUTQ), sampled about once a second
+    uint64_t sampled_at_ = 0;    // sent_ when kernel_queued_ was sampled
+    size_t largest_tick_ = 0;    // bytes of the largest tick so far (multiplexed streams: the budget's floor)
     uint32_t cursor_every_;
+    uint32_t batch_;        // frames per chunk (StreamPlan::batch)
     bool ending_ = false;   // END queued: close once drained
     bool done_ = false;     // close and forget
 };

@@ -106,12 +106,14 @@ void HttpApi::session_stream(const Request& req, Response& res) {
     double fps = query_number_range(req, "fps", std::clamp<double>(tex->fps(), d_.config.min_fps, d_.config.max_fps),
                                     d_.config.min_fps, d_.config.max_fps);
     const proto::FrameEncoding encoding = encoding_param(req, *s->entry);
+    const uint32_t batch = batch_param(req);
     auto claim = std::make_shared<SessionClaim>(s);   // 409 if already streamed
     auto slot = acquire_stream_slot();
     const Cursor start =
         s->start_stream(encoding == proto::FrameEncoding::Delta, encoding != proto::FrameEncoding::Weights);
     proto::Hello hello = stream_hello(*s->entry, start, s->seed, fps, encoding);
     hello.session = s->id;
+    hello.batch = batch;
     if (d_.config.pacers > 0) res.set_header("Connection", "close");   // a pacer closes it at the END
     frames_.live(res, std::move(claim), start, hello, std::move(slot));
 }

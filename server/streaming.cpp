@@ -153,11 +153,13 @@ bool play_stream(StreamWriter& w, const StreamPlan& plan, Shutdown& shutdown) {
     // its schedule instead, so a burst never exceeds a second of frames.
     const auto max_lag = std::max<clock::duration>(period * 2, std::chrono::seconds(1));
     const uint32_t cursor_every = std::max<uint32_t>(1, plan.cursor_every);
+    const uint32_t batch = paced ? std::max<uint32_t>(1, plan.batch) : 1;
     constexpr size_t kBatchBytes = size_t(1) << 18;   // unpaced: write ~256 KiB at a time (fewer syscalls)
 
     auto deadline = clock::now();
     uint64_t sent = 0;
     bool cursor_just_sent = false;
+    clock::duration rescheduled{0};   // how late this batch was when the schedule restarted
     for (;;) {
         const char* reason = nullptr;
         if (shutdown.stopping())
@@ -169,8 +171,9 @@ bool play_stream(StreamWriter& w, const StreamPlan& plan, Shutdown& shutdown) {
             w.end(reason, plan.cursor(), !cursor_just_sent);
             return w.flush();
         }
-        clock::duration rescheduled{0};   // how late this frame was when the schedule restarted
-        if (paced) {
+        // A batch's frames (StreamPlan::batch) go together, when the first is due.
+        if (paced && sent % batch == 0) {
+            rescheduled = clock::duration{0};
             auto now = clock::now();
             if (now < deadline) {
                 if (shutdown.sleep_until(deadline)) continue;   // ends with "shutdown"
@@ -187,14 +190,17 @@ bool play_stream(StreamWriter& w, const StreamPlan& plan, Shutdown& shutdown) {
             w.cursor(plan.cursor());
             cursor_just_sent = true;
         }
-        if (paced || w.buffered() >= kBatchBytes || (plan.count && sent >= plan.count)) {
+        if ((paced && sent % batch == 0) || w.buffered() >= kBatchBytes || (plan.count && sent >= plan.count)) {
             if (!w.flush()) return false;
+            // Measured once the frames are written, so a slow reader's socket shows as lateness.
+            if (paced)
+                for (uint32_t b = batch; b > 0; --b)
+                    w.lateness(std::max(
+                        0.0,
+                        std::chrono::duration<double>(clock::now() - (deadline - period * (b - 1)) + rescheduled)
+                            .count()));
         }
-        if (paced) {
-            // Measured once the frame is written, so a slow reader's socket shows as lateness.
-            w.lateness(std::chrono::duration<double>(clock::now() - deadline + rescheduled).count());
-            deadline += period;
-        }
+        if (paced) deadline += period;
     }
 }
 

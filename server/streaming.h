@@ -100,8 +100,12 @@ struct StreamPlan {
     std::function<Cursor()> cursor;             // cursor for the frame after the last one returned
     std::function<const char*()> stop_reason;   // non-null: end now with this END reason
     std::string hello_json;
-    uint64_t count = 0;                                            // frames to send; 0 = endless (live)
-    double fps = 0;                                                // pacing; 0 = as fast as the socket takes it
+    uint64_t count = 0;   // frames to send; 0 = endless (live)
+    double fps = 0;       // pacing; 0 = as fast as the socket takes it
+    // Live streams: frames per write. A batch goes when its first frame is due, the others up to
+    // (batch - 1) / fps early (the client plays them at their index's time): batch times fewer
+    // sends and wake-ups per stream, the kernel's TCP path being most of a small frame's cost.
+    uint32_t batch = 1;
     uint32_t cursor_every = 30;                                    // frames between CURSOR messages
     proto::FrameEncoding encoding = proto::FrameEncoding::Draco;   // delta: the texture has a grid
     uint32_t frame_count = 0;                                      // the texture's source frames (weights)

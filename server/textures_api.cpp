@@ -149,6 +149,7 @@ void HttpApi::texture_stream(const Request& req, Response& res) {
                                     d_.config.min_fps, d_.config.max_fps);
     const uint64_t seed = seed_param(req);
     const proto::FrameEncoding encoding = encoding_param(req, *e);
+    const uint32_t batch = batch_param(req);
     auto cursor = cursor_param(req, *tex);
     auto player = make_player(tex, d_.morph_cache, cursor, seed);
     player->set_frame_data(encoding != proto::FrameEncoding::Weights);
@@ -157,7 +158,9 @@ void HttpApi::texture_stream(const Request& req, Response& res) {
     auto slot = acquire_stream_slot();
     // A pacer writes the rest of the stream and closes the socket when it ends: say so.
     if (d_.config.pacers > 0) res.set_header("Connection", "close");
-    frames_.live(res, player, e, stream_hello(*e, start, start.seed, fps, encoding), std::move(slot));
+    proto::Hello hello = stream_hello(*e, start, start.seed, fps, encoding);
+    hello.batch = batch;
+    frames_.live(res, player, e, hello, std::move(slot));
 }
 
 void HttpApi::delete_texture(const Request& req, Response& res) {

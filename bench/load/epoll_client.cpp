@@ -93,7 +93,8 @@ void Worker::on_connected(Conn& c, uint32_t events) {
     char fps[32];
     std::snprintf(fps, sizeof fps, "%g", o_.fps);
     std::string req = "GET /v1/textures/" + texture_ + "/stream?seed=" + std::to_string(c.id + 1) + "&fps=" + fps +
-        "&encoding=" + o_.encoding + " HTTP/1.1\r\nHost: " + srv_.host + ":" + std::to_string(srv_.port) +
+        "&encoding=" + o_.encoding + (o_.batch > 1 ? "&batch=" + std::to_string(o_.batch) : "") +
+        " HTTP/1.1\r\nHost: " + srv_.host + ":" + std::to_string(srv_.port) +
         "\r\nAccept: application/vnd.motex.stream\r\nConnection: close\r\n\r\n";
     ssize_t w = send(c.fd, req.data(), req.size(), MSG_NOSIGNAL);
     if (w != ssize_t(req.size())) return fail(c, "short send of the request");

@@ -37,6 +37,10 @@ Options parse_args(int argc, char** argv) {
     app.add_option("--source", o.source, "the pdance animation folder (default: ../shared/data/pdance)");
     app.add_option("--connect-rate", o.connect_rate, "new connections per second (all threads)")->capture_default_str();
     app.add_option("--encoding", o.encoding, "FRAME payloads: draco, delta or weights")->capture_default_str();
+    app.add_option("--batch", o.batch,
+                   "frames per write (the streams' batch=K: motexd sends K frames when the first is due, the "
+                   "others early; lateness counts only frames that arrive after their time)")
+        ->capture_default_str();
     app.add_option("--pacers", o.pacers, "motexd --pacers (-1: its default; 0: every stream on a worker thread)")
         ->capture_default_str();
     app.add_option("--server-threads", o.server_threads, "motexd --threads (0: streams + 100)")->capture_default_str();
@@ -53,6 +57,7 @@ Options parse_args(int argc, char** argv) {
         std::fprintf(stderr, "bench_load: --encoding must be draco, delta or weights\n");
         std::exit(2);
     }
+    if (o.batch < 1 || o.batch > 8) die("--batch must be 1..8");
     if (o.streams < 1 || o.fps <= 0 || o.duration <= 0 || o.warmup < 0 || o.client_threads < 1 || o.sweep_list.empty())
         die("bad option values");
     std::sort(o.sweep_list.begin(), o.sweep_list.end());

@@ -20,6 +20,7 @@ struct Options {
     std::string motexd, motex, source;
     double connect_rate = 2000;       // new connections per second (all threads)
     std::string encoding = "draco";   // FRAME payloads: draco (absolute), delta (key + grid deltas), weights (terms)
+    int batch = 1;                    // frames per write (the stream's `batch`; the later ones arrive early)
     int pacers = -1;          // --pacers of the motexd started (-1: its default, one per core; 0: worker threads)
     int server_threads = 0;   // --threads of the motexd started (0: streams + 100, a thread per stream)
 };
