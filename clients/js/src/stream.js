@@ -15,6 +15,7 @@ const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const DEFAULTS = {
   encoding: 'draco',
   fps: null,             // live: the texture's
+  batch: 1,              // live: frames per write (motexd `batch`); 'frame' events still come at fps
   seed: null,            // none: motexd draws one (HELLO seed), kept for later reconnects
   cursor: null,          // start here (a cursor string)
   reconnect: true,
@@ -259,6 +260,7 @@ export class MotexStream extends Emitter {
     q.set('encoding', o.encoding);
     if (!o.live) q.set('n', String(this._remaining()));
     if (o.live && o.fps) q.set('fps', String(o.fps));
+    if (o.live && o.batch > 1) q.set('batch', String(o.batch));
     if (this.sessionId) return `/v1/sessions/${enc(this.sessionId)}/${o.live ? 'stream' : 'frames'}?${q}`;
     if (this.cursor) q.set('cursor', this.cursor.cursor);
     else if (this.seed !== null && this.seed !== undefined) q.set('seed', String(this.seed));
@@ -286,6 +288,7 @@ export class MotexStream extends Emitter {
       : null;
     stall?.unref?.();
     let end = null;
+    this._playout = null;   // batched frames: the clock of this connection's first frame
     try {
       await readStream(response, {
         onBytes: (n) => {
@@ -337,6 +340,7 @@ export class MotexStream extends Emitter {
           data: msg.data, positions: null,
         };
         if (this.options.positions) frame.positions = this._frames.positions(msg, this.hello, this.basis);
+        if (this.options.live && this.hello?.batch > 1) await this._atIndexTime(msg.index);
         this.lastIndex = msg.index;
         this.received++;
         this.stats.frames++;
@@ -353,6 +357,19 @@ export class MotexStream extends Emitter {
       default:
         break;
     }
+  }
+
+  // A batched live stream's frames arrive up to (batch - 1) / fps early: each waits for its
+  // index's time on this connection's clock (its first frame's arrival), so 'frame' events keep
+  // the stream's rate. Reading pauses meanwhile, which holds at most a batch.
+  async _atIndexTime(index) {
+    const now = performance.now();
+    if (!this._playout) {
+      this._playout = { at: now, index };
+      return;
+    }
+    const due = this._playout.at + ((index - this._playout.index) * 1000) / this.hello.fps;
+    if (due > now + 1) await sleep(due - now);
   }
 
   /** An END: true when the stream is over, false to resume from its cursor. */

@@ -11,6 +11,8 @@ export interface Hello {
   vertices: number;
   texture_fps: number;
   fps: number;
+  /** Live streams asked for batch=K above 1: frames come K to a write. */
+  batch?: number;
   /** Decimal 64-bit seed (drawn by motexd when the request had none). */
   seed: string;
   start_index: number;
@@ -172,6 +174,8 @@ export interface StreamOptions {
   n?: number;
   /** Live rate; default the texture's. */
   fps?: number | null;
+  /** Live: frames per write, 1..8 (motexd `batch`; fewer sends per stream). 'frame' events still come at fps. */
+  batch?: number;
   /** Resume after a cut, END shutdown or limit (default true). */
   reconnect?: boolean;
   backoffMs?: number;
