@@ -59,13 +59,14 @@ struct Config {
     double read_timeout = 10;                         // seconds
     double write_timeout = 10;                        // seconds; a reader stalled this long is dropped
     double keep_alive_timeout = 5;                    // seconds
-    size_t keep_alive_requests = 1000;                // httplib's default, 5, makes busy clients reconnect constantly
-    size_t max_active_writers = 32;                   // frames response bodies written at once (0: no limit); the
-                                                      // rest wait, so unread bytes in socket buffers stay bounded
-    size_t job_threads = 1;                           // concurrent texture builds
-    int build_threads = 0;                            // threads per build (0: all cores)
-    double shutdown_grace = 5;                        // seconds streams get to send END on shutdown
-    int retry_after = 5;                              // Retry-After seconds on 503
+    int keep_alive_wait_ms = 2;   // a worker waits this long for a keep-alive client's next request before parking it
+    size_t keep_alive_requests = 1000;   // httplib's default, 5, makes busy clients reconnect constantly
+    size_t max_active_writers = 32;      // frames response bodies written at once (0: no limit); the
+                                         // rest wait, so unread bytes in socket buffers stay bounded
+    size_t job_threads = 1;              // concurrent texture builds
+    int build_threads = 0;               // threads per build (0: all cores)
+    double shutdown_grace = 5;           // seconds streams get to send END on shutdown
+    int retry_after = 5;                 // Retry-After seconds on 503
 
     // Hostile clients (server/request_head.h, server/http_server.h, server/ranged_body.h).
     size_t max_header_bytes = 64 << 10;        // a request head (request line + fields): over it 431

@@ -99,6 +99,15 @@ void HttpServer::set_workers(size_t threads, bool park_idle, std::atomic<int64_t
         parker_ = std::make_unique<IdleParker>([this](int s, size_t served) { resume(s, served); }, parked_gauge);
 }
 
+// A keep-alive client's next request often follows its last response within microseconds:
+// waiting that long on this worker saves the parker's wake-up and a hand-off to a worker (two
+// context switches a request), but only after a response and while no connection waits for a
+// worker, so idle connections still cost no thread (BENCHMARKS.md "Keep-alive wait").
+int HttpServer::next_request_wait_ms(size_t served) const {
+    WorkerQueue* q = workers_.load();
+    return served > 0 && keep_alive_wait_ms_ > 0 && q && q->backlog() == 0 ? keep_alive_wait_ms_ : 0;
+}
+
 size_t HttpServer::parked_connections() const { return parker_ ? parker_->parked() : 0; }
 
 void HttpServer::resume(int sock, size_t served) {
@@ -186,7 +195,7 @@ bool HttpServer::serve(socket_t sock, size_t served) {
     const size_t max_requests = std::max<size_t>(1, keep_alive_max_count_);
     for (size_t left = max_requests - std::min(served, max_requests - 1); left > 0 && svr_sock_ != INVALID_SOCKET;
          --left, ++served) {
-        if (parker_ && !strm.has_buffered_input() && poll_socket(sock, POLLIN, 0) == 0) {
+        if (parker_ && !strm.has_buffered_input() && poll_socket(sock, POLLIN, next_request_wait_ms(served)) == 0) {
             // Nothing to read yet: wait in the parker, not on this thread (it owns the socket now).
             parker_->park(sock, served, steady::now() + std::chrono::milliseconds(idle_timeout_ms_));
             return ok;

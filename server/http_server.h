@@ -68,6 +68,8 @@ public:
     int listen_socket() const { return svr_sock_; }
     // Idle keep-alive connections are closed after this long.
     void set_idle_timeout(double seconds);
+    // After a response, how long a worker waits for the next request before parking (0: at once).
+    void set_keep_alive_wait(int ms) { keep_alive_wait_ms_ = ms; }
     void set_connection_limits(const ConnectionLimits& limits) { limits_ = limits; }
     void set_log(std::function<void(const std::string&)> log) { log_ = std::move(log); }
     size_t waiting_connections() const { return waiting_; }
@@ -95,6 +97,8 @@ private:
     PacerPool* pacers_ = nullptr;
     size_t max_connections_ = 0;
     std::unique_ptr<IdleParker> parker_;
+    int next_request_wait_ms(size_t served) const;
+    int keep_alive_wait_ms_ = 0;
     std::atomic<WorkerQueue*> workers_{nullptr};   // the pool listen() made, while it runs
 };
 
