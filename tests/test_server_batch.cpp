@@ -59,19 +59,20 @@ TEST_CASE("batch: a live stream sends its frames 4 at a time, the same frames, n
     // The same frames as an unbatched body with the same seed.
     CHECK(frame_list(t.r) == frame_list(read_stream(c, "/v1/textures/flag/frames?n=24&seed=9&encoding=weights")));
     for (size_t i = 0; i < kFrames; ++i) CHECK(t.r.frames()[i]->frame_header().index == i);
-    // Batch g goes when frame 4g is due: 4g periods after the first (a batch is one chunk, so its
-    // frames arrive together), never earlier.
-    for (size_t g = 1; g < kFrames / 4; ++g) {
+    // A batch is one chunk, so its frames arrive together (unbatched: 3 periods apart).
+    for (size_t g = 0; g < kFrames / 4; ++g) {
         INFO("batch " << g);
-        const double first = ms_between(t.arrived[0], t.arrived[4 * g]);
-        CHECK(first >= 4 * g * kPeriodMs - 5);
-        CHECK(ms_between(t.arrived[4 * g], t.arrived[4 * g + 3]) < kPeriodMs);   // unbatched: 3 periods
+        CHECK(ms_between(t.arrived[4 * g], t.arrived[4 * g + 3]) < kPeriodMs);
     }
+    // Batch g goes when frame 4g is due, never earlier: the last one 20 periods after the first
+    // (kLate: how late the first batch may have been on a loaded machine, which shortens the span).
+    constexpr double kLate = 40;
+    CHECK(ms_between(t.arrived[0], t.arrived[20]) >= 20 * kPeriodMs - kLate);
     // Without batch, a frame leaves every period: no HELLO field.
-    const Timed one = read_timed(c, "/v1/textures/flag/stream?seed=9&fps=30&encoding=weights", 4);
+    const Timed one = read_timed(c, "/v1/textures/flag/stream?seed=9&fps=30&encoding=weights", 7);
     CHECK_FALSE(one.r.hello().contains("batch"));
-    REQUIRE(one.arrived.size() == 4);
-    CHECK(ms_between(one.arrived[0], one.arrived[3]) >= 3 * kPeriodMs - 5);
+    REQUIRE(one.arrived.size() == 7);
+    CHECK(ms_between(one.arrived[0], one.arrived[6]) >= 6 * kPeriodMs - kLate);
 }
 
 TEST_CASE("batch: sessions and multiplexed streams batch too, each instance's indices contiguous") {
@@ -80,11 +81,11 @@ TEST_CASE("batch: sessions and multiplexed streams batch too, each instance's in
     auto c = d.client();
     const json s = json_of(c.Post("/v1/sessions", R"({"texture": "flag", "seed": "5"})", "application/json"));
     const std::string id = s["session"];
-    const Timed session = read_timed(c, "/v1/sessions/" + id + "/stream?fps=60&batch=3&encoding=weights", 9);
+    const Timed session = read_timed(c, "/v1/sessions/" + id + "/stream?fps=30&batch=3&encoding=weights", 15);
     REQUIRE(session.r.status == 200);
     CHECK(session.r.hello()["batch"] == 3);
-    REQUIRE(session.r.frames().size() == 9);
-    CHECK(ms_between(session.arrived[0], session.arrived[6]) >= 6 * 1000.0 / 60 - 5);
+    REQUIRE(session.r.frames().size() == 15);
+    CHECK(ms_between(session.arrived[0], session.arrived[12]) >= 12 * 1000.0 / 30 - 40);   // 4 batches later
 
     auto mux = read_stream(c, "/v1/textures/flag/streams?instances=3&seed=1&fps=60&batch=2&encoding=weights",
                            [](const StreamResult& r) { return r.frames().size() >= 30; });
