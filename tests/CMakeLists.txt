@@ -23,11 +23,17 @@ target_sources(motex_test_main PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cp
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 # Catch2's header is most of each test's compile time: compile it once.
 # (test_main.cpp defines CATCH_CONFIG_MAIN before including it, so it cannot use the PCH.)
-target_precompile_headers(motex_test_main PUBLIC <catch2/catch.hpp>)
-set_source_files_properties(test_main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
-if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-  # No timestamp in the PCH, so ccache can take the compiles that use it (top CMakeLists.txt).
-  target_compile_options(motex_test_main PRIVATE -Xclang -fno-pch-timestamp)
+# Not for clang through ccache: CMake hands clang the PCH's absolute path inside -Xclang
+# arguments, which ccache's base_dir does not rewrite, so every test would miss the cache in a
+# checkout at another path (gcc's -include is rewritten: its PCH stays). Measured: a warm ASan
+# build of a fresh clone elsewhere recompiled every test with the PCH.
+set(MOTEX_TEST_PCH ON)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND CMAKE_CXX_COMPILER_LAUNCHER MATCHES "ccache")
+  set(MOTEX_TEST_PCH OFF)
+endif()
+if(MOTEX_TEST_PCH)
+  target_precompile_headers(motex_test_main PUBLIC <catch2/catch.hpp>)
+  set_source_files_properties(test_main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 endif()
 
 # One Catch2 binary per component: tests/test_<component>.cpp.
@@ -37,7 +43,9 @@ foreach(src ${MOTEX_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE motex_test_main draco::draco)
-  target_precompile_headers(${name} REUSE_FROM motex_test_main)
+  if(MOTEX_TEST_PCH)
+    target_precompile_headers(${name} REUSE_FROM motex_test_main)
+  endif()
   if(TARGET motexd_lib)
     target_link_libraries(${name} PRIVATE motexd_lib)
   endif()
