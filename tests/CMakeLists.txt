@@ -21,15 +21,14 @@ target_link_libraries(motex_test_main PUBLIC Catch2::Catch2 motex_core motex_pro
 configure_file(test_paths.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp @ONLY)
 target_sources(motex_test_main PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp)
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
-# Catch2's header is most of each test's compile time: compile it once.
+# A precompiled Catch2 header, only for clang without ccache. Measured on test_proto.cpp: gcc -O3
+# 15.0 s with it, 13.3 s without; clang ASan 18.4 s with, 21.3 s without. Through ccache it
+# defeats the cache: the PCH's absolute path (inside -Xclang for clang, in gcc's .gch) differs in
+# every checkout, so a fresh CI clone recompiled every test.
 # (test_main.cpp defines CATCH_CONFIG_MAIN before including it, so it cannot use the PCH.)
-# Not for clang through ccache: CMake hands clang the PCH's absolute path inside -Xclang
-# arguments, which ccache's base_dir does not rewrite, so every test would miss the cache in a
-# checkout at another path (gcc's -include is rewritten: its PCH stays). Measured: a warm ASan
-# build of a fresh clone elsewhere recompiled every test with the PCH.
-set(MOTEX_TEST_PCH ON)
-if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND CMAKE_CXX_COMPILER_LAUNCHER MATCHES "ccache")
-  set(MOTEX_TEST_PCH OFF)
+set(MOTEX_TEST_PCH OFF)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND NOT CMAKE_CXX_COMPILER_LAUNCHER MATCHES "ccache")
+  set(MOTEX_TEST_PCH ON)
 endif()
 if(MOTEX_TEST_PCH)
   target_precompile_headers(motex_test_main PUBLIC <catch2/catch.hpp>)
