@@ -143,6 +143,26 @@ void PacedStream::end(const char* reason, clock::time_point now, clock::duration
     queue_end(reason, buf, now, drain);
 }
 
+void PacedStream::frame_tick(std::vector<uint8_t>& scratch) {
+    ++sent_;
+    const bool cursors = sent_ % cursor_every_ == 0;
+    for (auto& lane : lanes_) {
+        if (lane->ended) continue;
+        // A lane of a multiplexed stream may end alone (its session closed) while the others
+        // play on; a single stream's own reason was asked before the tick.
+        const char* own = nullptr;
+        if (lane->plan != plan_ && lane->plan->stop_reason) own = lane->plan->stop_reason();
+        if (own) {
+            end_lane(*lane, own, scratch);
+            continue;
+        }
+        lane->writer.set_buffer(scratch);
+        lane->writer.frame(lane->plan->next());
+        lane->cursor_just_sent = cursors;
+        if (cursors) lane->writer.cursor(lane->plan->cursor());
+    }
+}
+
 void PacedStream::on_due(clock::time_point now, bool stopping, std::vector<uint8_t>& scratch, clock::duration drain) {
     if (done_) return;
     if (ending_) return close_now();   // the drain time passed with the END still unsent
@@ -157,25 +177,7 @@ void PacedStream::on_due(clock::time_point now, bool stopping, std::vector<uint8
     }
     begin_chunk(scratch);
     // A batch (StreamPlan::batch) is its frames in one chunk, sent when the first is due.
-    for (uint32_t b = 0; b < batch_ && open_lanes_ > 0; ++b) {
-        ++sent_;
-        const bool cursors = sent_ % cursor_every_ == 0;
-        for (auto& lane : lanes_) {
-            if (lane->ended) continue;
-            // A lane of a multiplexed stream may end alone (its session closed) while the others
-            // play on; a single stream's own reason was asked above.
-            const char* own = nullptr;
-            if (lane->plan != plan_ && lane->plan->stop_reason) own = lane->plan->stop_reason();
-            if (own) {
-                end_lane(*lane, own, scratch);
-                continue;
-            }
-            lane->writer.set_buffer(scratch);
-            lane->writer.frame(lane->plan->next());
-            lane->cursor_just_sent = cursors;
-            if (cursors) lane->writer.cursor(lane->plan->cursor());
-        }
-    }
+    for (uint32_t b = 0; b < batch_ && open_lanes_ > 0; ++b) frame_tick(scratch);
     const size_t start = finish_chunk(scratch);
     if (open_lanes_ == 0) return send_last(scratch, start, now, drain);   // every lane has ended
     if (!send_or_queue(scratch.data() + start, scratch.size() - start)) return close_now();
@@ -184,7 +186,7 @@ void PacedStream::on_due(clock::time_point now, bool stopping, std::vector<uint8
     const double late = std::chrono::duration<double>(clock::now() - deadline_ + rescheduled).count();
     const double period = std::chrono::duration<double>(period_).count();
     for (uint32_t b = 0; b < batch_; ++b) {
-        const double l = std::max(0.0, late - b * period);
+        const double l = batched_lateness(late, period, b);
         metrics_.frame_lateness.observe(l);
         pacer_lateness_.observe(l);
     }

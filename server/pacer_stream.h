@@ -69,6 +69,8 @@ private:
     };
     // Appends CURSOR + END `reason` of one lane to `scratch` (inside an open chunk).
     void end_lane(Lane& lane, const char* reason, std::vector<uint8_t>& scratch);
+    // Appends one frame of every open lane (and its CURSOR when due) to `scratch`.
+    void frame_tick(std::vector<uint8_t>& scratch);
     // Sends `data` behind what is pending; keeps what the kernel does not take. False: socket gone.
     bool send_or_queue(const uint8_t* data, size_t size);
     bool flush_pending();

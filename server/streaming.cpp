@@ -193,12 +193,12 @@ bool play_stream(StreamWriter& w, const StreamPlan& plan, Shutdown& shutdown) {
         if ((paced && sent % batch == 0) || w.buffered() >= kBatchBytes || (plan.count && sent >= plan.count)) {
             if (!w.flush()) return false;
             // Measured once the frames are written, so a slow reader's socket shows as lateness.
-            if (paced)
-                for (uint32_t b = batch; b > 0; --b)
-                    w.lateness(std::max(
-                        0.0,
-                        std::chrono::duration<double>(clock::now() - (deadline - period * (b - 1)) + rescheduled)
-                            .count()));
+            if (paced) {
+                const auto first_due = deadline - period * (batch - 1);
+                const double late = std::chrono::duration<double>(clock::now() - first_due + rescheduled).count();
+                for (uint32_t b = 0; b < batch; ++b)
+                    w.lateness(batched_lateness(late, std::chrono::duration<double>(period).count(), b));
+            }
         }
         if (paced) deadline += period;
     }

@@ -8,6 +8,7 @@
 // the socket. Live streams write each frame as it is due, so at most one frame is buffered; a
 // write that fails (client gone) ends the stream and frees its thread at once.
 #pragma once
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -36,6 +37,12 @@ public:
 private:
     std::atomic<bool> stopping_{false};
 };
+
+// Lateness of frame `b` of a batch whose first frame left `first_late` seconds after it was due:
+// it went b periods early, so it is late only past that lead (StreamPlan::batch).
+inline double batched_lateness(double first_late, double period, uint32_t b) {
+    return std::max(0.0, first_late - b * period);
+}
 
 // FRAME header fields for a played frame.
 proto::FrameHeader frame_header(const PlayedFrame& f);
