@@ -42,15 +42,6 @@ if(MOTEX_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
-# ccache does not cache a compile that uses a precompiled header unless told the PCH's defines
-# and time macros are safe to ignore (the tests use none through ccache now: tests/CMakeLists.txt;
-# this keeps any later PCH cacheable).
-if(CMAKE_CXX_COMPILER_LAUNCHER MATCHES "ccache$")
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env
-      "CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime"
-      ${CMAKE_CXX_COMPILER_LAUNCHER})
-endif()
-
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
 find_package(draco REQUIRED)
