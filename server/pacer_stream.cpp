@@ -171,8 +171,13 @@ void PacedStream::on_due(clock::time_point now, bool stopping, std::vector<uint8
         return queue_end(reason, scratch, now, drain);
     }
     clock::duration rescheduled{0};   // how late this frame was when the schedule restarted
-    if (now - deadline_ > max_lag_) {
-        rescheduled = now - deadline_;
+    const clock::duration lag = now - deadline_;
+    // Catching up sends the ticks due back to back; never more of them than half the send budget,
+    // or motexd's own stall (a loaded host, a paused process) would end readers that kept up:
+    // 18 ticks of a 256-instance draco stream are 12 MB. Past that the schedule restarts.
+    const double ticks_due = std::chrono::duration<double>(lag) / std::chrono::duration<double>(period_ * batch_);
+    if (lag > max_lag_ || ticks_due * double(largest_tick_) > double(send_budget()) / 2) {
+        rescheduled = lag;
         deadline_ = now;
     }
     begin_chunk(scratch);
@@ -197,12 +202,8 @@ void PacedStream::on_due(clock::time_point now, bool stopping, std::vector<uint8
         int queued = 0;
         kernel_queued_ = ::ioctl(fd_, SIOCOUTQ, &queued) == 0 && queued > 0 ? size_t(queued) : 0;
     }
-    // A tick of a multiplexed stream can be larger than the budget (1,024 draco frames: 2.7 MB;
-    // a delta stream's first tick is all keys): such a stream may fall 4 of its largest ticks
-    // behind (for K single streams it would be K budgets).
     largest_tick_ = std::max(largest_tick_, scratch.size() - start);
-    const size_t budget = std::max(send_budget_, 4 * largest_tick_);
-    if (kernel_queued_ + (pending_.size() - pending_off_) > budget) {
+    if (kernel_queued_ + (pending_.size() - pending_off_) > send_budget()) {
         // The reader fell behind by more than the budget: END "limit" with its cursor, behind
         // what it has not read (it may never read it: then the socket closes after `drain`).
         ++metrics_.streams_over_budget;

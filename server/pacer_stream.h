@@ -16,6 +16,7 @@
 // instances), each lane keeps its own writer (delta state), cursor cadence and END, and the
 // stream closes after the last lane's END. A single stream is one lane, instance 0.
 #pragma once
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -44,6 +45,10 @@ public:
     int fd() const { return fd_; }
     bool done() const { return done_; }
     bool wants_write() const { return pending_off_ < pending_.size(); }   // wait for EPOLLOUT
+    // A tick of a multiplexed stream can be larger than --stream-send-budget (1,024 draco frames:
+    // 2.7 MB; a delta stream's first tick is all keys): such a stream may fall 4 of its largest
+    // ticks behind (for K single streams it would be K budgets).
+    size_t send_budget() const { return std::max(send_budget_, 4 * largest_tick_); }
     clock::time_point due() const { return ending_ ? close_by_ : deadline_; }
 
     // The deadline came: writes the next frame (or ends the stream: shutdown, texture removed,

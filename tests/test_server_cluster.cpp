@@ -21,6 +21,7 @@
 #include <thread>
 
 #include "core/io/load_animation.h"
+#include "tests/sanitized.h"
 #include "tests/local_cluster.h"
 #include "tests/server_harness.h"
 
@@ -32,17 +33,7 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-constexpr double kBound = 10;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-constexpr double kBound = 10;
-#else
-constexpr double kBound = 2;
-#endif
-#else
-constexpr double kBound = 2;
-#endif
+constexpr double kBound = kSanitized ? 10 : 2;
 
 template <class F>
 std::vector<double> converge(const Cluster& cl, Clock::time_point t0, F done) {

@@ -4,9 +4,12 @@
 // 1,024 instances in one stream slot, texture_removed ends them all, and the errors.
 #include <catch2/catch.hpp>
 
+#include <csignal>
 #include <map>
+#include <thread>
 
 #include "tests/raw_http.h"
+#include "tests/sanitized.h"
 #include "tests/server_harness.h"
 
 using namespace motex;
@@ -41,20 +44,25 @@ struct Mux {
     }
 };
 
+// `headers_only` keeps each FRAME's 28-byte header, not its payload: a 1,024-instance draco
+// stream is 2.7 MB a tick, which a sanitized reader on a loaded machine cannot also keep.
 Mux read_mux(int port, const std::string& request, const std::function<bool(const Mux&)>& enough,
-             const std::function<void()>& after_hello = {}) {
+             const std::function<void()>& after_hello = {}, bool headers_only = false) {
     Mux out;
     RawConn conn(port);
     REQUIRE(conn.ok());
     REQUIRE(conn.send(request));
-    std::string raw, chunk_buf;
-    size_t head_end = std::string::npos, pos = 0;
+    std::string raw;
+    size_t head_end = std::string::npos;
+    size_t chunk_left = 0;     // bytes of the current chunk not yet fed to the decoder
+    bool chunk_crlf = false;   // the CRLF after a chunk's data is next
     proto::StreamDecoder dec;
     char buf[65536];
     while (conn.readable(10000)) {
         const ssize_t n = ::recv(conn.fd(), buf, sizeof buf, 0);
         if (n <= 0) break;
         raw.append(buf, size_t(n));
+        size_t pos = 0;
         if (head_end == std::string::npos) {
             head_end = raw.find("\r\n\r\n");
             if (head_end == std::string::npos) continue;
@@ -62,24 +70,37 @@ Mux read_mux(int port, const std::string& request, const std::function<bool(cons
             pos = head_end + 4;
         }
         if (out.status != 200) continue;   // read the error body to the close
-        // Dechunk what is whole so far.
+        // Dechunk as the bytes come (a tick is one chunk of up to megabytes): the buffers stay small.
         for (;;) {
+            if (chunk_left > 0) {
+                const size_t take = std::min(chunk_left, raw.size() - pos);
+                dec.feed(raw.data() + pos, take);
+                pos += take;
+                chunk_left -= take;
+                if (chunk_left > 0) break;
+                chunk_crlf = true;
+            }
+            if (chunk_crlf) {
+                if (raw.size() - pos < 2) break;
+                pos += 2;
+                chunk_crlf = false;
+            }
             const size_t eol = raw.find("\r\n", pos);
             if (eol == std::string::npos) break;
-            const size_t size = std::stoul(raw.substr(pos, eol - pos), nullptr, 16);
-            if (size == 0) {
+            chunk_left = std::stoul(raw.substr(pos, eol - pos), nullptr, 16);
+            pos = eol + 2;
+            if (chunk_left == 0) {
                 out.complete = true;
                 break;
             }
-            if (raw.size() < eol + 2 + size + 2) break;
-            dec.feed(raw.data() + eol + 2, size);
-            pos = eol + 2 + size + 2;
         }
+        raw.erase(0, pos);
         while (auto m = dec.next()) {
             if (m->is(proto::MsgType::Hello)) {
                 out.hello = json::parse(m->text());
                 if (after_hello) after_hello();
             } else {
+                if (headers_only && m->is(proto::MsgType::Frame)) m->payload.resize(proto::kFrameHeaderSize);
                 out.by_instance[m->instance].push_back(std::move(*m));
             }
         }
@@ -318,16 +339,53 @@ TEST_CASE("mux: bad requests get JSON errors naming the parameter or the instanc
 
 TEST_CASE("mux: a tick larger than the send budget does not end the stream (1,024 draco, delta keys)",
           "[server][mux]") {
+    // 2.7 MB a draco tick: a sanitized reader takes a fifth of the rate (it copies each byte
+    // three times at 3-15x the cost, and falling 4 ticks behind ends its stream by design).
+    const std::string fps = kSanitized ? "1" : "5";
+    const size_t ticks = kSanitized ? 8 : 20;
     Fixture f;
     Motexd d(f.lib);
     for (const std::string enc : {"draco", "delta"}) {
         INFO("encoding " << enc);
-        const Mux m = read_mux(d.port(), get("/v1/textures/flag/streams?instances=1024&fps=5&encoding=" + enc),
-                               frames_each(1024, 20));
+        const Mux m =
+            read_mux(d.port(), get("/v1/textures/flag/streams?instances=1024&fps=" + fps + "&encoding=" + enc),
+                     frames_each(1024, ticks), {}, true);
         REQUIRE(m.status == 200);
         for (uint16_t i = 0; i < 1024; ++i) {
-            REQUIRE(m.frames(i).size() >= 20);
+            INFO("instance " << i << " END " << (m.end(i) ? m.end(i)->text() : "none"));
             REQUIRE(m.end(i) == nullptr);
+            REQUIRE(m.frames(i).size() >= ticks);
         }
+    }
+}
+
+TEST_CASE("mux: after motexd itself stalls, its catch-up does not count against a reader that keeps up",
+          "[server][mux]") {
+    // 256 draco instances are ~0.7 MB a tick, so the send budget is 2.8 MB (4 ticks); at 30 fps
+    // a 0.6 s stall of the whole daemon (SIGSTOP) leaves 18 ticks due at once. Sent back to back
+    // they were ~12 MB unread: END "limit" for a reader that never fell behind. A sanitized
+    // reader cannot take 21 MB/s: there the test only runs the code (4 fps, one tick due).
+    Fixture f;
+    Motexd d(f.lib);
+    bool stalled = false;
+    const Mux m = read_mux(
+        d.port(),
+        get(std::string("/v1/textures/flag/streams?instances=256&encoding=draco&fps=") + (kSanitized ? "4" : "30")),
+        [&](const Mux& x) {
+            if (!stalled && x.frames(0).size() >= 10) {
+                stalled = true;
+                ::kill(d.pid(), SIGSTOP);
+                std::this_thread::sleep_for(std::chrono::milliseconds(600));
+                ::kill(d.pid(), SIGCONT);
+            }
+            return frames_each(256, kSanitized ? 16 : 60)(x);
+        },
+        {}, true);
+    REQUIRE(m.status == 200);
+    REQUIRE(stalled);
+    for (uint16_t i = 0; i < 256; ++i) {
+        INFO("instance " << i << " END " << (m.end(i) ? m.end(i)->text() : "none"));
+        REQUIRE(m.end(i) == nullptr);
+        REQUIRE(m.frames(i).size() >= (kSanitized ? 16u : 60u));
     }
 }
