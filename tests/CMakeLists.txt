@@ -60,8 +60,14 @@ foreach(src ${MOTEX_TEST_SOURCES})
   # Exit 77 = skipped (test::skip in test_support.h), never counted as passed. `-w NoTests`: a
   # ctest entry whose name matches no test case fails instead of passing with nothing run (a `;`
   # in a test name made ctest split it into two such entries).
+  # The pacer tests check lateness with thousands of streams: beside another stream test on 2
+  # cores they measure the neighbour (84 % within 33 ms instead of 90 %), so they run alone.
+  set(serial FALSE)
+  if(name STREQUAL "test_server_pacer")
+    set(serial TRUE)
+  endif()
   catch_discover_tests(${name} TEST_PREFIX "${name}:" EXTRA_ARGS -w NoTests PROPERTIES TIMEOUT 600
-    SKIP_RETURN_CODE 77 ENVIRONMENT "${MOTEX_TEST_ENV}")
+    SKIP_RETURN_CODE 77 RUN_SERIAL ${serial} ENVIRONMENT "${MOTEX_TEST_ENV}")
 endforeach()
 
 # The public API test links libmotex.so as a consumer does (its engine symbols are hidden, so
