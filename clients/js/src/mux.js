@@ -18,6 +18,7 @@ const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const DEFAULTS = {
   encoding: 'weights',
   fps: null,
+  batch: 1,            // frames per write (motexd `batch`); 'frame' events still come at fps
   seed: null,          // instances: K (a number): instance i plays seed + i (GET form)
   reconnect: true,
   backoffMs: 250,
@@ -216,10 +217,12 @@ export class MotexMuxStream extends Emitter {
       const q = new URLSearchParams({ instances: String(o.instances), encoding: o.encoding });
       if (o.seed !== null && o.seed !== undefined) q.set('seed', String(o.seed));
       if (o.fps) q.set('fps', String(o.fps));
+      if (o.batch > 1) q.set('batch', String(o.batch));
       return this.client.request(`/v1/textures/${enc(this.textureId)}/streams?${q}`, { signal, what: 'multiplexed stream' });
     }
     const body = { instances: await Promise.all(live.map((s) => this._specOf(s))), encoding: o.encoding };
     if (o.fps) body.fps = o.fps;
+    if (o.batch > 1) body.batch = o.batch;
     return this.client.request(`/v1/textures/${enc(this.textureId)}/streams`,
       { method: 'POST', json: body, signal, what: 'multiplexed stream' });
   }
@@ -235,6 +238,7 @@ export class MotexMuxStream extends Emitter {
     stall?.unref?.();
     const poll = this._pollVersion();
     const open = new Set(this._map);
+    this._playout = null;   // batched frames: the clock of this connection's first frame
     try {
       await readStream(response, {
         onBytes: (n) => {
@@ -248,7 +252,7 @@ export class MotexMuxStream extends Emitter {
           }
           const s = this._map[msg.instance];
           if (!s) throw new StreamFormatError(`message for instance ${msg.instance} of ${this._map.length}`);
-          if (msg.type === 'frame') this._onFrame(s, msg);
+          if (msg.type === 'frame') await this._onFrame(s, msg);
           else if (msg.type === 'cursor') this._onCursor(s, msg);
           else if (msg.type === 'end') {
             this._onEnd(s, msg);
@@ -298,8 +302,9 @@ export class MotexMuxStream extends Emitter {
     this.emit('hello', msg);
   }
 
-  _onFrame(s, msg) {
+  async _onFrame(s, msg) {
     if (msg.index <= s.lastIndex) return;   // a resumed instance replays what it has
+    if (this.hello?.batch > 1) await this._atTickTime(s, msg.index);
     const frame = {
       instance: s.instance, index: msg.index, sourceFrame: msg.sourceFrame, flags: msg.flags,
       transitionFrom: msg.transitionFrom, transitionLanding: msg.transitionLanding,
@@ -312,6 +317,21 @@ export class MotexMuxStream extends Emitter {
     s.received++;
     this.stats.frames++;
     this.emit('frame', frame);
+  }
+
+  // A batch's ticks arrive up to (batch - 1) / fps early. Every instance advances one frame a
+  // tick, so each frame waits for its tick's time on this connection's clock (the first
+  // frame's arrival): the tick is its index's distance from where the instance started here.
+  // Reading pauses meanwhile, which holds at most a batch.
+  async _atTickTime(s, index) {
+    const now = performance.now();
+    if (!this._playout) this._playout = { at: now };
+    if (s.playoutIndex === undefined || s.playoutConnect !== this.stats.connects) {
+      s.playoutIndex = index;
+      s.playoutConnect = this.stats.connects;
+    }
+    const due = this._playout.at + ((index - s.playoutIndex) * 1000) / this.hello.fps;
+    if (due > now + 1) await sleep(due - now);
   }
 
   _onCursor(s, msg) {

@@ -258,6 +258,8 @@ export interface MuxStreamOptions {
   /** Default 'weights'. */
   encoding?: Encoding;
   fps?: number | null;
+  /** Frames per write, 1..8 (motexd `batch`: K ticks of every instance in one write). 'frame' events still come at fps. */
+  batch?: number;
   /** Resume after a cut, END shutdown or limit with every live instance's cursor (default true). */
   reconnect?: boolean;
   backoffMs?: number;
