@@ -85,6 +85,17 @@ public:
     MotionTexture(std::shared_ptr<Storage> storage, const std::string& source);
 
 private:
+    // The validating reader (motion_texture_read.cpp): fills every field from bytes_, in stages;
+    // throws InputError naming `source` and the byte offset of the first fault.
+    struct Image;
+    void read(const std::string& source);
+    void read_meta(const Image& image);
+    void read_frames(const Image& image);
+    void read_transitions(const Image& image);
+    void read_frame_offsets(const Image& image);
+    void read_delta_frames(const Image& image);
+    void read_surface(const Image& image);
+
     std::shared_ptr<Storage> storage_;
     std::span<const uint8_t> bytes_;
     std::string version_, name_;
