@@ -194,7 +194,7 @@ TEST_CASE("sessions: create, frames, stream, transition, delete") {
     StreamResult live;
     std::thread t([&] {
         auto cc = d.client();
-        live = read_stream(cc, "/v1/sessions/" + sid + "/stream?fps=60", [&](const StreamResult& r) {
+        live = read_stream(cc, "/v1/sessions/" + sid + "/stream?fps=60", [&](const StreamResult&) {
             streaming = true;
             return false;
         });
