@@ -214,7 +214,6 @@ void MotionTexture::read_meta(const Image& ck) {
     if (frame_count_ < 2)
         ck.fail(meta.offset,
                 "META \"frame_count\" is " + std::to_string(frame_count_) + ": a texture needs at least 2 frames");
-
 }
 
 // The sections META's counts size, their views, and the records that index vertices or frames.
@@ -257,7 +256,6 @@ void MotionTexture::read_frames(const Image& ck) {
                         std::to_string(i / (size_t(vertex_count_) * 3)) + " is not a finite number within +-1e15");
     for (size_t i = 0; i < playable_.size(); ++i)
         if (playable_[i] > 1) ck.fail(play.offset + i, "PLAY value " + std::to_string(playable_[i]) + " is not 0 or 1");
-
 }
 
 // TRNS and its per-frame index TIDX: every transition playable on this texture.
@@ -299,7 +297,6 @@ void MotionTexture::read_transitions(const Image& ck) {
     }
     if (transition_index_[frame_count_] != transitions_.size())
         ck.fail(tidx.offset + 4 * uint64_t(frame_count_), "TIDX does not end at the transition count");
-
 }
 
 // FOFS: frame f's Draco bytes are FDRC[FOFS[f], FOFS[f + 1]).
@@ -313,15 +310,14 @@ void MotionTexture::read_frame_offsets(const Image& ck) {
         ck.fail(fofs.offset + 8 * uint64_t(frame_count_),
                 "FOFS ends at " + std::to_string(frame_offsets_[frame_count_]) + " but FDRC is " +
                     std::to_string(fdrc.size) + " bytes");
-
 }
 
 void MotionTexture::read_delta_frames(const Image& ck) {
     const SectionRef& meta = *ck.meta;
     const u128 F = frame_count_;
     // Delta frames: all four sections and META "grid", or none of them.
-    const SectionRef *gkof = ck.optional_section(kGkof), *gkey = ck.optional_section(kGkey), *gdof = ck.optional_section(kGdof),
-                     *gdlt = ck.optional_section(kGdlt);
+    const SectionRef *gkof = ck.optional_section(kGkof), *gkey = ck.optional_section(kGkey),
+                     *gdof = ck.optional_section(kGdof), *gdlt = ck.optional_section(kGdlt);
     const int grid_sections = (gkof != nullptr) + (gkey != nullptr) + (gdof != nullptr) + (gdlt != nullptr);
     const bool grid_meta = metadata_.contains("grid");
     if (grid_sections != 0 && (grid_sections != 4 || !grid_meta))
@@ -355,7 +351,6 @@ void MotionTexture::read_delta_frames(const Image& ck) {
             if (key_offsets_[f + 1] == key_offsets_[f])
                 ck.fail(gkof->offset + 8 * f, "GKEY holds no key frame for frame " + std::to_string(f));
     }
-
 }
 
 void MotionTexture::read_surface(const Image& ck) {
@@ -399,6 +394,7 @@ void MotionTexture::read_surface(const Image& ck) {
         node_transform_ = ck.view<double>(*x);
         if (const std::string e = node_matrix_problem(node_transform_); !e.empty())
             ck.fail(x->offset, "XFRM: matrix " + e);
-    }}
+    }
+}
 
 }   // namespace motex
