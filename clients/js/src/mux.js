@@ -9,6 +9,7 @@
 import { Emitter } from './emitter.js';
 import { MotexError, StreamFormatError } from './errors.js';
 import { FrameReconstructor } from './positions.js';
+import { Playout } from './playout.js';
 import { FrameFlags, parseWeights, readStream } from './protocol.js';
 import { pollTextureVersion } from './version_poll.js';
 
@@ -238,7 +239,7 @@ export class MotexMuxStream extends Emitter {
     stall?.unref?.();
     const poll = this._pollVersion();
     const open = new Set(this._map);
-    this._playout = null;   // batched frames: the clock of this connection's first frame
+    this._playout = new Playout();   // batched frames (playout.js)
     try {
       await readStream(response, {
         onBytes: (n) => {
@@ -304,7 +305,7 @@ export class MotexMuxStream extends Emitter {
 
   async _onFrame(s, msg) {
     if (msg.index <= s.lastIndex) return;   // a resumed instance replays what it has
-    if (this.hello?.batch > 1) await this._atTickTime(s, msg.index);
+    if (this.hello?.batch > 1) await this._playout.wait(s.instance, msg.index, this.hello.fps);
     const frame = {
       instance: s.instance, index: msg.index, sourceFrame: msg.sourceFrame, flags: msg.flags,
       transitionFrom: msg.transitionFrom, transitionLanding: msg.transitionLanding,
@@ -317,21 +318,6 @@ export class MotexMuxStream extends Emitter {
     s.received++;
     this.stats.frames++;
     this.emit('frame', frame);
-  }
-
-  // A batch's ticks arrive up to (batch - 1) / fps early. Every instance advances one frame a
-  // tick, so each frame waits for its tick's time on this connection's clock (the first
-  // frame's arrival): the tick is its index's distance from where the instance started here.
-  // Reading pauses meanwhile, which holds at most a batch.
-  async _atTickTime(s, index) {
-    const now = performance.now();
-    if (!this._playout) this._playout = { at: now };
-    if (s.playoutIndex === undefined || s.playoutConnect !== this.stats.connects) {
-      s.playoutIndex = index;
-      s.playoutConnect = this.stats.connects;
-    }
-    const due = this._playout.at + ((index - s.playoutIndex) * 1000) / this.hello.fps;
-    if (due > now + 1) await sleep(due - now);
   }
 
   _onCursor(s, msg) {

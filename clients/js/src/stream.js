@@ -6,6 +6,7 @@
 import { Emitter } from './emitter.js';
 import { MotexError, StreamFormatError } from './errors.js';
 import { FrameReconstructor } from './positions.js';
+import { Playout } from './playout.js';
 import { FrameFlags, parseWeights, readStream } from './protocol.js';
 import { pollTextureVersion } from './version_poll.js';
 
@@ -288,7 +289,7 @@ export class MotexStream extends Emitter {
       : null;
     stall?.unref?.();
     let end = null;
-    this._playout = null;   // batched frames: the clock of this connection's first frame
+    this._playout = new Playout();   // batched frames (playout.js)
     try {
       await readStream(response, {
         onBytes: (n) => {
@@ -340,7 +341,7 @@ export class MotexStream extends Emitter {
           data: msg.data, positions: null,
         };
         if (this.options.positions) frame.positions = this._frames.positions(msg, this.hello, this.basis);
-        if (this.options.live && this.hello?.batch > 1) await this._atIndexTime(msg.index);
+        if (this.options.live && this.hello?.batch > 1) await this._playout.wait(0, msg.index, this.hello.fps);
         this.lastIndex = msg.index;
         this.received++;
         this.stats.frames++;
@@ -357,19 +358,6 @@ export class MotexStream extends Emitter {
       default:
         break;
     }
-  }
-
-  // A batched live stream's frames arrive up to (batch - 1) / fps early: each waits for its
-  // index's time on this connection's clock (its first frame's arrival), so 'frame' events keep
-  // the stream's rate. Reading pauses meanwhile, which holds at most a batch.
-  async _atIndexTime(index) {
-    const now = performance.now();
-    if (!this._playout) {
-      this._playout = { at: now, index };
-      return;
-    }
-    const due = this._playout.at + ((index - this._playout.index) * 1000) / this.hello.fps;
-    if (due > now + 1) await sleep(due - now);
   }
 
   /** An END: true when the stream is over, false to resume from its cursor. */
