@@ -1,9 +1,13 @@
 #include "server/body_source.h"
 
 #include <algorithm>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <sys/socket.h>
 
 #include "proto/stream.h"
 #include "server/connection_context.h"
+#include "server/connection_count.h"
 #include "server/metrics.h"
 #include "server/send_nonblocking.h"
 #include "server/socket_stream.h"
@@ -113,10 +117,31 @@ BodySend DetachedBody::send_some(int fd, Metrics& metrics, uint64_t& stream_byte
     }
 }
 
+namespace {
+
+// Left to itself the kernel lets each connection queue megabytes not yet sent (tcp_wmem). With
+// many connections reading bodies at once, those bytes wait long enough to leave the CPU caches,
+// and both motexd's copy in and the reader's copy out run from memory. From kManyConnections
+// open connections on, a body's unsent queue is bounded (TCP_NOTSENT_LOWAT; bytes in flight still
+// grow with the path); below, the whole body goes to the kernel at once, which is what a lone
+// client's latency wants. Measured: BENCHMARKS.md, "Body send queue".
+constexpr int64_t kManyConnections = 32;
+
+void limit_unsent(int sock, size_t bytes) {
+    if (bytes == 0) return;   // --body-lowat-kb 0: never touched
+    // 0 puts the kernel's default back (the connection may have had a bound from a busier moment).
+    const bool many = open_connections().load(std::memory_order_relaxed) >= kManyConnections;
+    const int v = many ? int(std::min<size_t>(bytes, size_t(1) << 30)) : 0;
+    ::setsockopt(sock, IPPROTO_TCP, TCP_NOTSENT_LOWAT, &v, sizeof v);   // best effort: a hint
+}
+
+}   // namespace
+
 bool start_whole_body(uint64_t length, const std::function<std::unique_ptr<BodySource>()>& make,
                       std::shared_ptr<void> holds, WriterGate* gate, Metrics& metrics) {
     ConnectionContext& conn = ConnectionContext::current();
     if (!conn.can_detach || !conn.stream || conn.stream->has_buffered_input()) return false;
+    limit_unsent(conn.stream->socket(), conn.body_lowat);
     auto body = std::make_shared<DetachedBody>();
     body->source = make();
     body->length = length;

@@ -94,6 +94,7 @@ void add_options(CLI::App& app, Config& c) {
     positive(app, "--read-timeout", c.read_timeout, "Socket read timeout, seconds");
     positive(app, "--write-timeout", c.write_timeout, "Socket write timeout, seconds");
     positive(app, "--keep-alive-timeout", c.keep_alive_timeout, "Idle keep-alive timeout, seconds");
+    tunable(app, "--body-lowat-kb", c.body_lowat_kb, "Unsent bytes (KiB) the kernel queues for a connection a frames body is on (TCP_NOTSENT_LOWAT; 0: the kernel's default); bytes in flight still grow with the path")->check(CLI::Range(0, 65536));
     tunable(app, "--keep-alive-wait-ms", c.keep_alive_wait_ms, "After a response, how long its worker waits for the connection's next request before parking it (only while no connection waits for a worker; 0: park at once)")->check(CLI::Range(0, 100));
     positive(app, "--keep-alive-requests", c.keep_alive_requests, "Requests per keep-alive connection");
     tunable(app, "--max-active-writers", c.max_active_writers, "Frames responses writing their bodies at once (0: no limit); others wait their turn");

@@ -59,6 +59,11 @@ struct Config {
     double read_timeout = 10;                         // seconds
     double write_timeout = 10;                        // seconds; a reader stalled this long is dropped
     double keep_alive_timeout = 5;                    // seconds
+    // TCP_NOTSENT_LOWAT of a connection once a frames body goes on it: unsent bytes the kernel
+    // queues for it (0: the kernel's default, unbounded). In-flight bytes still grow with the
+    // path's bandwidth-delay product, so a long path is not slowed; BENCHMARKS.md, "Body send
+    // queue".
+    size_t body_lowat_kb = 128;
     int keep_alive_wait_ms = 2;   // a worker waits this long for a keep-alive client's next request before parking it
     size_t keep_alive_requests = 1000;   // httplib's default, 5, makes busy clients reconnect constantly
     size_t max_active_writers = 32;      // frames response bodies written at once (0: no limit); the

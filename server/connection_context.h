@@ -47,6 +47,8 @@ struct ConnectionContext {
     // A whole frames body its worker wrote at once (start_whole_body): httplib was stopped after
     // the head, but the response is complete and the connection goes on.
     bool body_written = false;
+    // TCP_NOTSENT_LOWAT for the socket once a frames body goes on it (0: the kernel's default).
+    size_t body_lowat = 0;
     // Set by the request logger for a detached stream: the log line and duration metric of the
     // request, written by the pacer when the stream ends (with its bytes and its whole life).
     std::function<void(ConnectionContext&)> log_end;

@@ -169,6 +169,7 @@ bool HttpServer::serve(socket_t sock, size_t served) {
     using std::chrono::seconds;
     ConnectionContext conn;   // this connection's state, for its stream and its handlers
     conn.can_detach = pacers_ != nullptr;
+    conn.body_lowat = body_lowat_;
     if (WorkerQueue* q = workers_.load()) conn.pool_backlog = &q->backlog();
     ConnectionScope serving(conn);
     SocketStream strm(sock, seconds(read_timeout_sec_) + microseconds(read_timeout_usec_),

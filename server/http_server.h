@@ -70,6 +70,8 @@ public:
     void set_idle_timeout(double seconds);
     // After a response, how long a worker waits for the next request before parking (0: at once).
     void set_keep_alive_wait(int ms) { keep_alive_wait_ms_ = ms; }
+    // TCP_NOTSENT_LOWAT, in bytes, for a connection a frames body goes on (0: left alone).
+    void set_body_lowat(size_t bytes) { body_lowat_ = bytes; }
     void set_connection_limits(const ConnectionLimits& limits) { limits_ = limits; }
     void set_log(std::function<void(const std::string&)> log) { log_ = std::move(log); }
     size_t waiting_connections() const { return waiting_; }
@@ -99,6 +101,7 @@ private:
     std::unique_ptr<IdleParker> parker_;
     int next_request_wait_ms(size_t served) const;
     int keep_alive_wait_ms_ = 0;
+    size_t body_lowat_ = 0;
     std::atomic<WorkerQueue*> workers_{nullptr};   // the pool listen() made, while it runs
 };
 

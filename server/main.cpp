@@ -201,6 +201,7 @@ int main(int argc, char** argv) {
         set_timeout(cfg.write_timeout, [&](time_t s, time_t us) { svr.set_write_timeout(s, us); });
         svr.set_idle_timeout(cfg.keep_alive_timeout);
         svr.set_keep_alive_wait(cfg.keep_alive_wait_ms);
+        svr.set_body_lowat(cfg.body_lowat_kb << 10);
         svr.set_keep_alive_max_count(cfg.keep_alive_requests);
         svr.set_payload_max_length(cfg.max_upload_bytes);
         svr.set_tcp_nodelay(true);

@@ -79,4 +79,7 @@ TEST_CASE("motexd refuses 0 for a positive setting, a missing --library and a ba
     // 0 is a setting of its own where the help says so.
     CHECK(parse({"--library", "x", "--max-active-writers", "0"}).max_active_writers == 0);
     CHECK(parse({"--library", "x", "--build-threads", "0"}).build_threads == 0);
+    CHECK(parse({"--library", "x", "--body-lowat-kb", "0"}).body_lowat_kb == 0);
+    CHECK(parse({"--library", "x"}).body_lowat_kb == 128);
+    CHECK_THROWS_AS(parse({"--library", "x", "--body-lowat-kb", "65537"}), CLI::ValidationError);
 }

@@ -101,6 +101,34 @@ TEST_CASE("bodies: readers that stop reading hold no worker, and each then gets 
     CHECK(pacer_bodies(d) == 0);
 }
 
+TEST_CASE("bodies: with many connections open, bodies under a small unsent bound (--body-lowat-kb) all arrive whole") {
+    // 48 connections (over the 32 from which the bound applies), each body ~800 KB against a
+    // 16 KiB bound, read only after a second, one reader after another: every body goes out in
+    // many EPOLLOUT turns of the pacers. Every seed twice: the second body is the response
+    // cache's capture, and must be the same bytes.
+    ServerLibrary lib("server-bodies-lowat");
+    Motexd d(lib.lib, {"--threads", "4", "--pacers", "2", "--body-lowat-kb", "16", "--write-timeout", "60"});
+    constexpr int kReaders = 48;
+    constexpr int kFrames = 300;
+    std::vector<std::unique_ptr<RawConn>> readers;
+    for (int i = 0; i < kReaders; ++i) {
+        readers.push_back(std::make_unique<RawConn>(d.port(), 4096));
+        REQUIRE(readers.back()->send(
+            get("/v1/textures/flag/frames?n=" + std::to_string(kFrames) + "&seed=" + std::to_string(1 + i / 2))));
+    }
+    std::this_thread::sleep_for(std::chrono::seconds(1));
+    std::vector<std::string> bodies(kReaders);
+    for (int i = 0; i < kReaders; ++i) {
+        std::string rest;
+        const RawResponse r = read_response(*readers[size_t(i)], rest);
+        check_complete(r, kFrames);
+        bodies[size_t(i)] = r.body;
+    }
+    for (int i = 0; i + 1 < kReaders; i += 2)
+        CHECK(bodies[size_t(i)] == bodies[size_t(i) + 1]);   // same seed, same bytes
+    CHECK(pacer_bodies(d) == 0);
+}
+
 TEST_CASE("bodies: a keep-alive connection goes on after pacer bodies, computed and cached, to its request limit") {
     ServerLibrary lib("server-bodies-keepalive");
     Motexd d(lib.lib, {"--keep-alive-requests", "5"});

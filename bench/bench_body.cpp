@@ -1,0 +1,119 @@
+// bench_body: the CPU motexd spends making one frames?n=N body for a new seed (what every
+// distinct-seed request of bench_serving.sh pays before the kernel's send), in its parts:
+// the measuring pass (the Content-Length), the pass that builds the bytes, and, as the baseline
+// in the same run, one memcpy of the same number of bytes. No sockets: the send is the kernel's.
+//
+//   bench_body [--n 300] [--bodies 2000] [--texture flag|tree] [--encoding draco|delta|weights]
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "bench/markdown_table.h"
+#include "core/runtime/morph_cache.h"
+#include "core/runtime/motion_texture.h"
+#include "core/runtime/player.h"
+#include "server/body_source.h"
+#include "server/library.h"
+#include "server/metrics.h"
+#include "server/streaming.h"
+
+using namespace motex;
+using namespace motex::server;
+using clock_type = std::chrono::steady_clock;
+
+namespace {
+
+std::shared_ptr<StreamPlan> plan_for(std::shared_ptr<const MotionTexture> tex, std::shared_ptr<MorphCache> cache,
+                                     uint64_t seed, uint64_t n, proto::FrameEncoding encoding) {
+    auto player = std::make_shared<Player>(tex, cache, seed);
+    player->set_frame_data(encoding != proto::FrameEncoding::Weights);
+    player->set_delta_frames(encoding == proto::FrameEncoding::Delta);
+    auto plan = std::make_shared<StreamPlan>();
+    plan->next = [player]() -> const PlayedFrame& { return player->next(); };
+    plan->cursor = [player] { return player->cursor(); };
+    plan->hello_json = R"({"bench":true})";
+    plan->count = n;
+    plan->cursor_every = uint32_t(tex->fps() + 0.5);
+    plan->encoding = encoding;
+    plan->frame_count = tex->frame_count();
+    return plan;
+}
+
+double us_since(clock_type::time_point t0, int bodies) {
+    return std::chrono::duration<double, std::micro>(clock_type::now() - t0).count() / bodies;
+}
+
+}   // namespace
+
+int main(int argc, char** argv) {
+    uint64_t n = 300;
+    int bodies = 2000;
+    std::string texture = "flag", encoding_name = "draco";
+    for (int i = 1; i + 1 < argc; i += 2) {
+        const std::string a = argv[i];
+        if (a == "--n") n = std::stoull(argv[i + 1]);
+        else if (a == "--bodies") bodies = std::stoi(argv[i + 1]);
+        else if (a == "--texture") texture = argv[i + 1];
+        else if (a == "--encoding") encoding_name = argv[i + 1];
+        else {
+            std::fprintf(stderr, "bench_body: unknown option %s\n", a.c_str());
+            return 2;
+        }
+    }
+    const auto encoding = proto::parse_encoding(encoding_name);
+    if (!encoding) {
+        std::fprintf(stderr, "bench_body: --encoding draco|delta|weights\n");
+        return 2;
+    }
+    const auto dir = std::filesystem::temp_directory_path() / "motex-bench-body";
+    std::filesystem::create_directories(dir);
+    ensure_demo_textures(dir, [](const std::string&) {});
+    auto tex = MotionTexture::open((dir / (texture + ".mtex")).string());
+    auto cache = std::make_shared<MorphCache>();
+    Metrics metrics;
+
+    // Warm the morph cache as a running daemon has it (every transition computed once).
+    for (int s = 0; s < 200; ++s) (void)measure_stream(*plan_for(tex, cache, 1'000'000 + s, n, *encoding));
+
+    uint64_t bytes = 0;
+    auto t0 = clock_type::now();
+    for (int s = 0; s < bodies; ++s) bytes += measure_stream(*plan_for(tex, cache, 1000 + s, n, *encoding));
+    const double measure_us = us_since(t0, bodies);
+
+    uint64_t built = 0;
+    t0 = clock_type::now();
+    for (int s = 0; s < bodies; ++s) {
+        auto body = played_body(plan_for(tex, cache, 1000 + s, n, *encoding), metrics);
+        for (auto piece = body->next(kBodyPiece); !piece.empty(); piece = body->next(kBodyPiece))
+            built += piece.size();
+    }
+    const double build_us = us_since(t0, bodies);
+    if (built != bytes) {
+        std::fprintf(stderr, "bench_body: built %llu bytes, measured %llu\n", (unsigned long long)built,
+                     (unsigned long long)bytes);
+        return 1;
+    }
+
+    // Baseline: copying one body's bytes, in kBodyPiece pieces, as the kernel's send does.
+    const size_t body_bytes = size_t(bytes / uint64_t(bodies));
+    std::vector<uint8_t> src(body_bytes, 0x5a), dst(kBodyPiece);
+    t0 = clock_type::now();
+    for (int s = 0; s < bodies; ++s)
+        for (size_t off = 0; off < body_bytes; off += kBodyPiece) {
+            const size_t len = std::min(kBodyPiece, body_bytes - off);
+            std::memcpy(dst.data(), src.data() + off, len);
+            asm volatile("" ::"r"(dst.data()) : "memory");
+        }
+    const double copy_us = us_since(t0, bodies);
+
+    std::printf("\n`bench_body --texture %s --encoding %s --n %llu --bodies %d`: %zu bytes a body\n\n", texture.c_str(),
+                encoding_name.c_str(), (unsigned long long)n, bodies, body_bytes);
+    bench::print_table_head({"part", "µs a body", "× memcpy of the body"}, "lrr");
+    bench::print_table_row({"measuring pass", bench::cell("%.1f", measure_us), bench::cell("%.2f", measure_us / copy_us)});
+    bench::print_table_row({"building pass", bench::cell("%.1f", build_us), bench::cell("%.2f", build_us / copy_us)});
+    bench::print_table_row({"memcpy of the body (baseline)", bench::cell("%.1f", copy_us), "1.00"});
+    return 0;
+}
