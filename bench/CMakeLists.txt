@@ -15,3 +15,7 @@ if(TARGET bench_load)
   target_sources(bench_load PRIVATE load/options.cpp load/server.cpp load/epoll_client.cpp load/load_run.cpp)
   target_link_libraries(bench_load PRIVATE CLI11::CLI11)
 endif()
+# bench_body makes frames bodies with motexd's own writer (server/body_source.h).
+if(TARGET motexd_lib AND TARGET bench_body)
+  target_link_libraries(bench_body PRIVATE motexd_lib)
+endif()

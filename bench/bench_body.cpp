@@ -54,10 +54,14 @@ int main(int argc, char** argv) {
     std::string texture = "flag", encoding_name = "draco";
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string a = argv[i];
-        if (a == "--n") n = std::stoull(argv[i + 1]);
-        else if (a == "--bodies") bodies = std::stoi(argv[i + 1]);
-        else if (a == "--texture") texture = argv[i + 1];
-        else if (a == "--encoding") encoding_name = argv[i + 1];
+        if (a == "--n")
+            n = std::stoull(argv[i + 1]);
+        else if (a == "--bodies")
+            bodies = std::stoi(argv[i + 1]);
+        else if (a == "--texture")
+            texture = argv[i + 1];
+        else if (a == "--encoding")
+            encoding_name = argv[i + 1];
         else {
             std::fprintf(stderr, "bench_body: unknown option %s\n", a.c_str());
             return 2;
@@ -87,8 +91,7 @@ int main(int argc, char** argv) {
     t0 = clock_type::now();
     for (int s = 0; s < bodies; ++s) {
         auto body = played_body(plan_for(tex, cache, 1000 + s, n, *encoding), metrics);
-        for (auto piece = body->next(kBodyPiece); !piece.empty(); piece = body->next(kBodyPiece))
-            built += piece.size();
+        for (auto piece = body->next(kBodyPiece); !piece.empty(); piece = body->next(kBodyPiece)) built += piece.size();
     }
     const double build_us = us_since(t0, bodies);
     if (built != bytes) {
@@ -112,7 +115,8 @@ int main(int argc, char** argv) {
     std::printf("\n`bench_body --texture %s --encoding %s --n %llu --bodies %d`: %zu bytes a body\n\n", texture.c_str(),
                 encoding_name.c_str(), (unsigned long long)n, bodies, body_bytes);
     bench::print_table_head({"part", "µs a body", "× memcpy of the body"}, "lrr");
-    bench::print_table_row({"measuring pass", bench::cell("%.1f", measure_us), bench::cell("%.2f", measure_us / copy_us)});
+    bench::print_table_row(
+        {"measuring pass", bench::cell("%.1f", measure_us), bench::cell("%.2f", measure_us / copy_us)});
     bench::print_table_row({"building pass", bench::cell("%.1f", build_us), bench::cell("%.2f", build_us / copy_us)});
     bench::print_table_row({"memcpy of the body (baseline)", bench::cell("%.1f", copy_us), "1.00"});
     return 0;
