@@ -80,7 +80,8 @@ std::string render_prometheus(const Metrics& m, const MetricsSnapshot& s) {
     gauge("motexd_sessions", "Live sessions.", s.sessions);
     gauge("motexd_streams_active", "Stream responses being written (live and frames).", m.streams_active.load());
     counter("motexd_streams_total", "Stream responses started.", m.streams_total.load());
-    counter("motexd_frames_sent_total", "FRAME messages written.", m.frames_sent.load());
+    counter("motexd_frames_sent_total", "FRAME messages written (counted 32 at a time and at each END).",
+            m.frames_sent.load());
     counter("motexd_sent_bytes_total", "Stream and basis body bytes written.", m.sent_bytes.load());
     o << "# HELP motexd_stream_frame_lateness_seconds How late live-stream frames were written, after their due "
          "time.\n# TYPE motexd_stream_frame_lateness_seconds histogram\n";

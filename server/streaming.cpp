@@ -55,6 +55,13 @@ StreamWriter::StreamWriter(httplib::DataSink& sink, Metrics& metrics) : sink_(&s
     own_.reserve(size_t(1) << 16);
 }
 
+StreamWriter::~StreamWriter() { count_frames(); }
+
+void StreamWriter::count_frames() {
+    if (uncounted_ > 0 && metrics_) metrics_->frames_sent.fetch_add(uncounted_, std::memory_order_relaxed);
+    uncounted_ = 0;
+}
+
 void StreamWriter::preamble_and_hello(const std::string& hello_json) {
     proto::append_preamble(*buf_);
     proto::append_hello(*buf_, hello_json);
@@ -89,7 +96,7 @@ void StreamWriter::frame(const PlayedFrame& f) {
     if (instance_) proto::set_instance(prefix, prefix + proto::kHeaderSize, instance_);
     buf_->insert(buf_->end(), prefix, prefix + sizeof prefix);
     buf_->insert(buf_->end(), payload.begin(), payload.end());
-    ++metrics_->frames_sent;
+    if (++uncounted_ == kCountEvery) count_frames();
 }
 
 void StreamWriter::stamp(size_t from) {
@@ -108,6 +115,7 @@ void StreamWriter::end(const char* reason, const Cursor& c, bool send_cursor) {
     if (send_cursor) proto::append_cursor(*buf_, c.index, text);
     proto::append_end(*buf_, proto::end_json(reason, text, c.index));
     stamp(from);
+    count_frames();
 }
 
 void StreamWriter::error(const std::string& code, const std::string& message) {
@@ -127,6 +135,7 @@ bool StreamWriter::flush() {
         return true;
     }
     ok_ = sink_->write(reinterpret_cast<const char*>(buf_->data()), buf_->size());
+    count_frames();
     if (ok_) {
         metrics_->sent_bytes += buf_->size();
         thread_stream_bytes() += buf_->size();

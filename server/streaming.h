@@ -58,6 +58,7 @@ public:
     // Buffering writer (server/pacer.h): messages go into the buffer given by set_buffer(), which
     // its owner sends; flush() is not used. Frames are still counted in `metrics`.
     explicit StreamWriter(Metrics& metrics) : metrics_(&metrics), buffering_(true) {}
+    ~StreamWriter();
     StreamWriter(const StreamWriter&) = delete;
     StreamWriter& operator=(const StreamWriter&) = delete;
     void set_buffer(std::vector<uint8_t>& buffer) { buf_ = &buffer; }
@@ -87,6 +88,12 @@ public:
 
 private:
     bool measuring() const { return !sink_ && !buffering_; }
+    // FRAMEs go into motexd_frames_sent_total kCountEvery at a time, on flush() and at END: one
+    // atomic add per frame was a cache line bounced between the cores for every frame of every
+    // body. The counter lags a live stream by fewer than kCountEvery frames.
+    static constexpr uint32_t kCountEvery = 32;
+    void count_frames();
+    uint32_t uncounted_ = 0;
     httplib::DataSink* sink_ = nullptr;   // null: measuring or buffering
     Metrics* metrics_ = nullptr;
     bool buffering_ = false;
