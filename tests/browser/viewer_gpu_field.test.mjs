@@ -24,10 +24,22 @@ const field = (page) => page.evaluate(() => window.motexViewer.gpuField);
 const shownIndices = (page) => page.evaluate(() => window.motexViewer.gpuShownIndices());
 
 /** Clicks the heatmap column of frame `to`; resolves with the landing (or throws after 8 s). */
+// A click the page never turned into a request (seen under load, about one run in five on a
+// busy 2-core machine: pendingRequest stayed null, no transition asked) is clicked once more,
+// at a point computed again; the result says so. A request that never lands still fails.
 async function clickAndLand(page, to) {
   const t0 = await page.evaluate(() => performance.now());
-  const p = await page.evaluate((c) => window.motexViewer.heatmapPoint(c), to);
-  await page.mouse.click(p.x, p.y);
+  let clicks = 0;
+  while (clicks < 2) {
+    ++clicks;
+    const p = await page.evaluate((c) => window.motexViewer.heatmapPoint(c), to);
+    await page.mouse.click(p.x, p.y);
+    const asked = await page.waitForFunction(({ to, t0 }) => {
+      const s = window.motexViewer.gpuField?.instance;
+      return s?.pendingRequest?.to === to || (s?.lastOnDemandTransition?.to === to && s.lastOnDemandTransition.at >= t0);
+    }, { to, t0 }, { timeout: 2000, polling: 20 }).then(() => true, () => false);
+    if (asked) break;
+  }
   const h = await page.waitForFunction(({ to, t0 }) => {
     const s = window.motexViewer.gpuField?.instance;
     const t = s?.lastOnDemandTransition;
@@ -37,7 +49,7 @@ async function clickAndLand(page, to) {
   // The landing frame the field drew: the clicked source frame alone.
   const terms = landed.t.terms || [];
   landed.exact = terms.length === 1 && terms[0].frame === to && Math.abs(terms[0].weight - 1) < 1e-6;
-  return { ...landed, t0 };
+  return { ...landed, t0, clicks };
 }
 
 async function main() {
@@ -119,7 +131,7 @@ async function main() {
     (landed.exact && landed.index === 0 && landed.session ? pass : fail)(
       'heatmap click: the selected instance lands on the clicked frame',
       `instance ${landed.index} (session ${landed.session}) asked ${to}, landed at stream index ${landed.t.index} `
-      + `after ${(landed.t.at - landed.t0).toFixed(0)} ms, drawn terms ${JSON.stringify(landed.t.terms)}`);
+      + `after ${(landed.t.at - landed.t0).toFixed(0)} ms (${landed.clicks} click(s)), drawn terms ${JSON.stringify(landed.t.terms)}`);
   } catch (e) {
     fail('heatmap click: the selected instance lands on the clicked frame',
       `${e.message.split('\n')[0]}; ${JSON.stringify((await field(page).catch(() => null))?.instance)}`);
@@ -144,7 +156,7 @@ async function main() {
     const to = (f.instance.sourceFrame + Math.floor(frames / 3)) % frames;
     const landed = await clickAndLand(page, to);
     (landed.exact && landed.index === 7 ? pass : fail)('heatmap click steers the newly selected instance',
-      `instance ${landed.index} asked ${to}, landed after ${(landed.t.at - landed.t0).toFixed(0)} ms, drawn terms ${JSON.stringify(landed.t.terms)}`);
+      `instance ${landed.index} asked ${to}, landed after ${(landed.t.at - landed.t0).toFixed(0)} ms (${landed.clicks} click(s)), drawn terms ${JSON.stringify(landed.t.terms)}`);
   } catch (e) {
     fail('a new selection reopens the one stream from the cursors', `${e.message.split('\n')[0]}; ${JSON.stringify(await field(page).catch(() => null))}`);
   }
