@@ -16,6 +16,7 @@
 #include "core/runtime/motion_texture.h"
 #include "core/runtime/player.h"
 #include "server/body_source.h"
+#include "server/frames_response.h"
 #include "server/library.h"
 #include "server/metrics.h"
 #include "server/streaming.h"
@@ -26,20 +27,10 @@ using clock_type = std::chrono::steady_clock;
 
 namespace {
 
+// The plan motexd plays for frames?n=N&seed=S (server/frames_response.h).
 std::shared_ptr<StreamPlan> plan_for(std::shared_ptr<const MotionTexture> tex, std::shared_ptr<MorphCache> cache,
                                      uint64_t seed, uint64_t n, proto::FrameEncoding encoding) {
-    auto player = std::make_shared<Player>(tex, cache, seed);
-    player->set_frame_data(encoding != proto::FrameEncoding::Weights);
-    player->set_delta_frames(encoding == proto::FrameEncoding::Delta);
-    auto plan = std::make_shared<StreamPlan>();
-    plan->next = [player]() -> const PlayedFrame& { return player->next(); };
-    plan->cursor = [player] { return player->cursor(); };
-    plan->hello_json = R"({"bench":true})";
-    plan->count = n;
-    plan->cursor_every = uint32_t(tex->fps() + 0.5);
-    plan->encoding = encoding;
-    plan->frame_count = tex->frame_count();
-    return plan;
+    return frames_plan(std::make_shared<Player>(tex, cache, seed), R"({"bench":true})", n, encoding);
 }
 
 double us_since(clock_type::time_point t0, int bodies) {

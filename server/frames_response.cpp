@@ -48,6 +48,14 @@ bool write_cached(httplib::DataSink& sink, const CachedResponse& r, size_t offse
 
 }   // namespace
 
+std::shared_ptr<StreamPlan> frames_plan(std::shared_ptr<Player> player, const std::string& hello_json, uint64_t n,
+                                        proto::FrameEncoding encoding) {
+    player->set_frame_data(encoding != proto::FrameEncoding::Weights);
+    player->set_delta_frames(encoding == proto::FrameEncoding::Delta);
+    const double fps = player->texture().fps();
+    return player_plan(std::move(player), hello_json, n, 0, fps, encoding);
+}
+
 namespace {
 
 // After the response head an error can only be logged and end the response.
@@ -102,10 +110,7 @@ void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const Motio
     // Plays the frames from `start`: once to measure the body, then once per provider call
     // (httplib calls it once, or once per range of a Range request).
     auto new_plan = [this, tex, start, n, hello_json, encoding] {
-        auto player = make_player(tex, d_.morph_cache, start, 0);
-        player->set_frame_data(encoding != proto::FrameEncoding::Weights);
-        player->set_delta_frames(encoding == proto::FrameEncoding::Delta);
-        return player_plan(player, hello_json, uint64_t(n), 0, tex->fps(), encoding);
+        return frames_plan(make_player(tex, d_.morph_cache, start, 0), hello_json, uint64_t(n), encoding);
     };
     auto counter = new_plan();
     const uint64_t length = measure_stream(*counter);

@@ -46,6 +46,12 @@ struct StreamHeaders {
 };
 void set_stream_headers(httplib::Response& res, const StreamHeaders& h);
 
+// The plan of a frames?n=N body from `player`'s position: the player set for `encoding` (frame
+// data, delta frames), `n` frames unpaced, a CURSOR every second of the texture's frames. What
+// FramesResponder::frames plays (twice: to measure, then to write), and what bench_body times.
+std::shared_ptr<StreamPlan> frames_plan(std::shared_ptr<Player> player, const std::string& hello_json, uint64_t n,
+                                        proto::FrameEncoding encoding);
+
 class FramesResponder {
 public:
     struct Deps {
