@@ -134,6 +134,7 @@ const PlayedFrame& Player::next() {
         out_.terms = terms_of(tex.frame_count(), t, state_.step);
         if (frame_data_) {
             const MorphFrames& m = morph(t, delta_frames_);
+            if (owner_ != morph_) owner_ = morph_;   // (a refcount change once per transition)
             const size_t per = size_t(tex.vertex_count()) * 3;
             out_.positions = m.positions.data() + (state_.step - 1) * per;
             out_.encoded = m.encoded[state_.step - 1];
@@ -157,6 +158,7 @@ const PlayedFrame& Player::next() {
         return out_;
     }
     const uint32_t f = state_.frame;
+    if (owner_) owner_.reset();   // the texture's bytes, unless a delta below says otherwise
     out_.source_frame = f;
     out_.positions = tex.frame(f);
     out_.terms = FrameTerms::source(f);   // cut landings, way-back landings and normal steps alike
@@ -174,6 +176,7 @@ const PlayedFrame& Player::next() {
         if (!first_ && landing) {
             // The last step of the transition (a cut's only one) lives with its morph frames.
             out_.grid_delta = morph(state_.transition, true).grid()->deltas.back();
+            if (owner_ != morph_) owner_ = morph_;
         } else if (!first_) {
             out_.grid_delta = tex.encoded_step(f - 1);   // arrived by the normal step f - 1 -> f
         }

@@ -47,6 +47,10 @@ public:
     void request_transition(uint32_t target);
 
     const MotionTexture& texture() const { return *texture_; }
+    // What the last frame's spans (encoded, grid_key, grid_delta) point into when not the
+    // texture: the transition's cached frames, or null. A holder of it keeps those spans valid
+    // past the next call to next() (server/recorded_body.h).
+    const std::shared_ptr<const MorphFrames>& frame_owner() const { return owner_; }
     // Fill PlayedFrame's grid_key / grid_delta (textures with a grid; off by default, so that the
     // MorphCache computes delta frames only for transitions a delta stream plays).
     void set_delta_frames(bool on) { delta_frames_ = on && texture_->has_grid(); }
@@ -65,6 +69,7 @@ private:
     std::shared_ptr<const MotionTexture> texture_;
     std::shared_ptr<MorphCache> cache_;
     std::shared_ptr<const MorphFrames> morph_;   // frames of the active transition
+    std::shared_ptr<const MorphFrames> owner_;   // what out_'s spans point into (frame_owner())
     PlaybackParams params_;
     Cursor state_;
     PlayedFrame out_;
