@@ -82,7 +82,8 @@ int main(int argc, char** argv) {
     t0 = clock_type::now();
     for (int s = 0; s < bodies; ++s) {
         auto body = played_body(plan_for(tex, cache, 1000 + s, n, *encoding), metrics);
-        for (auto piece = body->next(kBodyPiece); !piece.empty(); piece = body->next(kBodyPiece)) built += piece.size();
+        for (auto piece = body->next(kBodyPiece); !piece.empty(); piece = body->next(kBodyPiece))
+            for (const iovec& v : piece) built += v.iov_len;
     }
     const double build_us = us_since(t0, bodies);
     if (built != bytes) {

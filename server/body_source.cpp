@@ -29,7 +29,7 @@ public:
         writer_.set_encoding(plan_->encoding, plan_->frame_count);
     }
 
-    std::span<const uint8_t> next(size_t max) override {
+    std::span<const iovec> next(size_t max) override {
         buf_.clear();
         if (!started_) {
             writer_.preamble_and_hello(plan_->hello_json);
@@ -48,9 +48,10 @@ public:
             cursor_just_sent_ = sent_ % cursor_every_ == 0;
             if (cursor_just_sent_) writer_.cursor(plan_->cursor());
         }
-        const std::span<const uint8_t> piece(buf_.data(), buf_.size());
-        if (tee_ && !piece.empty()) tee_(piece);
-        return piece;
+        if (buf_.empty()) return {};
+        if (tee_) tee_({buf_.data(), buf_.size()});
+        iov_ = {buf_.data(), buf_.size()};
+        return {&iov_, 1};
     }
 
 private:
@@ -58,6 +59,7 @@ private:
     StreamWriter writer_;
     std::function<void(std::span<const uint8_t>)> tee_;
     std::vector<uint8_t> buf_;
+    iovec iov_{};
     uint32_t cursor_every_;
     uint64_t sent_ = 0;
     bool started_ = false;
@@ -69,20 +71,22 @@ class CachedBody final : public BodySource {
 public:
     CachedBody(std::shared_ptr<const CachedResponse> r, Metrics& metrics) : r_(std::move(r)), metrics_(metrics) {}
 
-    std::span<const uint8_t> next(size_t max) override {
+    std::span<const iovec> next(size_t max) override {
         const size_t n = std::min(max, r_->body.size() - off_);
-        const std::span<const uint8_t> piece(r_->body.data() + off_, n);
+        iov_ = {const_cast<uint8_t*>(r_->body.data()) + off_, n};
         off_ += n;
         if (off_ == r_->body.size() && !counted_) {
             metrics_.frames_sent += r_->frames;
             counted_ = true;
         }
-        return piece;
+        if (n == 0) return {};
+        return {&iov_, 1};
     }
 
 private:
     std::shared_ptr<const CachedResponse> r_;
     Metrics& metrics_;
+    iovec iov_{};
     size_t off_ = 0;
     bool counted_ = false;
 };
@@ -99,19 +103,36 @@ std::unique_ptr<BodySource> cached_body(std::shared_ptr<const CachedResponse> re
 }
 
 BodySend DetachedBody::send_some(int fd, Metrics& metrics, uint64_t& stream_bytes, int max_pieces) {
+    // Up to this many iovecs per sendmsg (IOV_MAX is 1024; a 128 KiB piece of ~2.7 KB frames
+    // is about 100).
+    constexpr size_t kSendIov = 256;
     for (int pieces = 0;;) {
-        if (off == piece.size()) {
+        if (at == piece.size()) {
             if (max_pieces > 0 && pieces == max_pieces) return BodySend::Yield;
             piece = source->next(kBodyPiece);
-            off = 0;
+            at = off = 0;
             ++pieces;
             if (piece.empty()) return BodySend::Done;
         }
-        const SendResult r = send_nonblocking(fd, piece.data() + off, piece.size() - off);
-        off += r.sent;
+        iovec v[kSendIov];
+        const size_t k = std::min(kSendIov, piece.size() - at);
+        std::copy_n(piece.begin() + ptrdiff_t(at), k, v);
+        v[0].iov_base = static_cast<uint8_t*>(v[0].iov_base) + off;
+        v[0].iov_len -= off;
+        const SendResult r = send_gather_nonblocking(fd, v, k);
         sent += r.sent;
         metrics.sent_bytes += r.sent;
         stream_bytes += r.sent;
+        for (size_t n = r.sent; n > 0;) {   // advance past what went
+            const size_t left = piece[at].iov_len - off;
+            if (n < left) {
+                off += n;
+                break;
+            }
+            n -= left;
+            ++at;
+            off = 0;
+        }
         if (r.status == SendStatus::Failed) return BodySend::Failed;
         if (r.status == SendStatus::WouldBlock) return BodySend::WouldBlock;
     }

@@ -3,13 +3,15 @@
 //
 // A played body replays exactly what run_stream writes for the same finite plan (preamble,
 // HELLO, FRAMEs with a CURSOR every cursor_every frames, CURSOR + END "complete"), so its length
-// is the Content-Length measure_stream gave; a cached body is a window over bytes already made.
+// is the Content-Length measure_stream gave; a cached body is a window over bytes already made;
+// a recorded body (server/recorded_body.h) is its buffer and the frame payloads it points at.
 #pragma once
 #include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <span>
+#include <sys/uio.h>
 #include <vector>
 
 #include "server/response_cache.h"
@@ -23,9 +25,10 @@ class WriterGate;
 class BodySource {
 public:
     virtual ~BodySource() = default;
-    // The next bytes of the body: about `max` of them (whole messages, so one large frame may
-    // exceed it), empty at the end. Valid until the next call.
-    virtual std::span<const uint8_t> next(size_t max) = 0;
+    // The next bytes of the body, in order, as one or more non-empty iovecs: about `max` bytes
+    // (whole messages, so one large frame may exceed it), none at the end. Valid until the next
+    // call.
+    virtual std::span<const iovec> next(size_t max) = 0;
 };
 
 // A finite, unpaced plan with its own player. `tee`, if set, sees every piece before it is
@@ -51,11 +54,12 @@ enum class BodySend {
 
 struct DetachedBody {
     std::unique_ptr<BodySource> source;
-    uint64_t length = 0;              // Content-Length: the bytes `source` yields
-    bool keep_alive = false;          // set by the connection loop: serve the next request after it
-    size_t served = 0;                // requests this connection has had, this one included
-    std::shared_ptr<void> holds;      // what lives as long as the body (its stream slot, a capture)
-    std::span<const uint8_t> piece;   // the source's current piece; piece[off..] not sent yet
+    uint64_t length = 0;            // Content-Length: the bytes `source` yields
+    bool keep_alive = false;        // set by the connection loop: serve the next request after it
+    size_t served = 0;              // requests this connection has had, this one included
+    std::shared_ptr<void> holds;    // what lives as long as the body (its stream slot, a capture)
+    std::span<const iovec> piece;   // the source's current piece: from byte `off` of piece[at] on, not sent
+    size_t at = 0;
     size_t off = 0;
     uint64_t sent = 0;      // body bytes the worker sent
     bool holding = false;   // a writer slot comes with it (or there is no gate)

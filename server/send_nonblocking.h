@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cstddef>
 #include <sys/socket.h>
+#include <sys/uio.h>
 
 namespace motex::server {
 
@@ -36,6 +37,29 @@ inline SendResult send_nonblocking(int fd, const void* data, size_t size) {
         }
     }
     return r;
+}
+
+// One sendmsg over `count` iovecs (at most IOV_MAX), as much as the socket takes now; the same
+// rules as send_nonblocking. `v` is not changed; a partial send leaves the caller to advance.
+inline SendResult send_gather_nonblocking(int fd, const iovec* v, size_t count) {
+    size_t total = 0;
+    for (size_t i = 0; i < count; ++i) total += v[i].iov_len;
+    SendResult r;
+    msghdr m{};
+    m.msg_iov = const_cast<iovec*>(v);
+    m.msg_iovlen = count;
+    for (;;) {
+        const ssize_t n = ::sendmsg(fd, &m, MSG_DONTWAIT | MSG_NOSIGNAL);
+        if (n >= 0) {
+            r.sent = size_t(n);
+            // Short but not refused: the next call finds out whether the socket is full.
+            if (r.sent < total && n == 0) r.status = SendStatus::WouldBlock;
+            return r;
+        }
+        if (errno == EINTR) continue;
+        r.status = errno == EAGAIN || errno == EWOULDBLOCK ? SendStatus::WouldBlock : SendStatus::Failed;
+        return r;
+    }
 }
 
 }   // namespace motex::server

@@ -95,7 +95,10 @@ void StreamWriter::frame(const PlayedFrame& f) {
     proto::write_frame_prefix(prefix, h, payload.size());
     if (instance_) proto::set_instance(prefix, prefix + proto::kHeaderSize, instance_);
     buf_->insert(buf_->end(), prefix, prefix + sizeof prefix);
-    buf_->insert(buf_->end(), payload.begin(), payload.end());
+    if (refs_ && payload.size() >= min_ref_)
+        refs_->push_back({buf_->size(), payload});
+    else
+        buf_->insert(buf_->end(), payload.begin(), payload.end());
     if (++uncounted_ == kCountEvery) count_frames();
 }
 

@@ -15,6 +15,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,13 @@ proto::FrameHeader frame_header(const PlayedFrame& f);
 // Bytes written to streams during the current request (for the request log; ConnectionContext).
 uint64_t& thread_stream_bytes();
 
+// A frame payload a gathering StreamWriter left where it is: its bytes belong at offset `at` of
+// the writer's buffer (server/recorded_body.h).
+struct GatherRef {
+    size_t at = 0;
+    std::span<const uint8_t> bytes;
+};
+
 class StreamWriter {
 public:
     StreamWriter(httplib::DataSink& sink, Metrics& metrics);
@@ -58,6 +66,10 @@ public:
     // Buffering writer (server/pacer.h): messages go into the buffer given by set_buffer(), which
     // its owner sends; flush() is not used. Frames are still counted in `metrics`.
     explicit StreamWriter(Metrics& metrics) : metrics_(&metrics), buffering_(true) {}
+    // Gathering writer: as a buffering one into `buffer`, but a frame payload of `min_ref` bytes
+    // or more is not copied: it is noted in `refs`. Counts no frames (nothing is sent yet).
+    StreamWriter(std::vector<uint8_t>& buffer, std::vector<GatherRef>& refs, size_t min_ref)
+        : buffering_(true), buf_(&buffer), refs_(&refs), min_ref_(min_ref) {}
     ~StreamWriter();
     StreamWriter(const StreamWriter&) = delete;
     StreamWriter& operator=(const StreamWriter&) = delete;
@@ -99,6 +111,8 @@ private:
     bool buffering_ = false;
     std::vector<uint8_t> own_;
     std::vector<uint8_t>* buf_ = &own_;
+    std::vector<GatherRef>* refs_ = nullptr;   // gathering: payloads not copied
+    size_t min_ref_ = 0;
     uint64_t measured_ = 0;
     bool ok_ = true;
     proto::FrameEncoding encoding_ = proto::FrameEncoding::Draco;
