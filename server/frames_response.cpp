@@ -6,6 +6,7 @@
 #include "server/api_common.h"
 #include "server/body_source.h"
 #include "server/ranged_body.h"
+#include "server/recorded_body.h"
 #include "server/request_head.h"
 
 namespace motex::server {
@@ -79,9 +80,26 @@ bool FramesResponder::run_live_logged(httplib::DataSink& sink, std::shared_ptr<c
     return logging_errors(d_.log, [&] { return run_live(sink, std::move(plan), d_.metrics, d_.shutdown); });
 }
 
-// A first, measuring pass (no frame copies) gives the exact body length and the final cursor for
-// the headers; the body then goes to the socket as it is, with no chunk framing or per-chunk
-// copies.
+void FramesResponder::serve_cached(httplib::Response& res, std::shared_ptr<const CachedResponse> hit,
+                                   uint64_t start_index, const std::string& version, std::shared_ptr<StreamSlot> slot) {
+    set_stream_headers(res, StreamHeaders::frames(hit->end_cursor, hit->next_index, start_index, version));
+    set_ranged_body(
+        res, hit->body.size(), proto::kContentType,
+        [this, hit, slot](uint64_t offset, uint64_t length, httplib::DataSink& sink) {
+            if (offset == 0 && length == hit->body.size() &&
+                start_whole_body(
+                    length, [&] { return cached_body(hit, d_.metrics); }, slot, d_.writers, d_.metrics))
+                return false;
+            WriterGate::Hold writing(d_.writers);
+            return write_cached(sink, *hit, size_t(offset), size_t(length), d_.metrics);
+        },
+        d_.max_ranges);
+}
+
+// Up to kRecordedFrames frames, one recording pass (server/recorded_body.h) gives the length, the
+// end cursor and the body's parts. Longer bodies: a first, measuring pass (no frame copies) gives
+// the exact length and the final cursor for the headers, and a second one writes the body.
+// Either way the body goes to the socket as it is, with no chunk framing.
 void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const MotionTexture> tex, const Cursor& start,
                              int64_t n, const proto::Hello& hello, std::shared_ptr<StreamSlot> slot) {
     const std::string hello_json = hello.dump();
@@ -91,21 +109,39 @@ void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const Motio
     if (cache) {
         key = encode_cursor(start) + '\n' + hello_json;
         if (auto hit = cache->get(key)) {
-            set_stream_headers(res,
-                               StreamHeaders::frames(hit->end_cursor, hit->next_index, start.index, tex->version()));
-            set_ranged_body(
-                res, hit->body.size(), proto::kContentType,
-                [this, hit, slot](uint64_t offset, uint64_t length, httplib::DataSink& sink) {
-                    if (offset == 0 && length == hit->body.size() &&
-                        start_whole_body(
-                            length, [&] { return cached_body(hit, d_.metrics); }, slot, d_.writers, d_.metrics))
-                        return false;
-                    WriterGate::Hold writing(d_.writers);
-                    return write_cached(sink, *hit, size_t(offset), size_t(length), d_.metrics);
-                },
-                d_.max_ranges);
+            serve_cached(res, std::move(hit), start.index, tex->version(), slot);
             return;
         }
+    }
+    if (uint64_t(n) <= kRecordedFrames) {
+        auto body = record_frames(tex, make_player(tex, d_.morph_cache, start, 0), hello_json, uint64_t(n), encoding);
+        const bool ranged = request_context().range.has_value();
+        if (auto capture = cache && !ranged ? cache->admit(key, body->length) : nullptr) {
+            // Second request for this body: the next ones get a copy, made now.
+            auto entry = std::make_shared<CachedResponse>();
+            entry->body.resize(size_t(body->length));
+            body->copy(0, entry->body.size(), entry->body.data());
+            entry->end_cursor = encode_cursor(body->end);
+            entry->next_index = body->end.index;
+            entry->frames = body->frames;
+            cache->put(key, entry);
+            serve_cached(res, std::move(entry), start.index, tex->version(), slot);
+            return;
+        }
+        set_stream_headers(
+            res, StreamHeaders::frames(encode_cursor(body->end), body->end.index, start.index, tex->version()));
+        set_ranged_body(
+            res, body->length, proto::kContentType,
+            [this, body, slot](uint64_t offset, uint64_t length, httplib::DataSink& sink) {
+                if (offset == 0 && length == body->length &&
+                    start_whole_body(
+                        length, [&] { return recorded_source(body, d_.metrics); }, slot, d_.writers, d_.metrics))
+                    return false;
+                WriterGate::Hold writing(d_.writers);
+                return write_recorded(sink, *body, offset, length, d_.metrics);
+            },
+            d_.max_ranges);
+        return;
     }
     // Plays the frames from `start`: once to measure the body, then once per provider call
     // (httplib calls it once, or once per range of a Range request).

@@ -48,7 +48,8 @@ void set_stream_headers(httplib::Response& res, const StreamHeaders& h);
 
 // The plan of a frames?n=N body from `player`'s position: the player set for `encoding` (frame
 // data, delta frames), `n` frames unpaced, a CURSOR every second of the texture's frames. What
-// FramesResponder::frames plays (twice: to measure, then to write), and what bench_body times.
+// FramesResponder::frames records (server/recorded_body.h) or, for long bodies, plays twice (to
+// measure, then to write), and what bench_body times.
 std::shared_ptr<StreamPlan> frames_plan(std::shared_ptr<Player> player, const std::string& hello_json, uint64_t n,
                                         proto::FrameEncoding encoding);
 
@@ -80,6 +81,9 @@ public:
               const proto::Hello& hello, std::shared_ptr<StreamSlot> slot);
 
 private:
+    // A body from the ResponseCache (whole, or the ranges asked for).
+    void serve_cached(httplib::Response& res, std::shared_ptr<const CachedResponse> hit, uint64_t start_index,
+                      const std::string& version, std::shared_ptr<StreamSlot> slot);
     // A stream's body: errors after the headers went out can only be logged and end the response.
     bool run_logged(httplib::DataSink& sink, const StreamPlan& plan);
     // A live stream's body: handed to a pacer after its HELLO when the connection has them.

@@ -1,0 +1,59 @@
+// A frames?n=N body recorded in one player pass: the bytes motexd writes itself (preamble,
+// HELLO, FRAME prefixes, CURSOR, END, payloads under kMinGathered) in one buffer, and every other
+// frame payload left where it already lives (the texture's mmap, the MorphCache's frames), held
+// for as long as the body is. It gives the Content-Length and the end cursor for the head, and
+// goes to the socket as iovecs, so the frame bytes are copied once, by the kernel's sendmsg,
+// instead of played twice (measure, then write) and copied into a buffer on the way.
+//
+// The bytes are exactly run_stream's for the same plan (tests/test_recorded_body.cpp). Bodies
+// longer than kRecordedFrames frames take the two-pass path: a record costs ~40 bytes a frame and
+// pins the morph frames it points at.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <sys/uio.h>
+#include <vector>
+
+#include "core/runtime/cursor.h"
+#include "core/runtime/player.h"
+#include "proto/stream.h"
+#include "server/body_source.h"
+#include "server/httplib_fwd.h"
+
+namespace motex::server {
+
+struct Metrics;
+
+inline constexpr uint64_t kRecordedFrames = 4096;
+// Smaller payloads (a weights frame's terms, a small delta) are copied: an iovec costs the
+// kernel about as much as copying a few hundred bytes.
+inline constexpr size_t kMinGathered = 512;
+
+struct RecordedBody {
+    std::vector<uint8_t> own;                         // what motexd wrote itself
+    std::vector<iovec> parts;                         // the whole body in order, no empty part
+    std::vector<std::shared_ptr<const void>> holds;   // the texture and the morph frames parts point into
+    uint64_t length = 0;                              // the sum of parts: the Content-Length
+    uint64_t frames = 0;                              // FRAME messages (metrics, once sent)
+    Cursor end;                                       // after the last frame: X-Motex-Cursor
+
+    // Bytes [offset, offset + size) of the body, which must lie within it.
+    void copy(uint64_t offset, size_t size, uint8_t* out) const;
+};
+
+// Plays `n` frames of `player` (which plays `texture`) as frames_plan() sets it up for `encoding`.
+std::shared_ptr<const RecordedBody> record_frames(std::shared_ptr<const MotionTexture> texture,
+                                                  std::shared_ptr<Player> player, const std::string& hello_json,
+                                                  uint64_t n, proto::FrameEncoding encoding);
+
+// The body for a pacer or start_whole_body: its parts, about kBodyPiece bytes at a time; counts
+// its frames in `metrics` once the last part is taken.
+std::unique_ptr<BodySource> recorded_source(std::shared_ptr<const RecordedBody> body, Metrics& metrics);
+
+// Bytes [offset, offset + length) on a worker (a Range, or a connection no pacer takes), in
+// writes of up to kBodyPiece. False if the client went away.
+bool write_recorded(httplib::DataSink& sink, const RecordedBody& body, uint64_t offset, uint64_t length,
+                    Metrics& metrics);
+
+}   // namespace motex::server
