@@ -19,6 +19,7 @@
 #include "server/frames_response.h"
 #include "server/library.h"
 #include "server/metrics.h"
+#include "server/recorded_body.h"
 #include "server/streaming.h"
 
 using namespace motex;
@@ -92,6 +93,21 @@ int main(int argc, char** argv) {
         return 1;
     }
 
+    // One recording pass (what a frames body of up to kRecordedFrames frames costs instead of
+    // both passes): the player, the prefixes, and the parts; the kernel then copies the payloads.
+    uint64_t recorded = 0;
+    t0 = clock_type::now();
+    for (int s = 0; s < bodies; ++s)
+        recorded +=
+            record_frames(tex, std::make_shared<Player>(tex, cache, 1000 + s), R"({"bench":true})", n, *encoding)
+                ->length;
+    const double record_us = us_since(t0, bodies);
+    if (recorded != bytes) {
+        std::fprintf(stderr, "bench_body: recorded %llu bytes, measured %llu\n", (unsigned long long)recorded,
+                     (unsigned long long)bytes);
+        return 1;
+    }
+
     // Baseline: copying one body's bytes, in kBodyPiece pieces, as the kernel's send does.
     const size_t body_bytes = size_t(bytes / uint64_t(bodies));
     std::vector<uint8_t> src(body_bytes, 0x5a), dst(kBodyPiece);
@@ -110,6 +126,8 @@ int main(int argc, char** argv) {
     bench::print_table_row(
         {"measuring pass", bench::cell("%.1f", measure_us), bench::cell("%.2f", measure_us / copy_us)});
     bench::print_table_row({"building pass", bench::cell("%.1f", build_us), bench::cell("%.2f", build_us / copy_us)});
+    bench::print_table_row({"recording pass (n <= 4096: replaces both)", bench::cell("%.1f", record_us),
+                            bench::cell("%.2f", record_us / copy_us)});
     bench::print_table_row({"memcpy of the body (baseline)", bench::cell("%.1f", copy_us), "1.00"});
     return 0;
 }
