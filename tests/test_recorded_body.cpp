@@ -121,8 +121,8 @@ TEST_CASE("a recorded body's windows, source pieces and worker writes are its by
     CHECK(pieces == (want.size() + kBodyPiece - 1) / kBodyPiece);   // ~kBodyPiece bytes a piece
     CHECK(metrics.frames_sent == 300);                              // counted once, at the end
 
-    for (auto [off, len] : {std::pair<uint64_t, uint64_t>{0, want.size()}, {1, 1000}, {want.size() - 7, 7},
-                            {12345, 400000}}) {
+    for (auto [off, len] :
+         {std::pair<uint64_t, uint64_t>{0, want.size()}, {1, 1000}, {want.size() - 7, 7}, {12345, 400000}}) {
         std::vector<uint8_t> out;
         size_t writes = 0;
         httplib::DataSink sink;
