@@ -1,7 +1,9 @@
 // bench_body: the CPU motexd spends making one frames?n=N body for a new seed (what every
 // distinct-seed request of bench_serving.sh pays before the kernel's send), in its parts:
-// the measuring pass (the Content-Length), the pass that builds the bytes, and, as the baseline
-// in the same run, one memcpy of the same number of bytes. No sockets: the send is the kernel's.
+// the measuring pass (the Content-Length) and the pass that builds the bytes (bodies over 4,096
+// frames), the recording pass that replaces both up to 4,096 (server/recorded_body.h), and, as
+// the baseline in the same run, one memcpy of the same number of bytes. No sockets: the send is
+// the kernel's.
 //
 //   bench_body [--n 300] [--bodies 2000] [--texture flag|tree] [--encoding draco|delta|weights]
 #include <chrono>
