@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "core/runtime/cursor.h"
 #include "tests/test_support.h"
@@ -73,6 +74,34 @@ TEST_CASE("cursor: a cursor made with another key is rejected, one made with the
     CHECK(decode_cursor(a) == c);
     set_cursor_key(default_cursor_key());
     CHECK_THROWS_AS(decode_cursor(a), CursorError);   // the public built-in key cannot forge it
+}
+
+// Known answers, made by OpenSSL's one-shot HMAC() before the MAC kept a keyed context per
+// thread: the same key must give the same cursor, on any thread, and a new key must take effect
+// on threads that already signed with the old one.
+TEST_CASE("cursor: the MAC is HMAC-SHA256 of the fields, on every thread, and follows a new key") {
+    KeyGuard guard;
+    Cursor c;
+    c.texture = 0x0123456789abcdefull;
+    c.seed = 42;
+    c.index = 1000;
+    c.frame = 7;
+    c.run = 3;
+    const std::string with_default =
+        "AQAAAO_Nq4lnRSMBKgAAAAAAAADoAwAAAAAAAAcAAAD_____AwAAAAAAAAAAAAEAAI0x4zXuBvpzsUdawyi2FNo";
+    const std::string with_key =
+        "AQAAAO_Nq4lnRSMBKgAAAAAAAADoAwAAAAAAAAcAAAD_____AwAAAAAAAAAAAAEAAD-gEL0E2UQXA5ywOYC0x6w";
+    set_cursor_key(default_cursor_key());
+    CHECK(encode_cursor(c) == with_default);
+    std::string other;
+    std::thread([&] { other = encode_cursor(c); }).join();
+    CHECK(other == with_default);
+    set_cursor_key("a key of at least sixteen bytes");
+    CHECK(encode_cursor(c) == with_key);   // this thread signed with the old key just before
+    std::thread([&] { other = encode_cursor(c); }).join();
+    CHECK(other == with_key);
+    CHECK(decode_cursor(with_key) == c);
+    CHECK_THROWS_AS(decode_cursor(with_default), CursorError);
 }
 
 TEST_CASE("cursor: forging with the old public checksum no longer works") {

@@ -1,5 +1,6 @@
 #include "core/runtime/cursor.h"
 
+#include <atomic>
 #include <cerrno>
 
 #include <cstring>
@@ -8,7 +9,8 @@
 #include <mutex>
 #include <openssl/crypto.h>
 #include <openssl/evp.h>
-#include <openssl/hmac.h>
+#include <openssl/core_names.h>
+#include <openssl/params.h>
 #include <sys/random.h>
 
 namespace motex {
@@ -23,17 +25,56 @@ constexpr char kDefaultKey[] = "motex cursor key: built-in, for local playback o
 
 std::mutex key_mutex;
 std::string key_bytes = kDefaultKey;
+std::atomic<uint64_t> key_generation{1};   // bumped by set_cursor_key: per-thread MACs re-key
+
+// One keyed HMAC-SHA256 per thread: OpenSSL's one-shot HMAC() fetches the digest and allocates
+// a context on every call, several times the cost of hashing a 48-byte body (a frames body
+// signs a cursor every second of it).
+class ThreadMac {
+public:
+    ThreadMac() {
+        mac_ = EVP_MAC_fetch(nullptr, "HMAC", nullptr);
+        if (mac_) ctx_ = EVP_MAC_CTX_new(mac_);
+    }
+    ~ThreadMac() {
+        EVP_MAC_CTX_free(ctx_);
+        EVP_MAC_free(mac_);
+    }
+    ThreadMac(const ThreadMac&) = delete;
+    ThreadMac& operator=(const ThreadMac&) = delete;
+
+    bool sign(const uint8_t* body, size_t n, unsigned char* out, size_t* len) {
+        if (!ctx_) return false;
+        const uint64_t gen = key_generation.load(std::memory_order_acquire);
+        bool ok;
+        if (gen != keyed_) {   // first use, or a new key: init with it
+            std::string key;
+            {
+                std::lock_guard lock(key_mutex);
+                key = key_bytes;
+            }
+            char digest[] = "SHA256";
+            const OSSL_PARAM params[] = {OSSL_PARAM_construct_utf8_string("digest", digest, 0), OSSL_PARAM_END};
+            ok = EVP_MAC_init(ctx_, reinterpret_cast<const unsigned char*>(key.data()), key.size(), params) == 1;
+            OPENSSL_cleanse(key.data(), key.size());
+            keyed_ = ok ? gen : 0;
+        } else {
+            ok = EVP_MAC_init(ctx_, nullptr, 0, nullptr) == 1;   // the same key again
+        }
+        return ok && EVP_MAC_update(ctx_, body, n) == 1 && EVP_MAC_final(ctx_, out, len, EVP_MAX_MD_SIZE) == 1;
+    }
+
+private:
+    EVP_MAC* mac_ = nullptr;
+    EVP_MAC_CTX* ctx_ = nullptr;
+    uint64_t keyed_ = 0;   // the key_generation ctx_ holds
+};
 
 void mac(const uint8_t* body, uint8_t out[kMac]) {
-    std::string key;
-    {
-        std::lock_guard lock(key_mutex);
-        key = key_bytes;
-    }
+    thread_local ThreadMac m;
     unsigned char full[EVP_MAX_MD_SIZE];
-    unsigned int len = 0;
-    if (!HMAC(EVP_sha256(), key.data(), int(key.size()), body, kBody, full, &len) || len < kMac)
-        throw CursorError("cursor MAC failed (OpenSSL HMAC)");
+    size_t len = 0;
+    if (!m.sign(body, kBody, full, &len) || len < kMac) throw CursorError("cursor MAC failed (OpenSSL EVP_MAC)");
     std::memcpy(out, full, kMac);
 }
 constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_";
@@ -147,6 +188,7 @@ void set_cursor_key(std::string_view key) {
                                     std::to_string(kMinCursorKeyBytes));
     std::lock_guard lock(key_mutex);
     key_bytes = std::string(key);
+    key_generation.fetch_add(1, std::memory_order_release);
 }
 
 std::string default_cursor_key() { return kDefaultKey; }
