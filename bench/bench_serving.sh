@@ -16,7 +16,11 @@
 #    Repeating one URL hits motexd's response cache (--response-cache-bytes: a body is cached
 #    from its second request), so that column measures serving cached bytes; --distinct-seeds
 #    adds a motexd run per concurrency in which every request has its own seed (a wrk Lua script):
-#    different frames, never the cache, every body computed (two player passes + copies).
+#    different frames, never the cache, every body computed (one recording pass for n <= 4096,
+#    else two player passes + copies).
+#    --cpu adds, per run, the CPU time per request of the server (all its threads; nginx: master
+#    and workers) and of wrk, from /proc/PID/stat and wrk's rusage: a steadier measure than
+#    requests/s on a shared host (it does not count the time another tenant holds a core).
 # Both servers are stopped on exit (trap), whatever happens.
 set -euo pipefail
 
@@ -31,11 +35,12 @@ TEXTURE=""
 THREADS=2
 SERVER_THREADS=0
 DISTINCT=0
+CPU=0
 NGINX=${NGINX:-/usr/sbin/nginx}
 
 . "$HERE/lib.sh"
 bench_options "build=BUILD n=N seed=SEED duration=DURATION conns=CONNS texture=TEXTURE threads=THREADS
-               server-threads=SERVER_THREADS distinct-seeds!DISTINCT" "$@"
+               server-threads=SERVER_THREADS distinct-seeds!DISTINCT cpu!CPU" "$@"
 
 if [[ -z $BUILD ]]; then
     for d in build-client build build-server; do
@@ -148,16 +153,37 @@ wait_http "http://127.0.0.1:$NPORT/frames.bin" || { cat "$TMP/nginx/logs/"* >&2;
 cmp -s "$TMP/www/frames.bin" <(curl -fsS "http://127.0.0.1:$NPORT/frames.bin") || { echo "bench_serving: nginx bytes differ" >&2; exit 1; }
 
 # ---- wrk ----
-# Prints "req_per_s MB_per_s p99_ms errors" for one run.
-run_wrk() {   # URL CONNS [LUA_SCRIPT]
-    local url=$1 c=$2 t=$THREADS out script=()
+# CPU clock ticks (user + system) the processes PIDS... have used so far.
+cpu_ticks() {
+    local total=0 pid f
+    for pid in "$@"; do
+        f=$(cut -d')' -f2- "/proc/$pid/stat" 2>/dev/null) || continue
+        read -r -a st <<<"$f"
+        total=$((total + st[11] + st[12]))   # utime, stime (fields 14, 15)
+    done
+    echo "$total"
+}
+# Prints "req_per_s MB_per_s p99_ms errors server_us_per_req wrk_us_per_req" for one run against
+# the server whose processes are SERVER_PIDS (the CPU columns are 0 without --cpu).
+run_wrk() {   # URL CONNS SERVER_PIDS [LUA_SCRIPT]
+    local url=$1 c=$2 pids=$3 t=$THREADS out script=() before=0 after=0
     ((c < t)) && t=$c
-    [[ -n ${3:-} ]] && script=(-s "$3")
-    out=$(wrk -t"$t" -c"$c" -d"${DURATION}s" --timeout 10s --latency "${script[@]}" "$url" 2>&1) || true
+    [[ -n ${4:-} ]] && script=(-s "$4")
+    # shellcheck disable=SC2086
+    ((CPU)) && before=$(cpu_ticks $pids)
+    out=$(python3 -c 'import resource, subprocess, sys
+p = subprocess.run(sys.argv[1:], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+r = resource.getrusage(resource.RUSAGE_CHILDREN)
+print(p.stdout)
+print(f"wrk-cpu-seconds: {r.ru_utime + r.ru_stime:.3f}")' \
+        wrk -t"$t" -c"$c" -d"${DURATION}s" --timeout 10s --latency "${script[@]}" "$url") || true
+    # shellcheck disable=SC2086
+    ((CPU)) && after=$(cpu_ticks $pids)
     echo "$out" >>"$TMP/wrk.log"
-    python3 - "$out" <<'PY'
+    python3 - "$out" "$((after - before))" "$(getconf CLK_TCK)" "$CPU" <<'PY'
 import re, sys
 out = sys.argv[1]
+server_ticks, hz, cpu = int(sys.argv[2]), int(sys.argv[3]), sys.argv[4] == "1"
 def num(pattern, default="0"):
     m = re.search(pattern, out)
     return m.group(1) if m else default
@@ -177,7 +203,11 @@ m = re.search(r"Non-2xx or 3xx responses:\s+(\d+)", out)
 if m: errs += int(m.group(1))
 m = re.search(r"Socket errors: connect (\d+), read (\d+), write (\d+), timeout (\d+)", out)
 if m: errs += sum(int(x) for x in m.groups())
-print(f"{rps:.0f} {mb:.1f} {p99} {errs}")
+m = re.search(r"(\d+) requests in ([\d.]+)(m?s)", out)
+requests = int(m.group(1)) if m else 0
+wrk_cpu = float(num(r"wrk-cpu-seconds: ([\d.]+)"))
+per = lambda seconds: f"{1e6 * seconds / requests:.0f}" if cpu and requests else "0"
+print(f"{rps:.0f} {mb:.1f} {p99} {errs} {per(server_ticks / hz)} {per(wrk_cpu)}")
 PY
 }
 
@@ -204,17 +234,30 @@ if ((DISTINCT)); then
     HEAD="$HEAD motexd req/s, distinct seeds | MB/s | p99 ms | errors | distinct/nginx (req/s) |"
     RULE="$RULE---:|---:|---:|---:|---:|"
 fi
+if ((CPU)); then
+    HEAD="$HEAD CPU µs/request: motexd | nginx |"
+    RULE="$RULE---:|---:|"
+    ((DISTINCT)) && { HEAD="$HEAD motexd, distinct |"; RULE="$RULE---:|"; }
+    HEAD="$HEAD wrk vs motexd | wrk vs nginx |"
+    RULE="$RULE---:|---:|"
+fi
 echo "$HEAD"
 echo "$RULE"
+nginx_pids() { echo "$NGINX_PID $(pgrep -P "$NGINX_PID" | tr '\n' ' ')"; }
 for c in $CONNS; do
-    read -r m_rps m_mb m_p99 m_err < <(run_wrk "$MOTEXD_URL$PATH_Q" "$c")
-    read -r n_rps n_mb n_p99 n_err < <(run_wrk "http://127.0.0.1:$NPORT/frames.bin" "$c")
+    read -r m_rps m_mb m_p99 m_err m_us m_wrk < <(run_wrk "$MOTEXD_URL$PATH_Q" "$c" "$MOTEXD_PID")
+    read -r n_rps n_mb n_p99 n_err n_us n_wrk < <(run_wrk "http://127.0.0.1:$NPORT/frames.bin" "$c" "$(nginx_pids)")
     ratio=$(python3 -c "print(f'{($m_rps / $n_rps) if $n_rps else 0:.2f}')")
     row="| $c | $m_rps | $m_mb | $m_p99 | $n_rps | $n_mb | $n_p99 | $ratio | $m_err / $n_err |"
     if ((DISTINCT)); then
-        read -r d_rps d_mb d_p99 d_err < <(run_wrk "$MOTEXD_URL$PATH_Q" "$c" "$TMP/seeds.lua")
+        read -r d_rps d_mb d_p99 d_err d_us _ < <(run_wrk "$MOTEXD_URL$PATH_Q" "$c" "$MOTEXD_PID" "$TMP/seeds.lua")
         d_ratio=$(python3 -c "print(f'{($d_rps / $n_rps) if $n_rps else 0:.2f}')")
         row="$row $d_rps | $d_mb | $d_p99 | $d_err | $d_ratio |"
+    fi
+    if ((CPU)); then
+        row="$row $m_us | $n_us |"
+        ((DISTINCT)) && row="$row $d_us |"
+        row="$row $m_wrk | $n_wrk |"
     fi
     echo "$row"
 done
