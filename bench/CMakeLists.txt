@@ -19,3 +19,8 @@ endif()
 if(TARGET motexd_lib AND TARGET bench_body)
   target_link_libraries(bench_body PRIVATE motexd_lib)
 endif()
+# bench_cursor's baseline is OpenSSL's one-shot HMAC().
+if(TARGET bench_cursor)
+  find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+  target_link_libraries(bench_cursor PRIVATE OpenSSL::Crypto)
+endif()
