@@ -90,6 +90,7 @@ void add_options(CLI::App& app, Config& c) {
     positive(app, "--stream-send-budget", c.stream_send_budget, "Bytes of a live stream its reader has not taken (the socket's send queue plus motexd's); a reader that falls further behind gets END limit with its cursor (pacers only)");
     tunable(app, "--morph-cache-bytes", c.morph_cache_bytes, "Shared morph cache size");
     positive(app, "--max-morph-computations", c.max_morph_computations, "Transitions computed at once; others wait (up to 10 s, then fail)");
+    tunable(app, "--recorded-bodies-bytes", c.recorded_bodies_bytes, "Frames bodies of up to 4096 frames recorded in one pass (their own bytes and part lists), in flight at once; beyond it a body is played twice (0: always)");
     tunable(app, "--response-cache-bytes", c.response_cache_bytes, "Cache of repeated frames responses, bytes (0: off; cached from a body's second request)");
     positive(app, "--read-timeout", c.read_timeout, "Socket read timeout, seconds");
     positive(app, "--write-timeout", c.write_timeout, "Socket write timeout, seconds");

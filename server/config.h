@@ -54,11 +54,12 @@ struct Config {
                                                    // send queue + motexd's); over it the stream ends (END limit)
     size_t max_mux_instances = 1024;               // instances of one multiplexed stream (STREAM.md)
     size_t morph_cache_bytes = size_t(256) << 20;
-    size_t max_morph_computations = 4;                // transitions computed at once (core/runtime/morph_cache.h)
-    size_t response_cache_bytes = size_t(64) << 20;   // repeated frames responses (0: off)
-    double read_timeout = 10;                         // seconds
-    double write_timeout = 10;                        // seconds; a reader stalled this long is dropped
-    double keep_alive_timeout = 5;                    // seconds
+    size_t max_morph_computations = 4;                 // transitions computed at once (core/runtime/morph_cache.h)
+    size_t response_cache_bytes = size_t(64) << 20;    // repeated frames responses (0: off)
+    size_t recorded_bodies_bytes = size_t(64) << 20;   // frames bodies recorded in one pass, in flight (0: never)
+    double read_timeout = 10;                          // seconds
+    double write_timeout = 10;                         // seconds; a reader stalled this long is dropped
+    double keep_alive_timeout = 5;                     // seconds
     // TCP_NOTSENT_LOWAT of a connection once a frames body goes on it: unsent bytes the kernel
     // queues for it (0: the kernel's default, unbounded). In-flight bytes still grow with the
     // path's bandwidth-delay product, so a long path is not slowed; BENCHMARKS.md, "Body send

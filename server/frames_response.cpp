@@ -97,8 +97,9 @@ void FramesResponder::serve_cached(httplib::Response& res, std::shared_ptr<const
 }
 
 // Up to kRecordedFrames frames, one recording pass (server/recorded_body.h) gives the length, the
-// end cursor and the body's parts. Longer bodies: a first, measuring pass (no frame copies) gives
-// the exact length and the final cursor for the headers, and a second one writes the body.
+// end cursor and the body's parts. Longer bodies, and any while the recordings in flight fill
+// --recorded-bodies-bytes: a first, measuring pass (no frame copies) gives the exact length and
+// the final cursor for the headers, and a second one writes the body.
 // Either way the body goes to the socket as it is, with no chunk framing.
 void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const MotionTexture> tex, const Cursor& start,
                              int64_t n, const proto::Hello& hello, std::shared_ptr<StreamSlot> slot) {
@@ -113,8 +114,11 @@ void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const Motio
             return;
         }
     }
-    if (uint64_t(n) <= kRecordedFrames) {
-        auto body = record_frames(tex, make_player(tex, d_.morph_cache, start, 0), hello_json, uint64_t(n), encoding);
+    std::shared_ptr<const RecordedBody> body;
+    if (uint64_t(n) <= kRecordedFrames)
+        body = record_frames(tex, make_player(tex, d_.morph_cache, start, 0), hello_json, uint64_t(n), encoding,
+                             recordings_);
+    if (body) {
         const bool ranged = request_context().range.has_value();
         if (auto capture = cache && !ranged ? cache->admit(key, body->length) : nullptr) {
             // Second request for this body: the next ones get a copy, made now.

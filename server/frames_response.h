@@ -17,6 +17,7 @@
 #include "server/httplib_fwd.h"
 #include "server/library.h"
 #include "server/metrics.h"
+#include "server/recorded_body.h"
 #include "server/response_cache.h"
 #include "server/sessions.h"
 #include "server/streaming.h"
@@ -63,8 +64,10 @@ public:
         ResponseCache* responses = nullptr;   // repeated frames responses; null: none
         size_t max_ranges = 16;
         std::function<void(const std::string&)> log;
+        size_t recorded_bodies_bytes = size_t(64) << 20;   // --recorded-bodies-bytes
     };
-    explicit FramesResponder(Deps deps) : d_(std::move(deps)) {}
+    explicit FramesResponder(Deps deps)
+        : d_(std::move(deps)), recordings_(std::make_shared<RecordingBudget>(d_.recorded_bodies_bytes)) {}
 
     // N frames of `tex` from `start`. `slot` is held until the body is written.
     void frames(httplib::Response& res, std::shared_ptr<const MotionTexture> tex, const Cursor& start, int64_t n,
@@ -89,6 +92,7 @@ private:
     // A live stream's body: handed to a pacer after its HELLO when the connection has them.
     bool run_live_logged(httplib::DataSink& sink, std::shared_ptr<const StreamPlan> plan);
     Deps d_;
+    std::shared_ptr<RecordingBudget> recordings_;   // recorded frames bodies in flight (a body may outlive this)
 };
 
 }   // namespace motex::server

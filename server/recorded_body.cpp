@@ -16,6 +16,9 @@ namespace {
 
 iovec part(const uint8_t* p, size_t n) { return {const_cast<uint8_t*>(p), n}; }
 
+// Prefixes, cursors and small payloads: ~64 bytes a frame.
+size_t own_bytes(uint64_t n, size_t hello_bytes) { return size_t(n) * 64 + hello_bytes + 256; }
+
 // own[from, to) then each ref in turn, with the own bytes between them.
 void lay_out(RecordedBody& b, const std::vector<GatherRef>& refs) {
     b.parts.reserve(refs.size() * 2 + 1);
@@ -31,6 +34,18 @@ void lay_out(RecordedBody& b, const std::vector<GatherRef>& refs) {
 }
 
 }   // namespace
+
+bool RecordingBudget::take(size_t bytes) {
+    size_t used = used_.load(std::memory_order_relaxed);
+    do {
+        if (bytes > limit_ || used > limit_ - bytes) return false;
+    } while (!used_.compare_exchange_weak(used, used + bytes, std::memory_order_relaxed));
+    return true;
+}
+
+size_t recording_bytes(uint64_t n, size_t hello_bytes) {
+    return own_bytes(n, hello_bytes) + (size_t(n) * 2 + 1) * sizeof(iovec) + size_t(n) * sizeof(GatherRef);
+}
 
 void RecordedBody::copy(uint64_t offset, size_t size, uint8_t* out) const {
     assert(offset <= length && size <= length - offset);
@@ -52,15 +67,21 @@ void RecordedBody::copy(uint64_t offset, size_t size, uint8_t* out) const {
 // The loop of play_stream for a finite, unpaced plan (as PlayedBody's), with a gathering writer.
 std::shared_ptr<const RecordedBody> record_frames(std::shared_ptr<const MotionTexture> texture,
                                                   std::shared_ptr<Player> player, const std::string& hello_json,
-                                                  uint64_t n, proto::FrameEncoding encoding) {
+                                                  uint64_t n, proto::FrameEncoding encoding,
+                                                  const std::shared_ptr<RecordingBudget>& budget) {
     assert(&player->texture() == texture.get());
-    const std::shared_ptr<const StreamPlan> plan = frames_plan(player, hello_json, n, encoding);
     auto body = std::make_shared<RecordedBody>();
+    if (budget) {
+        const size_t bytes = recording_bytes(n, hello_json.size());
+        if (!budget->take(bytes)) return nullptr;
+        body->budget = budget;
+        body->reserved = bytes;
+    }
+    const std::shared_ptr<const StreamPlan> plan = frames_plan(player, hello_json, n, encoding);
     body->holds.push_back(std::move(texture));
     std::vector<GatherRef> refs;
     refs.reserve(size_t(n));
-    // Prefixes, cursors and small payloads: ~64 bytes a frame.
-    body->own.reserve(size_t(n) * 64 + plan->hello_json.size() + 256);
+    body->own.reserve(own_bytes(n, plan->hello_json.size()));
     {
         StreamWriter w(body->own, refs, kMinGathered);
         w.set_encoding(plan->encoding, plan->frame_count);

@@ -9,6 +9,7 @@
 // longer than kRecordedFrames frames take the two-pass path: a record costs ~40 bytes a frame and
 // pins the morph frames it points at.
 #pragma once
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -30,22 +31,53 @@ inline constexpr uint64_t kRecordedFrames = 4096;
 // kernel about as much as copying a few hundred bytes.
 inline constexpr size_t kMinGathered = 512;
 
+// What the recordings in flight may hold of their own (buffer, part list; not the frames they
+// point at, which the texture and the MorphCache hold anyway unless evicted meanwhile). A
+// recording past it is not made: the caller plays the body twice instead, as for longer bodies.
+class RecordingBudget {
+public:
+    explicit RecordingBudget(size_t bytes) : limit_(bytes) {}
+    // Reserves `bytes`; false (and nothing reserved) past the limit.
+    bool take(size_t bytes);
+    void give(size_t bytes) { used_.fetch_sub(bytes, std::memory_order_relaxed); }
+    size_t used() const { return used_.load(std::memory_order_relaxed); }
+
+private:
+    const size_t limit_;
+    std::atomic<size_t> used_{0};
+};
+
+// The bytes a recording of `n` frames reserves: its buffer (prefixes, cursors, small payloads)
+// and its part list, as sized up front.
+size_t recording_bytes(uint64_t n, size_t hello_bytes);
+
 struct RecordedBody {
+    RecordedBody() = default;
+    RecordedBody(const RecordedBody&) = delete;
+    RecordedBody& operator=(const RecordedBody&) = delete;
+    ~RecordedBody() {
+        if (budget) budget->give(reserved);
+    }
+
     std::vector<uint8_t> own;                         // what motexd wrote itself
     std::vector<iovec> parts;                         // the whole body in order, no empty part
     std::vector<std::shared_ptr<const void>> holds;   // the texture and the morph frames parts point into
     uint64_t length = 0;                              // the sum of parts: the Content-Length
     uint64_t frames = 0;                              // FRAME messages (metrics, once sent)
     Cursor end;                                       // after the last frame: X-Motex-Cursor
+    std::shared_ptr<RecordingBudget> budget;          // given `reserved` back when the body goes
+    size_t reserved = 0;
 
     // Bytes [offset, offset + size) of the body, which must lie within it.
     void copy(uint64_t offset, size_t size, uint8_t* out) const;
 };
 
 // Plays `n` frames of `player` (which plays `texture`) as frames_plan() sets it up for `encoding`.
+// With a `budget`, null when it has no room for recording_bytes(n, ...) (nothing is played).
 std::shared_ptr<const RecordedBody> record_frames(std::shared_ptr<const MotionTexture> texture,
                                                   std::shared_ptr<Player> player, const std::string& hello_json,
-                                                  uint64_t n, proto::FrameEncoding encoding);
+                                                  uint64_t n, proto::FrameEncoding encoding,
+                                                  const std::shared_ptr<RecordingBudget>& budget = nullptr);
 
 // The body for a pacer or start_whole_body: its parts, about kBodyPiece bytes at a time; counts
 // its frames in `metrics` once the last part is taken.

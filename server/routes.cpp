@@ -97,7 +97,8 @@ LoadLimits upload_limits(const Config& c) {
 HttpApi::HttpApi(Deps deps)
     : d_(std::move(deps)),
       cors_(CorsPolicy::parse(d_.config.cors_origins)),
-      frames_({d_.metrics, d_.shutdown, d_.morph_cache, d_.writers, d_.responses, d_.config.max_ranges, d_.log}),
+      frames_({d_.metrics, d_.shutdown, d_.morph_cache, d_.writers, d_.responses, d_.config.max_ranges, d_.log,
+               d_.config.recorded_bodies_bytes}),
       uploads_({d_.jobs, d_.library, d_.shutdown, d_.log, d_.config.build_threads, upload_limits(d_.config)}) {
     // Without pacers every stream holds a worker thread: keep threads for plain requests.
     size_t t = worker_threads(d_.config);

@@ -159,3 +159,29 @@ TEST_CASE("a recorded body's frames outlive their morph cache entries") {
     CHECK(small->entries() <= 2);
     CHECK(parts_of(*body) == want);   // (under ASan, a freed part would stop it here)
 }
+
+TEST_CASE("recordings in flight stay within their budget, and give it back when they go") {
+    auto tex = test::demo_texture("flag");
+    auto cache = std::make_shared<MorphCache>();
+    const size_t one = recording_bytes(300, kHello.size());
+    auto budget = std::make_shared<RecordingBudget>(one + one / 2);   // room for one 300-frame body
+    auto player = [&](uint64_t seed) { return std::make_shared<Player>(tex, cache, seed); };
+    auto first = record_frames(tex, player(1), kHello, 300, proto::FrameEncoding::Draco, budget);
+    REQUIRE(first);
+    CHECK(budget->used() == one);
+    CHECK_FALSE(record_frames(tex, player(2), kHello, 300, proto::FrameEncoding::Draco, budget));
+    CHECK(budget->used() == one);   // a refused recording reserves nothing
+    // A shorter one still fits beside it.
+    auto small = record_frames(tex, player(3), kHello, 10, proto::FrameEncoding::Draco, budget);
+    REQUIRE(small);
+    CHECK(budget->used() == one + recording_bytes(10, kHello.size()));
+    first.reset();
+    small.reset();
+    CHECK(budget->used() == 0);
+    auto again = record_frames(tex, player(2), kHello, 300, proto::FrameEncoding::Draco, budget);
+    REQUIRE(again);
+    CHECK(parts_of(*again) == streamed(tex, cache, 2, 300, proto::FrameEncoding::Draco));
+    // No room at all: never recorded (motexd then plays the body twice).
+    CHECK_FALSE(
+        record_frames(tex, player(4), kHello, 1, proto::FrameEncoding::Draco, std::make_shared<RecordingBudget>(0)));
+}

@@ -197,6 +197,29 @@ TEST_CASE("bodies: with --pacers 0 bodies stay on their workers") {
     CHECK(b.body == a.body);
 }
 
+TEST_CASE(
+    "bodies: with no room for recordings (--recorded-bodies-bytes) bodies are played twice, byte for byte the same") {
+    ServerLibrary lib("server-bodies-budget");
+    Motexd recorded(lib.lib, {"--response-cache-bytes", "0"});
+    Motexd played(lib.lib, {"--response-cache-bytes", "0", "--recorded-bodies-bytes", "0"});
+    // Up to 4,096 frames a body is recorded when there is room; 5,000 is always played twice.
+    for (const char* q : {"n=1&seed=3", "n=300&seed=4", "n=300&seed=4&encoding=delta", "n=300&seed=5&encoding=weights",
+                          "n=4096&seed=6", "n=5000&seed=7"}) {
+        INFO(q);
+        const std::string target = std::string("/v1/textures/flag/frames?") + q;
+        RawConn a(recorded.port()), b(played.port());
+        REQUIRE(a.send(get(target)));
+        REQUIRE(b.send(get(target)));
+        std::string rest_a, rest_b;
+        const RawResponse ra = read_response(a, rest_a), rb = read_response(b, rest_b);
+        REQUIRE(ra.status == 200);
+        REQUIRE(rb.status == 200);
+        CHECK(ra.header("X-Motex-Cursor") == rb.header("X-Motex-Cursor"));
+        CHECK(ra.header("Content-Length") == rb.header("Content-Length"));
+        CHECK(ra.body == rb.body);
+    }
+}
+
 TEST_CASE("bodies: on SIGTERM a body under way is finished, then its connection closes and motexd exits") {
     ServerLibrary lib("server-bodies-sigterm");
     Motexd d(lib.lib, {"--write-timeout", "30"});
