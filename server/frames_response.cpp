@@ -118,6 +118,7 @@ void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const Motio
     if (uint64_t(n) <= kRecordedFrames)
         body = record_frames(tex, make_player(tex, d_.morph_cache, start, 0), hello_json, uint64_t(n), encoding,
                              recordings_);
+    (body ? d_.metrics.bodies_recorded : d_.metrics.bodies_played_twice).fetch_add(1, std::memory_order_relaxed);
     if (body) {
         const bool ranged = request_context().range.has_value();
         if (auto capture = cache && !ranged ? cache->admit(key, body->length) : nullptr) {

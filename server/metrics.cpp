@@ -83,6 +83,11 @@ std::string render_prometheus(const Metrics& m, const MetricsSnapshot& s) {
     counter("motexd_frames_sent_total", "FRAME messages written (counted 32 at a time and at each END).",
             m.frames_sent.load());
     counter("motexd_sent_bytes_total", "Stream and basis body bytes written.", m.sent_bytes.load());
+    o << "# HELP motexd_frames_bodies_total Frames bodies computed (not from the response cache), by how: one "
+         "recording pass (up to 4096 frames, within --recorded-bodies-bytes) or played twice (measured, then "
+         "written).\n# TYPE motexd_frames_bodies_total counter\n"
+      << "motexd_frames_bodies_total{pass=\"recorded\"} " << m.bodies_recorded.load() << '\n'
+      << "motexd_frames_bodies_total{pass=\"played_twice\"} " << m.bodies_played_twice.load() << '\n';
     o << "# HELP motexd_stream_frame_lateness_seconds How late live-stream frames were written, after their due "
          "time.\n# TYPE motexd_stream_frame_lateness_seconds histogram\n";
     m.frame_lateness.render(o, "motexd_stream_frame_lateness_seconds", "");

@@ -25,6 +25,8 @@ struct Metrics {
     std::atomic<uint64_t> frames_sent{0};
     std::atomic<uint64_t> sent_bytes{0};
     std::atomic<uint64_t> streams_total{0};
+    std::atomic<uint64_t> bodies_recorded{0};       // frames bodies made in one recording pass
+    std::atomic<uint64_t> bodies_played_twice{0};   // ... measured, then played again (long, or no room)
     Histogram frame_lateness{kLatenessBuckets};     // live streams: how late each frame was written
     std::atomic<uint64_t> streams_over_budget{0};   // live streams ended by --stream-send-budget
     std::atomic<int64_t> idle_connections{0};       // connections waiting in the idle parker

@@ -218,6 +218,11 @@ TEST_CASE(
         CHECK(ra.header("Content-Length") == rb.header("Content-Length"));
         CHECK(ra.body == rb.body);
     }
+    // The two paths were taken: n=5000 is always played twice; with no room, every body is.
+    CHECK(recorded.metric("motexd_frames_bodies_total{pass=\"recorded\"}") == 5);
+    CHECK(recorded.metric("motexd_frames_bodies_total{pass=\"played_twice\"}") == 1);
+    CHECK(played.metric("motexd_frames_bodies_total{pass=\"recorded\"}") == 0);
+    CHECK(played.metric("motexd_frames_bodies_total{pass=\"played_twice\"}") == 6);
 }
 
 TEST_CASE("bodies: on SIGTERM a body under way is finished, then its connection closes and motexd exits") {
