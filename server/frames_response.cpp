@@ -124,8 +124,11 @@ void FramesResponder::frames(httplib::Response& res, std::shared_ptr<const Motio
         if (auto capture = cache && !ranged ? cache->admit(key, body->length) : nullptr) {
             // Second request for this body: the next ones get a copy, made now.
             auto entry = std::make_shared<CachedResponse>();
-            entry->body.resize(size_t(body->length));
-            body->copy(0, entry->body.size(), entry->body.data());
+            entry->body.reserve(size_t(body->length));
+            body->each_span(0, body->length, [&](const uint8_t* p, size_t l) {
+                entry->body.insert(entry->body.end(), p, p + l);
+                return true;
+            });
             entry->end_cursor = encode_cursor(body->end);
             entry->next_index = body->end.index;
             entry->frames = body->frames;

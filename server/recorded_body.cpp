@@ -48,20 +48,11 @@ size_t recording_bytes(uint64_t n, size_t hello_bytes) {
 }
 
 void RecordedBody::copy(uint64_t offset, size_t size, uint8_t* out) const {
-    assert(offset <= length && size <= length - offset);
-    uint64_t at = 0;   // body offset of parts[i]
-    for (const iovec& p : parts) {
-        if (size == 0) break;
-        const uint64_t end = at + p.iov_len;
-        if (offset < end) {
-            const size_t skip = size_t(offset - at), n = std::min<size_t>(p.iov_len - skip, size);
-            std::memcpy(out, static_cast<const uint8_t*>(p.iov_base) + skip, n);
-            out += n;
-            offset += n;
-            size -= n;
-        }
-        at = end;
-    }
+    each_span(offset, size, [&](const uint8_t* p, size_t n) {
+        std::memcpy(out, p, n);
+        out += n;
+        return true;
+    });
 }
 
 // The loop of play_stream for a finite, unpaced plan (as PlayedBody's), with a gathering writer.
@@ -150,19 +141,13 @@ bool write_recorded(httplib::DataSink& sink, const RecordedBody& body, uint64_t 
         buf.clear();
         return true;
     };
-    const uint64_t stop = offset + length;
-    uint64_t at = 0;   // body offset of the part
-    for (const iovec& p : body.parts) {
-        const uint64_t end = at + p.iov_len;
-        if (end > offset && at < stop) {
-            const auto* bytes = static_cast<const uint8_t*>(p.iov_base);
-            const size_t from = size_t(std::max(offset, at) - at), to = size_t(std::min(stop, end) - at);
-            buf.insert(buf.end(), bytes + from, bytes + to);
-            if (buf.size() >= kBodyPiece && !flush()) return false;
-        }
-        at = end;
-    }
-    if (!flush()) return false;
+    if (!body.each_span(offset, length,
+                        [&](const uint8_t* p, size_t n) {
+                            buf.insert(buf.end(), p, p + n);
+                            return buf.size() < kBodyPiece || flush();
+                        }) ||
+        !flush())
+        return false;
     if (offset == 0 && length == body.length) metrics.frames_sent += body.frames;
     return true;
 }

@@ -9,7 +9,9 @@
 // longer than kRecordedFrames frames take the two-pass path: a record costs ~40 bytes a frame and
 // pins the morph frames it points at.
 #pragma once
+#include <algorithm>
 #include <atomic>
+#include <cassert>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -68,8 +70,26 @@ struct RecordedBody {
     std::shared_ptr<RecordingBudget> budget;          // given `reserved` back when the body goes
     size_t reserved = 0;
 
-    // Bytes [offset, offset + size) of the body, which must lie within it.
+    // Bytes [offset, offset + size) of the body, which must lie within it, to `out`.
     void copy(uint64_t offset, size_t size, uint8_t* out) const;
+    // The same bytes as the pieces of parts they lie in, in order, to `f(const uint8_t*, size_t)`;
+    // stops, returning false, when f does.
+    template <class F>
+    bool each_span(uint64_t offset, uint64_t size, F&& f) const {
+        assert(offset <= length && size <= length - offset);
+        const uint64_t stop = offset + size;
+        uint64_t at = 0;   // body offset of the part
+        for (const iovec& p : parts) {
+            if (at >= stop) break;
+            const uint64_t end = at + p.iov_len;
+            if (end > offset) {
+                const size_t from = size_t(std::max(offset, at) - at), to = size_t(std::min(stop, end) - at);
+                if (!f(static_cast<const uint8_t*>(p.iov_base) + from, to - from)) return false;
+            }
+            at = end;
+        }
+        return true;
+    }
 };
 
 // Plays `n` frames of `player` (which plays `texture`) as frames_plan() sets it up for `encoding`.
