@@ -39,8 +39,10 @@ inline SendResult send_nonblocking(int fd, const void* data, size_t size) {
     return r;
 }
 
-// One sendmsg over `count` iovecs (at most IOV_MAX), as much as the socket takes now; the same
-// rules as send_nonblocking. `v` is not changed; a partial send leaves the caller to advance.
+// One sendmsg over `count` iovecs (at most IOV_MAX): as much as the socket takes now, EINTR
+// retried, never blocking or raising SIGPIPE. Unlike send_nonblocking it does not loop: a short
+// send is Done with fewer bytes, and the caller advances its iovecs (`v` is not changed) and
+// calls again, which then finds out whether the socket is full.
 inline SendResult send_gather_nonblocking(int fd, const iovec* v, size_t count) {
     size_t total = 0;
     for (size_t i = 0; i < count; ++i) total += v[i].iov_len;

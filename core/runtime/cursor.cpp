@@ -54,7 +54,8 @@ public:
                 key = key_bytes;
             }
             char digest[] = "SHA256";
-            const OSSL_PARAM params[] = {OSSL_PARAM_construct_utf8_string("digest", digest, 0), OSSL_PARAM_END};
+            const OSSL_PARAM params[] = {OSSL_PARAM_construct_utf8_string(OSSL_MAC_PARAM_DIGEST, digest, 0),
+                                         OSSL_PARAM_END};
             ok = EVP_MAC_init(ctx_, reinterpret_cast<const unsigned char*>(key.data()), key.size(), params) == 1;
             OPENSSL_cleanse(key.data(), key.size());
             keyed_ = ok ? gen : 0;
