@@ -81,5 +81,7 @@ TEST_CASE("motexd refuses 0 for a positive setting, a missing --library and a ba
     CHECK(parse({"--library", "x", "--build-threads", "0"}).build_threads == 0);
     CHECK(parse({"--library", "x", "--body-lowat-kb", "0"}).body_lowat_kb == 0);
     CHECK(parse({"--library", "x"}).body_lowat_kb == 128);
+    CHECK(parse({"--library", "x"}).recorded_bodies_bytes == size_t(64) << 20);
+    CHECK(parse({"--library", "x", "--recorded-bodies-bytes", "0"}).recorded_bodies_bytes == 0);
     CHECK_THROWS_AS(parse({"--library", "x", "--body-lowat-kb", "65537"}), CLI::ValidationError);
 }
