@@ -140,6 +140,21 @@ public:
         return -1;
     }
 
+    // Counters and gauges move after the bytes leave (sent bytes, frames, active streams), so a
+    // client that has read a whole body can scrape before the sending thread counts it: poll until
+    // `done(value)` holds (at most 5 s), then return the value.
+    double metric_when(const std::string& name, const std::function<bool(double)>& done) const {
+        double v = metric(name);
+        for (int i = 0; i < 200 && !done(v); ++i) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(25));
+            v = metric(name);
+        }
+        return v;
+    }
+    double metric_reaching(const std::string& name, double at_least) const {
+        return metric_when(name, [at_least](double v) { return v >= at_least; });
+    }
+
 private:
     support::MotexdProcess process_;
 };

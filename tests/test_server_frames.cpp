@@ -207,10 +207,10 @@ TEST_CASE("textures: list, detail, topology, heatmap, metrics, health") {
     CHECK(c.Get("/healthz")->status == 200);
     CHECK(c.Get("/readyz")->status == 200);
     read_stream(c, "/v1/textures/flag/frames?n=50&seed=1");
-    CHECK(d.metric("motexd_frames_sent_total") >= 50);
-    CHECK(d.metric("motexd_sent_bytes_total") > 0);
+    CHECK(d.metric_reaching("motexd_frames_sent_total", 50) >= 50);
+    CHECK(d.metric_reaching("motexd_sent_bytes_total", 1) > 0);
     CHECK(d.metric("motexd_textures") == 1);
-    CHECK(d.metric("motexd_streams_active") == 0);
+    CHECK(d.metric_when("motexd_streams_active", [](double v) { return v == 0; }) == 0);
     CHECK(d.metric("motexd_morph_cache_hits_total") >= 0);
     CHECK(d.metric("motexd_morph_cache_misses_total") >= 0);
     CHECK(d.metric("motexd_morph_cache_bytes") >= 0);

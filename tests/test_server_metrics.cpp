@@ -170,6 +170,8 @@ TEST_CASE("metrics: build info, process_* from /proc/self, Prometheus names") {
     Fixture fx;
     Motexd d(fx.lib);
     REQUIRE(read_stream(*std::make_unique<httplib::Client>(d.client()), "/v1/textures/flag/frames?n=10").status == 200);
+    // The sending thread counts a body's bytes after they leave: the client can be first.
+    REQUIRE(d.metric_reaching("motexd_sent_bytes_total", 1) > 0);
     std::string text;
     auto m = scrape(d, &text);
     std::smatch info;
