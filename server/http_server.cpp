@@ -96,7 +96,7 @@ HttpServer::~HttpServer() = default;
 void HttpServer::set_workers(size_t threads, bool park_idle, std::atomic<int64_t>* parked_gauge) {
     new_task_queue = [this, threads] { return new WorkerQueue(*this, threads); };
     if (park_idle)
-        parker_ = std::make_unique<IdleParker>([this](int s, size_t served) { resume(s, served); }, parked_gauge);
+        parker_ = std::make_unique<IdleParker>([this](int s, size_t served) { resume(s, served, true); }, parked_gauge);
 }
 
 // A keep-alive client's next request often follows its last response within microseconds:
@@ -110,9 +110,9 @@ int HttpServer::next_request_wait_ms(size_t served) const {
 
 size_t HttpServer::parked_connections() const { return parker_ ? parker_->parked() : 0; }
 
-void HttpServer::resume(int sock, size_t served) {
+void HttpServer::resume(int sock, size_t served, bool readable) {
     if (WorkerQueue* q = workers_.load())
-        q->enqueue([this, sock, served] { serve(sock, served); });
+        q->enqueue([this, sock, served, readable] { serve(sock, served, readable); });
     else
         close_connection(sock);
 }
@@ -131,7 +131,7 @@ void HttpServer::hand_back(int sock, size_t served) {
         parker_->park(sock, served, steady::now() + std::chrono::milliseconds(idle_timeout_ms_));
         return;
     }
-    resume(sock, served);
+    resume(sock, served, false);
 }
 
 void HttpServer::set_idle_timeout(double seconds) {
@@ -161,10 +161,10 @@ bool HttpServer::process_and_close_socket(socket_t sock) {
         close_connection(sock);
         return false;
     }
-    return serve(sock, 0);
+    return serve(sock, 0, false);
 }
 
-bool HttpServer::serve(socket_t sock, size_t served) {
+bool HttpServer::serve(socket_t sock, size_t served, bool readable) {
     using std::chrono::microseconds;
     using std::chrono::seconds;
     ConnectionContext conn;   // this connection's state, for its stream and its handlers
@@ -183,7 +183,7 @@ bool HttpServer::serve(socket_t sock, size_t served) {
     // a slice instead of after the whole idle timeout.
     constexpr int kSliceMs = 250;
     auto next_request = [&](steady::time_point since) {
-        if (strm.has_buffered_input()) return true;
+        if (strm.ready_to_read()) return true;
         for (int left = idle_timeout_ms_; left > 0 && svr_sock_ != INVALID_SOCKET && !pressured(since);
              left -= kSliceMs) {
             int r = poll_socket(sock, POLLIN, std::min(left, kSliceMs));
@@ -196,11 +196,17 @@ bool HttpServer::serve(socket_t sock, size_t served) {
     const size_t max_requests = std::max<size_t>(1, keep_alive_max_count_);
     for (size_t left = max_requests - std::min(served, max_requests - 1); left > 0 && svr_sock_ != INVALID_SOCKET;
          --left, ++served) {
-        if (parker_ && !strm.has_buffered_input() && poll_socket(sock, POLLIN, next_request_wait_ms(served)) == 0) {
-            // Nothing to read yet: wait in the parker, not on this thread (it owns the socket now).
-            parker_->park(sock, served, steady::now() + std::chrono::milliseconds(idle_timeout_ms_));
-            return ok;
+        if (parker_ && !readable && !strm.has_buffered_input()) {
+            const int r = poll_socket(sock, POLLIN, next_request_wait_ms(served));
+            if (r == 0) {
+                // Nothing to read yet: wait in the parker, not on this thread (it owns the socket now).
+                parker_->park(sock, served, steady::now() + std::chrono::milliseconds(idle_timeout_ms_));
+                return ok;
+            }
+            readable = r > 0;
         }
+        if (readable) strm.mark_readable();
+        readable = false;
         bool got = false, too_large = false;
         {
             Counted waiting(waiting_);

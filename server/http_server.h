@@ -86,8 +86,9 @@ private:
     friend class WorkerQueue;
     bool process_and_close_socket(socket_t sock) override;
     // One connection's keep-alive loop, from its `served`-th request (it was parked before).
-    bool serve(socket_t sock, size_t served);
-    void resume(int sock, size_t served);
+    // `readable`: the parker saw bytes of that request arrive, so no poll() is needed first.
+    bool serve(socket_t sock, size_t served, bool readable);
+    void resume(int sock, size_t served, bool readable);
     // A keep-alive connection a pacer finished a body on: parked until its next request.
     void hand_back(int sock, size_t served);
     void reject(SocketStream& strm, int status, const std::string& code, const std::string& message);

@@ -50,9 +50,7 @@ SocketStream::SocketStream(int sock, std::chrono::microseconds read_timeout, std
       read_timeout_ms_(to_ms(read_timeout)),
       write_timeout_ms_(to_ms(write_timeout)) {}
 
-bool SocketStream::is_readable() const {
-    return has_buffered_input() || poll_socket(sock_, POLLIN, read_timeout_ms_) > 0;
-}
+bool SocketStream::is_readable() const { return ready_to_read() || poll_socket(sock_, POLLIN, read_timeout_ms_) > 0; }
 
 bool SocketStream::is_writable() const { return poll_socket(sock_, POLLOUT, write_timeout_ms_) > 0; }
 
@@ -99,6 +97,7 @@ ssize_t SocketStream::read_raw(char* ptr, size_t size) {
     }
     if (!(off_ < len_)) {
         if (!is_readable()) return -1;
+        readable_ = false;
         if (size >= buf_.size()) return ::recv(sock_, ptr, size, 0);   // large reads bypass the buffer
         ssize_t n = ::recv(sock_, buf_.data(), buf_.size(), 0);
         if (n <= 0) return n;

@@ -37,6 +37,10 @@ public:
     socket_t socket() const override { return sock_; }
 
     bool has_buffered_input() const { return !pending_.empty() || off_ < len_; }
+    // The caller's own poll (or the idle parker's epoll) saw the socket readable: the next read
+    // skips its poll() (a ready poll is a syscall per wait, four a request before this).
+    void mark_readable() { readable_ = true; }
+    bool ready_to_read() const { return readable_ || has_buffered_input(); }
 
     // Reads until the end of a request head (server/request_head.h) into `head`, leaving what
     // follows buffered. False if the peer closed, `max_bytes` passed, or `give_up()` said so
@@ -65,6 +69,7 @@ private:
     std::array<char, 4096> buf_;
     size_t off_ = 0;
     size_t len_ = 0;
+    bool readable_ = false;   // mark_readable() since the last recv
 };
 
 // poll() for `events` on `sock` for up to `timeout_ms`, retrying on EINTR: > 0 ready, 0 timed out.
@@ -76,7 +81,7 @@ bool SocketStream::read_head(std::string& head, size_t max_bytes, bool& too_larg
     too_large = false;
     for (;;) {
         // Whatever is buffered first, then the socket (never reading past what is needed twice).
-        if (!has_buffered_input()) {
+        if (!ready_to_read()) {
             for (;;) {
                 if (give_up()) return false;
                 int r = poll_socket(sock_, POLLIN, 250);
