@@ -165,12 +165,12 @@ private:
         }
         for (Arrival& a : got) {
             const int fd = a.fd;
-            ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
             const uint64_t id = next_id_++;
             if (!a.plan) {
                 take_body(id, a, now);
                 continue;
             }
+            ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
             auto s = std::make_unique<PacedStream>(fd, std::move(a.plan), std::move(a.conn), metrics_,
                                                    metrics_.pacer(index_).frame_lateness, options_.send_budget, now);
             epoll_event ev{};
@@ -184,7 +184,9 @@ private:
     }
 
     // A frames body: watched for hang-ups only (EPOLLIN is left alone: bytes a keep-alive client
-    // sends next belong to its next request, read once the connection is handed back).
+    // sends next belong to its next request, read once the connection is handed back). Its socket
+    // stays in blocking mode: every send here is MSG_DONTWAIT, and the worker it goes back to
+    // expects blocking reads (two fcntl() each way saved per body).
     void take_body(uint64_t id, Arrival& a, clock_type::time_point now) {
         auto granted = [box = grants_, id] { box->grant(id); };
         auto b = std::make_unique<PacedBody>(a.fd, std::move(a.body), std::move(a.conn), metrics_, options_.writers,

@@ -2,7 +2,6 @@
 #include "server/connection_count.h"
 
 #include <algorithm>
-#include <fcntl.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -132,7 +131,6 @@ void PacedBody::finish() {
 int PacedBody::take_fd() {
     const int fd = fd_;
     fd_ = -1;
-    if (fd >= 0) ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);   // as the worker left it
     return fd;
 }
 
