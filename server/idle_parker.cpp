@@ -26,9 +26,20 @@ IdleParker::~IdleParker() {
 }
 
 bool IdleParker::park(int sock, size_t served, clock::time_point deadline) {
+    // Registered before the entry exists and outside the lock (pacers park while the thread takes
+    // events; a syscall under the lock made them queue on it). An event that comes first finds no
+    // entry and is skipped; epoll is level-triggered, so it comes again once the entry is in.
+    epoll_event ev{};
+    ev.events = EPOLLIN | EPOLLRDHUP;
+    ev.data.fd = sock;
+    if (::epoll_ctl(epoll_, EPOLL_CTL_ADD, sock, &ev) != 0) {
+        close_connection(sock);
+        return false;
+    }
     std::unique_lock lock(mu_);
     if (stopped_) {
         lock.unlock();
+        ::epoll_ctl(epoll_, EPOLL_CTL_DEL, sock, nullptr);
         close_connection(sock);
         return false;
     }
@@ -36,14 +47,6 @@ bool IdleParker::park(int sock, size_t served, clock::time_point deadline) {
     // earlier (rare: deadlines are now + the idle timeout, so they mostly come in order).
     const bool wake = deadlines_.empty() || deadline < deadlines_.top().at;
     const uint64_t generation = ++generation_;
-    epoll_event ev{};
-    ev.events = EPOLLIN | EPOLLRDHUP;
-    ev.data.fd = sock;
-    if (::epoll_ctl(epoll_, EPOLL_CTL_ADD, sock, &ev) != 0) {
-        lock.unlock();
-        close_connection(sock);
-        return false;
-    }
     parked_[sock] = Parked{served, deadline, generation};
     deadlines_.push(Deadline{deadline, sock, generation});
     count();
@@ -76,13 +79,12 @@ void IdleParker::close_expired(clock::time_point now) {
             deadlines_.pop();
             auto it = parked_.find(d.sock);
             if (it == parked_.end() || it->second.generation != d.generation) continue;   // resumed since
-            ::epoll_ctl(epoll_, EPOLL_CTL_DEL, d.sock, nullptr);
             parked_.erase(it);
             expired.push_back(d.sock);
         }
         count();
     }
-    for (int s : expired) close_connection(s);
+    for (int s : expired) close_connection(s);   // closing it takes it out of the epoll set
 }
 
 void IdleParker::run() {
@@ -109,9 +111,10 @@ void IdleParker::run() {
                 if (it == parked_.end()) continue;
                 served = it->second.served;
                 parked_.erase(it);
-                ::epoll_ctl(epoll_, EPOLL_CTL_DEL, s, nullptr);
                 count();
             }
+            // Out of the set before anyone else owns the socket (a pacer may park it again).
+            ::epoll_ctl(epoll_, EPOLL_CTL_DEL, s, nullptr);
             // Bytes (perhaps followed by the peer's FIN) go to a worker, which reads the request or
             // the end; an error or a hang-up with nothing to read is closed here.
             const uint32_t e = events[i].events;
