@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cerrno>
+#include <climits>
 #include <csignal>
 #include <cstdio>
 #include <ctime>
@@ -21,6 +23,7 @@
 #include <sys/resource.h>
 #include <sys/socket.h>
 #include <thread>
+#include <unistd.h>
 
 #include "core/runtime/cursor.h"
 #include "core/runtime/morph_cache.h"
@@ -42,6 +45,20 @@ namespace {
 
 std::mutex log_mutex;
 
+void write_stderr(const char* p, size_t n) {
+    while (n > 0) {
+        const ssize_t w = ::write(STDERR_FILENO, p, n);
+        if (w < 0 && errno == EINTR) continue;
+        if (w <= 0) return;
+        p += w;
+        n -= size_t(w);
+    }
+}
+
+// A line is built first and goes out in one write(2). Up to PIPE_BUF bytes a write reaches a pipe
+// or a file whole, so such lines need no lock: a lock held across the syscall (as fprintf+fflush
+// under one was) made every thread that logs a request queue on it. Longer lines are written under
+// the lock (only a short line could then land between two pieces of one, on a pipe).
 void log_line(const std::string& msg) {
     auto now = std::chrono::system_clock::now();
     std::time_t t = std::chrono::system_clock::to_time_t(now);
@@ -50,9 +67,16 @@ void log_line(const std::string& msg) {
     gmtime_r(&t, &tm);
     char ts[32];
     std::strftime(ts, sizeof ts, "%Y-%m-%dT%H:%M:%S", &tm);
+    char head[64];
+    const int h = std::snprintf(head, sizeof head, "%s.%03dZ motexd: ", ts, int(ms));
+    std::string line;
+    line.reserve(size_t(h) + msg.size() + 1);
+    line.append(head, size_t(h));
+    line.append(msg.c_str());   // up to a NUL, as %s printed it
+    line += '\n';
+    if (line.size() <= PIPE_BUF) return write_stderr(line.data(), line.size());
     std::lock_guard lock(log_mutex);
-    std::fprintf(stderr, "%s.%03dZ motexd: %s\n", ts, int(ms), msg.c_str());
-    std::fflush(stderr);
+    write_stderr(line.data(), line.size());
 }
 
 std::string trim(std::string s) {
