@@ -37,6 +37,7 @@ public:
         }
         // As play_stream does for a finite plan: a frames plan has no stop reason, and a body
         // under way is finished whole (its length is in the head already), shutdown or not.
+        max = std::min(max, kBodyPiece);   // what this body copies at a time
         while (!ended_ && buf_.size() < max) {
             if (sent_ >= plan_->count) {
                 writer_.end(proto::kEndComplete, plan_->cursor(), !cursor_just_sent_);
@@ -103,13 +104,11 @@ std::unique_ptr<BodySource> cached_body(std::shared_ptr<const CachedResponse> re
 }
 
 BodySend DetachedBody::send_some(int fd, Metrics& metrics, uint64_t& stream_bytes, int max_pieces) {
-    // Up to this many iovecs per sendmsg (IOV_MAX is 1024; a 128 KiB piece of ~2.7 KB frames
-    // is about 100).
-    constexpr size_t kSendIov = 256;
+    constexpr size_t kSendIov = kSendIovecs;   // a whole piece per sendmsg
     for (int pieces = 0;;) {
         if (at == piece.size()) {
             if (max_pieces > 0 && pieces == max_pieces) return BodySend::Yield;
-            piece = source->next(kBodyPiece);
+            piece = source->next(kSendPiece);
             at = off = 0;
             ++pieces;
             if (piece.empty()) return BodySend::Done;

@@ -25,9 +25,9 @@ class WriterGate;
 class BodySource {
 public:
     virtual ~BodySource() = default;
-    // The next bytes of the body, in order, as one or more non-empty iovecs: about `max` bytes
-    // (whole messages, so one large frame may exceed it), none at the end. Valid until the next
-    // call.
+    // The next bytes of the body, in order, as one or more non-empty iovecs (at most
+    // kSendIovecs): about `max` bytes (whole messages, so one large frame may exceed it), none at
+    // the end. Valid until the next call.
     virtual std::span<const iovec> next(size_t max) = 0;
 };
 
@@ -42,8 +42,15 @@ std::unique_ptr<BodySource> cached_body(std::shared_ptr<const CachedResponse> re
 // (ConnectionContext::detached_body): the pacer writes the rest, then gives a keep-alive
 // connection back to the HTTP server. The worker may have sent the start of it already (what
 // the socket took at once, under a writer slot it passes on: `holding`).
-// Bytes of a body fetched from its source at a time, on a worker or a pacer.
+// Bytes a body that copies (a played body's buffer, a worker's write) holds at a time.
 inline constexpr size_t kBodyPiece = size_t(128) << 10;
+// Bytes and iovecs (IOV_MAX) a send asks its source for: sources that point at bytes where they
+// already live (recorded, cached) give this much to one sendmsg, so a lone reader's 800 KB body is
+// one call, not seven; every call pushes its segments through TCP and, on loopback, the reader's
+// receive path, on this thread (BENCHMARKS.md "Frames serving"). A played body still fills at
+// most kBodyPiece.
+inline constexpr size_t kSendPiece = size_t(1) << 20;
+inline constexpr size_t kSendIovecs = 1024;
 
 enum class BodySend {
     Done,         // every byte went to the kernel

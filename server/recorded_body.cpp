@@ -107,7 +107,8 @@ public:
 
     std::span<const iovec> next(size_t max) override {
         const size_t from = i_;
-        for (size_t bytes = 0; i_ < b_->parts.size() && bytes < max; ++i_) bytes += b_->parts[i_].iov_len;
+        for (size_t bytes = 0; i_ < b_->parts.size() && bytes < max && i_ - from < kSendIovecs; ++i_)
+            bytes += b_->parts[i_].iov_len;
         if (i_ == b_->parts.size() && !counted_) {
             metrics_.frames_sent += b_->frames;
             counted_ = true;

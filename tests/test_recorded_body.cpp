@@ -1,6 +1,8 @@
 // A recorded frames body (server/recorded_body.h) is byte for byte what run_stream writes for the
 // same plan, and its parts stay valid while the morph cache they point into moves on.
+#include <algorithm>
 #include <catch2/catch.hpp>
+#include <cstdint>
 #include <httplib.h>
 #include <random>
 #include <string>
@@ -57,12 +59,13 @@ std::vector<uint8_t> parts_of(const RecordedBody& b) {
     return out;
 }
 
-// Everything a BodySource yields, piece by piece.
-std::vector<uint8_t> drained(BodySource& s, size_t max, size_t* pieces) {
+// Everything a BodySource yields, piece by piece; `widest`: the most iovecs in one piece.
+std::vector<uint8_t> drained(BodySource& s, size_t max, size_t* pieces, size_t* widest = nullptr) {
     std::vector<uint8_t> out;
     *pieces = 0;
     for (auto piece = s.next(max); !piece.empty(); piece = s.next(max)) {
         ++*pieces;
+        if (widest) *widest = std::max(*widest, piece.size());
         for (const iovec& v : piece) {
             const auto* d = static_cast<const uint8_t*>(v.iov_base);
             out.insert(out.end(), d, d + v.iov_len);
@@ -120,6 +123,17 @@ TEST_CASE("a recorded body's windows, source pieces and worker writes are its by
     CHECK(drained(*source, kBodyPiece, &pieces) == want);
     CHECK(pieces == (want.size() + kBodyPiece - 1) / kBodyPiece);   // ~kBodyPiece bytes a piece
     CHECK(metrics.frames_sent == 300);                              // counted once, at the end
+    // What a send asks for: the whole 800 KB body in one piece (one sendmsg), and never more
+    // iovecs than one sendmsg takes, however many parts a body has.
+    CHECK(drained(*recorded_source(body, metrics), kSendPiece, &pieces) == want);
+    CHECK(pieces == 1);
+    const auto longer = record(tex, cache, 99, 4000, proto::FrameEncoding::Draco);
+    REQUIRE(longer->parts.size() > 2 * kSendIovecs);
+    size_t widest = 0;
+    CHECK(drained(*recorded_source(longer, metrics), SIZE_MAX, &pieces, &widest) ==
+          streamed(tex, cache, 99, 4000, proto::FrameEncoding::Draco));
+    CHECK(widest == kSendIovecs);
+    CHECK(pieces == (longer->parts.size() + kSendIovecs - 1) / kSendIovecs);
 
     for (auto [off, len] :
          {std::pair<uint64_t, uint64_t>{0, want.size()}, {1, 1000}, {want.size() - 7, 7}, {12345, 400000}}) {
