@@ -3,9 +3,9 @@
 //
 // The worker answers the request up to the response head (length, cursor headers) and hands
 // the connection over with a DetachedBody (server/body_source.h). The pacer then sends the body
-// in pieces of about kBodyPiece bytes, without blocking: a piece the kernel does not take waits in
-// the source's buffer for EPOLLOUT, and at most kPiecesPerTurn pieces go per loop turn, so one
-// fast reader cannot hold the loop. When the last byte is out, a keep-alive connection goes
+// in pieces (up to kSendPiece bytes, one sendmsg each), without blocking: a piece the kernel
+// does not take waits in the source's buffer for EPOLLOUT, and at most kPiecesPerTurn pieces go
+// per loop turn, so one fast reader cannot hold the loop. When the last byte is out, a keep-alive connection goes
 // back to the HTTP server for its next request; otherwise it is closed.
 //
 // The writer gate (server/writer_gate.h) bounds these bodies as it bounds workers': a body takes
@@ -29,7 +29,9 @@ class WriterGate;
 class PacedBody {
 public:
     using clock = std::chrono::steady_clock;
-    static constexpr int kPiecesPerTurn = 4;   // of kBodyPiece bytes
+    // Pieces per loop turn: up to 4 MiB, but a socket with its unsent queue bounded (from 32
+    // connections, TCP_NOTSENT_LOWAT) takes about 128 KiB a call and then says EAGAIN.
+    static constexpr int kPiecesPerTurn = 4;
 
     // Takes `fd` (closed by the destructor unless taken back by take_fd()). `gate` may be null
     // (no limit); `granted` is what the gate calls when it hands this body a slot later.

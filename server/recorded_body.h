@@ -99,7 +99,8 @@ std::shared_ptr<const RecordedBody> record_frames(std::shared_ptr<const MotionTe
                                                   uint64_t n, proto::FrameEncoding encoding,
                                                   const std::shared_ptr<RecordingBudget>& budget = nullptr);
 
-// The body for a pacer or start_whole_body: its parts, about kBodyPiece bytes at a time; counts
+// The body for a pacer or start_whole_body: its parts, about the bytes asked for (at most
+// kSendIovecs parts) at a time; counts
 // its frames in `metrics` once the last part is taken.
 std::unique_ptr<BodySource> recorded_source(std::shared_ptr<const RecordedBody> body, Metrics& metrics);
 
