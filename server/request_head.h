@@ -49,6 +49,9 @@ struct RequestContext {
     std::optional<std::string> range;
     bool body_over_limit = false;
     uint64_t body_limit = 0;
+    // Set just before httplib writes the response head when body bytes follow it: the head goes
+    // out with MSG_MORE and shares its segment with the body's first bytes (SocketStream::write).
+    bool body_follows = false;
 };
 RequestContext& request_context();
 

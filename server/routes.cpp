@@ -237,6 +237,13 @@ void HttpApi::install(httplib::Server& svr) {
         }
         log_request(c, req.method, req.path, res.status, res.body.size());
     });
+    // httplib runs this just before it writes the response head (after ranges and its own
+    // headers). A head sent alone is a segment, and a wake-up of the reader, of its own.
+    // content_length_ / is_chunked_content_provider_ are httplib's (public) provider fields.
+    svr.set_post_routing_handler([](const Request& req, Response& res) {
+        request_context().body_follows =
+            req.method != "HEAD" && (!res.body.empty() || res.content_length_ > 0 || res.is_chunked_content_provider_);
+    });
     svr.set_error_handler([](const Request&, Response& res) {
         // httplib refused the request before routing (a bad request line, a URI too long): it
         // still gets its own id, in its answer and in the log line.

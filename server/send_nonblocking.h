@@ -22,11 +22,11 @@ struct SendResult {
 
 // Sends as much of [data, data + size) as the socket takes now; retries EINTR, never blocks, never
 // raises SIGPIPE.
-inline SendResult send_nonblocking(int fd, const void* data, size_t size) {
+inline SendResult send_nonblocking(int fd, const void* data, size_t size, int flags = 0) {
     SendResult r;
     const char* p = static_cast<const char*>(data);
     while (r.sent < size) {
-        const ssize_t n = ::send(fd, p + r.sent, size - r.sent, MSG_DONTWAIT | MSG_NOSIGNAL);
+        const ssize_t n = ::send(fd, p + r.sent, size - r.sent, flags | MSG_DONTWAIT | MSG_NOSIGNAL);
         if (n > 0) {
             r.sent += size_t(n);
         } else if (n < 0 && errno == EINTR) {

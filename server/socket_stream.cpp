@@ -111,9 +111,13 @@ ssize_t SocketStream::read_raw(char* ptr, size_t size) {
 }
 
 ssize_t SocketStream::write(const char* ptr, size_t size) {
+    // A response head with a body behind it is held for the body's first send (MSG_MORE), which
+    // pushes both: one segment and one reader wake-up instead of two.
+    const int flags = conn_->request.body_follows ? MSG_MORE : 0;
+    conn_->request.body_follows = false;
     size_t done = 0;
     while (done < size) {
-        const SendResult r = send_nonblocking(sock_, ptr + done, size - done);
+        const SendResult r = send_nonblocking(sock_, ptr + done, size - done, flags);
         done += r.sent;
         if (r.status == SendStatus::Failed) return -1;
         if (r.status == SendStatus::WouldBlock && wait_writable() <= 0) return -1;   // stalled reader
