@@ -147,12 +147,14 @@ namespace {
 // client's latency wants. Measured: BENCHMARKS.md, "Body send queue".
 constexpr int64_t kManyConnections = 32;
 
-void limit_unsent(int sock, size_t bytes) {
+void limit_unsent(int sock, size_t bytes, int& set) {
     if (bytes == 0) return;   // --body-lowat-kb 0: never touched
     // 0 puts the kernel's default back (the connection may have had a bound from a busier moment).
     const bool many = open_connections().load(std::memory_order_relaxed) >= kManyConnections;
     const int v = many ? int(std::min<size_t>(bytes, size_t(1) << 30)) : 0;
+    if (v == set) return;                                               // a keep-alive loop's next body: already so
     ::setsockopt(sock, IPPROTO_TCP, TCP_NOTSENT_LOWAT, &v, sizeof v);   // best effort: a hint
+    set = v;
 }
 
 }   // namespace
@@ -161,7 +163,7 @@ bool start_whole_body(uint64_t length, const std::function<std::unique_ptr<BodyS
                       std::shared_ptr<void> holds, WriterGate* gate, Metrics& metrics) {
     ConnectionContext& conn = ConnectionContext::current();
     if (!conn.can_detach || !conn.stream || conn.stream->has_buffered_input()) return false;
-    limit_unsent(conn.stream->socket(), conn.body_lowat);
+    limit_unsent(conn.stream->socket(), conn.body_lowat, conn.lowat_set);
     auto body = std::make_shared<DetachedBody>();
     body->source = make();
     body->length = length;

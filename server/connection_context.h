@@ -49,6 +49,7 @@ struct ConnectionContext {
     bool body_written = false;
     // TCP_NOTSENT_LOWAT for the socket once a frames body goes on it (0: the kernel's default).
     size_t body_lowat = 0;
+    int lowat_set = -1;   // the TCP_NOTSENT_LOWAT this loop last set on the socket (-1: not known)
     // Set by the request logger for a detached stream: the log line and duration metric of the
     // request, written by the pacer when the stream ends (with its bytes and its whole life).
     std::function<void(ConnectionContext&)> log_end;
