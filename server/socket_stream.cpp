@@ -142,16 +142,27 @@ int SocketStream::wait_writable() {
     }
 }
 
+// httplib asks for both addresses on every request; a keep-alive loop asks the kernel once.
 void SocketStream::get_remote_ip_and_port(std::string& ip, int& port) const {
-    sockaddr_storage a{};
-    socklen_t len = sizeof a;
-    if (::getpeername(sock_, reinterpret_cast<sockaddr*>(&a), &len) == 0) address_of(a, ip, port);
+    if (remote_port_ < 0) {
+        sockaddr_storage a{};
+        socklen_t len = sizeof a;
+        remote_port_ = 0;
+        if (::getpeername(sock_, reinterpret_cast<sockaddr*>(&a), &len) == 0) address_of(a, remote_ip_, remote_port_);
+    }
+    ip = remote_ip_;
+    port = remote_port_;
 }
 
 void SocketStream::get_local_ip_and_port(std::string& ip, int& port) const {
-    sockaddr_storage a{};
-    socklen_t len = sizeof a;
-    if (::getsockname(sock_, reinterpret_cast<sockaddr*>(&a), &len) == 0) address_of(a, ip, port);
+    if (local_port_ < 0) {
+        sockaddr_storage a{};
+        socklen_t len = sizeof a;
+        local_port_ = 0;
+        if (::getsockname(sock_, reinterpret_cast<sockaddr*>(&a), &len) == 0) address_of(a, local_ip_, local_port_);
+    }
+    ip = local_ip_;
+    port = local_port_;
 }
 
 }   // namespace motex::server

@@ -69,7 +69,9 @@ private:
     std::array<char, 4096> buf_;
     size_t off_ = 0;
     size_t len_ = 0;
-    bool readable_ = false;   // mark_readable() since the last recv
+    bool readable_ = false;                      // mark_readable() since the last recv
+    mutable std::string remote_ip_, local_ip_;   // asked once per loop (port -1: not yet)
+    mutable int remote_port_ = -1, local_port_ = -1;
 };
 
 // poll() for `events` on `sock` for up to `timeout_ms`, retrying on EINTR: > 0 ready, 0 timed out.
