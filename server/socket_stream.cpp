@@ -143,26 +143,21 @@ int SocketStream::wait_writable() {
 }
 
 // httplib asks for both addresses on every request; a keep-alive loop asks the kernel once.
-void SocketStream::get_remote_ip_and_port(std::string& ip, int& port) const {
-    if (remote_port_ < 0) {
-        sockaddr_storage a{};
-        socklen_t len = sizeof a;
-        remote_port_ = 0;
-        if (::getpeername(sock_, reinterpret_cast<sockaddr*>(&a), &len) == 0) address_of(a, remote_ip_, remote_port_);
-    }
-    ip = remote_ip_;
-    port = remote_port_;
-}
+void SocketStream::get_remote_ip_and_port(std::string& ip, int& port) const { address(true, remote_, ip, port); }
 
-void SocketStream::get_local_ip_and_port(std::string& ip, int& port) const {
-    if (local_port_ < 0) {
+void SocketStream::get_local_ip_and_port(std::string& ip, int& port) const { address(false, local_, ip, port); }
+
+void SocketStream::address(bool peer, Address& known, std::string& ip, int& port) const {
+    if (known.port < 0) {
         sockaddr_storage a{};
         socklen_t len = sizeof a;
-        local_port_ = 0;
-        if (::getsockname(sock_, reinterpret_cast<sockaddr*>(&a), &len) == 0) address_of(a, local_ip_, local_port_);
+        known.port = 0;
+        auto* sa = reinterpret_cast<sockaddr*>(&a);
+        if ((peer ? ::getpeername(sock_, sa, &len) : ::getsockname(sock_, sa, &len)) == 0)
+            address_of(a, known.ip, known.port);
     }
-    ip = local_ip_;
-    port = local_port_;
+    ip = known.ip;
+    port = known.port;
 }
 
 }   // namespace motex::server

@@ -69,9 +69,13 @@ private:
     std::array<char, 4096> buf_;
     size_t off_ = 0;
     size_t len_ = 0;
-    bool readable_ = false;                      // mark_readable() since the last recv
-    mutable std::string remote_ip_, local_ip_;   // asked once per loop (port -1: not yet)
-    mutable int remote_port_ = -1, local_port_ = -1;
+    bool readable_ = false;   // mark_readable() since the last recv
+    struct Address {
+        std::string ip;
+        int port = -1;   // -1: not asked yet
+    };
+    void address(bool peer, Address& known, std::string& ip, int& port) const;
+    mutable Address remote_, local_;   // asked once per loop
 };
 
 // poll() for `events` on `sock` for up to `timeout_ms`, retrying on EINTR: > 0 ready, 0 timed out.
