@@ -8,9 +8,12 @@
 // their defaults (a HELLO is informative except for the encoding and its grid or basis).
 #pragma once
 #include <cstdint>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include "core/format/grid_codec.h"
 #include "proto/stream.h"
@@ -67,19 +70,35 @@ struct Hello {
 
     std::string dump() const { return to_json().dump(-1, ' ', false, nlohmann::json::error_handler_t::replace); }
 
+    // An unsigned integer field: `fallback` when absent. nlohmann's get<unsigned>() of 2e19, -1.5
+    // or 1e300 is a float-to-integer conversion out of range (undefined behaviour; fuzz_stream
+    // found it): anything but an integer in T's range throws.
+    template <class T>
+    static T unsigned_field(const nlohmann::json& j, const char* key, T fallback) {
+        static_assert(std::is_unsigned_v<T>);
+        const auto it = j.find(key);
+        if (it == j.end()) return fallback;
+        if (it->is_number_unsigned()) {
+            const uint64_t v = it->template get<uint64_t>();
+            if (v <= std::numeric_limits<T>::max()) return T(v);
+        }
+        throw std::runtime_error(std::string(key) + " is not an unsigned " + std::to_string(sizeof(T) * 8) +
+                                 "-bit integer");   // from_json says which part of the HELLO
+    }
+
     // Throws StreamError when a field has the wrong type or encoding=delta has no valid grid.
     static Hello from_json(const nlohmann::json& j) {
         if (!j.is_object()) throw StreamError("motex stream: HELLO is not a JSON object");
         Hello h;
         try {
-            h.proto = j.value("proto", uint32_t(kVersion));
+            h.proto = unsigned_field(j, "proto", uint32_t(kVersion));
             h.texture = j.value("texture", std::string{});
             h.version = j.value("version", std::string{});
-            h.frames = j.value("frames", 0u);
-            h.vertices = j.value("vertices", 0u);
+            h.frames = unsigned_field(j, "frames", 0u);
+            h.vertices = unsigned_field(j, "vertices", 0u);
             h.texture_fps = j.value("texture_fps", 30.0);
             h.fps = j.value("fps", 30.0);
-            h.batch = j.value("batch", 1u);
+            h.batch = unsigned_field(j, "batch", 1u);
             if (j.contains("seed")) {
                 const auto& s = j["seed"];
                 if (s.is_string())
@@ -87,7 +106,7 @@ struct Hello {
                 else if (s.is_number_unsigned())
                     h.seed = s.get<uint64_t>();
             }
-            h.start_index = j.value("start_index", uint64_t(0));
+            h.start_index = unsigned_field(j, "start_index", uint64_t(0));
             if (j.contains("session") && j["session"].is_string()) h.session = j["session"].get<std::string>();
             if (j.contains("count") && j["count"].is_number_integer()) h.count = j["count"].get<int64_t>();
             h.encoding = j.value("encoding", std::string(kEncodingDraco));
@@ -109,7 +128,8 @@ struct Hello {
                 BasisRef r;
                 r.url = b.at("url").get<std::string>();
                 r.version = b.at("version").get<std::string>();
-                r.frames = b.at("frames").get<uint32_t>();
+                if (!b.contains("frames")) throw std::runtime_error("basis has no frames");
+                r.frames = unsigned_field(b, "frames", 0u);
                 if (r.frames == 0) throw std::runtime_error("basis has 0 frames");
                 h.basis = std::move(r);
             } catch (const std::exception& e) {

@@ -314,6 +314,17 @@ TEST_CASE("HELLO: wrong types and a delta HELLO without its grid are StreamError
     CHECK_THROWS_AS(Hello::from_json(nlohmann::json::parse(R"({"vertices":"many"})")), StreamError);
     CHECK_THROWS_AS(Hello::from_json(nlohmann::json::parse(R"({"seed":"not a number"})")), StreamError);
     CHECK_THROWS_WITH(Hello::from_json(nlohmann::json::parse(R"({"encoding":"delta"})")), Catch::Contains("grid"));
+    // Integer fields take integers in range only: a float out of an unsigned's range was undefined
+    // behaviour in the conversion (fuzz_stream, fuzz/regressions/stream/hello-frames-2e19).
+    for (const char* bad : {R"({"frames":2.00071e19})", R"({"frames":-1})", R"({"frames":1.5})",
+                            R"({"frames":4294967296})", R"({"vertices":1e300})", R"({"batch":-7})", R"({"proto":"1"})",
+                            R"({"start_index":-1})", R"({"start_index":1.8e19})"})
+        CHECK_THROWS_WITH(Hello::from_json(nlohmann::json::parse(bad)), Catch::Contains("unsigned"));
+    CHECK(Hello::from_json(nlohmann::json::parse(R"({"frames":4294967295})")).frames == 4294967295u);
+    CHECK(Hello::from_json(nlohmann::json::parse(R"({"start_index":18446744073709551615})")).start_index == UINT64_MAX);
+    CHECK_THROWS_WITH(Hello::from_json(nlohmann::json::parse(
+                          R"({"encoding":"weights","basis":{"url":"u","version":"v","frames":-2}})")),
+                      Catch::Contains("basis"));
     FrameDecoder dec;
     CHECK_THROWS_WITH(dec.hello(nlohmann::json::parse(R"({"encoding":"zstd"})")), Catch::Contains("unknown encoding"));
 }
