@@ -52,16 +52,19 @@ TEST_CASE("stream: a client that disconnects frees its stream within a second") 
     Fixture fx;
     Motexd d(fx.lib);
     auto c = d.client();
-    std::atomic<bool> started{false};
+    std::atomic<bool> started{false}, checked{false};
     std::thread reader([&] {
         auto cc = d.client();
         read_stream(cc, "/v1/textures/flag/stream?fps=30", [&](const StreamResult& s) {
             if (s.frames().size() >= 5) started = true;
-            return s.frames().size() >= 10;   // then hang up
+            // Hang up only once the scrape below has seen the stream: on a loaded machine (CI's
+            // sanitizer runs) that scrape can take longer than five frames.
+            return s.frames().size() >= 10 && checked.load();
         });
     });
     while (!started) std::this_thread::sleep_for(std::chrono::milliseconds(5));
     CHECK(d.metric("motexd_streams_active") == 1);
+    checked = true;
     reader.join();
     auto t0 = clock_type::now();
     while (d.metric("motexd_streams_active") != 0 && clock_type::now() - t0 < std::chrono::seconds(3))
