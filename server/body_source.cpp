@@ -104,7 +104,6 @@ std::unique_ptr<BodySource> cached_body(std::shared_ptr<const CachedResponse> re
 }
 
 BodySend DetachedBody::send_some(int fd, Metrics& metrics, uint64_t& stream_bytes, int max_pieces) {
-    constexpr size_t kSendIov = kSendIovecs;   // a whole piece per sendmsg
     for (int pieces = 0;;) {
         if (at == piece.size()) {
             if (max_pieces > 0 && pieces == max_pieces) return BodySend::Yield;
@@ -113,8 +112,8 @@ BodySend DetachedBody::send_some(int fd, Metrics& metrics, uint64_t& stream_byte
             ++pieces;
             if (piece.empty()) return BodySend::Done;
         }
-        iovec v[kSendIov];
-        const size_t k = std::min(kSendIov, piece.size() - at);
+        iovec v[kSendIovecs];   // a whole piece per sendmsg
+        const size_t k = std::min(kSendIovecs, piece.size() - at);
         std::copy_n(piece.begin() + ptrdiff_t(at), k, v);
         v[0].iov_base = static_cast<uint8_t*>(v[0].iov_base) + off;
         v[0].iov_len -= off;
