@@ -23,7 +23,8 @@ const K = 256;
 const field = (page) => page.evaluate(() => window.motexViewer.gpuField);
 const shownIndices = (page) => page.evaluate(() => window.motexViewer.gpuShownIndices());
 
-/** Clicks the heatmap column of frame `to`; resolves with the landing (or throws after 8 s). */
+/** Clicks the heatmap column of frame `to`; resolves with the landing, or throws when none comes
+ *  within 8 s of the last click (12 s in all: up to two clicks of 2 s each, then 8 s). */
 // A click the page never turned into a request (seen under load, about one run in five on a
 // busy 2-core machine: pendingRequest stayed null, no transition asked) is clicked once more,
 // at a point computed again; the result says so. A request that never lands still fails.
