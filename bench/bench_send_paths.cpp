@@ -87,8 +87,8 @@ void sendmsg_all(int s, std::vector<iovec> v) {
 struct Body {
     std::vector<char> payloads;   // 64 distinct payloads, as a clip's frames are reused
     std::vector<char> prefixes;
-    std::vector<iovec> parts;     // prefix, payload, prefix, payload, ...
-    std::vector<char> flat;       // the same bytes, contiguous
+    std::vector<iovec> parts;   // prefix, payload, prefix, payload, ...
+    std::vector<char> flat;     // the same bytes, contiguous
     std::vector<iovec> flat_parts;
     size_t length = 0;
 };
@@ -163,11 +163,16 @@ int main(int argc, char** argv) {
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string o = argv[i];
         const long v = std::max(1L, std::atol(argv[i + 1]));
-        if (o == "--frames") frames = int(v);
-        else if (o == "--prefix") prefix = size_t(v);
-        else if (o == "--payload") payload = size_t(v);
-        else if (o == "--bodies") bodies = int(v);
-        else if (o == "--runs") runs = int(v);
+        if (o == "--frames")
+            frames = int(v);
+        else if (o == "--prefix")
+            prefix = size_t(v);
+        else if (o == "--payload")
+            payload = size_t(v);
+        else if (o == "--bodies")
+            bodies = int(v);
+        else if (o == "--runs")
+            runs = int(v);
         else {
             std::fprintf(stderr, "bench_send_paths: unknown option %s\n", o.c_str());
             return 2;
@@ -215,10 +220,12 @@ int main(int argc, char** argv) {
          }},
     };
 
-    std::printf("\n%d frames of %zu + %zu bytes = %zu bytes a body, %d bodies a path, loopback TCP, "
-                "pipe of %zu slots; µs of CPU a body\n\n",
-                frames, prefix, payload, b.length, bodies, pipe_slots);
-    motex::bench::print_table_head({"run", "path", "sender µs", "reader µs", "sender / flat", "reader / flat"}, "rlrrrr");
+    std::printf(
+        "\n%d frames of %zu + %zu bytes = %zu bytes a body, %d bodies a path, loopback TCP, "
+        "pipe of %zu slots; µs of CPU a body\n\n",
+        frames, prefix, payload, b.length, bodies, pipe_slots);
+    motex::bench::print_table_head({"run", "path", "sender µs", "reader µs", "sender / flat", "reader / flat"},
+                                   "rlrrrr");
     for (int run = 1; run <= runs; ++run) {
         Cost flat;
         for (const auto& [name, send_body] : paths) {
