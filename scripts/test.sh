@@ -10,7 +10,7 @@
 #      all run in the Release phase), then the fuzz targets' regression inputs and MOTEX_FUZZ_SECONDS (20) of
 #      fuzzing per target (ctest label "fuzz").
 #   3. TSan, clang-14 (build-tsan/, preset "tsan"): the concurrency tests (motexd, sessions,
-#      streams, writer gate, morph cache: MOTEX_TSAN_TESTS).
+#      streams, writer gate, worker pool, morph cache: MOTEX_TSAN_TESTS).
 # The sanitizer phases run with MOTEX_TEST_SCALE=0.25 (long played walks a quarter as long:
 # tests/test_support.h `test::scaled`), build with -Werror (the presets), and TSan ignores the
 # interceptor calls of Debian's uninstrumented cpp-httplib (scripts/tsan.supp).
@@ -28,7 +28,7 @@ export CCACHE_BASEDIR=$root CCACHE_NOHASHDIR=1
 phases=${MOTEX_CI_PHASES:-format release asan fuzz tsan}
 # ctest names (-E): the long pure-measurement cases, left to the Release phase (header above).
 asan_skip=${MOTEX_ASAN_SKIP:-'^test_frame_terms:frame terms: (demo (collapse|performer)|pdance)$|^test_quality:quality( gap)?: (demo drape, 45 frames|first 20 frames of pdance)|glTF-Validator with 0 errors|^browser_|^blender_'}
-tsan_tests=${MOTEX_TSAN_TESTS:-'^test_(server_[a-z]+|writer_gate|player|client|sessions|morph_cache|response_cache|library):'}
+tsan_tests=${MOTEX_TSAN_TESTS:-'^test_(server_[a-z]+|writer_gate|worker_pool|player|client|sessions|morph_cache|response_cache|library):'}
 jobs=$(nproc)
 rc=0
 declare -a timing

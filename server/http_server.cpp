@@ -5,6 +5,7 @@
 #include <cmath>
 #include <poll.h>
 #include <sys/socket.h>
+#include <thread>
 #include <unistd.h>
 
 #include "server/connection_context.h"
@@ -14,6 +15,7 @@
 #include "server/params.h"
 #include "server/request_id.h"
 #include "server/socket_stream.h"
+#include "server/worker_pool.h"
 
 namespace motex::server {
 
@@ -69,7 +71,10 @@ void linger_close(int sock) {
 // ended: the parker stops first, so no parked connection is resumed into a pool that is going.
 class WorkerQueue : public httplib::TaskQueue {
 public:
-    WorkerQueue(HttpServer& server, size_t threads) : server_(server), pool_(threads) { server_.workers_ = this; }
+    WorkerQueue(HttpServer& server, size_t threads, size_t awake_target, WorkerCounters* counters)
+        : server_(server), pool_(threads, awake_target, kStall, counters) {
+        server_.workers_ = this;
+    }
     void enqueue(std::function<void()> fn) override {
         ++backlog_;
         pool_.enqueue([this, fn = std::move(fn)] {
@@ -85,16 +90,23 @@ public:
     }
 
 private:
+    // A connection queued this long while every awake worker is held gets a sleeper woken for it.
+    static constexpr auto kStall = std::chrono::milliseconds(2);
     HttpServer& server_;
     std::atomic<size_t> backlog_{0};   // connections queued for a worker
-    httplib::ThreadPool pool_;
+    WorkerPool pool_;
 };
 
 HttpServer::HttpServer() = default;
 HttpServer::~HttpServer() = default;
 
-void HttpServer::set_workers(size_t threads, bool park_idle, std::atomic<int64_t>* parked_gauge) {
-    new_task_queue = [this, threads] { return new WorkerQueue(*this, threads); };
+void HttpServer::set_workers(size_t threads, bool park_idle, std::atomic<int64_t>* parked_gauge,
+                             WorkerCounters* counters) {
+    // With pacers a worker serves one request and lets go: one awake worker per core keeps the
+    // cores busy without a wake-up per request (server/worker_pool.h). Without them every live
+    // stream holds its worker for good, so each connection wakes one, as httplib's pool did.
+    const size_t awake = park_idle ? std::max<size_t>(1, std::thread::hardware_concurrency()) : threads;
+    new_task_queue = [this, threads, awake, counters] { return new WorkerQueue(*this, threads, awake, counters); };
     if (park_idle)
         parker_ = std::make_unique<IdleParker>([this](int s, size_t served) { resume(s, served, true); }, parked_gauge);
 }

@@ -48,6 +48,7 @@ class SocketStream;
 class PacerPool;
 class IdleParker;
 class WorkerQueue;
+struct WorkerCounters;
 
 struct ConnectionLimits {
     HeadLimits head;
@@ -60,10 +61,11 @@ class HttpServer : public httplib::Server {
 public:
     HttpServer();
     ~HttpServer() override;
-    // Serves connections on `threads` workers; with `park_idle`, idle connections wait in an
-    // IdleParker instead of on a worker (`parked_gauge`, may be null, counts them). Call before
-    // listening.
-    void set_workers(size_t threads, bool park_idle, std::atomic<int64_t>* parked_gauge = nullptr);
+    // Serves connections on `threads` workers (server/worker_pool.h; `counters`, may be null,
+    // counts their wake-ups); with `park_idle`, idle connections wait in an IdleParker instead of
+    // on a worker (`parked_gauge`, may be null, counts them). Call before listening.
+    void set_workers(size_t threads, bool park_idle, std::atomic<int64_t>* parked_gauge = nullptr,
+                     WorkerCounters* counters = nullptr);
     size_t parked_connections() const;
     int listen_socket() const { return svr_sock_; }
     // Idle keep-alive connections are closed after this long.

@@ -220,7 +220,8 @@ int main(int argc, char** argv) {
         svr.set_max_connections(max_connections);
         const size_t pool = worker_threads(cfg);
         svr.set_workers(pool, cfg.pacers > 0,
-                        &metrics.idle_connections);   // with pacers, idle connections wait in a parker
+                        &metrics.idle_connections,   // with pacers, idle connections wait in a parker
+                        &metrics.workers);
         set_timeout(cfg.read_timeout, [&](time_t s, time_t us) { svr.set_read_timeout(s, us); });
         set_timeout(cfg.write_timeout, [&](time_t s, time_t us) { svr.set_write_timeout(s, us); });
         svr.set_idle_timeout(cfg.keep_alive_timeout);

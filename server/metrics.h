@@ -10,6 +10,7 @@
 #include <string>
 
 #include "server/histogram.h"
+#include "server/worker_pool.h"
 
 namespace motex::server {
 
@@ -30,6 +31,7 @@ struct Metrics {
     Histogram frame_lateness{kLatenessBuckets};     // live streams: how late each frame was written
     std::atomic<uint64_t> streams_over_budget{0};   // live streams ended by --stream-send-budget
     std::atomic<int64_t> idle_connections{0};       // connections waiting in the idle parker
+    WorkerCounters workers;                         // the HTTP worker pool's wake-ups
 
     // One pacer thread's streams (server/pacer.h): its own lateness histogram and stream count.
     struct Pacer {
