@@ -47,13 +47,14 @@ TEST_CASE("worker pool: every job from many producers runs once") {
 
 TEST_CASE("worker pool: jobs queued behind a busy worker wake no sleeper for themselves") {
     // One awake worker allowed, and a stall far beyond the test: only the first job may wake one.
+    // What the jobs use outlives the pool (declared first): its destructor joins them.
     WorkerCounters counters;
-    WorkerPool pool(8, 1, std::chrono::seconds(60), &counters);
-    REQUIRE(eventually([&] { return pool.awake() == 0; }));   // they start awake, find nothing, sleep
     std::atomic<bool> release{false};
     std::atomic<int> ran{0};
     std::mutex m;
     std::set<std::thread::id> ran_on;
+    WorkerPool pool(8, 1, std::chrono::seconds(60), &counters);
+    REQUIRE(eventually([&] { return pool.awake() == 0; }));   // they start awake, find nothing, sleep
     pool.enqueue([&] {
         while (!release.load()) std::this_thread::sleep_for(1ms);
         std::lock_guard lk(m);
@@ -78,22 +79,21 @@ TEST_CASE("worker pool: jobs queued behind a busy worker wake no sleeper for the
 
 TEST_CASE("worker pool: a job queued while every awake worker is held runs after the stall") {
     WorkerCounters counters;
-    WorkerPool pool(4, 2, 2ms, &counters);
-    REQUIRE(eventually([&] { return pool.awake() == 0; }));
     std::atomic<bool> release{false};
     std::atomic<int> held{0};
+    std::atomic<bool> ran{false}, ran2{false};
+    WorkerPool pool(4, 2, 2ms, &counters);
+    REQUIRE(eventually([&] { return pool.awake() == 0; }));
     for (int i = 0; i < 2; ++i)   // a slow client's head or body on each awake worker
         pool.enqueue([&] {
             held.fetch_add(1);
             while (!release.load()) std::this_thread::sleep_for(1ms);
         });
     REQUIRE(eventually([&] { return held.load() == 2; }));
-    std::atomic<bool> ran{false};
     pool.enqueue([&] { ran = true; });
     CHECK(eventually([&] { return ran.load(); }, 5s));
     CHECK(counters.stall_wakeups.load() >= 1);
     // Still held, a second one is not stuck either.
-    std::atomic<bool> ran2{false};
     pool.enqueue([&] { ran2 = true; });
     CHECK(eventually([&] { return ran2.load(); }, 5s));
     release = true;
