@@ -191,11 +191,12 @@ TEST_CASE("pacers: with --threads 4, 150 live streams run at once and /healthz s
     auto health = c.Get("/healthz");
     REQUIRE(health);
     CHECK(health->status == 200);
-    // Workers + pacers + motexd's own few (signals, sessions reaper, jobs): not one per stream.
+    // Workers + pacers + motexd's own few (signals, sessions reaper, jobs, the worker pool's
+    // monitor; under TSan its own background thread): not one per stream.
     const int threads = threads_of(d.pid());
     INFO("motexd threads: " << threads);
     CHECK(threads > 0);
-    CHECK(threads <= 4 + 2 + 8);
+    CHECK(threads <= 4 + 2 + 9);
     checked = true;
     for (auto& t : readers) t.join();
     for (auto& r : results) {
