@@ -1,6 +1,5 @@
 #include "server/metrics.h"
 
-#include <algorithm>
 #include <sstream>
 
 #include "server/connection_count.h"
@@ -108,8 +107,7 @@ std::string render_prometheus(const Metrics& m, const MetricsSnapshot& s) {
     o << "# HELP motexd_worker_wakeups_total Sleeping HTTP worker threads woken for a queued connection, by why: "
          "fewer awake than one per core (awake), or every awake worker held for 2 ms or more (stalled).\n"
          "# TYPE motexd_worker_wakeups_total counter\n"
-      << "motexd_worker_wakeups_total{why=\"awake\"} "
-      << m.workers.wakeups.load() - std::min(m.workers.wakeups.load(), m.workers.stall_wakeups.load()) << '\n'
+      << "motexd_worker_wakeups_total{why=\"awake\"} " << m.workers.awake_wakeups.load() << '\n'
       << "motexd_worker_wakeups_total{why=\"stalled\"} " << m.workers.stall_wakeups.load() << '\n';
     counter("motexd_morph_cache_hits_total", "Morph cache hits.", s.morph_hits);
     counter("motexd_morph_cache_misses_total", "Morph cache misses.", s.morph_misses);

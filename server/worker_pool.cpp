@@ -31,16 +31,16 @@ void WorkerPool::enqueue(std::function<void()> job) {
     }
     jobs_.push_back({std::move(job), clock::now()});
     if (awake_ + wakes_ < target_)
-        wake_one();
+        wake_one(counters_ ? &counters_->awake_wakeups : nullptr);
     else if (!monitor_ticking_)
         monitor_cv_.notify_one();   // every awake thread may be held: watch for a stall
 }
 
-bool WorkerPool::wake_one() {
+bool WorkerPool::wake_one(std::atomic<uint64_t>* count) {
     assert(awake_ <= threads_);
     if (threads_ - awake_ <= wakes_) return false;   // every sleeper is being woken already
     ++wakes_;
-    if (counters_) counters_->wakeups.fetch_add(1, std::memory_order_relaxed);
+    if (count) count->fetch_add(1, std::memory_order_relaxed);
     workers_cv_.notify_one();
     return true;
 }
@@ -84,8 +84,7 @@ void WorkerPool::monitor() {
             if (now - j.since < stall_) break;   // jobs are queued in order of arrival
             ++stalled;
         }
-        while (stalled > wakes_ && wake_one())
-            if (counters_) counters_->stall_wakeups.fetch_add(1, std::memory_order_relaxed);
+        while (stalled > wakes_ && wake_one(counters_ ? &counters_->stall_wakeups : nullptr)) {}
         monitor_cv_.wait_for(lk, stall_);
     }
 }

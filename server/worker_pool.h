@@ -16,8 +16,8 @@
 #pragma once
 #include <chrono>
 #include <condition_variable>
-#include <cstddef>
 #include <atomic>
+#include <cstddef>
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -29,8 +29,8 @@ namespace motex::server {
 
 // What /metrics shows of a pool (motexd_worker_wakeups_total).
 struct WorkerCounters {
-    std::atomic<uint64_t> wakeups{0};         // sleepers woken for a queued job
-    std::atomic<uint64_t> stall_wakeups{0};   // of those, by the monitor: every awake thread was held
+    std::atomic<uint64_t> awake_wakeups{0};   // by enqueue(): fewer than the target were awake
+    std::atomic<uint64_t> stall_wakeups{0};   // by the monitor: every awake thread was held
 };
 
 class WorkerPool {
@@ -57,8 +57,9 @@ private:
 
     void work();
     void monitor();
-    // One sleeper more is woken, if there is one not already being woken. Under m_.
-    bool wake_one();
+    // One sleeper more is woken, if there is one not already being woken; `count` (may be null)
+    // counts it. Under m_.
+    bool wake_one(std::atomic<uint64_t>* count);
 
     const size_t target_;
     const clock::duration stall_;

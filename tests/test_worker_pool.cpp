@@ -60,7 +60,7 @@ TEST_CASE("worker pool: jobs queued behind a busy worker wake no sleeper for the
         std::lock_guard lk(m);
         ran_on.insert(std::this_thread::get_id());
     });
-    REQUIRE(eventually([&] { return counters.wakeups.load() == 1; }));
+    REQUIRE(eventually([&] { return counters.awake_wakeups.load() == 1; }));
     for (int i = 0; i < 1000; ++i)
         pool.enqueue([&] {
             ran.fetch_add(1);
@@ -68,10 +68,10 @@ TEST_CASE("worker pool: jobs queued behind a busy worker wake no sleeper for the
             ran_on.insert(std::this_thread::get_id());
         });
     // httplib's pool would have woken a sleeper for each of them.
-    CHECK(counters.wakeups.load() == 1);
+    CHECK(counters.awake_wakeups.load() == 1);
     release = true;
     REQUIRE(eventually([&] { return ran.load() == 1000; }));
-    CHECK(counters.wakeups.load() == 1);
+    CHECK(counters.awake_wakeups.load() == 1);
     CHECK(counters.stall_wakeups.load() == 0);
     std::lock_guard lk(m);
     CHECK(ran_on.size() == 1);   // the thread that was awake took every queued job
